@@ -1,0 +1,295 @@
+//! The camera, derived from the projection matrix alone: whether it is
+//! perspective or orthographic, which way depth runs (standard or reversed-Z),
+//! whether the far plane is at infinity, and which view-space axis points
+//! forward. Nothing assumes a convention; everything is read off the matrix.
+
+use crate::{Error, Result};
+use glam::{Mat4, Vec3, Vec4};
+
+/// Which way hardware depth runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DepthConvention {
+    /// Near plane at 0, far plane (and cleared sky) at 1.
+    Standard,
+    /// Near plane at 1, far plane (and cleared sky) at 0.
+    ReversedZ,
+}
+
+/// A projection and what vkao derived from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    projection: Mat4,
+    inverse: Mat4,
+    orthographic: bool,
+    convention: DepthConvention,
+    infinite_far: bool,
+    /// Sign of view-space z in front of the camera (-1 for right-handed views).
+    forward: f32,
+    near: f32,
+    far: f32,
+}
+
+fn invalid(problem: String) -> Error {
+    Error::InvalidInput {
+        what: "projection matrix",
+        problem,
+    }
+}
+
+impl Camera {
+    /// Derives the camera from a Vulkan projection (clip = P · view, NDC y
+    /// down, depth in [0, 1]). Rejects matrices that are not projections.
+    ///
+    /// For orthographic projections the forward axis is the one the depth
+    /// range lies on; when the range straddles z = 0 the right-handed
+    /// convention (looking down −z) is assumed.
+    pub fn from_projection(projection: Mat4) -> Result<Self> {
+        let cols = projection.to_cols_array();
+        if cols.iter().any(|v| !v.is_finite()) {
+            return Err(invalid("it contains NaN or infinite elements; pass a finite perspective or orthographic projection".into()));
+        }
+        let det = projection.determinant();
+        if !det.is_finite() || det.abs() < 1e-12 {
+            return Err(invalid(format!("it is not invertible (determinant {det:e}); build it with e.g. Mat4::perspective_rh or Mat4::orthographic_rh")));
+        }
+        let w_row = projection.row(3);
+        if w_row.x.abs() > 1e-6 || w_row.y.abs() > 1e-6 {
+            return Err(invalid(format!("its w row {w_row} depends on x or y, so it is not a perspective or orthographic projection")));
+        }
+        let orthographic = w_row.z.abs() <= 1e-9;
+        if orthographic && w_row.w.abs() <= 1e-9 {
+            return Err(invalid("its w row is zero".into()));
+        }
+        let inverse = projection.inverse();
+        let view_z = |d: f32| {
+            let v = inverse * Vec4::new(0.0, 0.0, d, 1.0);
+            v.z / v.w
+        };
+        let forward = if orthographic {
+            let (z0, z1) = (view_z(0.0), view_z(1.0));
+            if z0 >= 0.0 && z1 >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            }
+        } else {
+            w_row.z.signum()
+        };
+        // Distance in front of the eye plane at the two ends of the depth range.
+        let dist = |d: f32| {
+            let v = inverse * Vec4::new(0.0, 0.0, d, 1.0);
+            if v.w.abs() < 1e-30 {
+                f32::INFINITY
+            } else {
+                forward * v.z / v.w
+            }
+        };
+        let (d0, d1) = (dist(0.0), dist(1.0));
+        let convention = if d1 >= d0 {
+            DepthConvention::Standard
+        } else {
+            DepthConvention::ReversedZ
+        };
+        let (near, far) = if convention == DepthConvention::Standard {
+            (d0, d1)
+        } else {
+            (d1, d0)
+        };
+        if !near.is_finite() || (!orthographic && near <= 0.0) {
+            return Err(invalid(format!(
+                "its near plane is at distance {near}, which is not in front of the eye"
+            )));
+        }
+        let infinite_far = !far.is_finite() || far > 1e30;
+        Ok(Self {
+            projection,
+            inverse,
+            orthographic,
+            convention,
+            infinite_far,
+            forward,
+            near,
+            far: if infinite_far { f32::INFINITY } else { far },
+        })
+    }
+
+    /// The projection matrix.
+    pub fn projection(&self) -> Mat4 {
+        self.projection
+    }
+    /// Its inverse.
+    pub fn inverse_projection(&self) -> Mat4 {
+        self.inverse
+    }
+    /// Whether the projection is orthographic.
+    pub fn is_orthographic(&self) -> bool {
+        self.orthographic
+    }
+    /// Standard or reversed-Z.
+    pub fn convention(&self) -> DepthConvention {
+        self.convention
+    }
+    /// Whether the far plane is at infinity.
+    pub fn has_infinite_far(&self) -> bool {
+        self.infinite_far
+    }
+    /// Sign of view-space z in front of the camera.
+    pub fn forward_sign(&self) -> f32 {
+        self.forward
+    }
+    /// Distance of the near plane.
+    pub fn near(&self) -> f32 {
+        self.near
+    }
+    /// Distance of the far plane (infinite for infinite projections).
+    pub fn far(&self) -> f32 {
+        self.far
+    }
+    /// The depth a cleared (sky) pixel holds.
+    pub fn sky_depth(&self) -> f32 {
+        match self.convention {
+            DepthConvention::Standard => 1.0,
+            DepthConvention::ReversedZ => 0.0,
+        }
+    }
+    /// Whether hardware depth `d` is sky (cleared, or not a number).
+    pub fn is_sky(&self, d: f32) -> bool {
+        d.is_nan()
+            || match self.convention {
+                DepthConvention::Standard => d >= 1.0,
+                DepthConvention::ReversedZ => d <= 0.0,
+            }
+    }
+
+    /// NDC coordinates of the centre of pixel (x, y) in a `width`×`height` image.
+    pub fn pixel_ndc(x: u32, y: u32, width: u32, height: u32) -> (f32, f32) {
+        (
+            (x as f32 + 0.5) / width as f32 * 2.0 - 1.0,
+            (y as f32 + 0.5) / height as f32 * 2.0 - 1.0,
+        )
+    }
+
+    /// Distance along the view axis of the point at NDC (x, y, d); +∞ for sky.
+    pub fn linear_depth(&self, ndc_x: f32, ndc_y: f32, d: f32) -> f32 {
+        if self.is_sky(d) {
+            return f32::INFINITY;
+        }
+        let [rz, rw] = self.linearize_rows();
+        let v = Vec4::new(ndc_x, ndc_y, d, 1.0);
+        self.forward * rz.dot(v) / rw.dot(v)
+    }
+
+    /// View-space position of the point at NDC (x, y, d).
+    pub fn view_position(&self, ndc_x: f32, ndc_y: f32, d: f32) -> Vec3 {
+        let v = self.inverse * Vec4::new(ndc_x, ndc_y, d, 1.0);
+        v.truncate() / v.w
+    }
+
+    /// Rows 2 and 3 of the inverse projection: linear depth is
+    /// forward · (row_z · ndc) / (row_w · ndc). Shaders get these.
+    pub fn linearize_rows(&self) -> [Vec4; 2] {
+        [self.inverse.row(2), self.inverse.row(3)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn depth_at(p: Mat4, dist: f32, forward: f32) -> f32 {
+        let c = p * Vec4::new(0.0, 0.0, forward * dist, 1.0);
+        c.z / c.w
+    }
+
+    #[test]
+    fn conventions_are_read_off_the_matrix() {
+        let cases = [
+            (
+                Mat4::perspective_rh(1.0, 1.5, 0.1, 50.0),
+                false,
+                DepthConvention::Standard,
+                false,
+                -1.0,
+            ),
+            (
+                Mat4::perspective_rh(1.0, 1.5, 50.0, 0.1),
+                false,
+                DepthConvention::ReversedZ,
+                false,
+                -1.0,
+            ),
+            (
+                Mat4::perspective_infinite_rh(1.0, 1.5, 0.1),
+                false,
+                DepthConvention::Standard,
+                true,
+                -1.0,
+            ),
+            (
+                Mat4::perspective_infinite_reverse_rh(1.0, 1.5, 0.1),
+                false,
+                DepthConvention::ReversedZ,
+                true,
+                -1.0,
+            ),
+            (
+                Mat4::perspective_lh(1.0, 1.5, 0.1, 50.0),
+                false,
+                DepthConvention::Standard,
+                false,
+                1.0,
+            ),
+            (
+                Mat4::orthographic_rh(-4.0, 4.0, -3.0, 3.0, 0.1, 50.0),
+                true,
+                DepthConvention::Standard,
+                false,
+                -1.0,
+            ),
+            (
+                Mat4::orthographic_rh(-4.0, 4.0, -3.0, 3.0, 50.0, 0.1),
+                true,
+                DepthConvention::ReversedZ,
+                false,
+                -1.0,
+            ),
+            (
+                Mat4::orthographic_lh(-4.0, 4.0, -3.0, 3.0, 0.1, 50.0),
+                true,
+                DepthConvention::Standard,
+                false,
+                1.0,
+            ),
+        ];
+        for (i, (p, ortho, conv, inf, fwd)) in cases.into_iter().enumerate() {
+            let c = Camera::from_projection(p).unwrap();
+            assert_eq!(c.is_orthographic(), ortho, "case {i}");
+            assert_eq!(c.convention(), conv, "case {i}");
+            assert_eq!(c.has_infinite_far(), inf, "case {i}");
+            assert_eq!(c.forward_sign(), fwd, "case {i}");
+            assert!((c.near() - 0.1).abs() < 1e-4, "case {i}: near {}", c.near());
+            for dist in [0.2f32, 1.0, 7.5, 30.0] {
+                let d = depth_at(p, dist, fwd);
+                let back = c.linear_depth(0.3, -0.2, d);
+                assert!(
+                    (back - dist).abs() <= dist * 2e-4,
+                    "case {i}: {dist} -> {d} -> {back}"
+                );
+            }
+            assert_eq!(c.linear_depth(0.0, 0.0, c.sky_depth()), f32::INFINITY);
+        }
+    }
+
+    #[test]
+    fn non_projections_are_rejected_with_a_reason() {
+        let nan = Mat4::from_cols_array(&[f32::NAN; 16]);
+        let msg = Camera::from_projection(nan).unwrap_err().to_string();
+        assert!(msg.contains("NaN"), "{msg}");
+        let msg = Camera::from_projection(Mat4::ZERO).unwrap_err().to_string();
+        assert!(msg.contains("not invertible"), "{msg}");
+        let mut skew = Mat4::perspective_rh(1.0, 1.0, 0.1, 10.0);
+        skew.x_axis.w = 0.5;
+        let msg = Camera::from_projection(skew).unwrap_err().to_string();
+        assert!(msg.contains("w row"), "{msg}");
+    }
+}

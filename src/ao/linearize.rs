@@ -1,0 +1,113 @@
+//! The linearize node: hardware depth (D32, D24S8, D16 or an R32F copy) to
+//! view-space distance along the view axis, R32F or R16F. Sky gets +∞.
+
+use super::Camera;
+use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass};
+use crate::shader::{ComputePipeline, SpecConstants};
+use crate::{Error, Gpu, Result};
+use ash::vk;
+use std::sync::Arc;
+
+/// Formats the node reads depth from.
+pub const DEPTH_INPUT_FORMATS: [vk::Format; 4] = [
+    vk::Format::D32_SFLOAT,
+    vk::Format::D24_UNORM_S8_UINT,
+    vk::Format::D16_UNORM,
+    vk::Format::R32_SFLOAT,
+];
+
+/// Pipelines of the linearize node, built once and shared by every frame.
+#[derive(Debug, Clone)]
+pub struct Linearize {
+    r32: Arc<ComputePipeline>,
+    r16: Arc<ComputePipeline>,
+}
+
+/// Push constants of glsl/linearize.comp.
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct Params {
+    row_z: [f32; 4],
+    row_w: [f32; 4],
+    inv_size: [f32; 2],
+    forward: f32,
+    sky_depth: f32,
+}
+
+impl Params {
+    fn bytes(&self) -> Vec<u8> {
+        let mut v = Vec::with_capacity(48);
+        for f in self
+            .row_z
+            .iter()
+            .chain(&self.row_w)
+            .chain(&self.inv_size)
+            .chain([&self.forward, &self.sky_depth])
+        {
+            v.extend_from_slice(&f.to_le_bytes());
+        }
+        v
+    }
+}
+
+impl Linearize {
+    /// Builds the R32F and R16F variants.
+    pub fn new(gpu: &Gpu) -> Result<Self> {
+        Ok(Self {
+            r32: ComputePipeline::new(gpu, "linearize_r32f", &SpecConstants::new())?,
+            r16: ComputePipeline::new(gpu, "linearize_r16f", &SpecConstants::new())?,
+        })
+    }
+
+    /// Adds the pass to `graph`; returns the linear-depth image (a transient
+    /// of `format`, R32_SFLOAT or R16_SFLOAT, the size of `depth`).
+    pub fn add(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        camera: &Camera,
+        depth: ImageHandle,
+        format: vk::Format,
+        queue: QueueClass,
+    ) -> Result<ImageHandle> {
+        let pipeline = match format {
+            vk::Format::R32_SFLOAT => self.r32.clone(),
+            vk::Format::R16_SFLOAT => self.r16.clone(),
+            other => {
+                return Err(Error::InvalidInput {
+                    what: "linear depth format",
+                    problem: format!("{other:?} is not supported; use R32_SFLOAT or R16_SFLOAT"),
+                })
+            }
+        };
+        let desc = graph.image_desc(depth).ok_or_else(|| Error::InvalidInput {
+            what: "depth handle",
+            problem: "it does not name an image of this graph".into(),
+        })?;
+        if !DEPTH_INPUT_FORMATS.contains(&desc.format) {
+            return Err(Error::InvalidInput { what: "depth format", problem: format!("{:?} cannot be linearized; give D32_SFLOAT, D24_UNORM_S8_UINT, D16_UNORM or an R32_SFLOAT copy", desc.format) });
+        }
+        let (w, h) = (desc.extent.width, desc.extent.height);
+        let out = graph.create_image("linear depth", ImageDesc::new_2d(w, h, format));
+        let [row_z, row_w] = camera.linearize_rows();
+        let params = Params {
+            row_z: row_z.to_array(),
+            row_w: row_w.to_array(),
+            inv_size: [1.0 / w.max(1) as f32, 1.0 / h.max(1) as f32],
+            forward: camera.forward_sign(),
+            sky_depth: camera.sky_depth(),
+        };
+        let mut pass = graph.add_pass("linearize depth", queue);
+        pass.read(depth, Access::ComputeSampledRead);
+        let out = pass.write(out, Access::ComputeStorageWrite);
+        pass.record(move |ctx| {
+            let groups = pipeline.groups_for(w, h, 1);
+            ctx.dispatch(
+                &pipeline,
+                &[Binding::sampled(0, depth), Binding::storage(1, out)],
+                &params.bytes(),
+                groups,
+            )
+        });
+        Ok(out)
+    }
+}

@@ -1,0 +1,207 @@
+//! The one error type of the crate. Every variant names what was wrong and how
+//! to fix it, because the caller usually cannot see vkao's internals.
+
+use ash::vk;
+
+/// Result alias used by every public function.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong in vkao.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The Vulkan loader could not be opened.
+    #[error("could not load the Vulkan loader ({0}); install libvulkan1 and a driver such as mesa-vulkan-drivers")]
+    Loader(String),
+
+    /// A Vulkan call failed.
+    #[error("{call} failed with {result:?}")]
+    Vulkan {
+        /// The entry point that failed.
+        call: &'static str,
+        /// What it returned.
+        result: vk::Result,
+    },
+
+    /// Validation was asked for but the layer is not installed.
+    #[error("validation was requested but VK_LAYER_KHRONOS_validation is not installed; install vulkan-validationlayers or turn validation off (VKAO_VALIDATION=0)")]
+    ValidationLayerMissing,
+
+    /// No physical device satisfies the requirements.
+    #[error("no usable Vulkan device: {reason}; devices seen: [{seen}]")]
+    NoDevice {
+        /// Why each candidate was rejected or what the filter asked for.
+        reason: String,
+        /// Names of the devices the loader reported.
+        seen: String,
+    },
+
+    /// The device lacks a feature vkao needs.
+    #[error("device '{device}' lacks {feature}; vkao needs Vulkan 1.3 with synchronization2 and timeline semaphores")]
+    MissingFeature {
+        /// Device name.
+        device: String,
+        /// The feature that is missing.
+        feature: &'static str,
+    },
+
+    /// gpu-allocator could not satisfy an allocation.
+    #[error("memory allocation for '{what}' failed: {source}")]
+    Allocation {
+        /// Which resource was being allocated.
+        what: String,
+        /// The allocator's own error.
+        #[source]
+        source: gpu_allocator::AllocationError,
+    },
+
+    /// A lock around shared state was poisoned by a panic elsewhere.
+    #[error("the {0} lock was poisoned by a panic on another thread")]
+    Poisoned(&'static str),
+
+    /// A frame-graph declaration is invalid; `compile` reports these.
+    #[error("frame graph: {0}")]
+    Graph(#[from] GraphError),
+
+    /// SPIR-V could not be parsed or does not match what the caller binds.
+    #[error("shader '{module}': {problem}")]
+    Shader {
+        /// Module name.
+        module: String,
+        /// What is wrong.
+        problem: String,
+    },
+
+    /// An input value is outside what the API accepts.
+    #[error("invalid {what}: {problem}")]
+    InvalidInput {
+        /// The parameter at fault.
+        what: &'static str,
+        /// What is wrong and what would be accepted.
+        problem: String,
+    },
+
+    /// An I/O error while reading or writing a file vkao manages.
+    #[error("{what} '{path}': {source}")]
+    Io {
+        /// What vkao was doing.
+        what: &'static str,
+        /// The file concerned.
+        path: std::path::PathBuf,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Errors found while compiling a frame graph. They are detected without a
+/// device, so a broken graph never reaches the GPU.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum GraphError {
+    /// A handle made by another `FrameGraph` was used here.
+    #[error("pass '{pass}' uses resource #{index} from another frame graph; handles are only valid in the graph that created them")]
+    ForeignHandle {
+        /// The pass that used it ("" for graph-level calls).
+        pass: String,
+        /// Index of the resource in its own graph.
+        index: u32,
+    },
+    /// A handle index that does not exist in this graph.
+    #[error("pass '{pass}' uses unknown resource #{index}")]
+    UnknownHandle {
+        /// The pass that used it.
+        pass: String,
+        /// The bad index.
+        index: u32,
+    },
+    /// A read of a transient that nothing has written.
+    #[error("pass '{pass}' reads '{resource}', which no earlier pass writes; add the pass that produces it or import the resource")]
+    ReadBeforeWrite {
+        /// The reading pass.
+        pass: String,
+        /// The resource.
+        resource: String,
+    },
+    /// A handle version that a later write has superseded.
+    #[error("pass '{pass}' uses '{resource}' version {used}, but version {current} exists; use the handle returned by the last write")]
+    StaleHandle {
+        /// The pass.
+        pass: String,
+        /// The resource.
+        resource: String,
+        /// The version passed in.
+        used: u32,
+        /// The newest version.
+        current: u32,
+    },
+    /// Explicit ordering created a cycle.
+    #[error("passes form a cycle: {0}; remove one of the `after` constraints")]
+    Cycle(String),
+    /// A resource was declared with a zero-sized extent.
+    #[error("resource '{resource}' has zero extent {width}x{height}x{depth}; every dimension must be at least 1")]
+    ZeroExtent {
+        /// The resource.
+        resource: String,
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// Depth.
+        depth: u32,
+    },
+    /// A resource's format cannot serve the declared access.
+    #[error("pass '{pass}' uses '{resource}' ({format:?}) as {access:?}, which that format cannot do; {fix}")]
+    FormatUsage {
+        /// The pass.
+        pass: String,
+        /// The resource.
+        resource: String,
+        /// Its format.
+        format: vk::Format,
+        /// The access.
+        access: crate::graph::Access,
+        /// What to do about it.
+        fix: &'static str,
+    },
+    /// An access that makes no sense for the resource kind.
+    #[error("pass '{pass}' declares {access:?} on '{resource}': {problem}")]
+    BadAccess {
+        /// The pass.
+        pass: String,
+        /// The resource.
+        resource: String,
+        /// The access.
+        access: crate::graph::Access,
+        /// What is wrong.
+        problem: &'static str,
+    },
+    /// A subresource range outside the image.
+    #[error("pass '{pass}' names mips {base_mip}..{end_mip} / layers {base_layer}..{end_layer} of '{resource}', which has {mips} mips and {layers} layers")]
+    SubresourceOutOfRange {
+        /// The pass.
+        pass: String,
+        /// The resource.
+        resource: String,
+        /// First mip.
+        base_mip: u32,
+        /// One past the last mip.
+        end_mip: u32,
+        /// First layer.
+        base_layer: u32,
+        /// One past the last layer.
+        end_layer: u32,
+        /// Mips in the image.
+        mips: u32,
+        /// Layers in the image.
+        layers: u32,
+    },
+    /// A pass lane that the device cannot run.
+    #[error("an imported resource '{resource}' names queue family {family}, which is neither the graphics ({graphics}) nor the async-compute family")]
+    UnknownQueueFamily {
+        /// The resource.
+        resource: String,
+        /// The family it names.
+        family: u32,
+        /// The graphics family.
+        graphics: u32,
+    },
+}

@@ -1,0 +1,517 @@
+//! Images and buffers with their memory, destroyed on drop, plus one-shot
+//! upload and readback for tests, tools and set-up code.
+
+use super::Gpu;
+use crate::graph::{Access, BufferDesc, ImageDesc, ImportedBuffer, ImportedImage};
+use crate::{Error, Result};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+/// Creates an image and binds device memory to it.
+pub(crate) fn create_image(
+    gpu: &Gpu,
+    name: &str,
+    desc: &ImageDesc,
+    usage: vk::ImageUsageFlags,
+    concurrent_families: &[u32],
+) -> Result<(vk::Image, Allocation)> {
+    let info = vk::ImageCreateInfo::default()
+        .image_type(desc.image_type())
+        .format(desc.format)
+        .extent(desc.extent)
+        .mip_levels(desc.mip_levels)
+        .array_layers(desc.array_layers)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .tiling(vk::ImageTiling::OPTIMAL)
+        .usage(usage)
+        .sharing_mode(if concurrent_families.len() > 1 {
+            vk::SharingMode::CONCURRENT
+        } else {
+            vk::SharingMode::EXCLUSIVE
+        })
+        .queue_family_indices(if concurrent_families.len() > 1 {
+            concurrent_families
+        } else {
+            &[]
+        })
+        .initial_layout(vk::ImageLayout::UNDEFINED);
+    let device = gpu.device();
+    let image = unsafe { device.create_image(&info, None) }.map_err(|result| Error::Vulkan {
+        call: "vkCreateImage",
+        result,
+    })?;
+    let requirements = unsafe { device.get_image_memory_requirements(image) };
+    let allocation = gpu.lock_allocator().and_then(|mut a| {
+        a.allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location: MemoryLocation::GpuOnly,
+            linear: false,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map_err(|source| Error::Allocation {
+            what: name.to_owned(),
+            source,
+        })
+    });
+    let allocation = match allocation {
+        Ok(a) => a,
+        Err(e) => {
+            unsafe { device.destroy_image(image, None) };
+            return Err(e);
+        }
+    };
+    if let Err(result) =
+        unsafe { device.bind_image_memory(image, allocation.memory(), allocation.offset()) }
+    {
+        unsafe { device.destroy_image(image, None) };
+        let _ = gpu.lock_allocator().map(|mut a| a.free(allocation));
+        return Err(Error::Vulkan {
+            call: "vkBindImageMemory",
+            result,
+        });
+    }
+    gpu.set_name(image, name);
+    Ok((image, allocation))
+}
+
+/// Creates a buffer with memory at `location`.
+pub(crate) fn create_buffer(
+    gpu: &Gpu,
+    name: &str,
+    size: u64,
+    usage: vk::BufferUsageFlags,
+    location: MemoryLocation,
+    concurrent_families: &[u32],
+) -> Result<(vk::Buffer, Allocation)> {
+    let info = vk::BufferCreateInfo::default()
+        .size(size.max(1))
+        .usage(usage)
+        .sharing_mode(if concurrent_families.len() > 1 {
+            vk::SharingMode::CONCURRENT
+        } else {
+            vk::SharingMode::EXCLUSIVE
+        })
+        .queue_family_indices(if concurrent_families.len() > 1 {
+            concurrent_families
+        } else {
+            &[]
+        });
+    let device = gpu.device();
+    let buffer = unsafe { device.create_buffer(&info, None) }.map_err(|result| Error::Vulkan {
+        call: "vkCreateBuffer",
+        result,
+    })?;
+    let requirements = unsafe { device.get_buffer_memory_requirements(buffer) };
+    let allocation = gpu.lock_allocator().and_then(|mut a| {
+        a.allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear: true,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map_err(|source| Error::Allocation {
+            what: name.to_owned(),
+            source,
+        })
+    });
+    let allocation = match allocation {
+        Ok(a) => a,
+        Err(e) => {
+            unsafe { device.destroy_buffer(buffer, None) };
+            return Err(e);
+        }
+    };
+    if let Err(result) =
+        unsafe { device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }
+    {
+        unsafe { device.destroy_buffer(buffer, None) };
+        let _ = gpu.lock_allocator().map(|mut a| a.free(allocation));
+        return Err(Error::Vulkan {
+            call: "vkBindBufferMemory",
+            result,
+        });
+    }
+    gpu.set_name(buffer, name);
+    Ok((buffer, allocation))
+}
+
+/// A device-local image owned by the caller (through vkao's allocator).
+pub struct Image {
+    gpu: Gpu,
+    image: vk::Image,
+    desc: ImageDesc,
+    usage: vk::ImageUsageFlags,
+    allocation: Option<Allocation>,
+}
+
+impl std::fmt::Debug for Image {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Image")
+            .field("desc", &self.desc)
+            .field("usage", &self.usage)
+            .finish()
+    }
+}
+
+impl Image {
+    /// A new image; its contents start undefined.
+    pub fn new(gpu: &Gpu, name: &str, desc: ImageDesc, usage: vk::ImageUsageFlags) -> Result<Self> {
+        let e = desc.extent;
+        if e.width == 0
+            || e.height == 0
+            || e.depth == 0
+            || desc.mip_levels == 0
+            || desc.array_layers == 0
+        {
+            return Err(Error::InvalidInput { what: "image extent", problem: format!("'{name}' is {}x{}x{} with {} mips and {} layers; every count must be at least 1", e.width, e.height, e.depth, desc.mip_levels, desc.array_layers) });
+        }
+        let (image, allocation) = create_image(gpu, name, &desc, usage, &[])?;
+        Ok(Self {
+            gpu: gpu.clone(),
+            image,
+            desc,
+            usage,
+            allocation: Some(allocation),
+        })
+    }
+    /// The Vulkan image.
+    pub fn raw(&self) -> vk::Image {
+        self.image
+    }
+    /// Its shape.
+    pub fn desc(&self) -> ImageDesc {
+        self.desc
+    }
+    /// Its usage flags.
+    pub fn usage(&self) -> vk::ImageUsageFlags {
+        self.usage
+    }
+    /// The import record for a frame graph, given its current state.
+    pub fn import(&self, current: Access) -> ImportedImage {
+        ImportedImage {
+            image: self.image,
+            desc: self.desc,
+            usage: self.usage,
+            current,
+            queue_family: self.gpu.graphics_queue().family,
+        }
+    }
+
+    /// Copies `data` (tightly packed texels of mip 0, all layers) into the
+    /// image, which is in `current` and is left in `next`. Waits for the GPU.
+    pub fn upload(&self, data: &[u8], current: Access, next: Access) -> Result<()> {
+        let region_size = self.mip0_bytes()?;
+        if data.len() as u64 != region_size {
+            return Err(Error::InvalidInput {
+                what: "upload data",
+                problem: format!(
+                    "{} bytes given, the image's mip 0 holds {region_size}",
+                    data.len()
+                ),
+            });
+        }
+        let mut staging = Buffer::new(
+            &self.gpu,
+            "vkao upload staging",
+            region_size,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+        )?;
+        staging.write(0, data)?;
+        one_shot(&self.gpu, |cmd| {
+            self.transition(cmd, current, Access::TransferDst);
+            let region = self.copy_region();
+            unsafe {
+                self.gpu.device().cmd_copy_buffer_to_image(
+                    cmd,
+                    staging.raw(),
+                    self.image,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &[region],
+                )
+            };
+            self.transition(cmd, Access::TransferDst, next);
+        })
+    }
+
+    /// Reads mip 0 (all layers) back; the image is in `current` and stays in
+    /// it. Waits for the GPU.
+    pub fn download(&self, current: Access) -> Result<Vec<u8>> {
+        let size = self.mip0_bytes()?;
+        let staging = Buffer::new(
+            &self.gpu,
+            "vkao readback staging",
+            size,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        one_shot(&self.gpu, |cmd| {
+            self.transition(cmd, current, Access::TransferSrc);
+            let region = self.copy_region();
+            unsafe {
+                self.gpu.device().cmd_copy_image_to_buffer(
+                    cmd,
+                    self.image,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    staging.raw(),
+                    &[region],
+                )
+            };
+            // Make the copy visible to the host read below.
+            let b = vk::BufferMemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::COPY)
+                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+                .dst_access_mask(vk::AccessFlags2::HOST_READ)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .buffer(staging.raw())
+                .size(vk::WHOLE_SIZE);
+            let dep =
+                vk::DependencyInfo::default().buffer_memory_barriers(std::slice::from_ref(&b));
+            unsafe { self.gpu.device().cmd_pipeline_barrier2(cmd, &dep) };
+            self.transition(cmd, Access::TransferSrc, current);
+        })?;
+        Ok(staging.read()?.to_vec())
+    }
+
+    fn mip0_bytes(&self) -> Result<u64> {
+        let texel = crate::graph::format_texel_size(self.desc.format).ok_or_else(|| {
+            Error::InvalidInput {
+                what: "image format",
+                problem: format!(
+                    "{:?} has no known texel size for upload or readback",
+                    self.desc.format
+                ),
+            }
+        })?;
+        let e = self.desc.extent;
+        Ok(texel as u64
+            * e.width as u64
+            * e.height as u64
+            * e.depth as u64
+            * self.desc.array_layers as u64)
+    }
+
+    fn copy_region(&self) -> vk::BufferImageCopy {
+        // Copies address one aspect; for depth-stencil that is depth.
+        let aspect = if self.desc.aspect().contains(vk::ImageAspectFlags::DEPTH) {
+            vk::ImageAspectFlags::DEPTH
+        } else {
+            self.desc.aspect()
+        };
+        vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: aspect,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: self.desc.array_layers,
+            })
+            .image_extent(self.desc.extent)
+    }
+
+    fn transition(&self, cmd: vk::CommandBuffer, from: Access, to: Access) {
+        let (a, b) = (from.info(), to.info());
+        let barrier = vk::ImageMemoryBarrier2::default()
+            .src_stage_mask(a.stage | vk::PipelineStageFlags2::ALL_COMMANDS)
+            .src_access_mask(if a.writes {
+                a.access
+            } else {
+                vk::AccessFlags2::NONE
+            })
+            .dst_stage_mask(b.stage | vk::PipelineStageFlags2::ALL_COMMANDS)
+            .dst_access_mask(b.access)
+            .old_layout(a.layout)
+            .new_layout(b.layout)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(self.image)
+            .subresource_range(vk::ImageSubresourceRange {
+                aspect_mask: self.desc.aspect(),
+                base_mip_level: 0,
+                level_count: vk::REMAINING_MIP_LEVELS,
+                base_array_layer: 0,
+                layer_count: vk::REMAINING_ARRAY_LAYERS,
+            });
+        let dep =
+            vk::DependencyInfo::default().image_memory_barriers(std::slice::from_ref(&barrier));
+        unsafe { self.gpu.device().cmd_pipeline_barrier2(cmd, &dep) };
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        unsafe { self.gpu.device().destroy_image(self.image, None) };
+        if let (Some(a), Ok(mut alloc)) = (self.allocation.take(), self.gpu.lock_allocator()) {
+            let _ = alloc.free(a);
+        }
+    }
+}
+
+/// A buffer owned by the caller.
+pub struct Buffer {
+    gpu: Gpu,
+    buffer: vk::Buffer,
+    size: u64,
+    usage: vk::BufferUsageFlags,
+    allocation: Option<Allocation>,
+}
+
+impl std::fmt::Debug for Buffer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Buffer")
+            .field("size", &self.size)
+            .field("usage", &self.usage)
+            .finish()
+    }
+}
+
+impl Buffer {
+    /// A new buffer in `location` (host-visible locations are mapped).
+    pub fn new(
+        gpu: &Gpu,
+        name: &str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> Result<Self> {
+        if size == 0 {
+            return Err(Error::InvalidInput {
+                what: "buffer size",
+                problem: format!("'{name}' has size 0; give at least one byte"),
+            });
+        }
+        let (buffer, allocation) = create_buffer(gpu, name, size, usage, location, &[])?;
+        Ok(Self {
+            gpu: gpu.clone(),
+            buffer,
+            size,
+            usage,
+            allocation: Some(allocation),
+        })
+    }
+    /// The Vulkan buffer.
+    pub fn raw(&self) -> vk::Buffer {
+        self.buffer
+    }
+    /// Size in bytes.
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+    /// The import record for a frame graph.
+    pub fn import(&self, current: Access) -> ImportedBuffer {
+        ImportedBuffer {
+            buffer: self.buffer,
+            desc: BufferDesc { size: self.size },
+            usage: self.usage,
+            current,
+            queue_family: self.gpu.graphics_queue().family,
+        }
+    }
+    /// Writes bytes at `offset` of a host-visible buffer.
+    pub fn write(&mut self, offset: u64, data: &[u8]) -> Result<()> {
+        let size = self.size;
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .ok_or(Error::InvalidInput {
+                what: "buffer",
+                problem: "it is not host-visible; create it with MemoryLocation::CpuToGpu".into(),
+            })?;
+        let end = offset
+            .checked_add(data.len() as u64)
+            .filter(|&e| e <= size)
+            .ok_or_else(|| Error::InvalidInput {
+                what: "buffer write",
+                problem: format!(
+                    "{} bytes at {offset} overrun the {size}-byte buffer",
+                    data.len()
+                ),
+            })?;
+        slice[offset as usize..end as usize].copy_from_slice(data);
+        Ok(())
+    }
+    /// The contents of a host-visible buffer.
+    pub fn read(&self) -> Result<&[u8]> {
+        let size = self.size as usize;
+        self.allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .map(|s| &s[..size.min(s.len())])
+            .ok_or(Error::InvalidInput {
+                what: "buffer",
+                problem: "it is not host-visible; create it with MemoryLocation::GpuToCpu".into(),
+            })
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        unsafe { self.gpu.device().destroy_buffer(self.buffer, None) };
+        if let (Some(a), Ok(mut alloc)) = (self.allocation.take(), self.gpu.lock_allocator()) {
+            let _ = alloc.free(a);
+        }
+    }
+}
+
+/// Records `f` into a fresh command buffer on the graphics queue, submits it
+/// and waits. For set-up and tests, never for per-frame work.
+pub fn one_shot(gpu: &Gpu, f: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
+    let device = gpu.device();
+    let q = gpu.graphics_queue();
+    let pool_info = vk::CommandPoolCreateInfo::default()
+        .queue_family_index(q.family)
+        .flags(vk::CommandPoolCreateFlags::TRANSIENT);
+    let pool = unsafe { device.create_command_pool(&pool_info, None) }.map_err(|result| {
+        Error::Vulkan {
+            call: "vkCreateCommandPool",
+            result,
+        }
+    })?;
+    let result = (|| {
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        let cmd =
+            unsafe { device.allocate_command_buffers(&alloc) }.map_err(|result| Error::Vulkan {
+                call: "vkAllocateCommandBuffers",
+                result,
+            })?[0];
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        unsafe { device.begin_command_buffer(cmd, &begin) }.map_err(|result| Error::Vulkan {
+            call: "vkBeginCommandBuffer",
+            result,
+        })?;
+        f(cmd);
+        unsafe { device.end_command_buffer(cmd) }.map_err(|result| Error::Vulkan {
+            call: "vkEndCommandBuffer",
+            result,
+        })?;
+        let fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }.map_err(
+            |result| Error::Vulkan {
+                call: "vkCreateFence",
+                result,
+            },
+        )?;
+        let cmd_info = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_info)];
+        let r = gpu.submit(q.queue, &submit, fence).and_then(|_| {
+            unsafe { device.wait_for_fences(&[fence], true, u64::MAX) }.map_err(|result| {
+                Error::Vulkan {
+                    call: "vkWaitForFences",
+                    result,
+                }
+            })
+        });
+        unsafe { device.destroy_fence(fence, None) };
+        r
+    })();
+    unsafe { device.destroy_command_pool(pool, None) };
+    result
+}

@@ -1,0 +1,753 @@
+//! The Vulkan context: instance, device, queues, allocator, validation
+//! messenger, debug names and the pipeline cache. Created headless by vkao or
+//! wrapped around an engine's own objects, which vkao then never destroys.
+
+mod memory;
+mod select;
+mod validation;
+
+pub(crate) use memory::{create_buffer as create_buffer_raw, create_image as create_image_raw};
+pub use memory::{one_shot, Buffer, Image};
+pub use select::{choose as choose_device, Candidate};
+pub use validation::{ValidationLog, ValidationReport};
+
+use crate::graph::QueueSetup;
+use crate::{Error, Result};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use std::ffi::{CStr, CString};
+use std::mem::ManuallyDrop;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// How to create a headless [`Gpu`].
+#[derive(Debug, Clone, Default)]
+pub struct GpuConfig {
+    /// Turn on VK_LAYER_KHRONOS_validation with synchronization validation.
+    /// `None` reads `VKAO_VALIDATION` (`1`/`true` on, otherwise off).
+    pub validation: Option<bool>,
+    /// Part of the device name to pick (case-insensitive). `None` reads
+    /// `VKAO_DEVICE`; unset picks a discrete GPU, else any GPU, else lavapipe.
+    pub device: Option<String>,
+    /// Where to keep the pipeline cache between runs. `None` reads
+    /// `VKAO_PIPELINE_CACHE`; unset keeps it in memory only.
+    pub pipeline_cache: Option<PathBuf>,
+    /// Extra instance extensions (e.g. surface extensions for a window).
+    pub instance_extensions: Vec<CString>,
+    /// Extra device extensions (e.g. VK_KHR_swapchain).
+    pub device_extensions: Vec<CString>,
+}
+
+impl GpuConfig {
+    /// Validation on, everything else from the environment: what tests use.
+    pub fn validated() -> Self {
+        Self {
+            validation: Some(true),
+            ..Self::default()
+        }
+    }
+}
+
+/// A queue vkao may submit to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Queue {
+    /// Queue family index.
+    pub family: u32,
+    /// Index within the family.
+    pub index: u32,
+    /// The queue.
+    pub queue: vk::Queue,
+}
+
+/// Facts about the chosen device that vkao and its callers use.
+#[derive(Debug, Clone)]
+pub struct DeviceInfo {
+    /// `deviceName`.
+    pub name: String,
+    /// `deviceType`.
+    pub device_type: vk::PhysicalDeviceType,
+    /// `apiVersion`.
+    pub api_version: u32,
+    /// Nanoseconds per timestamp tick.
+    pub timestamp_period_ns: f32,
+    /// Valid timestamp bits of the graphics family (0: no timestamps).
+    pub graphics_timestamp_bits: u32,
+    /// Valid timestamp bits of the compute family.
+    pub compute_timestamp_bits: u32,
+    /// Identifies pipeline-cache compatibility.
+    pub pipeline_cache_uuid: [u8; vk::UUID_SIZE],
+    /// PCI vendor id.
+    pub vendor_id: u32,
+    /// Device id.
+    pub device_id: u32,
+}
+
+/// An engine's own Vulkan objects, for [`Gpu::from_external`].
+pub struct ExternalDevice {
+    /// The loader entry.
+    pub entry: ash::Entry,
+    /// The instance.
+    pub instance: ash::Instance,
+    /// The physical device.
+    pub physical_device: vk::PhysicalDevice,
+    /// The device; it must have synchronization2 and timeline semaphores on.
+    pub device: ash::Device,
+    /// The graphics queue vkao submits graphics-lane work to.
+    pub graphics: Queue,
+    /// A distinct compute queue for the async lane, if the engine has one.
+    pub compute: Option<Queue>,
+    /// The engine's allocator; vkao allocates its transients from it.
+    pub allocator: Arc<Mutex<Allocator>>,
+    /// Whether the instance has VK_EXT_debug_utils enabled (for names,
+    /// labels and vkao's own message counter).
+    pub debug_utils: bool,
+}
+
+struct Shared {
+    entry: ash::Entry,
+    instance: ash::Instance,
+    physical: vk::PhysicalDevice,
+    device: ash::Device,
+    graphics: Queue,
+    compute: Option<Queue>,
+    allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
+    debug_instance: Option<ash::ext::debug_utils::Instance>,
+    debug_device: Option<ash::ext::debug_utils::Device>,
+    messenger: vk::DebugUtilsMessengerEXT,
+    log: ValidationLog,
+    validation: bool,
+    owned: bool,
+    info: DeviceInfo,
+    pipeline_cache: vk::PipelineCache,
+    pipeline_cache_path: Option<PathBuf>,
+    queue_lock: Mutex<()>,
+}
+
+/// The Vulkan context. Cheap to clone; the device lives until the last clone
+/// (and every object vkao made from it) is gone.
+#[derive(Clone)]
+pub struct Gpu(Arc<Shared>);
+
+impl std::fmt::Debug for Gpu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Gpu")
+            .field("device", &self.0.info.name)
+            .field("validation", &self.0.validation)
+            .finish()
+    }
+}
+
+fn vkr(call: &'static str) -> impl Fn(vk::Result) -> Error {
+    move |result| Error::Vulkan { call, result }
+}
+
+fn env_flag(name: &str) -> Option<bool> {
+    std::env::var(name).ok().map(|v| {
+        matches!(
+            v.trim().to_lowercase().as_str(),
+            "1" | "true" | "on" | "yes"
+        )
+    })
+}
+
+/// Reads a C string array field.
+fn c_name(raw: &[std::ffi::c_char]) -> String {
+    let bytes: Vec<u8> = raw
+        .iter()
+        .take_while(|&&c| c != 0)
+        .map(|&c| c as u8)
+        .collect();
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+struct Features {
+    extended_formats: bool,
+    write_without_format: bool,
+}
+
+impl Gpu {
+    /// A headless context on the device `config` picks.
+    pub fn new(config: &GpuConfig) -> Result<Self> {
+        let validation = config
+            .validation
+            .or_else(|| env_flag("VKAO_VALIDATION"))
+            .unwrap_or(false);
+        let filter = config
+            .device
+            .clone()
+            .or_else(|| std::env::var("VKAO_DEVICE").ok());
+        let cache_path = config
+            .pipeline_cache
+            .clone()
+            .or_else(|| std::env::var_os("VKAO_PIPELINE_CACHE").map(PathBuf::from));
+
+        // SAFETY: loading the system loader; failure is reported, not UB.
+        let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
+        let layers = unsafe { entry.enumerate_instance_layer_properties() }
+            .map_err(vkr("vkEnumerateInstanceLayerProperties"))?;
+        if validation
+            && !layers
+                .iter()
+                .any(|l| c_name(&l.layer_name) == "VK_LAYER_KHRONOS_validation")
+        {
+            return Err(Error::ValidationLayerMissing);
+        }
+        let available_ext = unsafe { entry.enumerate_instance_extension_properties(None) }
+            .map_err(vkr("vkEnumerateInstanceExtensionProperties"))?;
+        let has_debug_utils = available_ext
+            .iter()
+            .any(|e| c_name(&e.extension_name) == "VK_EXT_debug_utils");
+
+        let mut ext_ptrs: Vec<*const std::ffi::c_char> = config
+            .instance_extensions
+            .iter()
+            .map(|e| e.as_ptr())
+            .collect();
+        if has_debug_utils {
+            ext_ptrs.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
+        let layer_ptrs: Vec<*const std::ffi::c_char> = if validation {
+            vec![VALIDATION_LAYER.as_ptr()]
+        } else {
+            Vec::new()
+        };
+        let app = vk::ApplicationInfo::default()
+            .application_name(c"vkao")
+            .engine_name(c"vkao")
+            .api_version(vk::API_VERSION_1_3);
+        let log = ValidationLog::default();
+        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+            .message_severity(validation::severities())
+            .message_type(validation::message_types())
+            .pfn_user_callback(Some(validation::callback))
+            .user_data(log.as_user_data());
+        let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
+        let mut info = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_extension_names(&ext_ptrs)
+            .enabled_layer_names(&layer_ptrs);
+        if has_debug_utils {
+            // Chained so messages during instance creation are counted too.
+            info = info.push_next(&mut messenger_info);
+        }
+        if validation {
+            info = info.push_next(&mut features);
+        }
+        let instance =
+            unsafe { entry.create_instance(&info, None) }.map_err(vkr("vkCreateInstance"))?;
+        let debug_instance =
+            has_debug_utils.then(|| ash::ext::debug_utils::Instance::new(&entry, &instance));
+        let messenger = match &debug_instance {
+            Some(d) => match unsafe { d.create_debug_utils_messenger(&messenger_info, None) } {
+                Ok(m) => m,
+                Err(e) => {
+                    unsafe { instance.destroy_instance(None) };
+                    return Err(Error::Vulkan {
+                        call: "vkCreateDebugUtilsMessengerEXT",
+                        result: e,
+                    });
+                }
+            },
+            None => vk::DebugUtilsMessengerEXT::null(),
+        };
+        let destroy_instance = |instance: &ash::Instance| unsafe {
+            if let Some(d) = &debug_instance {
+                d.destroy_debug_utils_messenger(messenger, None);
+            }
+            instance.destroy_instance(None);
+        };
+        match Self::create_device(
+            &entry,
+            &instance,
+            filter.as_deref(),
+            &config.device_extensions,
+        ) {
+            Ok((physical, device, graphics, compute, feats)) => {
+                let _ = feats;
+                let allocator = Allocator::new(&AllocatorCreateDesc {
+                    instance: instance.clone(),
+                    device: device.clone(),
+                    physical_device: physical,
+                    debug_settings: Default::default(),
+                    buffer_device_address: false,
+                    allocation_sizes: Default::default(),
+                });
+                let allocator = match allocator {
+                    Ok(a) => a,
+                    Err(source) => {
+                        unsafe { device.destroy_device(None) };
+                        destroy_instance(&instance);
+                        return Err(Error::Allocation {
+                            what: "allocator".into(),
+                            source,
+                        });
+                    }
+                };
+                let debug_device =
+                    has_debug_utils.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
+                Self::finish(Shared {
+                    info: device_info(&instance, physical, graphics, compute),
+                    entry,
+                    instance,
+                    physical,
+                    device,
+                    graphics,
+                    compute,
+                    allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
+                    debug_instance,
+                    debug_device,
+                    messenger,
+                    log,
+                    validation,
+                    owned: true,
+                    pipeline_cache: vk::PipelineCache::null(),
+                    pipeline_cache_path: cache_path,
+                    queue_lock: Mutex::new(()),
+                })
+            }
+            Err(e) => {
+                destroy_instance(&instance);
+                Err(e)
+            }
+        }
+    }
+
+    /// Wraps an engine's objects. vkao destroys none of them; it adds its own
+    /// messenger (when debug utils is on) to count validation messages, and
+    /// its own pipeline cache. Drop every vkao object before destroying the
+    /// device or instance.
+    pub fn from_external(ext: ExternalDevice) -> Result<Self> {
+        let log = ValidationLog::default();
+        let debug_instance = ext
+            .debug_utils
+            .then(|| ash::ext::debug_utils::Instance::new(&ext.entry, &ext.instance));
+        let messenger = match &debug_instance {
+            Some(d) => {
+                let info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+                    .message_severity(validation::severities())
+                    .message_type(validation::message_types())
+                    .pfn_user_callback(Some(validation::callback))
+                    .user_data(log.as_user_data());
+                unsafe { d.create_debug_utils_messenger(&info, None) }
+                    .map_err(vkr("vkCreateDebugUtilsMessengerEXT"))?
+            }
+            None => vk::DebugUtilsMessengerEXT::null(),
+        };
+        let debug_device = ext
+            .debug_utils
+            .then(|| ash::ext::debug_utils::Device::new(&ext.instance, &ext.device));
+        Self::finish(Shared {
+            info: device_info(
+                &ext.instance,
+                ext.physical_device,
+                ext.graphics,
+                ext.compute,
+            ),
+            entry: ext.entry,
+            instance: ext.instance,
+            physical: ext.physical_device,
+            device: ext.device,
+            graphics: ext.graphics,
+            compute: ext.compute,
+            allocator: ManuallyDrop::new(ext.allocator),
+            debug_instance,
+            debug_device,
+            messenger,
+            log,
+            validation: ext.debug_utils,
+            owned: false,
+            pipeline_cache: vk::PipelineCache::null(),
+            pipeline_cache_path: None,
+            queue_lock: Mutex::new(()),
+        })
+    }
+
+    fn finish(mut shared: Shared) -> Result<Self> {
+        let initial = shared
+            .pipeline_cache_path
+            .as_ref()
+            .and_then(|p| std::fs::read(p).ok())
+            .filter(|d| cache_header_matches(d, &shared.info))
+            .unwrap_or_default();
+        let info = vk::PipelineCacheCreateInfo::default().initial_data(&initial);
+        // The Shared drop cleans up whatever was made so far if this fails.
+        shared.pipeline_cache = unsafe { shared.device.create_pipeline_cache(&info, None) }
+            .map_err(vkr("vkCreatePipelineCache"))?;
+        let gpu = Gpu(Arc::new(shared));
+        gpu.set_name(gpu.0.pipeline_cache, "vkao pipeline cache");
+        Ok(gpu)
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn create_device(
+        entry: &ash::Entry,
+        instance: &ash::Instance,
+        filter: Option<&str>,
+        extra_extensions: &[CString],
+    ) -> Result<(
+        vk::PhysicalDevice,
+        ash::Device,
+        Queue,
+        Option<Queue>,
+        Features,
+    )> {
+        let _ = entry;
+        let physicals = unsafe { instance.enumerate_physical_devices() }
+            .map_err(vkr("vkEnumeratePhysicalDevices"))?;
+        let mut candidates = Vec::new();
+        for &pd in &physicals {
+            let props = unsafe { instance.get_physical_device_properties(pd) };
+            candidates.push(Candidate {
+                name: c_name(&props.device_name),
+                device_type: props.device_type,
+                unusable: unusable_reason(instance, pd, &props, extra_extensions),
+            });
+        }
+        let seen = candidates
+            .iter()
+            .map(|c| c.name.clone())
+            .collect::<Vec<_>>()
+            .join(", ");
+        let chosen = choose_device(&candidates, filter)
+            .map_err(|reason| Error::NoDevice { reason, seen })?;
+        let pd = physicals[chosen];
+
+        let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+        let graphics_family = families
+            .iter()
+            .position(|f| {
+                f.queue_flags
+                    .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
+            })
+            .ok_or_else(|| Error::MissingFeature {
+                device: candidates[chosen].name.clone(),
+                feature: "a graphics+compute queue family",
+            })? as u32;
+        // A dedicated compute family is the real async path; a second queue
+        // of the graphics family still overlaps work.
+        let compute = families
+            .iter()
+            .position(|f| {
+                f.queue_flags.contains(vk::QueueFlags::COMPUTE)
+                    && !f.queue_flags.contains(vk::QueueFlags::GRAPHICS)
+            })
+            .map(|f| (f as u32, 0u32))
+            .or_else(|| {
+                (families[graphics_family as usize].queue_count >= 2)
+                    .then_some((graphics_family, 1))
+            });
+
+        let priorities = [1.0f32, 1.0];
+        let mut queue_infos = vec![vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(graphics_family)
+            .queue_priorities(if compute.is_some_and(|c| c.0 == graphics_family) {
+                &priorities[..2]
+            } else {
+                &priorities[..1]
+            })];
+        if let Some((cf, _)) = compute.filter(|c| c.0 != graphics_family) {
+            queue_infos.push(
+                vk::DeviceQueueCreateInfo::default()
+                    .queue_family_index(cf)
+                    .queue_priorities(&priorities[..1]),
+            );
+        }
+
+        let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+        let mut f2 = vk::PhysicalDeviceFeatures2::default()
+            .push_next(&mut f12)
+            .push_next(&mut f13);
+        unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+        let supported = f2.features;
+        let feats = Features {
+            extended_formats: supported.shader_storage_image_extended_formats == vk::TRUE,
+            write_without_format: supported.shader_storage_image_write_without_format == vk::TRUE,
+        };
+        let base = vk::PhysicalDeviceFeatures::default()
+            .shader_storage_image_extended_formats(feats.extended_formats)
+            .shader_storage_image_write_without_format(feats.write_without_format)
+            .fragment_stores_and_atomics(supported.fragment_stores_and_atomics == vk::TRUE);
+        let mut e12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
+        let mut e13 = vk::PhysicalDeviceVulkan13Features::default().synchronization2(true);
+        let ext_ptrs: Vec<*const std::ffi::c_char> =
+            extra_extensions.iter().map(|e| e.as_ptr()).collect();
+        let info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_infos)
+            .enabled_features(&base)
+            .enabled_extension_names(&ext_ptrs)
+            .push_next(&mut e12)
+            .push_next(&mut e13);
+        let device =
+            unsafe { instance.create_device(pd, &info, None) }.map_err(vkr("vkCreateDevice"))?;
+        let graphics = Queue {
+            family: graphics_family,
+            index: 0,
+            queue: unsafe { device.get_device_queue(graphics_family, 0) },
+        };
+        let compute = compute.map(|(family, index)| Queue {
+            family,
+            index,
+            queue: unsafe { device.get_device_queue(family, index) },
+        });
+        Ok((pd, device, graphics, compute, feats))
+    }
+
+    /// The loader entry.
+    pub fn entry(&self) -> &ash::Entry {
+        &self.0.entry
+    }
+    /// The instance.
+    pub fn instance(&self) -> &ash::Instance {
+        &self.0.instance
+    }
+    /// The physical device.
+    pub fn physical_device(&self) -> vk::PhysicalDevice {
+        self.0.physical
+    }
+    /// The device.
+    pub fn device(&self) -> &ash::Device {
+        &self.0.device
+    }
+    /// The graphics queue.
+    pub fn graphics_queue(&self) -> Queue {
+        self.0.graphics
+    }
+    /// The async-compute queue, if the device has a distinct one.
+    pub fn compute_queue(&self) -> Option<Queue> {
+        self.0.compute
+    }
+    /// The allocator vkao allocates from.
+    pub fn allocator(&self) -> &Arc<Mutex<Allocator>> {
+        &self.0.allocator
+    }
+    /// Locks the allocator.
+    pub fn lock_allocator(&self) -> Result<MutexGuard<'_, Allocator>> {
+        self.0
+            .allocator
+            .lock()
+            .map_err(|_| Error::Poisoned("allocator"))
+    }
+    /// Facts about the device.
+    pub fn info(&self) -> &DeviceInfo {
+        &self.0.info
+    }
+    /// Whether validation messages are being counted.
+    pub fn validation_enabled(&self) -> bool {
+        self.0.validation
+    }
+    /// The message log (keep a clone to read it after the `Gpu` is gone).
+    pub fn validation_log(&self) -> ValidationLog {
+        self.0.log.clone()
+    }
+    /// The debug-utils device functions, when the instance has the extension.
+    pub fn debug_utils(&self) -> Option<&ash::ext::debug_utils::Device> {
+        self.0.debug_device.as_ref()
+    }
+    /// The pipeline cache every vkao pipeline is created through.
+    pub fn pipeline_cache(&self) -> vk::PipelineCache {
+        self.0.pipeline_cache
+    }
+
+    /// The queue picture the frame-graph compiler needs.
+    pub fn queue_setup(&self) -> QueueSetup {
+        QueueSetup {
+            graphics_family: self.0.graphics.family,
+            compute_family: self.0.compute.map(|q| q.family),
+        }
+    }
+
+    /// Names a Vulkan object for debuggers and validation messages.
+    pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
+        let Some(d) = &self.0.debug_device else {
+            return;
+        };
+        let Ok(name) = CString::new(name.replace('\0', " ")) else {
+            return;
+        };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default()
+            .object_handle(handle)
+            .object_name(&name);
+        // Naming is best effort: a failure must not fail the caller.
+        let _ = unsafe { d.set_debug_utils_object_name(&info) };
+    }
+
+    /// Submits to `queue` under vkao's queue lock (Vulkan requires external
+    /// synchronisation of queue access).
+    pub fn submit(
+        &self,
+        queue: vk::Queue,
+        submits: &[vk::SubmitInfo2<'_>],
+        fence: vk::Fence,
+    ) -> Result<()> {
+        let _guard = self
+            .0
+            .queue_lock
+            .lock()
+            .map_err(|_| Error::Poisoned("queue"))?;
+        unsafe { self.0.device.queue_submit2(queue, submits, fence) }.map_err(vkr("vkQueueSubmit2"))
+    }
+
+    /// Waits until the device is idle.
+    pub fn wait_idle(&self) -> Result<()> {
+        let _guard = self
+            .0
+            .queue_lock
+            .lock()
+            .map_err(|_| Error::Poisoned("queue"))?;
+        unsafe { self.0.device.device_wait_idle() }.map_err(vkr("vkDeviceWaitIdle"))
+    }
+
+    /// Writes the pipeline cache to the configured path now (it is also
+    /// written when the context is dropped).
+    pub fn save_pipeline_cache(&self) -> Result<()> {
+        save_cache(&self.0)
+    }
+}
+
+fn save_cache(s: &Shared) -> Result<()> {
+    let Some(path) = &s.pipeline_cache_path else {
+        return Ok(());
+    };
+    let data = unsafe { s.device.get_pipeline_cache_data(s.pipeline_cache) }
+        .map_err(vkr("vkGetPipelineCacheData"))?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+            what: "creating the pipeline cache folder",
+            path: dir.to_owned(),
+            source,
+        })?;
+    }
+    // Write then rename, so a crash never leaves a torn cache behind.
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, &data).map_err(|source| Error::Io {
+        what: "writing the pipeline cache",
+        path: tmp.clone(),
+        source,
+    })?;
+    std::fs::rename(&tmp, path).map_err(|source| Error::Io {
+        what: "replacing the pipeline cache",
+        path: path.clone(),
+        source,
+    })
+}
+
+/// Vulkan's pipeline-cache header: length, version, vendor, device, UUID.
+/// Data for another device or driver is dropped rather than handed over.
+fn cache_header_matches(data: &[u8], info: &DeviceInfo) -> bool {
+    let word = |i: usize| {
+        data.get(i * 4..i * 4 + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    data.len() >= 32
+        && word(0).is_some_and(|l| l >= 32)
+        && word(1) == Some(vk::PipelineCacheHeaderVersion::ONE.as_raw() as u32)
+        && word(2) == Some(info.vendor_id)
+        && word(3) == Some(info.device_id)
+        && data[16..32] == info.pipeline_cache_uuid
+}
+
+fn unusable_reason(
+    instance: &ash::Instance,
+    pd: vk::PhysicalDevice,
+    props: &vk::PhysicalDeviceProperties,
+    extra: &[CString],
+) -> Option<String> {
+    if vk::api_version_major(props.api_version) < 1
+        || (vk::api_version_major(props.api_version) == 1
+            && vk::api_version_minor(props.api_version) < 3)
+    {
+        return Some(format!(
+            "supports only Vulkan {}.{}",
+            vk::api_version_major(props.api_version),
+            vk::api_version_minor(props.api_version)
+        ));
+    }
+    let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default()
+        .push_next(&mut f12)
+        .push_next(&mut f13);
+    unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+    let (sync2, timeline) = (
+        f13.synchronization2 == vk::TRUE,
+        f12.timeline_semaphore == vk::TRUE,
+    );
+    if !sync2 {
+        return Some("lacks synchronization2".into());
+    }
+    if !timeline {
+        return Some("lacks timeline semaphores".into());
+    }
+    let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
+    for e in extra {
+        let want = e.to_string_lossy();
+        if !exts.iter().any(|x| c_name(&x.extension_name) == want) {
+            return Some(format!("lacks {want}"));
+        }
+    }
+    None
+}
+
+fn device_info(
+    instance: &ash::Instance,
+    pd: vk::PhysicalDevice,
+    graphics: Queue,
+    compute: Option<Queue>,
+) -> DeviceInfo {
+    let props = unsafe { instance.get_physical_device_properties(pd) };
+    let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+    let bits = |f: u32| {
+        families
+            .get(f as usize)
+            .map(|p| p.timestamp_valid_bits)
+            .unwrap_or(0)
+    };
+    DeviceInfo {
+        name: c_name(&props.device_name),
+        device_type: props.device_type,
+        api_version: props.api_version,
+        timestamp_period_ns: props.limits.timestamp_period,
+        graphics_timestamp_bits: bits(graphics.family),
+        compute_timestamp_bits: compute.map(|c| bits(c.family)).unwrap_or(0),
+        pipeline_cache_uuid: props.pipeline_cache_uuid,
+        vendor_id: props.vendor_id,
+        device_id: props.device_id,
+    }
+}
+
+impl Drop for Shared {
+    fn drop(&mut self) {
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            if self.pipeline_cache != vk::PipelineCache::null() {
+                let _ = save_cache(self);
+                self.device
+                    .destroy_pipeline_cache(self.pipeline_cache, None);
+            }
+            let allocator = ManuallyDrop::take(&mut self.allocator);
+            if self.owned {
+                // The allocator frees its memory blocks on drop, which must
+                // happen before the device goes. A clone kept elsewhere is
+                // leaked on purpose: the validation leak report then says so.
+                match Arc::try_unwrap(allocator) {
+                    Ok(a) => drop(a),
+                    Err(shared) => std::mem::forget(shared),
+                }
+                self.device.destroy_device(None);
+            }
+            if let Some(d) = &self.debug_instance {
+                if self.messenger != vk::DebugUtilsMessengerEXT::null() {
+                    d.destroy_debug_utils_messenger(self.messenger, None);
+                }
+            }
+            if self.owned {
+                self.instance.destroy_instance(None);
+            }
+        }
+    }
+}

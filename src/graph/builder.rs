@@ -1,0 +1,445 @@
+//! Declaring a frame: resources, passes and their accesses.
+//!
+//! Declaration never fails on the spot; misuse is remembered and `compile`
+//! reports the first problem, so builder code stays linear and nothing panics.
+
+use super::execute::PassContext;
+use super::resource::{Origin, ResourceDecl, ResourceKind};
+use super::{
+    Access, BufferDesc, BufferHandle, ExportState, ImageDesc, ImageHandle, ImportedBuffer,
+    ImportedImage, QueueClass, Subresources,
+};
+use crate::error::GraphError;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+static NEXT_GRAPH_ID: AtomicU64 = AtomicU64::new(1);
+
+/// Records a pass's commands when the frame executes.
+pub(crate) type RecordFn<'a> = Box<dyn FnOnce(&mut PassContext<'_>) -> crate::Result<()> + 'a>;
+
+/// Index of a pass in its graph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct PassId(pub(crate) usize);
+
+/// One access a pass declared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct AccessDecl {
+    pub resource: u32,
+    pub version: u32,
+    pub access: Access,
+    pub range: Subresources,
+}
+
+pub(crate) struct PassDecl<'a> {
+    pub name: String,
+    pub queue: QueueClass,
+    pub accesses: Vec<AccessDecl>,
+    pub after: Vec<PassId>,
+    pub record: Option<RecordFn<'a>>,
+}
+
+/// The declarations of one frame. Build it, then hand it to
+/// [`GraphExecutor::execute`](super::GraphExecutor::execute) or
+/// [`FrameGraph::compile`] it to look at the plan.
+pub struct FrameGraph<'a> {
+    pub(crate) id: u64,
+    pub(crate) resources: Vec<ResourceDecl>,
+    pub(crate) passes: Vec<PassDecl<'a>>,
+    pub(crate) errors: Vec<GraphError>,
+}
+
+impl Default for FrameGraph<'_> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl std::fmt::Debug for FrameGraph<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FrameGraph")
+            .field("id", &self.id)
+            .field("resources", &self.resources.len())
+            .field("passes", &self.passes.len())
+            .finish()
+    }
+}
+
+impl<'a> FrameGraph<'a> {
+    /// An empty graph with a unique identity (handles remember it).
+    pub fn new() -> Self {
+        Self {
+            id: NEXT_GRAPH_ID.fetch_add(1, Ordering::Relaxed),
+            resources: Vec::new(),
+            passes: Vec::new(),
+            errors: Vec::new(),
+        }
+    }
+
+    fn push_resource(&mut self, name: &str, kind: ResourceKind, origin: Origin) -> u32 {
+        if let ResourceKind::Image(d) = &kind {
+            let e = d.extent;
+            if e.width == 0
+                || e.height == 0
+                || e.depth == 0
+                || d.mip_levels == 0
+                || d.array_layers == 0
+            {
+                self.errors.push(GraphError::ZeroExtent {
+                    resource: name.to_owned(),
+                    width: e.width,
+                    height: e.height,
+                    depth: e.depth.min(d.mip_levels).min(d.array_layers),
+                });
+            }
+        }
+        if let ResourceKind::Buffer(b) = &kind {
+            if b.size == 0 {
+                self.errors.push(GraphError::ZeroExtent {
+                    resource: name.to_owned(),
+                    width: 0,
+                    height: 1,
+                    depth: 1,
+                });
+            }
+        }
+        self.resources.push(ResourceDecl {
+            name: name.to_owned(),
+            kind,
+            origin,
+            version: 0,
+            export: None,
+            concurrent: false,
+        });
+        (self.resources.len() - 1) as u32
+    }
+
+    /// A graph-owned image; its memory comes from the executor's pool.
+    pub fn create_image(&mut self, name: &str, desc: ImageDesc) -> ImageHandle {
+        let index = self.push_resource(name, ResourceKind::Image(desc), Origin::Transient);
+        ImageHandle {
+            graph: self.id,
+            index,
+            version: 0,
+        }
+    }
+
+    /// A graph-owned buffer.
+    pub fn create_buffer(&mut self, name: &str, desc: BufferDesc) -> BufferHandle {
+        let index = self.push_resource(name, ResourceKind::Buffer(desc), Origin::Transient);
+        BufferHandle {
+            graph: self.id,
+            index,
+            version: 0,
+        }
+    }
+
+    /// An image the caller owns, in the state `image.current` describes.
+    pub fn import_image(&mut self, name: &str, image: ImportedImage) -> ImageHandle {
+        let index = self.push_resource(
+            name,
+            ResourceKind::Image(image.desc),
+            Origin::ImportedImage(image),
+        );
+        ImageHandle {
+            graph: self.id,
+            index,
+            version: 0,
+        }
+    }
+
+    /// A buffer the caller owns.
+    pub fn import_buffer(&mut self, name: &str, buffer: ImportedBuffer) -> BufferHandle {
+        let index = self.push_resource(
+            name,
+            ResourceKind::Buffer(buffer.desc),
+            Origin::ImportedBuffer(buffer),
+        );
+        BufferHandle {
+            graph: self.id,
+            index,
+            version: 0,
+        }
+    }
+
+    fn own_index(&mut self, graph: u64, index: u32, pass: &str) -> Option<usize> {
+        if graph != self.id {
+            self.errors.push(GraphError::ForeignHandle {
+                pass: pass.to_owned(),
+                index,
+            });
+            return None;
+        }
+        if index as usize >= self.resources.len() {
+            self.errors.push(GraphError::UnknownHandle {
+                pass: pass.to_owned(),
+                index,
+            });
+            return None;
+        }
+        Some(index as usize)
+    }
+
+    /// Leaves an imported image in `state` after the frame (and hands it to
+    /// that queue family). Images that are not exported stay as last used.
+    pub fn export_image(&mut self, image: ImageHandle, state: ExportState) {
+        if let Some(i) = self.own_index(image.graph, image.index, "export") {
+            self.resources[i].export = Some(state);
+        }
+    }
+
+    /// Leaves an imported buffer in `state` after the frame.
+    pub fn export_buffer(&mut self, buffer: BufferHandle, state: ExportState) {
+        if let Some(i) = self.own_index(buffer.graph, buffer.index, "export") {
+            self.resources[i].export = Some(state);
+        }
+    }
+
+    /// Shares a transient between queue families with CONCURRENT sharing
+    /// instead of ownership transfers (only takes effect when two distinct
+    /// families really use it). Worth it for small resources touched often
+    /// on both lanes.
+    pub fn share_concurrently(&mut self, image: ImageHandle) {
+        if let Some(i) = self.own_index(image.graph, image.index, "share_concurrently") {
+            self.resources[i].concurrent = true;
+        }
+    }
+
+    /// Starts declaring a pass that runs on `queue`.
+    pub fn add_pass(&mut self, name: &str, queue: QueueClass) -> PassBuilder<'_, 'a> {
+        self.passes.push(PassDecl {
+            name: name.to_owned(),
+            queue,
+            accesses: Vec::new(),
+            after: Vec::new(),
+            record: None,
+        });
+        let pass = self.passes.len() - 1;
+        PassBuilder { graph: self, pass }
+    }
+
+    /// Number of declared passes.
+    pub fn pass_count(&self) -> usize {
+        self.passes.len()
+    }
+
+    /// The shape of an image of this graph (`None` for foreign handles).
+    pub fn image_desc(&self, image: ImageHandle) -> Option<ImageDesc> {
+        if image.graph != self.id {
+            return None;
+        }
+        self.resources
+            .get(image.index as usize)
+            .and_then(|r| r.image_desc().copied())
+    }
+
+    /// Name of a declared resource, for messages.
+    pub fn resource_name(&self, index: u32) -> Option<&str> {
+        self.resources.get(index as usize).map(|r| r.name.as_str())
+    }
+}
+
+/// Declares one pass's accesses. Dropping it ends the declaration.
+pub struct PassBuilder<'g, 'a> {
+    graph: &'g mut FrameGraph<'a>,
+    pass: usize,
+}
+
+impl<'a> PassBuilder<'_, 'a> {
+    /// The id of this pass, for [`PassBuilder::after`] in later passes.
+    pub fn id(&self) -> PassId {
+        PassId(self.pass)
+    }
+
+    fn declare(
+        &mut self,
+        graph: u64,
+        index: u32,
+        version: u32,
+        access: Access,
+        range: Subresources,
+        image: bool,
+    ) -> u32 {
+        let name = self.graph.passes[self.pass].name.clone();
+        let Some(i) = self.graph.own_index(graph, index, &name) else {
+            return version;
+        };
+        let res = &mut self.graph.resources[i];
+        let info = access.info();
+        let kind_ok = if image {
+            info.for_images
+        } else {
+            info.for_buffers
+        };
+        if !kind_ok || access == Access::Nothing {
+            self.graph.errors.push(GraphError::BadAccess {
+                pass: name,
+                resource: res.name.clone(),
+                access,
+                problem: if access == Access::Nothing {
+                    "a pass cannot declare Nothing"
+                } else if image {
+                    "this access is for buffers"
+                } else {
+                    "this access is for images"
+                },
+            });
+            return version;
+        }
+        if version != res.version {
+            self.graph.errors.push(GraphError::StaleHandle {
+                pass: name,
+                resource: res.name.clone(),
+                used: version,
+                current: res.version,
+            });
+            return version;
+        }
+        let new_version = if access.writes() {
+            res.version += 1;
+            res.version
+        } else {
+            version
+        };
+        self.graph.passes[self.pass].accesses.push(AccessDecl {
+            resource: index,
+            version,
+            access,
+            range,
+        });
+        new_version
+    }
+
+    /// Declares a read of every subresource of `image`.
+    pub fn read(&mut self, image: ImageHandle, access: Access) -> &mut Self {
+        self.read_range(image, access, Subresources::ALL)
+    }
+
+    /// Declares a read of some mips / layers of `image`.
+    pub fn read_range(
+        &mut self,
+        image: ImageHandle,
+        access: Access,
+        range: Subresources,
+    ) -> &mut Self {
+        if access.writes() {
+            let name = self.graph.passes[self.pass].name.clone();
+            let resource = self
+                .graph
+                .resource_name(image.index)
+                .unwrap_or("?")
+                .to_owned();
+            self.graph.errors.push(GraphError::BadAccess {
+                pass: name,
+                resource,
+                access,
+                problem: "a write access was passed to read(); use write()",
+            });
+            return self;
+        }
+        self.declare(image.graph, image.index, image.version, access, range, true);
+        self
+    }
+
+    /// Declares a write (or read-write) of every subresource; returns the
+    /// handle of the new version.
+    pub fn write(&mut self, image: ImageHandle, access: Access) -> ImageHandle {
+        self.write_range(image, access, Subresources::ALL)
+    }
+
+    /// Declares a write of some mips / layers; returns the new version.
+    pub fn write_range(
+        &mut self,
+        image: ImageHandle,
+        access: Access,
+        range: Subresources,
+    ) -> ImageHandle {
+        if !access.writes() {
+            let name = self.graph.passes[self.pass].name.clone();
+            let resource = self
+                .graph
+                .resource_name(image.index)
+                .unwrap_or("?")
+                .to_owned();
+            self.graph.errors.push(GraphError::BadAccess {
+                pass: name,
+                resource,
+                access,
+                problem: "a read-only access was passed to write(); use read()",
+            });
+            return image;
+        }
+        let version = self.declare(image.graph, image.index, image.version, access, range, true);
+        ImageHandle { version, ..image }
+    }
+
+    /// Declares a read of a buffer.
+    pub fn read_buffer(&mut self, buffer: BufferHandle, access: Access) -> &mut Self {
+        if access.writes() {
+            let name = self.graph.passes[self.pass].name.clone();
+            let resource = self
+                .graph
+                .resource_name(buffer.index)
+                .unwrap_or("?")
+                .to_owned();
+            self.graph.errors.push(GraphError::BadAccess {
+                pass: name,
+                resource,
+                access,
+                problem: "a write access was passed to read_buffer(); use write_buffer()",
+            });
+            return self;
+        }
+        self.declare(
+            buffer.graph,
+            buffer.index,
+            buffer.version,
+            access,
+            Subresources::ALL,
+            false,
+        );
+        self
+    }
+
+    /// Declares a write of a buffer; returns the new version.
+    pub fn write_buffer(&mut self, buffer: BufferHandle, access: Access) -> BufferHandle {
+        if !access.writes() {
+            let name = self.graph.passes[self.pass].name.clone();
+            let resource = self
+                .graph
+                .resource_name(buffer.index)
+                .unwrap_or("?")
+                .to_owned();
+            self.graph.errors.push(GraphError::BadAccess {
+                pass: name,
+                resource,
+                access,
+                problem: "a read-only access was passed to write_buffer(); use read_buffer()",
+            });
+            return buffer;
+        }
+        let version = self.declare(
+            buffer.graph,
+            buffer.index,
+            buffer.version,
+            access,
+            Subresources::ALL,
+            false,
+        );
+        BufferHandle { version, ..buffer }
+    }
+
+    /// Orders this pass after `other` even without a shared resource.
+    pub fn after(&mut self, other: PassId) -> &mut Self {
+        self.graph.passes[self.pass].after.push(other);
+        self
+    }
+
+    /// The commands of the pass, recorded when the frame executes.
+    pub fn record(
+        &mut self,
+        f: impl FnOnce(&mut PassContext<'_>) -> crate::Result<()> + 'a,
+    ) -> &mut Self {
+        self.graph.passes[self.pass].record = Some(Box::new(f));
+        self
+    }
+}

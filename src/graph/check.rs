@@ -1,0 +1,435 @@
+//! An independent replay of a plan: it executes the plan's barriers and
+//! semaphore waits on a model of Vulkan's rules and checks that every access
+//! sees the layout it needs and is ordered after the write it depends on (and
+//! every write after the reads before it). The compiler and this checker are
+//! written separately so that one can catch the other's mistakes.
+
+use super::builder::FrameGraph;
+use super::plan::{Barrier, BarrierTarget, Plan};
+use super::resource::ResourceKind;
+use super::Access;
+use ash::vk;
+use std::collections::BTreeSet;
+
+type S = vk::PipelineStageFlags2;
+type A = vk::AccessFlags2;
+
+#[derive(Debug, Clone, Copy)]
+struct Event {
+    /// Submission, or `None` for the caller's use before the frame.
+    submission: Option<usize>,
+    lane: usize,
+    stage: S,
+    access: A,
+    /// Stages on `lane` whose later commands are ordered after this event.
+    chain: S,
+    /// Accesses on `lane` that see this event's writes.
+    visible: A,
+}
+
+impl Event {
+    fn apply(&mut self, b: &Barrier, lane: usize) {
+        if self.lane != lane {
+            return;
+        }
+        // ALL_COMMANDS in a first scope covers every stage.
+        let src = if b.src_stage.contains(S::ALL_COMMANDS) {
+            S::from_raw(!0)
+        } else {
+            b.src_stage
+        };
+        if src.intersects(self.stage | self.chain) {
+            self.chain |= expand(b.dst_stage);
+            if self.access.is_empty()
+                || b.src_access.contains(self.access)
+                || !self.visible.is_empty()
+            {
+                self.visible |= b.dst_access;
+            }
+        }
+    }
+}
+
+fn expand(s: S) -> S {
+    if s.contains(S::ALL_COMMANDS) {
+        S::from_raw(!0)
+    } else {
+        s
+    }
+}
+
+#[derive(Debug, Clone)]
+struct Sub {
+    layout: vk::ImageLayout,
+    write: Option<Event>,
+    reads: Vec<Event>,
+    /// A release seen but not yet acquired: (families, layouts, submission).
+    released: Option<(u32, u32, vk::ImageLayout, vk::ImageLayout, usize)>,
+}
+
+/// Replays `plan` against the declarations in `graph` and returns every
+/// violation found (empty means the plan is sound under the model).
+pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
+    let mut problems = Vec::new();
+    if plan.graph_id != graph.id {
+        problems.push("plan was compiled from another graph".to_owned());
+        return problems;
+    }
+    let mut state: Vec<Vec<Sub>> = graph
+        .resources
+        .iter()
+        .map(|r| {
+            let a = r.initial_access();
+            let info = a.info();
+            let lane = r
+                .initial_family()
+                .and_then(|f| plan.lanes.iter().position(|l| l.family == f))
+                .unwrap_or(0);
+            let ev = Event {
+                submission: None,
+                lane,
+                stage: info.stage,
+                access: info.access,
+                chain: S::NONE,
+                visible: A::NONE,
+            };
+            let is_image = matches!(r.kind, ResourceKind::Image(_));
+            let s = Sub {
+                layout: if is_image {
+                    info.layout
+                } else {
+                    vk::ImageLayout::UNDEFINED
+                },
+                write: (a != Access::Nothing && info.writes).then_some(ev),
+                reads: if a != Access::Nothing && !info.writes {
+                    vec![ev]
+                } else {
+                    Vec::new()
+                },
+                released: None,
+            };
+            vec![s; r.subresource_count()]
+        })
+        .collect();
+
+    // Submissions each one transitively waited for.
+    let mut reach: Vec<BTreeSet<usize>> = Vec::with_capacity(plan.submissions.len());
+    for (si, s) in plan.submissions.iter().enumerate() {
+        let mut set = BTreeSet::new();
+        for w in &s.waits {
+            if w.submission >= si {
+                problems.push(format!(
+                    "submission {si} waits for later submission {}",
+                    w.submission
+                ));
+                continue;
+            }
+            set.insert(w.submission);
+            set.extend(reach[w.submission].iter().copied());
+        }
+        reach.push(set);
+    }
+    let multi = plan.lanes.len() > 1;
+    let ordered =
+        |ev: &Event, si: usize, lane: usize, stage: S, needs: A, reach: &BTreeSet<usize>| -> bool {
+            match ev.submission {
+                Some(s) if reach.contains(&s) => true,
+                None if multi && (reach.contains(&0) || si == 0) && ev.lane != lane => true,
+                _ => ev.lane == lane && ev.chain.contains(stage) && ev.visible.contains(needs),
+            }
+        };
+
+    let mut seen_pass = vec![false; graph.passes.len()];
+    for (si, sub) in plan.submissions.iter().enumerate() {
+        let lane = sub.lane;
+        let family = plan.lanes.get(lane).map(|l| l.family).unwrap_or(0);
+        for &pi in &sub.passes {
+            let Some(pp) = plan.passes.get(pi) else {
+                problems.push(format!("submission {si} names missing pass {pi}"));
+                continue;
+            };
+            if pp.lane != lane {
+                problems.push(format!(
+                    "pass '{}' is on lane {} but submitted on lane {lane}",
+                    pp.name, pp.lane
+                ));
+            }
+            for b in &pp.barriers {
+                apply_barrier(
+                    graph,
+                    &mut state,
+                    b,
+                    &BarrierCtx {
+                        si,
+                        lane,
+                        family,
+                        multi,
+                        reach: &reach[si],
+                    },
+                    &mut problems,
+                );
+            }
+            let Some(decl) = graph.passes.get(pp.decl) else {
+                problems.push(format!("pass '{}' has no declaration", pp.name));
+                continue;
+            };
+            seen_pass[pp.decl] = true;
+            for a in &decl.accesses {
+                let r = &graph.resources[a.resource as usize];
+                let layers = r.image_desc().map(|d| d.array_layers).unwrap_or(1);
+                let (m0, m1, l0, l1) = r
+                    .image_desc()
+                    .and_then(|d| a.range.resolve(d))
+                    .unwrap_or((0, 1, 0, 1));
+                let info = a.access.info();
+                for m in m0..m1 {
+                    for l in l0..l1 {
+                        let st = &mut state[a.resource as usize][(m * layers + l) as usize];
+                        let what = format!(
+                            "pass '{}' {:?} of '{}' mip {m} layer {l}",
+                            pp.name, a.access, r.name
+                        );
+                        if r.image_desc().is_some() && st.layout != info.layout {
+                            problems.push(format!(
+                                "{what}: layout is {:?}, needs {:?}",
+                                st.layout, info.layout
+                            ));
+                        }
+                        if st.released.is_some() {
+                            problems.push(format!("{what}: used while released to another family"));
+                        }
+                        if let Some(w) = &st.write {
+                            let needs = if info.reads { info.access } else { A::NONE };
+                            if !ordered(w, si, lane, info.stage, needs, &reach[si]) {
+                                problems.push(format!(
+                                    "{what}: not ordered after the write at {:?}",
+                                    w.stage
+                                ));
+                            }
+                        }
+                        if info.writes {
+                            for rd in &st.reads {
+                                if !ordered(rd, si, lane, info.stage, A::NONE, &reach[si]) {
+                                    problems.push(format!(
+                                        "{what}: write not ordered after a read at {:?}",
+                                        rd.stage
+                                    ));
+                                }
+                            }
+                        }
+                        let ev = Event {
+                            submission: Some(si),
+                            lane,
+                            stage: info.stage,
+                            access: info.access,
+                            chain: S::NONE,
+                            visible: A::NONE,
+                        };
+                        if info.writes {
+                            st.write = Some(ev);
+                            st.reads.clear();
+                        } else {
+                            st.reads.push(ev);
+                        }
+                    }
+                }
+            }
+        }
+        for b in &sub.end_barriers {
+            apply_barrier(
+                graph,
+                &mut state,
+                b,
+                &BarrierCtx {
+                    si,
+                    lane,
+                    family,
+                    multi,
+                    reach: &reach[si],
+                },
+                &mut problems,
+            );
+        }
+    }
+    for (i, seen) in seen_pass.iter().enumerate() {
+        if !seen {
+            problems.push(format!(
+                "pass '{}' is not in the plan",
+                graph.passes[i].name
+            ));
+        }
+    }
+    for (ri, r) in graph.resources.iter().enumerate() {
+        let (Some(export), Some(_)) = (r.export, r.image_desc()) else {
+            continue;
+        };
+        for st in &state[ri] {
+            if st.layout != export.access.info().layout && st.released.is_none() {
+                problems.push(format!(
+                    "'{}' ends in {:?}, export asks for {:?}",
+                    r.name,
+                    st.layout,
+                    export.access.info().layout
+                ));
+            }
+        }
+    }
+    problems
+}
+
+struct BarrierCtx<'p> {
+    si: usize,
+    lane: usize,
+    family: u32,
+    multi: bool,
+    reach: &'p BTreeSet<usize>,
+}
+
+impl BarrierCtx<'_> {
+    /// Whether an earlier event completed before this submission began.
+    fn reached(&self, e: &Event) -> bool {
+        match e.submission {
+            Some(s) => self.reach.contains(&s),
+            None => self.multi && e.lane != self.lane && (self.si == 0 || self.reach.contains(&0)),
+        }
+    }
+}
+
+fn apply_barrier(
+    graph: &FrameGraph<'_>,
+    state: &mut [Vec<Sub>],
+    b: &Barrier,
+    cx: &BarrierCtx<'_>,
+    problems: &mut Vec<String>,
+) {
+    let (Some(subs), Some(res)) = (
+        state.get_mut(b.resource as usize),
+        graph.resources.get(b.resource as usize),
+    ) else {
+        problems.push(format!("barrier names missing resource {}", b.resource));
+        return;
+    };
+    let name = &res.name;
+    let (indices, old, new): (Vec<usize>, _, _) = match (b.target, res.image_desc()) {
+        (
+            BarrierTarget::Image {
+                base_mip,
+                mip_count,
+                base_layer,
+                layer_count,
+                old_layout,
+                new_layout,
+            },
+            Some(d),
+        ) => {
+            if base_mip + mip_count > d.mip_levels
+                || base_layer + layer_count > d.array_layers
+                || mip_count == 0
+                || layer_count == 0
+            {
+                problems.push(format!(
+                    "barrier on '{name}' names subresources outside the image"
+                ));
+                return;
+            }
+            let layers = d.array_layers;
+            let idx = (base_mip..base_mip + mip_count)
+                .flat_map(|m| {
+                    (base_layer..base_layer + layer_count).map(move |l| (m * layers + l) as usize)
+                })
+                .collect();
+            (idx, old_layout, new_layout)
+        }
+        (BarrierTarget::Buffer, None) => (
+            vec![0],
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::UNDEFINED,
+        ),
+        _ => {
+            problems.push(format!("barrier on '{name}' has the wrong kind of target"));
+            return;
+        }
+    };
+    for i in indices {
+        let st = &mut subs[i];
+        if b.is_ownership_transfer() {
+            if b.src_family == cx.family && b.dst_family != cx.family {
+                if old != vk::ImageLayout::UNDEFINED && old != st.layout {
+                    problems.push(format!(
+                        "release of '{name}' from {old:?} but it is in {:?}",
+                        st.layout
+                    ));
+                }
+                let covered = st.write.iter().chain(st.reads.iter()).all(|e| {
+                    cx.reached(e)
+                        || (e.lane == cx.lane && expand(b.src_stage).intersects(e.stage | e.chain))
+                });
+                if !covered {
+                    problems.push(format!(
+                        "release of '{name}' is not ordered after earlier accesses"
+                    ));
+                }
+                st.released = Some((b.src_family, b.dst_family, old, new, cx.si));
+            } else if b.dst_family == cx.family {
+                match st.released.take() {
+                    Some((sf, df, o, n, rs)) if sf == b.src_family && df == b.dst_family && o == old && n == new && cx.reach.contains(&rs) => {
+                        st.layout = new;
+                        // The acquire is a new write in the eyes of later accesses.
+                        st.write = Some(Event { submission: Some(cx.si), lane: cx.lane, stage: b.dst_stage, access: A::NONE, chain: expand(b.dst_stage), visible: b.dst_access });
+                        st.reads.clear();
+                    }
+                    other => problems.push(format!("acquire of '{name}' in submission {} has no matching, waited-for release ({other:?})", cx.si)),
+                }
+            } else {
+                problems.push(format!(
+                    "transfer of '{name}' recorded on family {}, which is neither side",
+                    cx.family
+                ));
+            }
+            continue;
+        }
+        if old != vk::ImageLayout::UNDEFINED && old != st.layout {
+            problems.push(format!(
+                "barrier on '{name}' transitions from {old:?} but it is in {:?}",
+                st.layout
+            ));
+        }
+        if old != new {
+            let covered = st.write.iter().chain(st.reads.iter()).all(|e| {
+                cx.reached(e)
+                    || (e.lane == cx.lane && expand(b.src_stage).intersects(e.stage | e.chain))
+            });
+            if !covered {
+                problems.push(format!(
+                    "layout transition of '{name}' is not ordered after earlier accesses"
+                ));
+            }
+        }
+        if let Some(w) = st.write.as_mut() {
+            w.apply(b, cx.lane);
+        }
+        for r in st.reads.iter_mut() {
+            r.apply(b, cx.lane);
+        }
+        if old != new {
+            st.layout = new;
+            // Contents survive a transition only if the last write was made
+            // available to it; UNDEFINED discards them on purpose.
+            let visible = match &st.write {
+                _ if old == vk::ImageLayout::UNDEFINED => b.dst_access,
+                Some(w) if cx.reached(w) => b.dst_access,
+                Some(w) => w.visible & b.dst_access,
+                None => b.dst_access,
+            };
+            st.write = Some(Event {
+                submission: Some(cx.si),
+                lane: cx.lane,
+                stage: b.dst_stage,
+                access: A::NONE,
+                chain: expand(b.dst_stage),
+                visible,
+            });
+            st.reads.clear();
+        }
+    }
+}

@@ -1,0 +1,368 @@
+//! Resource descriptions and the typed, versioned handles passes use.
+//!
+//! A handle names a resource *and* the version a pass saw. Every write returns
+//! a newer handle, so using an old one after a later write is caught by
+//! `compile` instead of silently reading the wrong contents.
+
+use super::Access;
+use ash::vk;
+
+/// A versioned reference to an image of one frame graph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ImageHandle {
+    pub(crate) graph: u64,
+    pub(crate) index: u32,
+    pub(crate) version: u32,
+}
+
+/// A versioned reference to a buffer of one frame graph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct BufferHandle {
+    pub(crate) graph: u64,
+    pub(crate) index: u32,
+    pub(crate) version: u32,
+}
+
+impl ImageHandle {
+    /// Index of the resource in its graph (stable across versions).
+    pub fn index(self) -> u32 {
+        self.index
+    }
+    /// Version this handle refers to.
+    pub fn version(self) -> u32 {
+        self.version
+    }
+}
+
+impl BufferHandle {
+    /// Index of the resource in its graph (stable across versions).
+    pub fn index(self) -> u32 {
+        self.index
+    }
+    /// Version this handle refers to.
+    pub fn version(self) -> u32 {
+        self.version
+    }
+}
+
+/// Shape and format of an image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ImageDesc {
+    /// Texel format.
+    pub format: vk::Format,
+    /// Size in texels; depth > 1 makes a 3D image.
+    pub extent: vk::Extent3D,
+    /// Number of mip levels.
+    pub mip_levels: u32,
+    /// Number of array layers.
+    pub array_layers: u32,
+}
+
+impl ImageDesc {
+    /// A single-mip, single-layer 2D image.
+    pub fn new_2d(width: u32, height: u32, format: vk::Format) -> Self {
+        Self {
+            format,
+            extent: vk::Extent3D {
+                width,
+                height,
+                depth: 1,
+            },
+            mip_levels: 1,
+            array_layers: 1,
+        }
+    }
+
+    /// The same image with `mip_levels` mips.
+    pub fn with_mips(mut self, mip_levels: u32) -> Self {
+        self.mip_levels = mip_levels;
+        self
+    }
+
+    /// The same image with `array_layers` layers.
+    pub fn with_layers(mut self, array_layers: u32) -> Self {
+        self.array_layers = array_layers;
+        self
+    }
+
+    /// Image type implied by the extent.
+    pub fn image_type(&self) -> vk::ImageType {
+        if self.extent.depth > 1 {
+            vk::ImageType::TYPE_3D
+        } else {
+            vk::ImageType::TYPE_2D
+        }
+    }
+
+    /// Extent of mip `level` (never zero in any dimension).
+    pub fn mip_extent(&self, level: u32) -> vk::Extent3D {
+        let shrink = |v: u32| (v >> level.min(31)).max(1);
+        vk::Extent3D {
+            width: shrink(self.extent.width),
+            height: shrink(self.extent.height),
+            depth: shrink(self.extent.depth),
+        }
+    }
+
+    /// Number of subresources (mips × layers).
+    pub fn subresource_count(&self) -> usize {
+        self.mip_levels as usize * self.array_layers as usize
+    }
+
+    /// Aspect mask covering every aspect of the format, as barriers need it.
+    pub fn aspect(&self) -> vk::ImageAspectFlags {
+        format_aspect(self.format)
+    }
+}
+
+/// All aspects of a format.
+pub fn format_aspect(format: vk::Format) -> vk::ImageAspectFlags {
+    match format {
+        vk::Format::D16_UNORM | vk::Format::D32_SFLOAT | vk::Format::X8_D24_UNORM_PACK32 => {
+            vk::ImageAspectFlags::DEPTH
+        }
+        vk::Format::D16_UNORM_S8_UINT
+        | vk::Format::D24_UNORM_S8_UINT
+        | vk::Format::D32_SFLOAT_S8_UINT => {
+            vk::ImageAspectFlags::DEPTH | vk::ImageAspectFlags::STENCIL
+        }
+        vk::Format::S8_UINT => vk::ImageAspectFlags::STENCIL,
+        _ => vk::ImageAspectFlags::COLOR,
+    }
+}
+
+/// Whether a format is a depth (or depth-stencil) format.
+pub fn is_depth_format(format: vk::Format) -> bool {
+    format_aspect(format).contains(vk::ImageAspectFlags::DEPTH)
+}
+
+/// Formats vkao accepts as storage images. Vulkan requires storage support for
+/// these on every implementation that has `shaderStorageImageExtendedFormats`
+/// (all desktop drivers and lavapipe); depth, sRGB and packed formats are out.
+pub fn is_storage_format(format: vk::Format) -> bool {
+    use vk::Format as F;
+    matches!(
+        format,
+        F::R8_UNORM
+            | F::R8_SNORM
+            | F::R8_UINT
+            | F::R8G8_UNORM
+            | F::R8G8B8A8_UNORM
+            | F::R8G8B8A8_SNORM
+            | F::R8G8B8A8_UINT
+            | F::R16_SFLOAT
+            | F::R16_UNORM
+            | F::R16_UINT
+            | F::R16G16_SFLOAT
+            | F::R16G16_UNORM
+            | F::R16G16B16A16_SFLOAT
+            | F::R16G16B16A16_UNORM
+            | F::R32_SFLOAT
+            | F::R32_UINT
+            | F::R32_SINT
+            | F::R32G32_SFLOAT
+            | F::R32G32_UINT
+            | F::R32G32B32A32_SFLOAT
+            | F::R32G32B32A32_UINT
+            | F::A2B10G10R10_UNORM_PACK32
+            | F::B10G11R11_UFLOAT_PACK32
+    )
+}
+
+/// Bytes per texel of the formats vkao creates (memory estimates and uploads).
+pub fn format_texel_size(format: vk::Format) -> Option<u32> {
+    use vk::Format as F;
+    Some(match format {
+        F::R8_UNORM | F::R8_SNORM | F::R8_UINT | F::S8_UINT => 1,
+        F::R8G8_UNORM | F::R16_SFLOAT | F::R16_UNORM | F::R16_UINT | F::D16_UNORM => 2,
+        F::R8G8B8A8_UNORM
+        | F::R8G8B8A8_SNORM
+        | F::R8G8B8A8_UINT
+        | F::B8G8R8A8_UNORM
+        | F::B8G8R8A8_SRGB
+        | F::R8G8B8A8_SRGB
+        | F::R16G16_SFLOAT
+        | F::R16G16_UNORM
+        | F::R32_SFLOAT
+        | F::R32_UINT
+        | F::R32_SINT
+        | F::A2B10G10R10_UNORM_PACK32
+        | F::B10G11R11_UFLOAT_PACK32
+        | F::D32_SFLOAT
+        | F::D24_UNORM_S8_UINT
+        | F::X8_D24_UNORM_PACK32 => 4,
+        F::R16G16B16A16_SFLOAT | F::R16G16B16A16_UNORM | F::R32G32_SFLOAT | F::R32G32_UINT => 8,
+        F::R32G32B32A32_SFLOAT | F::R32G32B32A32_UINT => 16,
+        _ => return None,
+    })
+}
+
+/// Size of a buffer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct BufferDesc {
+    /// Size in bytes.
+    pub size: u64,
+}
+
+/// A range of mips and layers of an image.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Subresources {
+    /// First mip.
+    pub base_mip: u32,
+    /// Number of mips; `u32::MAX` means all remaining.
+    pub mip_count: u32,
+    /// First layer.
+    pub base_layer: u32,
+    /// Number of layers; `u32::MAX` means all remaining.
+    pub layer_count: u32,
+}
+
+impl Subresources {
+    /// Every mip and layer.
+    pub const ALL: Subresources = Subresources {
+        base_mip: 0,
+        mip_count: u32::MAX,
+        base_layer: 0,
+        layer_count: u32::MAX,
+    };
+
+    /// One mip, all layers.
+    pub fn mip(level: u32) -> Self {
+        Self {
+            base_mip: level,
+            mip_count: 1,
+            ..Self::ALL
+        }
+    }
+
+    /// One layer, all mips.
+    pub fn layer(layer: u32) -> Self {
+        Self {
+            base_layer: layer,
+            layer_count: 1,
+            ..Self::ALL
+        }
+    }
+
+    /// Resolves `u32::MAX` counts against an image; `None` if out of range.
+    pub fn resolve(self, desc: &ImageDesc) -> Option<(u32, u32, u32, u32)> {
+        let mip_end = if self.mip_count == u32::MAX {
+            desc.mip_levels
+        } else {
+            self.base_mip.checked_add(self.mip_count)?
+        };
+        let layer_end = if self.layer_count == u32::MAX {
+            desc.array_layers
+        } else {
+            self.base_layer.checked_add(self.layer_count)?
+        };
+        (self.base_mip < mip_end
+            && mip_end <= desc.mip_levels
+            && self.base_layer < layer_end
+            && layer_end <= desc.array_layers)
+            .then_some((self.base_mip, mip_end, self.base_layer, layer_end))
+    }
+}
+
+/// An image owned by the caller that the graph reads or writes.
+#[derive(Debug, Clone, Copy)]
+pub struct ImportedImage {
+    /// The image.
+    pub image: vk::Image,
+    /// Its shape and format.
+    pub desc: ImageDesc,
+    /// Usage flags it was created with; accesses it lacks are compile errors.
+    pub usage: vk::ImageUsageFlags,
+    /// How it was last accessed before this frame (its layout follows). Use
+    /// `Access::Nothing` only for an image whose contents may be discarded.
+    pub current: Access,
+    /// Queue family that owns it now (`vk::QUEUE_FAMILY_IGNORED` for
+    /// CONCURRENT images).
+    pub queue_family: u32,
+}
+
+/// A buffer owned by the caller that the graph reads or writes.
+#[derive(Debug, Clone, Copy)]
+pub struct ImportedBuffer {
+    /// The buffer.
+    pub buffer: vk::Buffer,
+    /// Its size.
+    pub desc: BufferDesc,
+    /// Usage flags it was created with.
+    pub usage: vk::BufferUsageFlags,
+    /// How it was last accessed before this frame.
+    pub current: Access,
+    /// Queue family that owns it now.
+    pub queue_family: u32,
+}
+
+/// The state an exported resource must be left in after the frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ExportState {
+    /// The access the caller's next use will make.
+    pub access: Access,
+    /// The queue family that will use it next; `None` keeps whichever lane
+    /// used it last.
+    pub queue_family: Option<u32>,
+}
+
+/// What kind of resource an index names.
+#[derive(Debug, Clone)]
+pub(crate) enum ResourceKind {
+    Image(ImageDesc),
+    Buffer(BufferDesc),
+}
+
+/// Where a resource comes from.
+#[derive(Debug, Clone)]
+pub(crate) enum Origin {
+    Transient,
+    ImportedImage(ImportedImage),
+    ImportedBuffer(ImportedBuffer),
+}
+
+/// One resource declared in a graph.
+#[derive(Debug, Clone)]
+pub(crate) struct ResourceDecl {
+    pub name: String,
+    pub kind: ResourceKind,
+    pub origin: Origin,
+    /// Newest version handed out.
+    pub version: u32,
+    pub export: Option<ExportState>,
+    /// Shared CONCURRENTLY between families instead of ownership transfers.
+    pub concurrent: bool,
+}
+
+impl ResourceDecl {
+    pub fn image_desc(&self) -> Option<&ImageDesc> {
+        match &self.kind {
+            ResourceKind::Image(d) => Some(d),
+            ResourceKind::Buffer(_) => None,
+        }
+    }
+    pub fn subresource_count(&self) -> usize {
+        match &self.kind {
+            ResourceKind::Image(d) => d.subresource_count(),
+            ResourceKind::Buffer(_) => 1,
+        }
+    }
+    pub fn is_imported(&self) -> bool {
+        !matches!(self.origin, Origin::Transient)
+    }
+    /// The access the resource is in at frame start.
+    pub fn initial_access(&self) -> Access {
+        match &self.origin {
+            Origin::Transient => Access::Nothing,
+            Origin::ImportedImage(i) => i.current,
+            Origin::ImportedBuffer(b) => b.current,
+        }
+    }
+    pub fn initial_family(&self) -> Option<u32> {
+        match &self.origin {
+            Origin::Transient => None,
+            Origin::ImportedImage(i) => Some(i.queue_family),
+            Origin::ImportedBuffer(b) => Some(b.queue_family),
+        }
+    }
+}

@@ -1,0 +1,36 @@
+//! SPIR-V: the modules embedded from spirv/, their reflection, compute
+//! pipelines whose layouts are derived from it, and (feature `shaderc`)
+//! compiling glsl/ again.
+
+#[cfg(feature = "shaderc")]
+pub mod compile;
+mod manifest;
+mod pipeline;
+pub mod reflect;
+
+pub use manifest::{manifest, ManifestEntry, MANIFEST};
+pub use pipeline::{ComputePipeline, SpecConstants};
+
+use crate::{Error, Result};
+
+include!(concat!(env!("OUT_DIR"), "/spirv_modules.rs"));
+
+/// The embedded SPIR-V of module `name` (a file stem in spirv/).
+pub fn module(name: &str) -> Result<&'static [u8]> {
+    MODULES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, b)| *b)
+        .ok_or_else(|| Error::Shader {
+            module: name.to_owned(),
+            problem: format!(
+                "no such module; embedded modules are: {}",
+                module_names().collect::<Vec<_>>().join(", ")
+            ),
+        })
+}
+
+/// Names of every embedded module.
+pub fn module_names() -> impl Iterator<Item = &'static str> {
+    MODULES.iter().map(|(n, _)| *n)
+}
