@@ -1,0 +1,331 @@
+//! The frame graph on a real device (lavapipe in CI), under validation with
+//! synchronization validation: lanes, barriers, frames in flight, leaks.
+
+mod common;
+
+use ash::vk;
+use common::*;
+use std::sync::Arc;
+use vkao::ao::{Camera, Linearize};
+use vkao::gpu::Image;
+use vkao::graph::*;
+use vkao::shader::{ComputePipeline, SpecConstants};
+
+const W: u32 = 96;
+const H: u32 = 64;
+
+struct Kernels {
+    linearize: Linearize,
+    affine: Arc<ComputePipeline>,
+    combine: Arc<ComputePipeline>,
+}
+
+impl Kernels {
+    fn new(gpu: &vkao::Gpu) -> Self {
+        Kernels {
+            linearize: Linearize::new(gpu).unwrap(),
+            affine: ComputePipeline::new(gpu, "test_affine", &SpecConstants::new()).unwrap(),
+            combine: ComputePipeline::new(gpu, "test_combine", &SpecConstants::new()).unwrap(),
+        }
+    }
+}
+
+fn push2(a: f32, b: f32) -> Vec<u8> {
+    [a, b].iter().flat_map(|f| f.to_le_bytes()).collect()
+}
+
+fn affine(
+    g: &mut FrameGraph<'_>,
+    k: &Kernels,
+    name: &str,
+    queue: QueueClass,
+    src: ImageHandle,
+    scale: f32,
+    bias: f32,
+) -> ImageHandle {
+    let desc = g.image_desc(src).unwrap();
+    let dst = g.create_image(
+        name,
+        ImageDesc::new_2d(
+            desc.extent.width,
+            desc.extent.height,
+            vk::Format::R32_SFLOAT,
+        ),
+    );
+    let pipe = k.affine.clone();
+    let mut p = g.add_pass(name, queue);
+    p.read(src, Access::ComputeSampledRead);
+    let dst = p.write(dst, Access::ComputeStorageWrite);
+    p.record(move |ctx| {
+        ctx.dispatch(
+            &pipe,
+            &[Binding::sampled(0, src), Binding::storage(1, dst)],
+            &push2(scale, bias),
+            pipe.groups_for(W, H, 1),
+        )
+    });
+    dst
+}
+
+/// depth -> linearize (graphics) -> two branches, one per lane -> combine on
+/// the async lane into the caller's image -> exported for a copy.
+/// Result = (2·lin + 1) − (lin + 3) = lin − 2.
+fn build<'a>(
+    g: &mut FrameGraph<'a>,
+    k: &'a Kernels,
+    camera: &Camera,
+    depth: &Image,
+    out: &Image,
+) -> ImageHandle {
+    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
+    let lin = k
+        .linearize
+        .add(g, camera, d, vk::Format::R32_SFLOAT, QueueClass::Graphics)
+        .unwrap();
+    let a = affine(
+        g,
+        k,
+        "scale on async",
+        QueueClass::AsyncCompute,
+        lin,
+        2.0,
+        1.0,
+    );
+    let b = affine(
+        g,
+        k,
+        "offset on graphics",
+        QueueClass::Graphics,
+        lin,
+        1.0,
+        3.0,
+    );
+    let o = g.import_image("result", out.import(Access::Nothing));
+    let pipe = k.combine.clone();
+    let mut p = g.add_pass("combine on async", QueueClass::AsyncCompute);
+    p.read(a, Access::ComputeSampledRead)
+        .read(b, Access::ComputeSampledRead);
+    let o = p.write(o, Access::ComputeStorageWrite);
+    p.record(move |ctx| {
+        ctx.dispatch(
+            &pipe,
+            &[
+                Binding::sampled(0, a),
+                Binding::sampled(1, b),
+                Binding::storage(2, o),
+            ],
+            &push2(1.0, -1.0),
+            pipe.groups_for(W, H, 1),
+        )
+    });
+    g.export_image(
+        o,
+        ExportState {
+            access: Access::TransferSrc,
+            queue_family: None,
+        },
+    );
+    o
+}
+
+fn scene_depth(camera: &Camera, seed: u64) -> Vec<f32> {
+    // Depths of points between 1 and 20 units away, never sky.
+    random_f32(seed, (W * H) as usize, 1.0, 20.0)
+        .into_iter()
+        .map(|dist| {
+            let c =
+                camera.projection() * glam::Vec4::new(0.0, 0.0, camera.forward_sign() * dist, 1.0);
+            c.z / c.w
+        })
+        .collect()
+}
+
+#[test]
+fn multi_lane_graph_matches_reference_in_single_and_split_mode() {
+    let gpu = gpu();
+    let k = Kernels::new(&gpu);
+    let camera = Camera::from_projection(glam::Mat4::perspective_rh(
+        1.0,
+        W as f32 / H as f32,
+        0.5,
+        40.0,
+    ))
+    .unwrap();
+    for (round, mode) in [LaneMode::Single, LaneMode::Split, LaneMode::Auto]
+        .into_iter()
+        .enumerate()
+    {
+        let mut ex = GraphExecutor::new(&gpu, mode).unwrap();
+        let out = r32f_output(&gpu, "result", W, H);
+        // Several frames with changing inputs: frames in flight reuse slots
+        // and transients while earlier frames may still run.
+        let mut last = Vec::new();
+        let mut depths = Vec::new();
+        for frame in 0..4u64 {
+            let values = scene_depth(&camera, 100 * round as u64 + frame);
+            let depth = r32f_input(&gpu, "depth", W, H, &values);
+            let mut g = FrameGraph::new();
+            build(&mut g, &k, &camera, &depth, &out);
+            if frame == 0 {
+                let plan = ex.compile(&g).unwrap();
+                let subs = plan.submissions.len();
+                match mode {
+                    LaneMode::Single => assert_eq!(subs, 1, "{plan}"),
+                    _ if gpu.compute_queue().is_none() && mode == LaneMode::Auto => {
+                        assert_eq!(subs, 1, "{plan}")
+                    }
+                    _ => assert!(
+                        subs >= 4 && plan.submissions.iter().any(|s| !s.waits.is_empty()),
+                        "{plan}"
+                    ),
+                }
+                assert!(check_plan(&g, &plan).is_empty());
+            }
+            ex.execute(g).unwrap();
+            depths.push(depth);
+            last = values;
+        }
+        let stats = ex.wait_idle().unwrap().expect("stats of the last frame");
+        assert_eq!(stats.frame, 3);
+        assert_eq!(stats.passes.len(), 4);
+        assert!(
+            stats
+                .passes
+                .iter()
+                .all(|p| p.gpu_ms.is_some_and(|t| t >= 0.0)),
+            "{stats:?}"
+        );
+        assert!(stats.transient_bytes >= 3 * (W * H * 4) as u64, "{stats:?}");
+        let got = bytes_f32(&out.download(Access::TransferSrc).unwrap());
+        let lin = vkao::reference::linearize_depth(&camera, &last, W, H);
+        for (i, (g, l)) in got.iter().zip(&lin).enumerate() {
+            let want = l - 2.0;
+            assert!(
+                (g - want).abs() <= 1e-4 * want.abs().max(1.0),
+                "{mode:?} texel {i}: got {g}, want {want}"
+            );
+        }
+        drop(depths);
+        assert_clean(&gpu);
+    }
+}
+
+#[test]
+fn dropping_a_barrier_is_caught_by_synchronization_validation() {
+    let gpu = gpu();
+    let k = Kernels::new(&gpu);
+    let camera = Camera::from_projection(glam::Mat4::perspective_rh(1.0, 1.5, 0.5, 40.0)).unwrap();
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
+    let depth = r32f_input(&gpu, "depth", W, H, &scene_depth(&camera, 7));
+    let out = r32f_output(&gpu, "result", W, H);
+    let mut g = FrameGraph::new();
+    build(&mut g, &k, &camera, &depth, &out);
+    let mut plan = ex.compile(&g).unwrap();
+    // The combine pass reads two images written just before it: without its
+    // barriers the reads race the writes.
+    let combine = plan
+        .passes
+        .iter()
+        .position(|p| p.name == "combine on async")
+        .unwrap();
+    assert!(!plan.passes[combine].barriers.is_empty());
+    plan.passes[combine].barriers.clear();
+    assert!(
+        !check_plan(&g, &plan).is_empty(),
+        "the plan checker must see the missing barrier too"
+    );
+    ex.execute_plan_unchecked(g, &plan, &[], &[]).unwrap();
+    ex.wait_idle().unwrap();
+    let report = gpu.validation_log().report();
+    assert!(
+        report.count_prefix("SYNC-HAZARD") > 0,
+        "expected a sync hazard, got:\n{report}"
+    );
+}
+
+#[test]
+fn destroying_everything_leaves_no_live_objects() {
+    let log;
+    {
+        let gpu = gpu();
+        log = gpu.validation_log();
+        let k = Kernels::new(&gpu);
+        let camera =
+            Camera::from_projection(glam::Mat4::perspective_infinite_reverse_rh(1.0, 1.5, 0.5))
+                .unwrap();
+        // Declared before the executor so they outlive it: the engine's
+        // images must outlive the frames that use them.
+        let depth = r32f_input(&gpu, "depth", W, H, &scene_depth(&camera, 9));
+        let out = r32f_output(&gpu, "result", W, H);
+        let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
+        for _ in 0..3 {
+            let mut g = FrameGraph::new();
+            build(&mut g, &k, &camera, &depth, &out);
+            ex.execute(g).unwrap();
+        }
+        // Dropped without waiting: the executor must wait for its own frames.
+    }
+    let report = log.report();
+    assert!(report.is_clean(), "after destroying the context:\n{report}");
+}
+
+#[test]
+fn a_leaked_object_shows_in_the_leak_report() {
+    // The leak check above is only meaningful if a real leak is reported.
+    let log;
+    {
+        let gpu = gpu();
+        log = gpu.validation_log();
+        let info = vk::SamplerCreateInfo::default();
+        let _leaked = unsafe { gpu.device().create_sampler(&info, None) }.unwrap();
+    }
+    let report = log.report();
+    assert!(
+        report.errors > 0 && report.messages.iter().any(|m| m.contains("VkSampler")),
+        "expected a leak report, got:\n{report}"
+    );
+}
+
+#[test]
+fn bad_bindings_and_foreign_plans_are_errors() {
+    let gpu = gpu();
+    let k = Kernels::new(&gpu);
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
+    let input = r32f_input(&gpu, "in", W, H, &vec![1.0; (W * H) as usize]);
+    let mut g = FrameGraph::new();
+    let src = g.import_image("in", input.import(Access::ComputeSampledRead));
+    let dst = g.create_image("dst", ImageDesc::new_2d(W, H, vk::Format::R32_SFLOAT));
+    let pipe = k.affine.clone();
+    let mut p = g.add_pass("wrong binding kind", QueueClass::Graphics);
+    p.read(src, Access::ComputeSampledRead);
+    let dst = p.write(dst, Access::ComputeStorageWrite);
+    // Binding 0 is a sampler, given a storage image: must be an error.
+    p.record(move |ctx| {
+        ctx.dispatch(
+            &pipe,
+            &[Binding::storage(0, dst), Binding::storage(1, dst)],
+            &push2(1.0, 0.0),
+            [1, 1, 1],
+        )
+    });
+    let err = ex.execute(g).unwrap_err().to_string();
+    assert!(
+        err.contains("binding 0") && err.contains("storage image"),
+        "{err}"
+    );
+
+    let mut g1 = FrameGraph::new();
+    let a = g1.import_image("in", input.import(Access::ComputeSampledRead));
+    g1.add_pass("reader", QueueClass::Graphics)
+        .read(a, Access::ComputeSampledRead);
+    let plan = ex.compile(&g1).unwrap();
+    let g2 = FrameGraph::new();
+    let err = ex
+        .execute_plan_unchecked(g2, &plan, &[], &[])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("another frame graph"), "{err}");
+    ex.wait_idle().unwrap();
+    drop(ex);
+    assert_clean(&gpu);
+}

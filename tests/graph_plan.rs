@@ -1,0 +1,3 @@
+//! Device-free tests of the frame graph.
+#[test]
+fn smoke() {}
