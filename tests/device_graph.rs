@@ -329,3 +329,104 @@ fn bad_bindings_and_foreign_plans_are_errors() {
     drop(ex);
     assert_clean(&gpu);
 }
+
+#[test]
+fn the_cpu_waits_only_when_a_frame_slot_comes_round_again() {
+    let gpu = gpu();
+    let k = Kernels::new(&gpu);
+    let camera = Camera::from_projection(glam::Mat4::perspective_rh(1.0, 1.5, 0.5, 40.0)).unwrap();
+    let depth = r32f_input(&gpu, "depth", W, H, &scene_depth(&camera, 11));
+    let out = r32f_output(&gpu, "result", W, H);
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
+    let frame = |ex: &mut GraphExecutor| {
+        let mut g = FrameGraph::new();
+        build(&mut g, &k, &camera, &depth, &out);
+        ex.execute(g).unwrap();
+    };
+    // Two frames fit in flight: neither execute waited for the GPU, so no
+    // statistics have been collected yet.
+    frame(&mut ex);
+    frame(&mut ex);
+    assert!(ex.latest_stats().is_none());
+    // The third reuses frame 0's slot and so collects frame 0.
+    frame(&mut ex);
+    assert_eq!(ex.latest_stats().map(|s| s.frame), Some(0));
+    frame(&mut ex);
+    assert_eq!(ex.latest_stats().map(|s| s.frame), Some(1));
+    // Transients were reused, not re-allocated each frame.
+    let pooled = ex.pooled_bytes();
+    frame(&mut ex);
+    assert_eq!(ex.pooled_bytes(), pooled);
+    assert_eq!(ex.wait_idle().unwrap().map(|s| s.frame), Some(4));
+    drop(ex);
+    assert_clean(&gpu);
+}
+
+#[test]
+fn the_pipeline_cache_is_persisted_and_reloaded() {
+    let dir = std::env::temp_dir().join(format!("vkao-cache-{}", std::process::id()));
+    let path = dir.join("pipelines.bin");
+    let config = vkao::GpuConfig {
+        validation: Some(true),
+        pipeline_cache: Some(path.clone()),
+        ..Default::default()
+    };
+    {
+        let gpu = vkao::Gpu::new(&config).unwrap();
+        let _k = Kernels::new(&gpu);
+        assert_clean(&gpu);
+    }
+    let first = std::fs::read(&path).expect("cache written on drop");
+    // At least Vulkan's 32-byte header naming this device (lavapipe keeps
+    // only the header; its compiled code lives in Mesa's own disk cache).
+    assert!(first.len() >= 32, "cache holds {} bytes", first.len());
+    let vendor = u32::from_le_bytes([first[8], first[9], first[10], first[11]]);
+    let probe = vkao::Gpu::new(&vkao::GpuConfig {
+        validation: Some(false),
+        ..Default::default()
+    })
+    .unwrap();
+    assert_eq!(vendor, probe.info().vendor_id);
+    assert_eq!(&first[16..32], &probe.info().pipeline_cache_uuid[..]);
+    drop(probe);
+    {
+        let gpu = vkao::Gpu::new(&config).unwrap();
+        let _k = Kernels::new(&gpu);
+        assert_clean(&gpu);
+    }
+    // A corrupt cache file is ignored, not fed to the driver.
+    std::fs::write(&path, b"not a pipeline cache").unwrap();
+    {
+        let gpu = vkao::Gpu::new(&config).unwrap();
+        let _k = Kernels::new(&gpu);
+        assert_clean(&gpu);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn vkao_device_picks_by_name_and_explains_a_miss() {
+    let config = vkao::GpuConfig {
+        validation: Some(false),
+        device: Some("no-such-device-xyz".into()),
+        ..Default::default()
+    };
+    let err = vkao::Gpu::new(&config).unwrap_err().to_string();
+    assert!(
+        err.contains("no-such-device-xyz") && err.contains("devices seen"),
+        "{err}"
+    );
+    let any = vkao::Gpu::new(&vkao::GpuConfig {
+        validation: Some(false),
+        ..Default::default()
+    })
+    .unwrap();
+    let part: String = any.info().name.chars().take(6).collect();
+    let named = vkao::Gpu::new(&vkao::GpuConfig {
+        validation: Some(false),
+        device: Some(part.to_uppercase()),
+        ..Default::default()
+    })
+    .unwrap();
+    assert_eq!(named.info().name, any.info().name);
+}
