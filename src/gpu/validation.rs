@@ -94,11 +94,16 @@ pub(crate) fn message_types() -> vk::DebugUtilsMessageTypeFlagsEXT {
 /// by the `Gpu` until after the messenger is destroyed.
 pub(crate) unsafe extern "system" fn callback(
     severity: vk::DebugUtilsMessageSeverityFlagsEXT,
-    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    types: vk::DebugUtilsMessageTypeFlagsEXT,
     data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
     user_data: *mut c_void,
 ) -> vk::Bool32 {
     if data.is_null() || user_data.is_null() {
+        return vk::FALSE;
+    }
+    // The loader's own notes (e.g. "VK_INSTANCE_LAYERS defined") are not
+    // findings about vkao's use of Vulkan.
+    if types == vk::DebugUtilsMessageTypeFlagsEXT::GENERAL && !severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
         return vk::FALSE;
     }
     // SAFETY: the layer passes valid callback data for the call's duration;
