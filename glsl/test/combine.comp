@@ -6,6 +6,9 @@ layout(set = 0, binding = 0) uniform sampler2D a;
 layout(set = 0, binding = 1) uniform sampler2D b;
 layout(set = 0, binding = 2, r32f) uniform writeonly image2D dst;
 
+// A specialization constant, so tests see specialization reach the shader.
+layout(constant_id = 0) const float EXTRA = 0.0;
+
 layout(push_constant) uniform Params {
     float wa;
     float wb;
@@ -16,5 +19,5 @@ void main() {
     if (any(greaterThanEqual(p, imageSize(dst)))) {
         return;
     }
-    imageStore(dst, p, vec4(pc.wa * texelFetch(a, p, 0).r + pc.wb * texelFetch(b, p, 0).r));
+    imageStore(dst, p, vec4(pc.wa * texelFetch(a, p, 0).r + pc.wb * texelFetch(b, p, 0).r + EXTRA));
 }

@@ -1,0 +1,211 @@
+//! Embedding: an "engine" creates its own instance, device, queue and
+//! allocator; vkao wraps them, runs a frame with specialised pipelines, and
+//! destroys none of them. The engine then destroys its objects itself and
+//! the validation layer reports nothing, leaks included.
+
+mod common;
+
+use ash::vk;
+use common::*;
+use std::sync::{Arc, Mutex};
+use vkao::gpu::{ExternalDevice, Image, Queue};
+use vkao::graph::*;
+use vkao::shader::{ComputePipeline, SpecConstants};
+
+/// Errors the engine's own messenger saw (leaks at device destruction come here).
+static ENGINE_ERRORS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+
+unsafe extern "system" fn engine_callback(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    _user: *mut std::ffi::c_void,
+) -> vk::Bool32 {
+    if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
+        ENGINE_ERRORS.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        if let Some(msg) = unsafe { data.as_ref() }
+            .filter(|d| !d.p_message.is_null())
+            .map(|d| unsafe { std::ffi::CStr::from_ptr(d.p_message) })
+        {
+            eprintln!("engine messenger: {}", msg.to_string_lossy());
+        }
+    }
+    vk::FALSE
+}
+
+struct Engine {
+    entry: ash::Entry,
+    instance: ash::Instance,
+    physical: vk::PhysicalDevice,
+    device: ash::Device,
+    family: u32,
+    allocator: Arc<Mutex<gpu_allocator::vulkan::Allocator>>,
+}
+
+fn engine() -> Engine {
+    let entry = unsafe { ash::Entry::load() }.unwrap();
+    let layers = [c"VK_LAYER_KHRONOS_validation".as_ptr()];
+    let exts = [ash::ext::debug_utils::NAME.as_ptr()];
+    let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+    let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
+    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
+    let info = vk::InstanceCreateInfo::default()
+        .application_info(&app)
+        .enabled_layer_names(&layers)
+        .enabled_extension_names(&exts)
+        .push_next(&mut features);
+    let instance = unsafe { entry.create_instance(&info, None) }.unwrap();
+    let physical = unsafe { instance.enumerate_physical_devices() }.unwrap()[0];
+    let family = unsafe { instance.get_physical_device_queue_family_properties(physical) }
+        .iter()
+        .position(|f| {
+            f.queue_flags
+                .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
+        })
+        .unwrap() as u32;
+    let prio = [1.0];
+    let queues = [vk::DeviceQueueCreateInfo::default()
+        .queue_family_index(family)
+        .queue_priorities(&prio)];
+    let mut f12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default().synchronization2(true);
+    let info = vk::DeviceCreateInfo::default()
+        .queue_create_infos(&queues)
+        .push_next(&mut f12)
+        .push_next(&mut f13);
+    let device = unsafe { instance.create_device(physical, &info, None) }.unwrap();
+    let allocator =
+        gpu_allocator::vulkan::Allocator::new(&gpu_allocator::vulkan::AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device: physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        })
+        .unwrap();
+    Engine {
+        entry,
+        instance,
+        physical,
+        device,
+        family,
+        allocator: Arc::new(Mutex::new(allocator)),
+    }
+}
+
+#[test]
+fn vkao_runs_on_an_engines_device_and_owns_none_of_it() {
+    let e = engine();
+    let queue = unsafe { e.device.get_device_queue(e.family, 0) };
+    let debug = ash::ext::debug_utils::Instance::new(&e.entry, &e.instance);
+    let info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(
+            vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
+                | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
+        )
+        .message_type(
+            vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                | vk::DebugUtilsMessageTypeFlagsEXT::GENERAL,
+        )
+        .pfn_user_callback(Some(engine_callback));
+    let messenger = unsafe { debug.create_debug_utils_messenger(&info, None) }.unwrap();
+    let log;
+    {
+        let gpu = vkao::Gpu::from_external(ExternalDevice {
+            entry: e.entry.clone(),
+            instance: e.instance.clone(),
+            physical_device: e.physical,
+            device: e.device.clone(),
+            graphics: Queue {
+                family: e.family,
+                index: 0,
+                queue,
+            },
+            compute: None,
+            allocator: e.allocator.clone(),
+            debug_utils: true,
+        })
+        .unwrap();
+        log = gpu.validation_log();
+        let (w, h) = (40, 24);
+        let a = r32f_input(&gpu, "a", w, h, &random_f32(1, (w * h) as usize, -1.0, 1.0));
+        let b = r32f_input(&gpu, "b", w, h, &random_f32(2, (w * h) as usize, -1.0, 1.0));
+        let out = r32f_output(&gpu, "out", w, h);
+        // EXTRA (constant 0) is specialised to 5: the output must show it.
+        let combine =
+            ComputePipeline::new(&gpu, "test_combine", &SpecConstants::new().f32(0, 5.0)).unwrap();
+        let wrong = ComputePipeline::new(&gpu, "test_combine", &SpecConstants::new().u32(7, 1))
+            .unwrap_err()
+            .to_string();
+        assert!(wrong.contains("no specialization constant 7"), "{wrong}");
+        let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
+        let mut g = FrameGraph::new();
+        let (ha, hb) = (
+            g.import_image("a", a.import(Access::ComputeSampledRead)),
+            g.import_image("b", b.import(Access::ComputeSampledRead)),
+        );
+        let ho = g.import_image("out", out.import(Access::Nothing));
+        let mut p = g.add_pass("combine", QueueClass::AsyncCompute);
+        p.read(ha, Access::ComputeSampledRead)
+            .read(hb, Access::ComputeSampledRead);
+        let ho = p.write(ho, Access::ComputeStorageWrite);
+        let pipe = combine.clone();
+        p.record(move |ctx| {
+            let push: Vec<u8> = [2.0f32, -1.0]
+                .iter()
+                .flat_map(|f| f.to_le_bytes())
+                .collect();
+            ctx.dispatch(
+                &pipe,
+                &[
+                    Binding::sampled(0, ha),
+                    Binding::sampled(1, hb),
+                    Binding::storage(2, ho),
+                ],
+                &push,
+                pipe.groups_for(w, h, 1),
+            )
+        });
+        g.export_image(
+            ho,
+            ExportState {
+                access: Access::TransferSrc,
+                queue_family: Some(e.family),
+            },
+        );
+        ex.execute(g).unwrap();
+        ex.wait_idle().unwrap();
+        let got = bytes_f32(&out.download(Access::TransferSrc).unwrap());
+        let (va, vb) = (
+            random_f32(1, (w * h) as usize, -1.0, 1.0),
+            random_f32(2, (w * h) as usize, -1.0, 1.0),
+        );
+        for i in 0..got.len() {
+            let want = 2.0 * va[i] - vb[i] + 5.0;
+            assert!(
+                (got[i] - want).abs() < 1e-5,
+                "texel {i}: {} vs {want}",
+                got[i]
+            );
+        }
+        drop((ex, a, b, out, combine));
+        assert!(log.report().is_clean(), "{}", log.report());
+    }
+    // vkao is gone; the engine's objects are intact and the engine destroys them.
+    unsafe { e.device.device_wait_idle() }.unwrap();
+    let allocator = Arc::try_unwrap(e.allocator)
+        .ok()
+        .expect("vkao must not keep the engine's allocator")
+        .into_inner()
+        .unwrap();
+    drop(allocator);
+    unsafe { e.device.destroy_device(None) };
+    // Anything vkao created and forgot would be reported as a leak here.
+    assert_eq!(ENGINE_ERRORS.load(std::sync::atomic::Ordering::SeqCst), 0);
+    unsafe {
+        debug.destroy_debug_utils_messenger(messenger, None);
+        e.instance.destroy_instance(None);
+    }
+    assert!(log.report().is_clean(), "{}", log.report());
+}
