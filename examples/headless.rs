@@ -24,7 +24,14 @@ struct Args {
 }
 
 fn parse() -> Result<Args, String> {
-    let mut a = Args { width: 1280, height: 720, lanes: LaneMode::Auto, out: "out".into(), json: false, plan: false };
+    let mut a = Args {
+        width: 1280,
+        height: 720,
+        lanes: LaneMode::Auto,
+        out: "out".into(),
+        json: false,
+        plan: false,
+    };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
@@ -51,14 +58,20 @@ fn parse() -> Result<Args, String> {
 
 /// Hardware depth of spheres on a ground plane, seen by `proj` · `view`.
 fn ray_cast_depth(view: Mat4, proj: Mat4, w: u32, h: u32, camera: &Camera) -> Vec<f32> {
-    let spheres = [(Vec3::new(0.0, 1.0, 0.0), 1.0f32), (Vec3::new(2.2, 0.6, 0.8), 0.6), (Vec3::new(-2.0, 0.8, -1.0), 0.8), (Vec3::new(-0.6, 0.35, 2.0), 0.35)];
+    let spheres = [
+        (Vec3::new(0.0, 1.0, 0.0), 1.0f32),
+        (Vec3::new(2.2, 0.6, 0.8), 0.6),
+        (Vec3::new(-2.0, 0.8, -1.0), 0.8),
+        (Vec3::new(-0.6, 0.35, 2.0), 0.35),
+    ];
     let inv_view = view.inverse();
     let eye = inv_view.transform_point3(Vec3::ZERO);
     let mut depth = Vec::with_capacity((w * h) as usize);
     for y in 0..h {
         for x in 0..w {
             let (nx, ny) = Camera::pixel_ndc(x, y, w, h);
-            let dir = (inv_view.transform_point3(camera.view_position(nx, ny, 0.5)) - eye).normalize();
+            let dir =
+                (inv_view.transform_point3(camera.view_position(nx, ny, 0.5)) - eye).normalize();
             let mut t_hit = f32::INFINITY;
             if dir.y < -1e-6 {
                 t_hit = -eye.y / dir.y;
@@ -96,10 +109,20 @@ fn run(args: Args) -> vkao::Result<()> {
     let camera = Camera::from_projection(proj)?;
     let hw_depth = ray_cast_depth(view, proj, w, h, &camera);
 
-    let depth = Image::new(&gpu, "scene depth", ImageDesc::new_2d(w, h, vk::Format::D32_SFLOAT), vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST)?;
+    let depth = Image::new(
+        &gpu,
+        "scene depth",
+        ImageDesc::new_2d(w, h, vk::Format::D32_SFLOAT),
+        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+    )?;
     let bytes: Vec<u8> = hw_depth.iter().flat_map(|d| d.to_le_bytes()).collect();
     depth.upload(&bytes, Access::Nothing, Access::ComputeSampledRead)?;
-    let result = Image::new(&gpu, "visualised depth", ImageDesc::new_2d(w, h, vk::Format::R32_SFLOAT), vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC)?;
+    let result = Image::new(
+        &gpu,
+        "visualised depth",
+        ImageDesc::new_2d(w, h, vk::Format::R32_SFLOAT),
+        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+    )?;
 
     let linearize = Linearize::new(&gpu)?;
     let affine = ComputePipeline::new(&gpu, "test_affine", &SpecConstants::new())?;
@@ -109,7 +132,13 @@ fn run(args: Args) -> vkao::Result<()> {
     for frame in 0..frames {
         let mut g = FrameGraph::new();
         let d = g.import_image("scene depth", depth.import(Access::ComputeSampledRead));
-        let lin = linearize.add(&mut g, &camera, d, vk::Format::R32_SFLOAT, QueueClass::Graphics)?;
+        let lin = linearize.add(
+            &mut g,
+            &camera,
+            d,
+            vk::Format::R32_SFLOAT,
+            QueueClass::Graphics,
+        )?;
         // On the async lane: map distance to brightness, 1 near, 0 at 12 units.
         let out = g.import_image("visualised depth", result.import(Access::Nothing));
         let pipe = affine.clone();
@@ -117,10 +146,24 @@ fn run(args: Args) -> vkao::Result<()> {
         p.read(lin, Access::ComputeSampledRead);
         let out = p.write(out, Access::ComputeStorageWrite);
         p.record(move |ctx| {
-            let push: Vec<u8> = [-1.0f32 / 12.0, 1.0].iter().flat_map(|f| f.to_le_bytes()).collect();
-            ctx.dispatch(&pipe, &[Binding::sampled(0, lin), Binding::storage(1, out)], &push, pipe.groups_for(w, h, 1))
+            let push: Vec<u8> = [-1.0f32 / 12.0, 1.0]
+                .iter()
+                .flat_map(|f| f.to_le_bytes())
+                .collect();
+            ctx.dispatch(
+                &pipe,
+                &[Binding::sampled(0, lin), Binding::storage(1, out)],
+                &push,
+                pipe.groups_for(w, h, 1),
+            )
         });
-        g.export_image(out, ExportState { access: Access::TransferSrc, queue_family: Some(gpu.graphics_queue().family) });
+        g.export_image(
+            out,
+            ExportState {
+                access: Access::TransferSrc,
+                queue_family: Some(gpu.graphics_queue().family),
+            },
+        );
         if frame == 0 {
             plan_text = executor.compile(&g)?.to_string();
         }
@@ -128,17 +171,46 @@ fn run(args: Args) -> vkao::Result<()> {
     }
     let stats = executor.wait_idle()?.unwrap_or_default();
     let linear = result.download(Access::TransferSrc)?;
-    let pixels: Vec<u8> = linear.chunks_exact(4).map(|c| (f32::from_le_bytes([c[0], c[1], c[2], c[3]]).clamp(0.0, 1.0) * 255.0).round() as u8).collect();
-    std::fs::create_dir_all(&args.out).map_err(|source| vkao::Error::Io { what: "creating the output folder", path: args.out.clone(), source })?;
+    let pixels: Vec<u8> = linear
+        .chunks_exact(4)
+        .map(|c| {
+            (f32::from_le_bytes([c[0], c[1], c[2], c[3]]).clamp(0.0, 1.0) * 255.0).round() as u8
+        })
+        .collect();
+    std::fs::create_dir_all(&args.out).map_err(|source| vkao::Error::Io {
+        what: "creating the output folder",
+        path: args.out.clone(),
+        source,
+    })?;
     let png = args.out.join("linear_depth.png");
     image::GrayImage::from_raw(w, h, pixels)
-        .ok_or(vkao::Error::InvalidInput { what: "image", problem: "size mismatch".into() })?
+        .ok_or(vkao::Error::InvalidInput {
+            what: "image",
+            problem: "size mismatch".into(),
+        })?
         .save(&png)
-        .map_err(|e| vkao::Error::Io { what: "writing", path: png.clone(), source: std::io::Error::other(e) })?;
+        .map_err(|e| vkao::Error::Io {
+            what: "writing",
+            path: png.clone(),
+            source: std::io::Error::other(e),
+        })?;
     let report = gpu.validation_log().report();
 
     if args.json {
-        let passes: Vec<String> = stats.passes.iter().map(|p| format!("{{\"name\": {:?}, \"queue\": \"{:?}\", \"gpu_ms\": {}}}", p.name, p.queue, p.gpu_ms.map(|t| format!("{t:.4}")).unwrap_or_else(|| "null".into()))).collect();
+        let passes: Vec<String> = stats
+            .passes
+            .iter()
+            .map(|p| {
+                format!(
+                    "{{\"name\": {:?}, \"queue\": \"{:?}\", \"gpu_ms\": {}}}",
+                    p.name,
+                    p.queue,
+                    p.gpu_ms
+                        .map(|t| format!("{t:.4}"))
+                        .unwrap_or_else(|| "null".into())
+                )
+            })
+            .collect();
         println!(
             "{{\"device\": {:?}, \"size\": [{w}, {h}], \"lanes\": \"{:?}\", \"passes\": [{}], \"transient_bytes\": {}, \"image\": {:?}, \"validation\": {{\"enabled\": {}, \"errors\": {}, \"warnings\": {}}}}}",
             gpu.info().name,
@@ -151,25 +223,46 @@ fn run(args: Args) -> vkao::Result<()> {
             report.warnings
         );
     } else {
-        println!("device: {}  size: {w}x{h}  lanes: {:?}  frames: {frames}", gpu.info().name, args.lanes);
+        println!(
+            "device: {}  size: {w}x{h}  lanes: {:?}  frames: {frames}",
+            gpu.info().name,
+            args.lanes
+        );
         if args.plan {
             print!("{plan_text}");
         }
         println!("{:<24} {:<14} {:>10}", "pass", "queue", "GPU ms");
         for p in &stats.passes {
-            println!("{:<24} {:<14} {:>10}", p.name, format!("{:?} (lane {})", p.queue, p.lane), p.gpu_ms.map(|t| format!("{t:.3}")).unwrap_or_else(|| "-".into()));
+            println!(
+                "{:<24} {:<14} {:>10}",
+                p.name,
+                format!("{:?} (lane {})", p.queue, p.lane),
+                p.gpu_ms
+                    .map(|t| format!("{t:.3}"))
+                    .unwrap_or_else(|| "-".into())
+            );
         }
-        println!("transient memory: {} bytes ({:.2} per pixel)", stats.transient_bytes, stats.transient_bytes as f64 / (w as f64 * h as f64));
+        println!(
+            "transient memory: {} bytes ({:.2} per pixel)",
+            stats.transient_bytes,
+            stats.transient_bytes as f64 / (w as f64 * h as f64)
+        );
         println!("wrote {}", png.display());
         if gpu.validation_enabled() {
-            println!("validation: {} error(s), {} warning(s)", report.errors, report.warnings);
+            println!(
+                "validation: {} error(s), {} warning(s)",
+                report.errors, report.warnings
+            );
         } else {
             println!("validation: off (set VKAO_VALIDATION=1 to count messages)");
         }
     }
     if !report.is_clean() {
         eprint!("{report}");
-        return Err(vkao::Error::InvalidInput { what: "run", problem: "the validation layer reported problems".into() });
+        return Err(vkao::Error::InvalidInput {
+            what: "run",
+            problem: "the validation layer reported problems".into(),
+        });
     }
     Ok(())
 }

@@ -103,7 +103,9 @@ pub(crate) unsafe extern "system" fn callback(
     }
     // The loader's own notes (e.g. "VK_INSTANCE_LAYERS defined") are not
     // findings about vkao's use of Vulkan.
-    if types == vk::DebugUtilsMessageTypeFlagsEXT::GENERAL && !severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
+    if types == vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+        && !severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR)
+    {
         return vk::FALSE;
     }
     // SAFETY: the layer passes valid callback data for the call's duration;
