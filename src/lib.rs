@@ -22,7 +22,7 @@
 //! let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto)?;
 //! let mut graph = FrameGraph::new();
 //! let d = graph.import_image("depth", depth.import(Access::DepthAttachmentWrite));
-//! let _linear = linearize.add(&mut graph, &camera, d, ash::vk::Format::R32_SFLOAT);
+//! let _linear = linearize.add(&mut graph, &camera, d, ash::vk::Format::R32_SFLOAT, QueueClass::Graphics)?;
 //! executor.execute(graph)?;
 //! # Ok(()) }
 //! ```
