@@ -8,7 +8,7 @@ mod common;
 use ash::vk;
 use common::*;
 use std::sync::{Arc, Mutex};
-use vkao::gpu::{ExternalDevice, Image, Queue};
+use vkao::gpu::{ExternalDevice, Queue};
 use vkao::graph::*;
 use vkao::shader::{ComputePipeline, SpecConstants};
 
@@ -194,11 +194,10 @@ fn vkao_runs_on_an_engines_device_and_owns_none_of_it() {
     }
     // vkao is gone; the engine's objects are intact and the engine destroys them.
     unsafe { e.device.device_wait_idle() }.unwrap();
-    let allocator = Arc::try_unwrap(e.allocator)
-        .ok()
-        .expect("vkao must not keep the engine's allocator")
-        .into_inner()
-        .unwrap();
+    let Ok(allocator) = Arc::try_unwrap(e.allocator) else {
+        panic!("vkao must not keep the engine's allocator")
+    };
+    let allocator = allocator.into_inner().unwrap();
     drop(allocator);
     unsafe { e.device.destroy_device(None) };
     // Anything vkao created and forgot would be reported as a leak here.

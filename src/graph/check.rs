@@ -1,15 +1,19 @@
 //! An independent replay of a plan: it executes the plan's barriers and
 //! semaphore waits on a model of Vulkan's rules and checks that every access
 //! sees the layout it needs and is ordered after the write it depends on (and
-//! every write after the reads before it). The compiler and this checker are
+//! every write after the reads before it), that EXCLUSIVE resources are only
+//! touched by the family that owns them (ownership moves by matched release /
+//! acquire pairs), that defined contents are never discarded and undefined
+//! ones never read, and that exports end in the state they ask for. A pass's
+//! accesses are taken to happen together. The compiler and this checker are
 //! written separately so that one can catch the other's mistakes.
 
 use super::builder::FrameGraph;
-use super::plan::{Barrier, BarrierTarget, Plan};
+use super::plan::{Barrier, BarrierTarget, Plan, Transient};
 use super::resource::ResourceKind;
 use super::Access;
 use ash::vk;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 
 type S = vk::PipelineStageFlags2;
 type A = vk::AccessFlags2;
@@ -65,6 +69,19 @@ struct Sub {
     reads: Vec<Event>,
     /// A release seen but not yet acquired: (families, layouts, submission).
     released: Option<(u32, u32, vk::ImageLayout, vk::ImageLayout, usize)>,
+    /// Whether the contents are defined (something wrote them).
+    defined: bool,
+    /// The family that owns an EXCLUSIVE resource with defined contents.
+    owner: Option<u32>,
+}
+
+/// How a resource is shared between queue families.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Sharing {
+    /// One family at a time; crossing needs a release / acquire pair.
+    Exclusive,
+    /// CONCURRENT between these families (`None`: any, as the caller said).
+    Concurrent(Option<Vec<u32>>),
 }
 
 /// Replays `plan` against the declarations in `graph` and returns every
@@ -75,10 +92,35 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
         problems.push("plan was compiled from another graph".to_owned());
         return problems;
     }
+    // Transients are CONCURRENT when the plan creates them so; imports when
+    // the caller says so (QUEUE_FAMILY_IGNORED or share_concurrently).
+    let sharing: Vec<Sharing> = graph
+        .resources
+        .iter()
+        .enumerate()
+        .map(|(ri, r)| match r.initial_family() {
+            None => match plan.transients.iter().find(|t| t.resource() == ri as u32) {
+                Some(Transient::Image {
+                    concurrent_families,
+                    ..
+                })
+                | Some(Transient::Buffer {
+                    concurrent_families,
+                    ..
+                }) if !concurrent_families.is_empty() => {
+                    Sharing::Concurrent(Some(concurrent_families.clone()))
+                }
+                _ => Sharing::Exclusive,
+            },
+            Some(_) if r.is_concurrent() => Sharing::Concurrent(None),
+            Some(_) => Sharing::Exclusive,
+        })
+        .collect();
     let mut state: Vec<Vec<Sub>> = graph
         .resources
         .iter()
-        .map(|r| {
+        .enumerate()
+        .map(|(ri, r)| {
             let a = r.initial_access();
             let info = a.info();
             let lane = r
@@ -107,15 +149,23 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                     Vec::new()
                 },
                 released: None,
+                defined: a != Access::Nothing,
+                owner: r
+                    .initial_family()
+                    .filter(|_| a != Access::Nothing && sharing[ri] == Sharing::Exclusive),
             };
             vec![s; r.subresource_count()]
         })
         .collect();
 
-    // Submissions each one transitively waited for.
+    // reach[s]: submissions complete before s's commands start. A semaphore
+    // signal covers everything earlier on its lane's queue (signalled[s]),
+    // and a wait holds back everything later on the waiting lane.
     let mut reach: Vec<BTreeSet<usize>> = Vec::with_capacity(plan.submissions.len());
+    let mut signalled: Vec<BTreeSet<usize>> = Vec::with_capacity(plan.submissions.len());
     for (si, s) in plan.submissions.iter().enumerate() {
-        let mut set = BTreeSet::new();
+        let prev = (0..si).rev().find(|&p| plan.submissions[p].lane == s.lane);
+        let mut set = prev.map(|p| reach[p].clone()).unwrap_or_default();
         for w in &s.waits {
             if w.submission >= si {
                 problems.push(format!(
@@ -124,10 +174,15 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 ));
                 continue;
             }
-            set.insert(w.submission);
-            set.extend(reach[w.submission].iter().copied());
+            set.extend(signalled[w.submission].iter().copied());
+        }
+        let mut done = set.clone();
+        done.insert(si);
+        if let Some(p) = prev {
+            done.extend(signalled[p].iter().copied());
         }
         reach.push(set);
+        signalled.push(done);
     }
     let multi = plan.lanes.len() > 1;
     let ordered =
@@ -165,6 +220,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                         family,
                         multi,
                         reach: &reach[si],
+                        sharing: &sharing,
                     },
                     &mut problems,
                 );
@@ -174,8 +230,12 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 continue;
             };
             seen_pass[pp.decl] = true;
+            // A pass's accesses happen together: check every one against the
+            // state before the pass, then apply their combined effect.
+            let mut effects: BTreeMap<(usize, usize), (S, A, bool, bool)> = BTreeMap::new();
             for a in &decl.accesses {
-                let r = &graph.resources[a.resource as usize];
+                let ri = a.resource as usize;
+                let r = &graph.resources[ri];
                 let layers = r.image_desc().map(|d| d.array_layers).unwrap_or(1);
                 let (m0, m1, l0, l1) = r
                     .image_desc()
@@ -184,7 +244,8 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 let info = a.access.info();
                 for m in m0..m1 {
                     for l in l0..l1 {
-                        let st = &mut state[a.resource as usize][(m * layers + l) as usize];
+                        let idx = (m * layers + l) as usize;
+                        let st = &state[ri][idx];
                         let what = format!(
                             "pass '{}' {:?} of '{}' mip {m} layer {l}",
                             pp.name, a.access, r.name
@@ -197,6 +258,21 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                         }
                         if st.released.is_some() {
                             problems.push(format!("{what}: used while released to another family"));
+                        }
+                        match &sharing[ri] {
+                            Sharing::Exclusive => {
+                                if let Some(o) = st.owner.filter(|&o| o != family) {
+                                    problems.push(format!(
+                                        "{what}: used on family {family} while family {o} owns it"
+                                    ));
+                                }
+                            }
+                            Sharing::Concurrent(Some(fams)) if !fams.contains(&family) => {
+                                problems.push(format!(
+                                    "{what}: used on family {family}, which the CONCURRENT image does not list ({fams:?})"
+                                ));
+                            }
+                            Sharing::Concurrent(_) => {}
                         }
                         if let Some(w) = &st.write {
                             let needs = if info.reads { info.access } else { A::NONE };
@@ -217,21 +293,46 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                                 }
                             }
                         }
-                        let ev = Event {
-                            submission: Some(si),
-                            lane,
-                            stage: info.stage,
-                            access: info.access,
-                            chain: S::NONE,
-                            visible: A::NONE,
-                        };
-                        if info.writes {
-                            st.write = Some(ev);
-                            st.reads.clear();
-                        } else {
-                            st.reads.push(ev);
-                        }
+                        let e =
+                            effects
+                                .entry((ri, idx))
+                                .or_insert((S::NONE, A::NONE, false, false));
+                        e.0 |= info.stage;
+                        e.1 |= info.access;
+                        e.2 |= info.writes;
+                        e.3 |= info.reads;
                     }
+                }
+            }
+            for ((ri, idx), (stage, access, writes, reads)) in effects {
+                let st = &mut state[ri][idx];
+                if reads && !writes && !st.defined {
+                    let m = idx as u32
+                        / graph.resources[ri]
+                            .image_desc()
+                            .map_or(1, |d| d.array_layers);
+                    problems.push(format!(
+                        "pass '{}' reads '{}' mip {m}, whose contents nothing wrote",
+                        pp.name, graph.resources[ri].name
+                    ));
+                }
+                let ev = Event {
+                    submission: Some(si),
+                    lane,
+                    stage,
+                    access,
+                    chain: S::NONE,
+                    visible: A::NONE,
+                };
+                if writes {
+                    st.write = Some(ev);
+                    st.reads.clear();
+                    st.defined = true;
+                } else {
+                    st.reads.push(ev);
+                }
+                if sharing[ri] == Sharing::Exclusive && st.defined {
+                    st.owner = Some(family);
                 }
             }
         }
@@ -246,6 +347,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                     family,
                     multi,
                     reach: &reach[si],
+                    sharing: &sharing,
                 },
                 &mut problems,
             );
@@ -259,18 +361,48 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
             ));
         }
     }
+    // A release left pending is the caller's to acquire only for an export
+    // to a family other than the graphics family (which vkao acquires).
+    let graphics = plan.lanes.first().map(|l| l.family);
     for (ri, r) in graph.resources.iter().enumerate() {
-        let (Some(export), Some(_)) = (r.export, r.image_desc()) else {
+        for st in &state[ri] {
+            if let Some((_, dst, ..)) = st.released {
+                let callers =
+                    r.export.and_then(|e| e.queue_family) == Some(dst) && Some(dst) != graphics;
+                if !callers {
+                    problems.push(format!(
+                        "'{}' is released to family {dst} but never acquired",
+                        r.name
+                    ));
+                }
+            }
+        }
+        let Some(export) = r.export else {
             continue;
         };
+        let want = export.access.info().layout;
         for st in &state[ri] {
-            if st.layout != export.access.info().layout && st.released.is_none() {
+            // Where the frame leaves it: in place, or released to a family.
+            let (layout, owner) = match st.released {
+                Some((_, dst, _, new, _)) => (new, Some(dst)),
+                None => (st.layout, st.owner),
+            };
+            if r.image_desc().is_some() && layout != want {
                 problems.push(format!(
-                    "'{}' ends in {:?}, export asks for {:?}",
-                    r.name,
-                    st.layout,
-                    export.access.info().layout
+                    "'{}' ends in {layout:?}, export asks for {want:?}",
+                    r.name
                 ));
+            }
+            let family = export
+                .queue_family
+                .filter(|&f| f != vk::QUEUE_FAMILY_IGNORED);
+            if let (Some(f), Sharing::Exclusive, true) = (family, &sharing[ri], st.defined) {
+                if owner != Some(f) {
+                    problems.push(format!(
+                        "'{}' ends owned by {owner:?}, export asks for family {f}",
+                        r.name
+                    ));
+                }
             }
         }
     }
@@ -283,6 +415,7 @@ struct BarrierCtx<'p> {
     family: u32,
     multi: bool,
     reach: &'p BTreeSet<usize>,
+    sharing: &'p [Sharing],
 }
 
 impl BarrierCtx<'_> {
@@ -350,9 +483,21 @@ fn apply_barrier(
             return;
         }
     };
+    let exclusive = cx.sharing.get(b.resource as usize) == Some(&Sharing::Exclusive);
+    let is_image = res.image_desc().is_some();
     for i in indices {
         let st = &mut subs[i];
+        if is_image && old == vk::ImageLayout::UNDEFINED && old != new && st.defined {
+            problems.push(format!(
+                "barrier on '{name}' discards its defined contents (old layout UNDEFINED)"
+            ));
+        }
         if b.is_ownership_transfer() {
+            if !exclusive {
+                problems.push(format!(
+                    "ownership transfer of '{name}', which is shared CONCURRENTLY"
+                ));
+            }
             if b.src_family == cx.family && b.dst_family != cx.family {
                 if old != vk::ImageLayout::UNDEFINED && old != st.layout {
                     problems.push(format!(
@@ -360,6 +505,13 @@ fn apply_barrier(
                         st.layout
                     ));
                 }
+                if exclusive && st.owner.is_some_and(|o| o != cx.family) {
+                    problems.push(format!(
+                        "release of '{name}' on family {}, but family {:?} owns it",
+                        cx.family, st.owner
+                    ));
+                }
+                st.owner = None;
                 let covered = st.write.iter().chain(st.reads.iter()).all(|e| {
                     cx.reached(e)
                         || (e.lane == cx.lane && expand(b.src_stage).intersects(e.stage | e.chain))
@@ -374,6 +526,9 @@ fn apply_barrier(
                 match st.released.take() {
                     Some((sf, df, o, n, rs)) if sf == b.src_family && df == b.dst_family && o == old && n == new && cx.reach.contains(&rs) => {
                         st.layout = new;
+                        if exclusive && st.defined {
+                            st.owner = Some(cx.family);
+                        }
                         // The acquire is a new write in the eyes of later accesses.
                         st.write = Some(Event { submission: Some(cx.si), lane: cx.lane, stage: b.dst_stage, access: A::NONE, chain: expand(b.dst_stage), visible: b.dst_access });
                         st.reads.clear();
@@ -387,6 +542,14 @@ fn apply_barrier(
                 ));
             }
             continue;
+        }
+        if exclusive && old != vk::ImageLayout::UNDEFINED {
+            if let Some(o) = st.owner.filter(|&o| o != cx.family) {
+                problems.push(format!(
+                    "barrier on '{name}' recorded on family {}, but family {o} owns it",
+                    cx.family
+                ));
+            }
         }
         if old != vk::ImageLayout::UNDEFINED && old != st.layout {
             problems.push(format!(

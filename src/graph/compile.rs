@@ -9,9 +9,10 @@
 use super::builder::{AccessDecl, FrameGraph, PassId};
 use super::plan::{Barrier, BarrierTarget, Lane, Plan, PlannedPass, Submission, Transient, Wait};
 use super::resource::{is_depth_format, is_storage_format, Origin, ResourceDecl, ResourceKind};
-use super::Access;
+use super::{Access, AccessInfo};
 use crate::error::GraphError;
 use ash::vk;
+use std::collections::btree_map::Entry;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// Which queue a pass wants.
@@ -199,12 +200,13 @@ struct Outcome {
     waits: Vec<usize>,
 }
 
-/// Where an ownership release is recorded.
+/// Where an ownership release is recorded. The order matters: the latest
+/// touch wins, and a lane's prologue comes before all its submissions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 enum ReleaseAt {
-    Submission(usize),
     /// Before the frame's first use, on the owning lane's prologue.
     Prologue(usize),
+    Submission(usize),
 }
 
 const IGNORED: u32 = vk::QUEUE_FAMILY_IGNORED;
@@ -262,7 +264,7 @@ impl<'g, 'a> Compiler<'g, 'a> {
                 } else {
                     vk::ImageLayout::UNDEFINED
                 },
-                owner: family.filter(|&f| defined && f != IGNORED && !r.concurrent),
+                owner: family.filter(|_| defined && !r.is_concurrent()),
                 defined,
                 write: (defined && info.writes).then_some(touch),
                 reads: if defined && !info.writes {
@@ -488,8 +490,10 @@ impl<'g, 'a> Compiler<'g, 'a> {
                 });
                 subs.len() - 1
             };
-            let mut pending = PendingBarriers::default();
-            let mut waits: BTreeSet<usize> = BTreeSet::new();
+            // A pass's accesses happen together: one effective access per
+            // subresource, so two declarations of one subresource neither
+            // overwrite each other's barrier nor order the pass after itself.
+            let mut combined: BTreeMap<(u32, usize), (u32, u32, AccessInfo)> = BTreeMap::new();
             for a in &pd.accesses {
                 let r = &self.graph.resources[a.resource as usize];
                 concurrent_users
@@ -501,18 +505,47 @@ impl<'g, 'a> Compiler<'g, 'a> {
                     None => (0, 1, 0, 1),
                 };
                 let layers = r.image_desc().map(|d| d.array_layers).unwrap_or(1);
+                let info = a.access.info();
                 for m in m0..m1 {
                     for l in l0..l1 {
                         let idx = (m * layers + l) as usize;
-                        let out = self.touch(a.resource, idx, a.access, lane, sub);
-                        waits.extend(out.waits);
-                        if let Some(sig) = out.barrier {
-                            pending.push(a.resource, m, l, sig);
-                        }
-                        if let Some((at, sig)) = out.release {
-                            releases.push((at, a.resource, m, l, sig));
+                        match combined.entry((a.resource, idx)) {
+                            Entry::Vacant(e) => {
+                                e.insert((m, l, info));
+                            }
+                            Entry::Occupied(mut e) => {
+                                let c = &mut e.get_mut().2;
+                                if r.image_desc().is_some() && c.layout != info.layout {
+                                    return Err(GraphError::BadAccess {
+                                        pass: pd.name.clone(),
+                                        resource: r.name.clone(),
+                                        access: a.access,
+                                        problem: "another access of this pass needs the same subresource in a different layout; split the pass or use one access",
+                                    });
+                                }
+                                *c = merge_info(*c, info);
+                            }
                         }
                     }
+                }
+            }
+            let mut pending = PendingBarriers::default();
+            let mut waits: BTreeSet<usize> = BTreeSet::new();
+            for ((resource, idx), (m, l, info)) in combined {
+                let st = &self.states[resource as usize][idx];
+                if info.reads && !info.writes && !st.defined {
+                    return Err(GraphError::ReadBeforeWrite {
+                        pass: pd.name.clone(),
+                        resource: self.graph.resources[resource as usize].name.clone(),
+                    });
+                }
+                let out = self.touch(resource, idx, info, lane, sub);
+                waits.extend(out.waits);
+                if let Some(sig) = out.barrier {
+                    pending.push(resource, m, l, sig);
+                }
+                if let Some((at, sig)) = out.release {
+                    releases.push((at, resource, m, l, sig));
                 }
             }
             for w in waits {
@@ -562,8 +595,8 @@ impl<'g, 'a> Compiler<'g, 'a> {
         }
         let lane1_barriers = lane1_pending.finish(&self.graph.resources);
         if !lane1_barriers.is_empty() {
-            // Releases from the compute family happen on a lane-1 submission
-            // that the exit waits for.
+            // Releases from the compute family, and final transitions of
+            // what it owns, happen on a lane-1 submission the exit waits for.
             let mut s = Submission {
                 lane: 1,
                 end_barriers: lane1_barriers,
@@ -599,16 +632,17 @@ impl<'g, 'a> Compiler<'g, 'a> {
             subs[s].end_barriers = b;
         }
 
+        let mut subs = drop_empty(subs, multi);
         if multi {
             // Every lane starts after the entry, so the caller's waits (on
-            // the entry) cover all lanes.
+            // the entry) cover all lanes. After dropping empty submissions:
+            // an empty prologue's wait would otherwise be lost.
             for lane in 0..self.lanes.len() {
                 if let Some(first) = subs.iter().skip(1).position(|s| s.lane == lane) {
                     add_wait(&mut subs[first + 1], 0);
                 }
             }
         }
-        let subs = drop_empty(subs, multi);
 
         let transients = self.transients(&concurrent_users);
         Ok(Plan {
@@ -676,16 +710,15 @@ impl<'g, 'a> Compiler<'g, 'a> {
         &mut self,
         resource: u32,
         idx: usize,
-        access: Access,
+        info: AccessInfo,
         lane: usize,
         sub: usize,
     ) -> Outcome {
         let r = &self.graph.resources[resource as usize];
         let is_image = matches!(r.kind, ResourceKind::Image(_));
         let family = self.lanes[lane].family;
-        let concurrent = r.concurrent;
+        let concurrent = r.is_concurrent();
         let st = &mut self.states[resource as usize][idx];
-        let info = access.info();
         let need_layout = if is_image {
             info.layout
         } else {
@@ -694,6 +727,10 @@ impl<'g, 'a> Compiler<'g, 'a> {
         let layout_change = is_image && st.layout != need_layout;
         let transfer = st.defined && !concurrent && st.owner.is_some_and(|o| o != family);
         let heavy = info.writes || layout_change || transfer;
+        // A barrier on this lane already made the last write available (it
+        // is visible to some access here): ordering after it needs only an
+        // execution dependency, and making it visible needs no src access.
+        let available = st.write.is_some_and(|w| w.lane == lane) && !st.visible_access.is_empty();
 
         let mut deps: Vec<(Touch, bool)> = Vec::new();
         if let Some(w) = st.write {
@@ -740,7 +777,7 @@ impl<'g, 'a> Compiler<'g, 'a> {
                 }
                 Some(_) => {
                     src_stage |= t.stage;
-                    if *is_write {
+                    if *is_write && !available {
                         src_access |= t.access;
                     }
                 }
@@ -749,7 +786,7 @@ impl<'g, 'a> Compiler<'g, 'a> {
                     // queue a barrier orders it; on another queue the entry
                     // semaphore does and the barrier chains to it.
                     src_stage |= t.stage;
-                    if *is_write {
+                    if *is_write && !available {
                         src_access |= t.access;
                     }
                     if !self.lanes[t.lane].same_queue_as_graphics
@@ -863,7 +900,9 @@ impl<'g, 'a> Compiler<'g, 'a> {
     }
 
     /// The final transition of one exported subresource: (barrier on the
-    /// exit submission, release on lane 1's export submission).
+    /// exit submission, barrier on lane 1's export submission). A barrier
+    /// must run on a queue of the family that owns the subresource, so work
+    /// for an image the compute family owns goes on lane 1.
     fn export(
         &mut self,
         resource: usize,
@@ -874,7 +913,7 @@ impl<'g, 'a> Compiler<'g, 'a> {
     ) -> (Option<Sig>, Option<Sig>) {
         let r = &self.graph.resources[resource];
         let is_image = matches!(r.kind, ResourceKind::Image(_));
-        let concurrent = r.concurrent;
+        let concurrent = r.is_concurrent();
         let st = &mut self.states[resource][idx];
         let info = access.info();
         let need_layout = if is_image {
@@ -883,6 +922,8 @@ impl<'g, 'a> Compiler<'g, 'a> {
             vk::ImageLayout::UNDEFINED
         };
         let owner = st.owner;
+        // QUEUE_FAMILY_IGNORED names no family: nothing to hand over.
+        let family = family.filter(|&f| f != IGNORED);
         let target = family.or(owner).unwrap_or(self.lanes[0].family);
         let transfer = st.defined && !concurrent && owner.is_some_and(|o| o != target);
         let mut src_stage = st.write.map(|w| w.stage).unwrap_or_default();
@@ -917,8 +958,17 @@ impl<'g, 'a> Compiler<'g, 'a> {
             dst_family: IGNORED,
         };
         st.layout = need_layout;
+        let owned_by_lane1 = multi
+            && !concurrent
+            && owner.is_some()
+            && owner == lane1_family
+            && owner != Some(self.lanes[0].family);
         if !transfer {
-            return (Some(base), None);
+            return if owned_by_lane1 {
+                (None, Some(base))
+            } else {
+                (Some(base), None)
+            };
         }
         let (o, t) = (owner.unwrap_or(target), target);
         let release = Sig {
@@ -949,6 +999,21 @@ impl<'g, 'a> Compiler<'g, 'a> {
     }
 }
 
+/// Two accesses of one subresource by one pass, as one (same layout).
+fn merge_info(a: AccessInfo, b: AccessInfo) -> AccessInfo {
+    AccessInfo {
+        stage: a.stage | b.stage,
+        access: a.access | b.access,
+        layout: a.layout,
+        image_usage: a.image_usage | b.image_usage,
+        buffer_usage: a.buffer_usage | b.buffer_usage,
+        writes: a.writes || b.writes,
+        reads: a.reads || b.reads,
+        for_images: a.for_images && b.for_images,
+        for_buffers: a.for_buffers && b.for_buffers,
+    }
+}
+
 fn add_wait(s: &mut Submission, on: usize) {
     if !s.waits.iter().any(|w| w.submission == on) {
         s.waits.push(Wait {
@@ -966,10 +1031,8 @@ fn drop_empty(subs: Vec<Submission>, multi: bool) -> Vec<Submission> {
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            !s.passes.is_empty()
-                || !s.end_barriers.is_empty()
-                || (multi && (i == 0 || i == last))
-                || (!multi && i == 0)
+            // The entry always stays; the exit too when there are lanes.
+            !s.passes.is_empty() || !s.end_barriers.is_empty() || i == 0 || (multi && i == last)
         })
         .collect();
     let mut remap = vec![usize::MAX; subs.len()];

@@ -358,6 +358,12 @@ impl ResourceDecl {
             Origin::ImportedBuffer(b) => b.current,
         }
     }
+    /// Whether queue-family ownership does not apply: a transient marked
+    /// `share_concurrently`, or an import whose family is
+    /// `QUEUE_FAMILY_IGNORED` (created CONCURRENT by the caller).
+    pub fn is_concurrent(&self) -> bool {
+        self.concurrent || self.initial_family() == Some(vk::QUEUE_FAMILY_IGNORED)
+    }
     pub fn initial_family(&self) -> Option<u32> {
         match &self.origin {
             Origin::Transient => None,
