@@ -8,6 +8,38 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 
+/// Allocates memory for `requirements` and binds it with `bind`; on failure
+/// the memory is freed again, so the caller only destroys its own object.
+fn allocate_bound(
+    gpu: &Gpu,
+    name: &str,
+    requirements: vk::MemoryRequirements,
+    location: MemoryLocation,
+    linear: bool,
+    bind: impl FnOnce(&Allocation) -> Result<()>,
+) -> Result<Allocation> {
+    let allocation = gpu
+        .lock_allocator()?
+        .allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        })
+        .map_err(|source| Error::Allocation {
+            what: name.to_owned(),
+            source,
+        })?;
+    if let Err(e) = bind(&allocation) {
+        if let Ok(mut a) = gpu.lock_allocator() {
+            let _ = a.free(allocation);
+        }
+        return Err(e);
+    }
+    Ok(allocation)
+}
+
 /// Creates an image and binds device memory to it.
 pub(crate) fn create_image(
     gpu: &Gpu,
@@ -42,36 +74,28 @@ pub(crate) fn create_image(
         result,
     })?;
     let requirements = unsafe { device.get_image_memory_requirements(image) };
-    let allocation = gpu.lock_allocator().and_then(|mut a| {
-        a.allocate(&AllocationCreateDesc {
-            name,
-            requirements,
-            location: MemoryLocation::GpuOnly,
-            linear: false,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        })
-        .map_err(|source| Error::Allocation {
-            what: name.to_owned(),
-            source,
-        })
-    });
-    let allocation = match allocation {
+    let bound = allocate_bound(
+        gpu,
+        name,
+        requirements,
+        MemoryLocation::GpuOnly,
+        false,
+        |a| unsafe {
+            device
+                .bind_image_memory(image, a.memory(), a.offset())
+                .map_err(|result| Error::Vulkan {
+                    call: "vkBindImageMemory",
+                    result,
+                })
+        },
+    );
+    let allocation = match bound {
         Ok(a) => a,
         Err(e) => {
             unsafe { device.destroy_image(image, None) };
             return Err(e);
         }
     };
-    if let Err(result) =
-        unsafe { device.bind_image_memory(image, allocation.memory(), allocation.offset()) }
-    {
-        unsafe { device.destroy_image(image, None) };
-        let _ = gpu.lock_allocator().map(|mut a| a.free(allocation));
-        return Err(Error::Vulkan {
-            call: "vkBindImageMemory",
-            result,
-        });
-    }
     gpu.set_name(image, name);
     Ok((image, allocation))
 }
@@ -104,36 +128,21 @@ pub(crate) fn create_buffer(
         result,
     })?;
     let requirements = unsafe { device.get_buffer_memory_requirements(buffer) };
-    let allocation = gpu.lock_allocator().and_then(|mut a| {
-        a.allocate(&AllocationCreateDesc {
-            name,
-            requirements,
-            location,
-            linear: true,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-        })
-        .map_err(|source| Error::Allocation {
-            what: name.to_owned(),
-            source,
-        })
+    let bound = allocate_bound(gpu, name, requirements, location, true, |a| unsafe {
+        device
+            .bind_buffer_memory(buffer, a.memory(), a.offset())
+            .map_err(|result| Error::Vulkan {
+                call: "vkBindBufferMemory",
+                result,
+            })
     });
-    let allocation = match allocation {
+    let allocation = match bound {
         Ok(a) => a,
         Err(e) => {
             unsafe { device.destroy_buffer(buffer, None) };
             return Err(e);
         }
     };
-    if let Err(result) =
-        unsafe { device.bind_buffer_memory(buffer, allocation.memory(), allocation.offset()) }
-    {
-        unsafe { device.destroy_buffer(buffer, None) };
-        let _ = gpu.lock_allocator().map(|mut a| a.free(allocation));
-        return Err(Error::Vulkan {
-            call: "vkBindBufferMemory",
-            result,
-        });
-    }
     gpu.set_name(buffer, name);
     Ok((buffer, allocation))
 }

@@ -162,9 +162,23 @@ fn c_name(raw: &[std::ffi::c_char]) -> String {
     String::from_utf8_lossy(&bytes).into_owned()
 }
 
-struct Features {
-    extended_formats: bool,
-    write_without_format: bool,
+/// Core features plus the two 1.2/1.3 features vkao requires.
+fn query_features(
+    instance: &ash::Instance,
+    pd: vk::PhysicalDevice,
+) -> (vk::PhysicalDeviceFeatures, bool, bool) {
+    let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default()
+        .push_next(&mut f12)
+        .push_next(&mut f13);
+    unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+    let core = f2.features;
+    (
+        core,
+        f13.synchronization2 == vk::TRUE,
+        f12.timeline_semaphore == vk::TRUE,
+    )
 }
 
 impl Gpu {
@@ -266,8 +280,7 @@ impl Gpu {
             filter.as_deref(),
             &config.device_extensions,
         ) {
-            Ok((physical, device, graphics, compute, feats)) => {
-                let _ = feats;
+            Ok((physical, device, graphics, compute)) => {
                 let allocator = Allocator::new(&AllocatorCreateDesc {
                     instance: instance.clone(),
                     device: device.clone(),
@@ -388,13 +401,7 @@ impl Gpu {
         instance: &ash::Instance,
         filter: Option<&str>,
         extra_extensions: &[CString],
-    ) -> Result<(
-        vk::PhysicalDevice,
-        ash::Device,
-        Queue,
-        Option<Queue>,
-        Features,
-    )> {
+    ) -> Result<(vk::PhysicalDevice, ash::Device, Queue, Option<Queue>)> {
         let _ = entry;
         let physicals = unsafe { instance.enumerate_physical_devices() }
             .map_err(vkr("vkEnumeratePhysicalDevices"))?;
@@ -457,20 +464,14 @@ impl Gpu {
             );
         }
 
-        let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
-        let mut f2 = vk::PhysicalDeviceFeatures2::default()
-            .push_next(&mut f12)
-            .push_next(&mut f13);
-        unsafe { instance.get_physical_device_features2(pd, &mut f2) };
-        let supported = f2.features;
-        let feats = Features {
-            extended_formats: supported.shader_storage_image_extended_formats == vk::TRUE,
-            write_without_format: supported.shader_storage_image_write_without_format == vk::TRUE,
-        };
+        let (supported, _, _) = query_features(instance, pd);
         let base = vk::PhysicalDeviceFeatures::default()
-            .shader_storage_image_extended_formats(feats.extended_formats)
-            .shader_storage_image_write_without_format(feats.write_without_format)
+            .shader_storage_image_extended_formats(
+                supported.shader_storage_image_extended_formats == vk::TRUE,
+            )
+            .shader_storage_image_write_without_format(
+                supported.shader_storage_image_write_without_format == vk::TRUE,
+            )
             .fragment_stores_and_atomics(supported.fragment_stores_and_atomics == vk::TRUE);
         let mut e12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
         let mut e13 = vk::PhysicalDeviceVulkan13Features::default().synchronization2(true);
@@ -494,7 +495,7 @@ impl Gpu {
             index,
             queue: unsafe { device.get_device_queue(family, index) },
         });
-        Ok((pd, device, graphics, compute, feats))
+        Ok((pd, device, graphics, compute))
     }
 
     /// The loader entry.
@@ -667,16 +668,7 @@ fn unusable_reason(
             vk::api_version_minor(props.api_version)
         ));
     }
-    let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
-    let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
-    let mut f2 = vk::PhysicalDeviceFeatures2::default()
-        .push_next(&mut f12)
-        .push_next(&mut f13);
-    unsafe { instance.get_physical_device_features2(pd, &mut f2) };
-    let (sync2, timeline) = (
-        f13.synchronization2 == vk::TRUE,
-        f12.timeline_semaphore == vk::TRUE,
-    );
+    let (_, sync2, timeline) = query_features(instance, pd);
     if !sync2 {
         return Some("lacks synchronization2".into());
     }

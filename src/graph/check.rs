@@ -198,6 +198,14 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
     for (si, sub) in plan.submissions.iter().enumerate() {
         let lane = sub.lane;
         let family = plan.lanes.get(lane).map(|l| l.family).unwrap_or(0);
+        let cx = BarrierCtx {
+            si,
+            lane,
+            family,
+            multi,
+            reach: &reach[si],
+            sharing: &sharing,
+        };
         for &pi in &sub.passes {
             let Some(pp) = plan.passes.get(pi) else {
                 problems.push(format!("submission {si} names missing pass {pi}"));
@@ -210,20 +218,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 ));
             }
             for b in &pp.barriers {
-                apply_barrier(
-                    graph,
-                    &mut state,
-                    b,
-                    &BarrierCtx {
-                        si,
-                        lane,
-                        family,
-                        multi,
-                        reach: &reach[si],
-                        sharing: &sharing,
-                    },
-                    &mut problems,
-                );
+                apply_barrier(graph, &mut state, b, &cx, &mut problems);
             }
             let Some(decl) = graph.passes.get(pp.decl) else {
                 problems.push(format!("pass '{}' has no declaration", pp.name));
@@ -337,20 +332,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
             }
         }
         for b in &sub.end_barriers {
-            apply_barrier(
-                graph,
-                &mut state,
-                b,
-                &BarrierCtx {
-                    si,
-                    lane,
-                    family,
-                    multi,
-                    reach: &reach[si],
-                    sharing: &sharing,
-                },
-                &mut problems,
-            );
+            apply_barrier(graph, &mut state, b, &cx, &mut problems);
         }
     }
     for (i, seen) in seen_pass.iter().enumerate() {
