@@ -11,4 +11,22 @@ vec2 vkao_pixel_ndc(ivec2 p, vec2 inv_size) {
     return (vec2(p) + 0.5) * inv_size * 2.0 - 1.0;
 }
 
+// Interleaved gradient noise (Jimenez 2014); Rust twin ao::interleaved_gradient_noise.
+// `precise` keeps the compiler from fusing into FMAs, so the CPU twin agrees.
+float vkao_ign(vec2 p) {
+    precise float inner = 0.06711056 * p.x + 0.00583715 * p.y;
+    precise float outer = 52.9829189 * fract(inner);
+    return fract(outer);
+}
+
+// Packed AO texel shared by every technique and blur: r = occlusion
+// (0 = none), gba = view-space normal * 0.5 + 0.5 (zero normal = unknown).
+vec4 vkao_pack_ao(float occlusion, vec3 n) {
+    return vec4(occlusion, n * 0.5 + 0.5);
+}
+
+vec3 vkao_unpack_normal(vec4 t) {
+    return t.gba * 2.0 - 1.0;
+}
+
 #endif

@@ -19,6 +19,7 @@ pub enum DepthConvention {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
     projection: Mat4,
+    view: Mat4,
     inverse: Mat4,
     orthographic: bool,
     convention: DepthConvention,
@@ -55,6 +56,16 @@ impl Camera {
         let w_row = projection.row(3);
         if w_row.x.abs() > 1e-6 || w_row.y.abs() > 1e-6 {
             return Err(invalid(format!("its w row {w_row} depends on x or y, so it is not a perspective or orthographic projection")));
+        }
+        let (x_row, y_row, z_row) = (projection.row(0), projection.row(1), projection.row(2));
+        if x_row.y.abs() > 1e-6
+            || y_row.x.abs() > 1e-6
+            || z_row.x.abs() > 1e-6
+            || z_row.y.abs() > 1e-6
+        {
+            return Err(invalid(format!(
+                "it mixes x and y (rows {x_row}, {y_row}, {z_row}); skewed and oblique-clipped projections are not supported, use a standard perspective or orthographic one (jitter and off-centre frusta are fine)"
+            )));
         }
         let orthographic = w_row.z.abs() <= 1e-9;
         if orthographic && w_row.w.abs() <= 1e-9 {
@@ -103,6 +114,7 @@ impl Camera {
         let infinite_far = !far.is_finite() || far > 1e30;
         Ok(Self {
             projection,
+            view: Mat4::IDENTITY,
             inverse,
             orthographic,
             convention,
@@ -183,6 +195,93 @@ impl Camera {
     pub fn view_position(&self, ndc_x: f32, ndc_y: f32, d: f32) -> Vec3 {
         let v = self.inverse * Vec4::new(ndc_x, ndc_y, d, 1.0);
         v.truncate() / v.w
+    }
+
+    /// The same camera with a view matrix, needed to bring world-space
+    /// normals into view space.
+    pub fn with_view(mut self, view: Mat4) -> Result<Self> {
+        if view.to_cols_array().iter().any(|v| !v.is_finite()) || view.determinant().abs() < 1e-12 {
+            return Err(Error::InvalidInput {
+                what: "view matrix",
+                problem: "it is not finite and invertible; pass the world-to-view transform".into(),
+            });
+        }
+        self.view = view;
+        Ok(self)
+    }
+    /// The view matrix (identity unless set).
+    pub fn view(&self) -> Mat4 {
+        self.view
+    }
+    /// Rotation of world-space normals into view space (inverse transpose of
+    /// the view's upper 3×3, so non-uniform scale is handled too).
+    pub fn normal_matrix(&self) -> glam::Mat3 {
+        glam::Mat3::from_mat4(self.view).inverse().transpose()
+    }
+
+    /// `projection` moved by `jitter` pixels (TAA sub-pixel jitter) for a
+    /// `width`×`height` target: every point's NDC shifts by 2·jitter/size.
+    pub fn jittered(projection: Mat4, jitter: glam::Vec2, width: u32, height: u32) -> Mat4 {
+        let (ox, oy) = (
+            2.0 * jitter.x / width.max(1) as f32,
+            2.0 * jitter.y / height.max(1) as f32,
+        );
+        let mut rows = [
+            projection.row(0),
+            projection.row(1),
+            projection.row(2),
+            projection.row(3),
+        ];
+        rows[0] += ox * rows[3];
+        rows[1] += oy * rows[3];
+        Mat4::from_cols(rows[0], rows[1], rows[2], rows[3]).transpose()
+    }
+
+    /// The projection coefficients shaders use (glsl/common/camera.glsl):
+    /// x row (P00, P02, P03), y row (P11, P12, P13), and (P22, P23, P32, P33).
+    pub fn shader_coefficients(&self) -> [[f32; 4]; 3] {
+        let p = |r: usize, c: usize| self.projection.col(c)[r];
+        [
+            [p(0, 0), p(0, 2), p(0, 3), 0.0],
+            [p(1, 1), p(1, 2), p(1, 3), 0.0],
+            [p(2, 2), p(2, 3), p(3, 2), p(3, 3)],
+        ]
+    }
+
+    /// View-space z of hardware depth `d` (the shader's `vkao_view_z`).
+    pub fn view_z(&self, d: f32) -> f32 {
+        let [_, _, zw] = self.shader_coefficients();
+        (zw[3] * d - zw[1]) / (zw[0] - zw[2] * d)
+    }
+
+    /// View-space position on the ray through `ndc` at view-space `z`.
+    pub fn view_from_ndc(&self, ndc_x: f32, ndc_y: f32, z: f32) -> Vec3 {
+        let [px, py, zw] = self.shader_coefficients();
+        let w = zw[2] * z + zw[3];
+        Vec3::new(
+            (ndc_x * w - px[1] * z - px[2]) / px[0],
+            (ndc_y * w - py[1] * z - py[2]) / py[0],
+            z,
+        )
+    }
+
+    /// NDC x, y of a view-space point (the shader's `vkao_project`).
+    pub fn project(&self, v: Vec3) -> (f32, f32) {
+        let [px, py, zw] = self.shader_coefficients();
+        let w = zw[2] * v.z + zw[3];
+        (
+            (px[0] * v.x + px[1] * v.z + px[2]) / w,
+            (py[0] * v.y + py[1] * v.z + py[2]) / w,
+        )
+    }
+
+    /// Unit vector from a view-space point towards the eye.
+    pub fn to_eye(&self, v: Vec3) -> Vec3 {
+        if self.orthographic {
+            Vec3::new(0.0, 0.0, -self.forward)
+        } else {
+            -v.normalize_or_zero()
+        }
     }
 
     /// Rows 2 and 3 of the inverse projection: linear depth is

@@ -1,7 +1,16 @@
 //! Ambient-occlusion nodes and their shared inputs.
 
+mod blur;
 mod camera;
+mod inputs;
 mod linearize;
+mod noise;
+mod ssao;
 
+pub use crate::reference::normals::{NormalEncoding, NormalQuality};
+pub use blur::Blur;
 pub use camera::{Camera, DepthConvention};
-pub use linearize::Linearize;
+pub use inputs::{normal_encoding, output_module, AoInputs, NormalInput, NormalSpace};
+pub use linearize::{Linearize, DEPTH_INPUT_FORMATS};
+pub use noise::*;
+pub use ssao::{NoiseKind, Ssao, SsaoQuality, SsaoSettings};

@@ -183,6 +183,7 @@ pub fn format_texel_size(format: vk::Format) -> Option<u32> {
         | F::R8G8B8A8_SRGB
         | F::R16G16_SFLOAT
         | F::R16G16_UNORM
+        | F::R16G16_SNORM
         | F::R32_SFLOAT
         | F::R32_UINT
         | F::R32_SINT

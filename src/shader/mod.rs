@@ -9,7 +9,7 @@ mod pipeline;
 pub mod reflect;
 
 pub use manifest::{manifest, ManifestEntry, MANIFEST};
-pub use pipeline::{ComputePipeline, SpecConstants};
+pub use pipeline::{ComputePipeline, PipelineSet, SpecConstants};
 
 use crate::{Error, Result};
 

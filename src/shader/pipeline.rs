@@ -315,3 +315,75 @@ impl Drop for ComputePipeline {
         }
     }
 }
+
+/// A module name and its specialization as raw bits.
+type VariantKey = (String, Vec<(u32, u32)>);
+
+/// Pipelines built on first use and shared afterwards, keyed by module and
+/// specialization, so nodes can ask for any variant per frame cheaply.
+pub struct PipelineSet {
+    gpu: Gpu,
+    built: std::sync::Mutex<std::collections::HashMap<VariantKey, Arc<ComputePipeline>>>,
+}
+
+impl std::fmt::Debug for PipelineSet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PipelineSet").finish_non_exhaustive()
+    }
+}
+
+impl PipelineSet {
+    /// An empty set on `gpu`.
+    pub fn new(gpu: &Gpu) -> Self {
+        Self {
+            gpu: gpu.clone(),
+            built: Default::default(),
+        }
+    }
+
+    /// The pipeline of embedded `module` with `spec`, built if needed.
+    /// Constants the module's variant does not declare (its code was
+    /// compiled out) are dropped, so one spec can serve every variant.
+    pub fn get(&self, module: &str, spec: &SpecConstants) -> Result<Arc<ComputePipeline>> {
+        let bytes = super::module(module)?;
+        let declared = reflect::reflect(bytes)
+            .map_err(|e| Error::Shader {
+                module: module.to_owned(),
+                problem: e.to_string(),
+            })?
+            .spec_constants;
+        let spec = &SpecConstants(
+            spec.0
+                .iter()
+                .filter(|(id, _)| declared.iter().any(|c| c.id == **id))
+                .map(|(k, v)| (*k, *v))
+                .collect(),
+        );
+        let key = (
+            module.to_owned(),
+            spec.values()
+                .map(|(id, v)| (id, u32::from_le_bytes(spec_bytes(v))))
+                .collect::<Vec<_>>(),
+        );
+        let mut built = self
+            .built
+            .lock()
+            .map_err(|_| Error::Poisoned("pipeline set"))?;
+        if let Some(p) = built.get(&key) {
+            return Ok(p.clone());
+        }
+        let p = ComputePipeline::new(&self.gpu, module, spec)?;
+        built.insert(key, p.clone());
+        Ok(p)
+    }
+
+    /// Number of pipelines built so far.
+    pub fn len(&self) -> usize {
+        self.built.lock().map(|b| b.len()).unwrap_or(0)
+    }
+
+    /// Whether none has been built.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}

@@ -75,3 +75,148 @@ pub fn r32f_output(gpu: &Gpu, name: &str, w: u32, h: u32) -> Image {
     )
     .expect("create output")
 }
+
+/// A small analytic scene for device tests: a ground plane, a back wall and
+/// spheres, some touching the floor and the wall (creases and contacts).
+pub struct TestScene {
+    pub spheres: Vec<(glam::Vec3, f32)>,
+    pub wall_z: f32,
+}
+
+impl TestScene {
+    pub fn new(seed: u64) -> Self {
+        let r = random_f32(seed, 12, 0.0, 1.0);
+        let spheres = (0..4)
+            .map(|i| {
+                let radius = 0.3 + 0.5 * r[i * 3];
+                let x = -2.0 + 4.0 * r[i * 3 + 1];
+                let z = -1.5 + 2.5 * r[i * 3 + 2];
+                (glam::Vec3::new(x, radius, z), radius)
+            })
+            .collect();
+        TestScene {
+            spheres,
+            wall_z: -2.0,
+        }
+    }
+
+    /// Nearest hit along a ray: (distance, world normal).
+    pub fn hit(&self, eye: glam::Vec3, dir: glam::Vec3) -> Option<(f32, glam::Vec3)> {
+        let mut best: Option<(f32, glam::Vec3)> = None;
+        let mut consider = |t: f32, n: glam::Vec3| {
+            if t > 1e-4 && best.is_none_or(|(b, _)| t < b) {
+                best = Some((t, n));
+            }
+        };
+        if dir.y.abs() > 1e-8 {
+            consider(-eye.y / dir.y, glam::Vec3::Y);
+        }
+        if dir.z.abs() > 1e-8 {
+            consider((self.wall_z - eye.z) / dir.z, glam::Vec3::Z);
+        }
+        for &(c, r) in &self.spheres {
+            let oc = eye - c;
+            let b = oc.dot(dir);
+            let disc = b * b - (oc.length_squared() - r * r);
+            if disc >= 0.0 {
+                let t = -b - disc.sqrt();
+                consider(t, (eye + dir * t - c) / r);
+            }
+        }
+        best
+    }
+
+    /// Hardware depth and world normals seen through `camera` (with its
+    /// view matrix set), row-major.
+    pub fn render(&self, camera: &vkao::ao::Camera, w: u32, h: u32) -> (Vec<f32>, Vec<glam::Vec3>) {
+        let view = camera.view();
+        let inv_view = view.inverse();
+        let proj = camera.projection();
+        let mut depth = Vec::with_capacity((w * h) as usize);
+        let mut normals = Vec::with_capacity((w * h) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                let (nx, ny) = vkao::ao::Camera::pixel_ndc(x, y, w, h);
+                let near = inv_view.transform_point3(camera.view_position(nx, ny, 0.25));
+                let far = inv_view.transform_point3(camera.view_position(nx, ny, 0.75));
+                let (eye, dir) = if camera.is_orthographic() {
+                    (
+                        near - (far - near).normalize() * 50.0,
+                        (far - near).normalize(),
+                    )
+                } else {
+                    (
+                        inv_view.transform_point3(glam::Vec3::ZERO),
+                        (near - inv_view.transform_point3(glam::Vec3::ZERO)).normalize(),
+                    )
+                };
+                match self.hit(eye, dir) {
+                    Some((t, n)) => {
+                        let p = eye + dir * t;
+                        let clip = proj * view * p.extend(1.0);
+                        depth.push(clip.z / clip.w);
+                        normals.push(n);
+                    }
+                    None => {
+                        depth.push(camera.sky_depth());
+                        normals.push(glam::Vec3::ZERO);
+                    }
+                }
+            }
+        }
+        (depth, normals)
+    }
+}
+
+/// A Vulkan-style (y down) perspective looking at the test scene.
+pub fn test_camera(w: u32, h: u32) -> vkao::ao::Camera {
+    let mut proj = glam::Mat4::perspective_rh(1.0, w as f32 / h as f32, 0.1, 60.0);
+    proj.y_axis.y = -proj.y_axis.y;
+    let view = glam::Mat4::look_at_rh(
+        glam::Vec3::new(0.5, 2.2, 4.5),
+        glam::Vec3::new(0.0, 0.4, -0.8),
+        glam::Vec3::Y,
+    );
+    vkao::ao::Camera::from_projection(proj)
+        .unwrap()
+        .with_view(view)
+        .unwrap()
+}
+
+/// IEEE half from f32 (round to nearest even), for RGBA16F uploads.
+pub fn f32_to_f16(v: f32) -> u16 {
+    let b = v.to_bits();
+    let sign = ((b >> 16) & 0x8000) as u16;
+    let exp = ((b >> 23) & 0xff) as i32 - 127 + 15;
+    let man = b & 0x7f_ffff;
+    if exp <= 0 {
+        if exp < -10 {
+            return sign;
+        }
+        let m = (man | 0x80_0000) >> (1 - exp);
+        return sign | ((m + 0x1000) >> 13) as u16;
+    }
+    if exp >= 31 {
+        return sign | 0x7c00;
+    }
+    let h = ((exp as u32) << 10) | (man >> 13);
+    let round = man & 0x1fff;
+    let h = if round > 0x1000 || (round == 0x1000 && (h & 1) == 1) {
+        h + 1
+    } else {
+        h
+    };
+    sign | h as u16
+}
+
+pub fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = (h >> 10) & 0x1f;
+    let man = (h & 0x3ff) as f32;
+    match exp {
+        0 => sign * man * 2f32.powi(-24),
+        31 if man == 0.0 => sign * f32::INFINITY,
+        31 => f32::NAN,
+        e => sign * (1.0 + man / 1024.0) * 2f32.powi(e as i32 - 15),
+    }
+}

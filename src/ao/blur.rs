@@ -1,0 +1,208 @@
+//! Blur nodes over the packed AO texel, shared by every technique: URP's
+//! three (bilateral, 7×7 Gaussian, Kawase) and none. Each ends in a pass
+//! that writes visibility (1 − occlusion) into the caller's output image.
+
+use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass};
+use crate::shader::{PipelineSet, SpecConstants};
+use crate::{Error, Result};
+use ash::vk;
+
+/// Which blur follows the AO pass.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Blur {
+    /// No filtering: the raw AO is resolved to visibility.
+    None,
+    /// URP high: separable bilateral (normal-weighted) then a small
+    /// normal-weighted 5-tap pass.
+    #[default]
+    Bilateral,
+    /// URP medium: separable 7×7 Gaussian with bilinear taps.
+    Gaussian,
+    /// URP low: one Kawase pass (four diagonal bilinear taps).
+    Kawase,
+}
+
+impl std::str::FromStr for Blur {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "none" => Ok(Blur::None),
+            "bilateral" => Ok(Blur::Bilateral),
+            "gaussian" => Ok(Blur::Gaussian),
+            "kawase" => Ok(Blur::Kawase),
+            other => Err(Error::InvalidInput {
+                what: "blur",
+                problem: format!("'{other}' is not one of none, bilateral, gaussian, kawase"),
+            }),
+        }
+    }
+}
+
+impl Blur {
+    /// Every blur, for loops in tests and tools.
+    pub const ALL: [Blur; 4] = [Blur::None, Blur::Bilateral, Blur::Gaussian, Blur::Kawase];
+
+    /// The lower-case name used on command lines.
+    pub fn name(self) -> &'static str {
+        match self {
+            Blur::None => "none",
+            Blur::Bilateral => "bilateral",
+            Blur::Gaussian => "gaussian",
+            Blur::Kawase => "kawase",
+        }
+    }
+}
+
+/// Adds one blur pass reading `src` (bilinear) and writing `dst`.
+#[allow(clippy::too_many_arguments)]
+fn pass(
+    graph: &mut FrameGraph<'_>,
+    pipelines: &PipelineSet,
+    name: &str,
+    module: &str,
+    kind: u32,
+    axis: u32,
+    src: ImageHandle,
+    dst: ImageHandle,
+    queue: QueueClass,
+    size: (u32, u32),
+) -> Result<ImageHandle> {
+    let pipe = pipelines.get(
+        module,
+        &SpecConstants::new()
+            .i32(0, kind as i32)
+            .i32(1, axis as i32)
+            .i32(2, 0),
+    )?;
+    let mut p = graph.add_pass(name, queue);
+    p.read(src, Access::ComputeSampledRead);
+    let dst = p.write(dst, Access::ComputeStorageWrite);
+    p.record(move |ctx| {
+        ctx.dispatch(
+            &pipe,
+            &[Binding::sampled_linear(0, src), Binding::storage(1, dst)],
+            &[],
+            pipe.groups_for(size.0, size.1, 1),
+        )
+    });
+    Ok(dst)
+}
+
+/// Adds the passes of `blur` from the packed AO image `raw` (RGBA8, a
+/// transient the caller no longer needs) to `output`, whose format picks the
+/// final module (see `inputs::output_module`). Returns `output`'s new version.
+/// The vertical pass of the bilateral blur writes back into `raw`, so every
+/// blur needs at most two RGBA8 transients.
+pub(crate) fn add_blur(
+    graph: &mut FrameGraph<'_>,
+    pipelines: &PipelineSet,
+    blur: Blur,
+    raw: ImageHandle,
+    output: ImageHandle,
+    output_module: &str,
+    queue: QueueClass,
+) -> Result<ImageHandle> {
+    let d = graph.image_desc(raw).ok_or(Error::InvalidInput {
+        what: "AO image",
+        problem: "not an image of this graph".into(),
+    })?;
+    let size = (d.extent.width, d.extent.height);
+    let temp = |g: &mut FrameGraph<'_>, name: &str| {
+        g.create_image(
+            name,
+            ImageDesc::new_2d(size.0, size.1, vk::Format::R8G8B8A8_UNORM),
+        )
+    };
+    match blur {
+        Blur::None => pass(
+            graph,
+            pipelines,
+            "ao resolve",
+            output_module,
+            0,
+            0,
+            raw,
+            output,
+            queue,
+            size,
+        ),
+        Blur::Kawase => pass(
+            graph,
+            pipelines,
+            "blur kawase",
+            output_module,
+            4,
+            0,
+            raw,
+            output,
+            queue,
+            size,
+        ),
+        Blur::Gaussian => {
+            let t = temp(graph, "blur gaussian x");
+            let t = pass(
+                graph,
+                pipelines,
+                "blur gaussian x",
+                "blur_packed",
+                3,
+                0,
+                raw,
+                t,
+                queue,
+                size,
+            )?;
+            pass(
+                graph,
+                pipelines,
+                "blur gaussian y",
+                output_module,
+                3,
+                1,
+                t,
+                output,
+                queue,
+                size,
+            )
+        }
+        Blur::Bilateral => {
+            let t = temp(graph, "blur bilateral x");
+            let t = pass(
+                graph,
+                pipelines,
+                "blur bilateral x",
+                "blur_packed",
+                1,
+                0,
+                raw,
+                t,
+                queue,
+                size,
+            )?;
+            let raw = pass(
+                graph,
+                pipelines,
+                "blur bilateral y",
+                "blur_packed",
+                1,
+                1,
+                t,
+                raw,
+                queue,
+                size,
+            )?;
+            pass(
+                graph,
+                pipelines,
+                "blur bilateral final",
+                output_module,
+                2,
+                0,
+                raw,
+                output,
+                queue,
+                size,
+            )
+        }
+    }
+}
