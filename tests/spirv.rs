@@ -45,8 +45,15 @@ fn manifest_and_spirv_folder_agree() {
 }
 
 #[test]
-fn every_module_reflects_with_a_compute_entry_point() {
-    for name in vkao::shader::module_names() {
+fn every_compute_module_reflects_with_a_compute_entry_point() {
+    let entries = vkao::shader::manifest(vkao::shader::MANIFEST);
+    let compute: Vec<&str> = entries
+        .iter()
+        .filter(|e| e.source.ends_with(".comp"))
+        .map(|e| e.name.as_str())
+        .collect();
+    assert!(compute.len() >= 4);
+    for name in compute {
         let r = vkao::shader::reflect::reflect(vkao::shader::module(name).unwrap())
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(r.entry_point, "main", "{name}");

@@ -162,7 +162,8 @@ fn c_name(raw: &[std::ffi::c_char]) -> String {
     String::from_utf8_lossy(&bytes).into_owned()
 }
 
-/// Core features plus the two 1.2/1.3 features vkao requires.
+/// Core features plus the 1.2/1.3 features vkao requires: synchronization2,
+/// timeline semaphores and dynamic rendering (for the G-buffer pass).
 fn query_features(
     instance: &ash::Instance,
     pd: vk::PhysicalDevice,
@@ -176,7 +177,7 @@ fn query_features(
     let core = f2.features;
     (
         core,
-        f13.synchronization2 == vk::TRUE,
+        f13.synchronization2 == vk::TRUE && f13.dynamic_rendering == vk::TRUE,
         f12.timeline_semaphore == vk::TRUE,
     )
 }
@@ -474,7 +475,9 @@ impl Gpu {
             )
             .fragment_stores_and_atomics(supported.fragment_stores_and_atomics == vk::TRUE);
         let mut e12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
-        let mut e13 = vk::PhysicalDeviceVulkan13Features::default().synchronization2(true);
+        let mut e13 = vk::PhysicalDeviceVulkan13Features::default()
+            .synchronization2(true)
+            .dynamic_rendering(true);
         let ext_ptrs: Vec<*const std::ffi::c_char> =
             extra_extensions.iter().map(|e| e.as_ptr()).collect();
         let info = vk::DeviceCreateInfo::default()
@@ -670,7 +673,7 @@ fn unusable_reason(
     }
     let (_, sync2, timeline) = query_features(instance, pd);
     if !sync2 {
-        return Some("lacks synchronization2".into());
+        return Some("lacks synchronization2 or dynamic rendering".into());
     }
     if !timeline {
         return Some("lacks timeline semaphores".into());

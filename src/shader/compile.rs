@@ -12,7 +12,8 @@ fn shader_err(module: &str, problem: impl Into<String>) -> Error {
     }
 }
 
-/// Compiles one compute shader from `glsl_dir/source` with `defines`.
+/// Compiles one shader (stage from the extension: .vert, .frag, else
+/// compute) from `glsl_dir/source` with `defines`.
 /// `#include "x"` resolves against the including file's folder, then
 /// `glsl_dir`. Returns little-endian SPIR-V bytes.
 pub fn compile_file(
@@ -64,14 +65,13 @@ pub fn compile_file(
         ))
     });
     let name = path.display().to_string();
+    let kind = match path.extension().and_then(|e| e.to_str()) {
+        Some("vert") => shaderc::ShaderKind::Vertex,
+        Some("frag") => shaderc::ShaderKind::Fragment,
+        _ => shaderc::ShaderKind::Compute,
+    };
     let artifact = compiler
-        .compile_into_spirv(
-            &text,
-            shaderc::ShaderKind::Compute,
-            &name,
-            "main",
-            Some(&options),
-        )
+        .compile_into_spirv(&text, kind, &name, "main", Some(&options))
         .map_err(|e| shader_err(source, e.to_string()))?;
     Ok(artifact.as_binary_u8().to_vec())
 }

@@ -138,17 +138,16 @@ impl TestScene {
             for x in 0..w {
                 let (nx, ny) = vkao::ao::Camera::pixel_ndc(x, y, w, h);
                 let near = inv_view.transform_point3(camera.view_position(nx, ny, 0.25));
-                let far = inv_view.transform_point3(camera.view_position(nx, ny, 0.75));
                 let (eye, dir) = if camera.is_orthographic() {
-                    (
-                        near - (far - near).normalize() * 50.0,
-                        (far - near).normalize(),
-                    )
+                    // Parallel rays from the near plane (what the projection can see).
+                    let dir = inv_view
+                        .transform_vector3(glam::Vec3::new(0.0, 0.0, camera.forward_sign()))
+                        .normalize();
+                    let start = camera.view_from_ndc(nx, ny, camera.forward_sign() * camera.near());
+                    (inv_view.transform_point3(start), dir)
                 } else {
-                    (
-                        inv_view.transform_point3(glam::Vec3::ZERO),
-                        (near - inv_view.transform_point3(glam::Vec3::ZERO)).normalize(),
-                    )
+                    let eye = inv_view.transform_point3(glam::Vec3::ZERO);
+                    (eye, (near - eye).normalize())
                 };
                 match self.hit(eye, dir) {
                     Some((t, n)) => {

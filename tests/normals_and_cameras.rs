@@ -1,0 +1,225 @@
+//! Normal reconstruction against analytic normals, and the camera
+//! conventions agreeing on depth and AO (CPU reference; the device tests
+//! show the GPU matches the reference bit for bit).
+
+mod common;
+
+use common::*;
+use glam::{Mat4, Vec3};
+use vkao::ao::{Camera, SsaoQuality, SsaoSettings};
+use vkao::reference::normals::{reconstruct_normals, DepthView, NormalQuality};
+
+const W: u32 = 128;
+const H: u32 = 96;
+
+/// Mean angular error in degrees of rebuilt normals against the scene's
+/// analytic ones, over the pixels `select` keeps.
+fn mean_error(
+    scene: &TestScene,
+    camera: &Camera,
+    quality: NormalQuality,
+    select: impl Fn(u32, u32, &[f32]) -> bool,
+) -> (f32, usize) {
+    let (depth, world) = scene.render(camera, W, H);
+    let view = DepthView {
+        camera,
+        depth: &depth,
+        width: W,
+        height: H,
+    };
+    let rebuilt = reconstruct_normals(&view, quality);
+    let m = camera.normal_matrix();
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for y in 0..H {
+        for x in 0..W {
+            let i = (y * W + x) as usize;
+            let (Some(r), true) = (rebuilt[i], world[i].length() > 0.0) else {
+                continue;
+            };
+            if !select(x, y, &depth) {
+                continue;
+            }
+            let truth = (m * world[i]).normalize();
+            sum += f64::from(r.dot(truth).clamp(-1.0, 1.0).acos().to_degrees());
+            n += 1;
+        }
+    }
+    ((sum / n.max(1) as f64) as f32, n)
+}
+
+/// Pixels next to a depth discontinuity (an object edge) — where the three
+/// qualities differ.
+fn near_edge(x: u32, y: u32, depth: &[f32]) -> bool {
+    let d = |x: i64, y: i64| {
+        depth[(y.clamp(0, H as i64 - 1) as u32 * W + x.clamp(0, W as i64 - 1) as u32) as usize]
+    };
+    let c = d(x as i64, y as i64);
+    [(-1, 0), (1, 0), (0, -1), (0, 1)]
+        .iter()
+        .any(|(dx, dy)| (d(x as i64 + dx, y as i64 + dy) - c).abs() > 2e-4)
+}
+
+#[test]
+fn rebuilt_normals_track_analytic_ones_and_quality_helps_at_edges() {
+    let camera = test_camera(W, H);
+    // A plane only, a sphere on it, and a box edge (the floor meeting the wall).
+    let plane = TestScene {
+        spheres: vec![],
+        wall_z: -50.0,
+    };
+    let sphere = TestScene {
+        spheres: vec![(Vec3::new(0.0, 0.8, -0.5), 0.8)],
+        wall_z: -50.0,
+    };
+    let edge = TestScene {
+        spheres: vec![],
+        wall_z: -1.0,
+    };
+    let mut rows = Vec::new();
+    let mut edge_err = Vec::new();
+    for q in [
+        NormalQuality::Low,
+        NormalQuality::Medium,
+        NormalQuality::High,
+    ] {
+        let (plane_err, _) = mean_error(&plane, &camera, q, |_, _, _| true);
+        let (sphere_all, _) = mean_error(&sphere, &camera, q, |_, _, _| true);
+        let (box_all, _) = mean_error(&edge, &camera, q, |_, _, _| true);
+        let (sphere_edges, n) = mean_error(&sphere, &camera, q, near_edge);
+        assert!(n > 50, "too few edge pixels ({n})");
+        rows.push(format!("{q:?}: plane {plane_err:.3}°, sphere {sphere_all:.3}° (edges {sphere_edges:.2}°), box edge {box_all:.3}°"));
+        // Exact but for f32 rounding of far depths near the horizon.
+        assert!(plane_err < 0.5, "{q:?}: plane {plane_err}°");
+        assert!(sphere_all < 6.0, "{q:?}: sphere {sphere_all}°");
+        edge_err.push((sphere_edges, box_all));
+    }
+    eprintln!("{}", rows.join("\n"));
+    // Choosing the better side removes most of the error at silhouettes and creases.
+    assert!(
+        edge_err[1].0 < edge_err[0].0 * 0.5,
+        "medium should beat low at edges: {edge_err:?}"
+    );
+    assert!(
+        edge_err[2].0 <= edge_err[1].0 * 1.05,
+        "high should not lose to medium at edges: {edge_err:?}"
+    );
+    assert!(
+        edge_err[1].1 < edge_err[0].1 && edge_err[2].1 <= edge_err[1].1 * 1.05,
+        "box edge: {edge_err:?}"
+    );
+}
+
+fn conventions(aspect: f32) -> Vec<(&'static str, Mat4)> {
+    let flip = |mut p: Mat4| {
+        p.y_axis.y = -p.y_axis.y;
+        p
+    };
+    vec![
+        (
+            "standard",
+            flip(Mat4::perspective_rh(1.0, aspect, 0.1, 60.0)),
+        ),
+        (
+            "reversed-z",
+            flip(Mat4::perspective_rh(1.0, aspect, 60.0, 0.1)),
+        ),
+        (
+            "infinite far",
+            flip(Mat4::perspective_infinite_rh(1.0, aspect, 0.1)),
+        ),
+        (
+            "reversed infinite",
+            flip(Mat4::perspective_infinite_reverse_rh(1.0, aspect, 0.1)),
+        ),
+    ]
+}
+
+#[test]
+fn every_camera_convention_gives_the_same_depth_and_ao() {
+    let scene = TestScene::new(5);
+    let view = test_camera(W, H).view();
+    let settings = SsaoSettings {
+        blur: vkao::ao::Blur::None,
+        ..SsaoSettings::preset(SsaoQuality::High)
+    };
+    let noise = vkao::reference::ssao::NoiseTexture::from_rg8(64, &vkao::ao::blue_noise_rg8(64, 7));
+    let mut results: Vec<(&str, Vec<f32>, Vec<f32>)> = Vec::new();
+    let mut groups = vec![conventions(W as f32 / H as f32)];
+    let flip = |mut p: Mat4| {
+        p.y_axis.y = -p.y_axis.y;
+        p
+    };
+    groups.push(vec![
+        (
+            "orthographic",
+            flip(Mat4::orthographic_rh(-3.0, 3.0, -2.25, 2.25, 0.1, 60.0)),
+        ),
+        (
+            "reversed orthographic",
+            flip(Mat4::orthographic_rh(-3.0, 3.0, -2.25, 2.25, 60.0, 0.1)),
+        ),
+    ]);
+    for group in groups {
+        results.clear();
+        for (name, proj) in group {
+            let camera = Camera::from_projection(proj)
+                .unwrap()
+                .with_view(view)
+                .unwrap();
+            let (depth, _) = scene.render(&camera, W, H);
+            let linear = vkao::reference::linearize_depth(&camera, &depth, W, H);
+            let dv = DepthView {
+                camera: &camera,
+                depth: &depth,
+                width: W,
+                height: H,
+            };
+            let inputs = vkao::reference::ssao::SsaoInputs {
+                view: dv,
+                normals: None,
+                noise: &noise,
+                noise_offset: (0, 0),
+            };
+            let ao: Vec<f32> = vkao::reference::ssao::ssao(&inputs, &settings)
+                .iter()
+                .map(|t| t[0])
+                .collect();
+            results.push((name, linear, ao));
+        }
+        let (base_name, base_lin, base_ao) = &results[0];
+        for (name, lin, ao) in &results[1..] {
+            let mut worst = 0.0f32;
+            for (a, b) in lin.iter().zip(base_lin) {
+                if a.is_infinite() || b.is_infinite() {
+                    assert_eq!(
+                        a.is_infinite(),
+                        b.is_infinite(),
+                        "{name} vs {base_name}: sky differs"
+                    );
+                    continue;
+                }
+                worst = worst.max((a - b).abs() / b);
+            }
+            assert!(
+                worst < 1e-3,
+                "{name} vs {base_name}: linear depth differs by {worst} (relative)"
+            );
+            let mae = ao
+                .iter()
+                .zip(base_ao)
+                .map(|(a, b)| (a - b).abs())
+                .sum::<f32>()
+                / ao.len() as f32;
+            assert!(
+                mae < 0.5 / 255.0,
+                "{name} vs {base_name}: AO differs by {} /255 on average",
+                mae * 255.0
+            );
+            let occluded = base_ao.iter().filter(|&&v| v > 0.1).count();
+            assert!(
+                occluded > 100,
+                "the scene must have occlusion to compare ({occluded} pixels)"
+            );
+        }
+    }
+}
