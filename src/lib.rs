@@ -34,6 +34,7 @@ mod error;
 pub mod gpu;
 pub mod graph;
 pub mod reference;
+pub mod scene;
 pub mod shader;
 
 pub use error::{Error, GraphError, Result};

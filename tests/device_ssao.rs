@@ -10,7 +10,7 @@ use glam::Vec3;
 use vkao::ao::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
-use vkao::reference::normals::{oct_encode, DepthView, NormalEncoding};
+use vkao::reference::normals::{oct_encode, DepthView};
 use vkao::reference::ssao::{quantize_rgba8, NormalBuffer};
 
 const W: u32 = 96;

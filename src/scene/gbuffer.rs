@@ -1,0 +1,437 @@
+//! The G-buffer raster pass: the engine-like producer of AO inputs. It
+//! draws a scene mesh on the graphics lane into depth and normal images,
+//! with the normal encoding and space an engine would choose.
+
+use super::Mesh;
+use crate::ao::{normal_encoding, Camera, NormalSpace};
+use crate::gpu::Buffer;
+use crate::graph::{Access, FrameGraph, ImageHandle, QueueClass};
+use crate::shader::reflect;
+use crate::{Error, Gpu, Result};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+fn vkr(call: &'static str) -> impl Fn(vk::Result) -> Error {
+    move |result| Error::Vulkan { call, result }
+}
+
+/// A mesh uploaded for drawing.
+#[derive(Debug)]
+pub struct SceneBuffers {
+    vertices: Buffer,
+    indices: Buffer,
+    index_count: u32,
+}
+
+impl SceneBuffers {
+    /// Number of indices drawn.
+    pub fn index_count(&self) -> u32 {
+        self.index_count
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+struct Variant {
+    depth: vk::Format,
+    normals: vk::Format,
+    reversed: bool,
+    world: bool,
+    ortho: bool,
+    forward_negative: bool,
+}
+
+/// Pipelines of the G-buffer pass, built per target format and convention.
+pub struct GBufferPass {
+    gpu: Gpu,
+    layout: vk::PipelineLayout,
+    vert: vk::ShaderModule,
+    frag: vk::ShaderModule,
+    pipelines: Mutex<HashMap<Variant, Arc<PipelineHandle>>>,
+}
+
+impl std::fmt::Debug for GBufferPass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GBufferPass").finish_non_exhaustive()
+    }
+}
+
+/// A graphics pipeline destroyed when the last frame using it is done.
+struct PipelineHandle {
+    gpu: Gpu,
+    pipeline: vk::Pipeline,
+}
+
+impl Drop for PipelineHandle {
+    fn drop(&mut self) {
+        unsafe { self.gpu.device().destroy_pipeline(self.pipeline, None) };
+    }
+}
+
+fn shader_module(gpu: &Gpu, name: &str) -> Result<vk::ShaderModule> {
+    let words = reflect::words(crate::shader::module(name)?).map_err(|e| Error::Shader {
+        module: name.to_owned(),
+        problem: e.to_string(),
+    })?;
+    let m = unsafe {
+        gpu.device()
+            .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
+    }
+    .map_err(vkr("vkCreateShaderModule"))?;
+    gpu.set_name(m, name);
+    Ok(m)
+}
+
+/// Push constants: projection and view, 128 bytes.
+fn push_bytes(camera: &Camera) -> Vec<u8> {
+    camera
+        .projection()
+        .to_cols_array()
+        .iter()
+        .chain(camera.view().to_cols_array().iter())
+        .flat_map(|f| f.to_le_bytes())
+        .collect()
+}
+
+impl GBufferPass {
+    /// Loads the shaders and the pipeline layout.
+    pub fn new(gpu: &Gpu) -> Result<Self> {
+        let range = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+            offset: 0,
+            size: 128,
+        }];
+        let layout = unsafe {
+            gpu.device().create_pipeline_layout(
+                &vk::PipelineLayoutCreateInfo::default().push_constant_ranges(&range),
+                None,
+            )
+        }
+        .map_err(vkr("vkCreatePipelineLayout"))?;
+        gpu.set_name(layout, "gbuffer layout");
+        let mut pass = Self {
+            gpu: gpu.clone(),
+            layout,
+            vert: vk::ShaderModule::null(),
+            frag: vk::ShaderModule::null(),
+            pipelines: Mutex::new(HashMap::new()),
+        };
+        pass.vert = shader_module(gpu, "gbuffer_vert")?;
+        pass.frag = shader_module(gpu, "gbuffer_frag")?;
+        Ok(pass)
+    }
+
+    /// Uploads a mesh (host-visible buffers: set-up, not per frame).
+    pub fn upload(&self, mesh: &Mesh) -> Result<SceneBuffers> {
+        mesh.validate()?;
+        let mut vertex_bytes = Vec::with_capacity(mesh.positions.len() * 24);
+        for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
+            for f in p.iter().chain(n.iter()) {
+                vertex_bytes.extend_from_slice(&f.to_le_bytes());
+            }
+        }
+        let index_bytes: Vec<u8> = mesh.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let mut vertices = Buffer::new(
+            &self.gpu,
+            "scene vertices",
+            vertex_bytes.len() as u64,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        vertices.write(0, &vertex_bytes)?;
+        let mut indices = Buffer::new(
+            &self.gpu,
+            "scene indices",
+            index_bytes.len() as u64,
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        indices.write(0, &index_bytes)?;
+        Ok(SceneBuffers {
+            vertices,
+            indices,
+            index_count: mesh.indices.len() as u32,
+        })
+    }
+
+    fn pipeline(&self, v: Variant) -> Result<Arc<PipelineHandle>> {
+        let mut map = self
+            .pipelines
+            .lock()
+            .map_err(|_| Error::Poisoned("gbuffer pipelines"))?;
+        if let Some(p) = map.get(&v) {
+            return Ok(p.clone());
+        }
+        let encoding = normal_encoding(v.normals)
+            .map(|e| e.shader_mode())
+            .unwrap_or(0);
+        let spec_data: Vec<u8> = [encoding as u32, v.world as u32, v.ortho as u32]
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .chain((if v.forward_negative { -1.0f32 } else { 1.0 }).to_le_bytes())
+            .collect();
+        let entries: Vec<vk::SpecializationMapEntry> = (0..4)
+            .map(|i| vk::SpecializationMapEntry {
+                constant_id: i,
+                offset: i * 4,
+                size: 4,
+            })
+            .collect();
+        let spec = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(&spec_data);
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(self.vert)
+                .name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(self.frag)
+                .name(c"main")
+                .specialization_info(&spec),
+        ];
+        let bindings = [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: 24,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
+        let attributes = [
+            vk::VertexInputAttributeDescription {
+                location: 0,
+                binding: 0,
+                format: vk::Format::R32G32B32_SFLOAT,
+                offset: 0,
+            },
+            vk::VertexInputAttributeDescription {
+                location: 1,
+                binding: 0,
+                format: vk::Format::R32G32B32_SFLOAT,
+                offset: 12,
+            },
+        ];
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(&bindings)
+            .vertex_attribute_descriptions(&attributes);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        // No culling: rooms are seen from inside and meshes come with any winding.
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(vk::CullModeFlags::NONE)
+            .line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(true)
+            .depth_write_enable(true)
+            .depth_compare_op(if v.reversed {
+                vk::CompareOp::GREATER
+            } else {
+                vk::CompareOp::LESS
+            });
+        let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachment);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let color_formats = [v.normals];
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&color_formats)
+            .depth_attachment_format(v.depth);
+        let has_stencil =
+            crate::graph::format_aspect(v.depth).contains(vk::ImageAspectFlags::STENCIL);
+        if has_stencil {
+            rendering = rendering.stencil_attachment_format(v.depth);
+        }
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(self.layout)
+            .push_next(&mut rendering);
+        let pipeline = unsafe {
+            self.gpu
+                .device()
+                .create_graphics_pipelines(self.gpu.pipeline_cache(), &[info], None)
+        }
+        .map_err(|(_, r)| Error::Vulkan {
+            call: "vkCreateGraphicsPipelines",
+            result: r,
+        })?[0];
+        self.gpu.set_name(pipeline, "gbuffer");
+        let handle = Arc::new(PipelineHandle {
+            gpu: self.gpu.clone(),
+            pipeline,
+        });
+        map.insert(v, handle.clone());
+        Ok(handle)
+    }
+
+    /// Adds the pass: clears and draws `buffers` into `depth` (a depth
+    /// format) and `normals` (RGBA16F raw, RGB10A2 / RGBA8 unorm, or
+    /// octahedral RG16) in `space`. Returns the new versions.
+    pub fn add<'a>(
+        &self,
+        graph: &mut FrameGraph<'a>,
+        buffers: &'a SceneBuffers,
+        camera: &Camera,
+        depth: ImageHandle,
+        normals: ImageHandle,
+        space: NormalSpace,
+    ) -> Result<(ImageHandle, ImageHandle)> {
+        let dd = graph.image_desc(depth).ok_or(Error::InvalidInput {
+            what: "depth image",
+            problem: "not an image of this graph".into(),
+        })?;
+        let nd = graph.image_desc(normals).ok_or(Error::InvalidInput {
+            what: "normal image",
+            problem: "not an image of this graph".into(),
+        })?;
+        if !crate::graph::is_depth_format(dd.format) {
+            return Err(Error::InvalidInput {
+                what: "depth image",
+                problem: format!("{:?} is not a depth format", dd.format),
+            });
+        }
+        if normal_encoding(nd.format).is_none() {
+            return Err(Error::InvalidInput { what: "normal image", problem: format!("{:?} is not a normal format; use R16G16B16A16_SFLOAT, A2B10G10R10_UNORM_PACK32, R8G8B8A8_UNORM or R16G16_UNORM/SNORM", nd.format) });
+        }
+        if (dd.extent.width, dd.extent.height) != (nd.extent.width, nd.extent.height) {
+            return Err(Error::InvalidInput {
+                what: "normal image",
+                problem: "depth and normals must be the same size".into(),
+            });
+        }
+        let variant = Variant {
+            depth: dd.format,
+            normals: nd.format,
+            reversed: camera.convention() == crate::ao::DepthConvention::ReversedZ,
+            world: space == NormalSpace::World,
+            ortho: camera.is_orthographic(),
+            forward_negative: camera.forward_sign() < 0.0,
+        };
+        let pipeline = self.pipeline(variant)?;
+        let layout = self.layout;
+        let push = push_bytes(camera);
+        let clear_depth = camera.sky_depth();
+        let (w, h) = (dd.extent.width, dd.extent.height);
+        let vb = graph.import_buffer("scene vertices", buffers.vertices.import(Access::HostWrite));
+        let ib = graph.import_buffer("scene indices", buffers.indices.import(Access::HostWrite));
+        let index_count = buffers.index_count;
+        let mut p = graph.add_pass("gbuffer", QueueClass::Graphics);
+        p.read_buffer(vb, Access::VertexBufferRead)
+            .read_buffer(ib, Access::IndexBufferRead);
+        let depth = p.write(depth, Access::DepthAttachmentWrite);
+        let normals = p.write(normals, Access::ColorAttachmentWrite);
+        p.record(move |ctx| {
+            let depth_view = ctx.image_view(
+                depth,
+                crate::graph::Subresources::ALL,
+                vk::ImageViewType::TYPE_2D,
+            )?;
+            let normal_view = ctx.image_view(
+                normals,
+                crate::graph::Subresources::ALL,
+                vk::ImageViewType::TYPE_2D,
+            )?;
+            let (vbuf, ibuf) = (ctx.buffer(vb)?, ctx.buffer(ib)?);
+            let cmd = ctx.command_buffer();
+            let d = ctx.device();
+            let color = [vk::RenderingAttachmentInfo::default()
+                .image_view(normal_view)
+                .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(vk::ClearValue {
+                    color: vk::ClearColorValue { float32: [0.0; 4] },
+                })];
+            let depth_att = vk::RenderingAttachmentInfo::default()
+                .image_view(depth_view)
+                .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: clear_depth,
+                        stencil: 0,
+                    },
+                });
+            let area = vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent: vk::Extent2D {
+                    width: w,
+                    height: h,
+                },
+            };
+            let mut info = vk::RenderingInfo::default()
+                .render_area(area)
+                .layer_count(1)
+                .color_attachments(&color)
+                .depth_attachment(&depth_att);
+            if variant_has_stencil(variant.depth) {
+                info = info.stencil_attachment(&depth_att);
+            }
+            unsafe {
+                d.cmd_begin_rendering(cmd, &info);
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.pipeline);
+                d.cmd_set_viewport(
+                    cmd,
+                    0,
+                    &[vk::Viewport {
+                        x: 0.0,
+                        y: 0.0,
+                        width: w as f32,
+                        height: h as f32,
+                        min_depth: 0.0,
+                        max_depth: 1.0,
+                    }],
+                );
+                d.cmd_set_scissor(cmd, 0, &[area]);
+                d.cmd_push_constants(
+                    cmd,
+                    layout,
+                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                    0,
+                    &push,
+                );
+                d.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                d.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
+                d.cmd_draw_indexed(cmd, index_count, 1, 0, 0, 0);
+                d.cmd_end_rendering(cmd);
+            }
+            ctx.keep_alive(pipeline.clone());
+            Ok(())
+        });
+        Ok((depth, normals))
+    }
+}
+
+fn variant_has_stencil(depth: vk::Format) -> bool {
+    crate::graph::format_aspect(depth).contains(vk::ImageAspectFlags::STENCIL)
+}
+
+impl Drop for GBufferPass {
+    fn drop(&mut self) {
+        let d = self.gpu.device();
+        unsafe {
+            if self.vert != vk::ShaderModule::null() {
+                d.destroy_shader_module(self.vert, None);
+            }
+            if self.frag != vk::ShaderModule::null() {
+                d.destroy_shader_module(self.frag, None);
+            }
+            d.destroy_pipeline_layout(self.layout, None);
+        }
+    }
+}

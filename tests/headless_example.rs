@@ -1,0 +1,141 @@
+//! The main job as a user runs it: the headless example under validation
+//! (synchronization validation on) in single and split lane modes, and its
+//! one-line errors on bad input.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+/// The example binary, built now so the test never runs a stale one (a
+/// plain `cargo test --test headless_example` does not rebuild examples).
+fn headless() -> PathBuf {
+    static BUILT: std::sync::Once = std::sync::Once::new();
+    BUILT.call_once(|| {
+        let status = Command::new(env!("CARGO"))
+            .args(["build", "--example", "headless"])
+            .arg("--manifest-path")
+            .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml"))
+            .status()
+            .unwrap();
+        assert!(status.success(), "building the headless example failed");
+    });
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().unwrap().parent().unwrap();
+    let path = dir.join("examples").join("headless");
+    assert!(path.exists(), "{} is missing", path.display());
+    path
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vkao-headless-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn headless_runs_clean_under_validation_in_single_and_split_mode() {
+    for lanes in ["single", "split"] {
+        let out = out_dir(lanes);
+        let dump = out.join("gbuffer");
+        let o = Command::new(headless())
+            .args([
+                "--size", "160x96", "--lanes", lanes, "--json", "--frames", "2", "--scene", "room",
+            ])
+            .arg("--out")
+            .arg(&out)
+            .arg("--dump-gbuffer")
+            .arg(&dump)
+            .env("VKAO_VALIDATION", "1")
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "{lanes}: exit {:?}\n{stdout}\n{}",
+            o.status,
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(
+            stdout.contains("\"validation\": {\"enabled\": true, \"errors\": 0, \"warnings\": 0}"),
+            "{lanes}: {stdout}"
+        );
+        assert!(
+            stdout.contains(&format!("\"lanes\": \"{lanes}\"")),
+            "{stdout}"
+        );
+        for q in ["low", "medium", "high"] {
+            assert!(
+                stdout.contains(&format!("\"name\": \"ssao\", \"quality\": \"{q}\"")),
+                "{stdout}"
+            );
+        }
+        for f in [
+            "ssao.png",
+            "ssao_low.png",
+            "ssao_medium.png",
+            "ssao_high.png",
+            "contact_sheet.png",
+        ] {
+            let len = std::fs::metadata(out.join(f)).map(|m| m.len()).unwrap_or(0);
+            assert!(len > 100, "{lanes}: {f} has {len} bytes");
+        }
+        for f in [
+            "depth.exr",
+            "linear_depth.exr",
+            "normals.exr",
+            "camera.json",
+        ] {
+            assert!(dump.join(f).exists(), "{lanes}: {f} missing");
+        }
+        let camera = std::fs::read_to_string(dump.join("camera.json")).unwrap();
+        assert!(
+            camera.contains("\"convention\": \"reversed-z\"")
+                && camera.contains("\"projection\": ["),
+            "{camera}"
+        );
+        let ao = image::open(out.join("ssao.png")).unwrap().to_luma8();
+        let dark = ao.pixels().filter(|p| p.0[0] < 128).count();
+        assert!(
+            dark > 50,
+            "{lanes}: the room must show occlusion ({dark} dark pixels)"
+        );
+        std::fs::remove_dir_all(&out).ok();
+    }
+}
+
+#[test]
+fn bad_input_is_one_line_and_a_failing_exit() {
+    let bad_obj = std::env::temp_dir().join(format!("vkao-bad-{}.obj", std::process::id()));
+    std::fs::write(&bad_obj, "v 0 0 0\nv 1 0 0\nf 1 2 99\n").unwrap();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["--technique".into(), "nope".into()],
+            "unknown technique",
+        ),
+        (vec!["--size".into(), "0x10".into()], "--size"),
+        (
+            vec!["--scene".into(), "/no/such/file.obj".into()],
+            "file.obj",
+        ),
+        (vec!["--scene".into(), bad_obj.display().to_string()], "bad"),
+        (vec!["--quality".into(), "ultra".into()], "not a quality"),
+        (vec!["--lanes".into(), "sideways".into()], "lane mode"),
+    ];
+    for (args, needle) in cases {
+        let o = Command::new(headless())
+            .args(&args)
+            .arg("--out")
+            .arg(out_dir("bad"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?} must fail");
+        assert_eq!(
+            stderr.trim().lines().count(),
+            1,
+            "{args:?}: one line expected, got:\n{stderr}"
+        );
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    std::fs::remove_file(&bad_obj).ok();
+}
