@@ -174,7 +174,7 @@ fn linear_depth_matches_reference_for_every_convention_and_format() {
                     bytes_f32(&raw)
                 } else {
                     raw.chunks_exact(2)
-                        .map(|c| half_to_f32(u16::from_le_bytes([c[0], c[1]])))
+                        .map(|c| vkao::reference::f16_to_f32(u16::from_le_bytes([c[0], c[1]])))
                         .collect()
                 };
                 let tol = if out_format == vk::Format::R32_SFLOAT {
@@ -265,16 +265,4 @@ fn unsupported_formats_are_clear_errors() {
         "{err}"
     );
     assert_clean(&gpu);
-}
-
-fn half_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exp = (h >> 10) & 0x1f;
-    let man = (h & 0x3ff) as f32;
-    match exp {
-        0 => sign * man * 2f32.powi(-24),
-        31 if man == 0.0 => sign * f32::INFINITY,
-        31 => f32::NAN,
-        e => sign * (1.0 + man / 1024.0) * 2f32.powi(e as i32 - 15),
-    }
 }

@@ -538,7 +538,9 @@ fn run(args: Args) -> vkao::Result<()> {
     let normal_bytes = normals.download(Access::TransferSrc)?;
     let normal_values: Vec<[f32; 4]> = normal_bytes
         .chunks_exact(8)
-        .map(|c| [0, 2, 4, 6].map(|o| half_to_f32(u16::from_le_bytes([c[o], c[o + 1]]))))
+        .map(|c| {
+            [0, 2, 4, 6].map(|o| vkao::reference::f16_to_f32(u16::from_le_bytes([c[o], c[o + 1]])))
+        })
         .collect();
     let sheet = args.out.join("contact_sheet.png");
     contact_sheet(&sheet, &normal_values, &runs, w, h)?;
@@ -663,18 +665,6 @@ fn print_results(
         );
     } else {
         println!("validation: off (set VKAO_VALIDATION=1 to count messages)");
-    }
-}
-
-fn half_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exp = (h >> 10) & 0x1f;
-    let man = (h & 0x3ff) as f32;
-    match exp {
-        0 => sign * man * 2f32.powi(-24),
-        31 if man == 0.0 => sign * f32::INFINITY,
-        31 => f32::NAN,
-        e => sign * (1.0 + man / 1024.0) * 2f32.powi(e as i32 - 15),
     }
 }
 

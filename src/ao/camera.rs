@@ -380,6 +380,29 @@ mod tests {
     }
 
     #[test]
+    fn jitter_shifts_ndc_and_keeps_depth() {
+        let base = Mat4::perspective_infinite_reverse_rh(1.0, 1.5, 0.1);
+        let jittered = Camera::jittered(base, glam::Vec2::new(0.25, -0.5), 200, 100);
+        let (a, b) = (
+            Camera::from_projection(base).unwrap(),
+            Camera::from_projection(jittered).unwrap(),
+        );
+        let p = Vec3::new(0.7, -0.3, -4.0);
+        let (pa, pb) = (a.project(p), b.project(p));
+        assert!(
+            (pb.0 - pa.0 - 2.0 * 0.25 / 200.0).abs() < 1e-6
+                && (pb.1 - pa.1 + 2.0 * 0.5 / 100.0).abs() < 1e-6
+        );
+        for d in [0.9f32, 0.3, 0.01] {
+            assert!((a.view_z(d) - b.view_z(d)).abs() < 1e-6 * a.view_z(d).abs());
+        }
+        // The coefficient path agrees with the full inverse on a jittered matrix.
+        let v = b.view_from_ndc(0.2, -0.6, -3.0);
+        let q = b.project(v);
+        assert!((q.0 - 0.2).abs() < 1e-5 && (q.1 + 0.6).abs() < 1e-5);
+    }
+
+    #[test]
     fn non_projections_are_rejected_with_a_reason() {
         let nan = Mat4::from_cols_array(&[f32::NAN; 16]);
         let msg = Camera::from_projection(nan).unwrap_err().to_string();
