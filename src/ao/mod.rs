@@ -1,6 +1,7 @@
 //! Ambient-occlusion nodes and their shared inputs.
 
 mod blur;
+mod cacao;
 mod camera;
 mod inputs;
 mod linearize;
@@ -9,6 +10,7 @@ mod ssao;
 
 pub use crate::reference::normals::{NormalEncoding, NormalQuality};
 pub use blur::Blur;
+pub use cacao::{Cacao, CacaoImages, CacaoQuality, CacaoSettings, CacaoShape};
 pub use camera::{Camera, DepthConvention};
 pub use inputs::{normal_encoding, output_module, AoInputs, NormalInput, NormalSpace};
 pub use linearize::{Linearize, DEPTH_INPUT_FORMATS};

@@ -285,6 +285,27 @@ impl<'a> PassBuilder<'_, 'a> {
             });
             return version;
         }
+        // A pass may touch several ranges of a resource it writes: handles of
+        // the version it started from stay valid within the pass, and all its
+        // writes produce one new version.
+        let written_here = self.graph.passes[self.pass]
+            .accesses
+            .iter()
+            .find(|a| a.resource == index && a.access.writes())
+            .map(|a| a.version);
+        if written_here == Some(version) {
+            self.graph.passes[self.pass].accesses.push(AccessDecl {
+                resource: index,
+                version,
+                access,
+                range,
+            });
+            return if access.writes() {
+                res.version
+            } else {
+                version
+            };
+        }
         if version != res.version {
             self.graph.errors.push(GraphError::StaleHandle {
                 pass: name,

@@ -2,6 +2,7 @@
 //! compare the GPU's output with these.
 
 pub mod blur;
+pub mod cacao;
 mod linearize;
 pub mod normals;
 pub mod ssao;

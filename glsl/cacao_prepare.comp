@@ -1,0 +1,38 @@
+#version 460
+// De-interleave: hardware depth to view-space distance (R16F, the linearize
+// node's math) in four half-resolution layers, or only layers 0 and 3 (the
+// checkerboard of the lowest preset; dispatch z picks the layers).
+#include "common/vkao.glsl"
+#include "common/cacao.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(set = 0, binding = 0) uniform sampler2D depth_in;
+layout(set = 0, binding = 1, r16f) uniform writeonly image2DArray layers_out;
+
+layout(push_constant) uniform Params {
+    vec4 inv_row_z;
+    vec4 inv_row_w;
+    vec2 inv_size;
+    float forward;
+    float sky_depth;
+    int layer_step; // 1: layers 0,1,2,3; 3: layers 0 and 3
+} pc;
+
+void main() {
+    ivec2 q = ivec2(gl_GlobalInvocationID.xy);
+    int layer = int(gl_GlobalInvocationID.z) * pc.layer_step;
+    if (any(greaterThanEqual(q, imageSize(layers_out).xy))) {
+        return;
+    }
+    ivec2 size = textureSize(depth_in, 0);
+    ivec2 p = cacao_full_pixel(q, layer, size);
+    float d = texelFetch(depth_in, p, 0).r;
+    bool sky = isnan(d) || (pc.sky_depth > 0.5 ? d >= 1.0 : d <= 0.0);
+    float z = VKAO_SKY;
+    if (!sky) {
+        vec4 ndc = vec4(vkao_pixel_ndc(p, pc.inv_size), d, 1.0);
+        z = pc.forward * dot(pc.inv_row_z, ndc) / dot(pc.inv_row_w, ndc);
+    }
+    imageStore(layers_out, ivec3(q, layer), vec4(z));
+}

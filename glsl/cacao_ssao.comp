@@ -1,0 +1,175 @@
+#version 460
+// CACAO's SSAO on one de-interleaved layer: symmetric tap pairs inside the
+// projected radius, obscurance max(0, n·d/|d| − h) · max(0, 1 − |d|²/R²),
+// a detail term from the four layer neighbours, distance fade, shadow
+// multiplier, power and clamp. Writes (occlusion, packed depth edges).
+// With ADAPTIVE it adds taps (up to 32 pairs) where the importance map says
+// the AO varies, scaled by the frame's load counter, and blends with the
+// base result. Rust twin: reference::cacao.
+#extension GL_EXT_control_flow_attributes : require
+#include "common/vkao.glsl"
+#include "common/camera.glsl"
+#include "common/cacao.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(constant_id = 0) const int TAP_PAIRS = 5;
+layout(constant_id = 1) const int NORMAL_MODE = 2;
+layout(constant_id = 2) const int MIPS = 1;
+layout(constant_id = 3) const int LAYER_STEP = 1;
+layout(constant_id = 4) const bool WORLD_NORMALS = false;
+layout(constant_id = 5) const bool ORTHOGRAPHIC = false;
+
+layout(set = 0, binding = 0) uniform sampler2DArray layers;   // view distance, R16F, MIPS levels
+layout(set = 0, binding = 1) uniform sampler2D depth_tex;     // full-resolution hardware depth
+#ifdef NORMALS_FROM_INPUT
+layout(set = 0, binding = 2) uniform sampler2D normal_tex;
+#endif
+layout(set = 0, binding = 3, rg8) uniform writeonly image2DArray ao_out;
+#ifdef ADAPTIVE
+layout(set = 0, binding = 4) uniform sampler2D importance_tex;
+layout(set = 0, binding = 5) readonly buffer LoadCounter { uint load_sum; };
+layout(set = 0, binding = 6) uniform sampler2DArray base_ao;
+#ifdef DEBUG_TAPS
+layout(set = 0, binding = 7, r8) uniform writeonly image2DArray taps_out;
+#endif
+#endif
+
+layout(push_constant) uniform Params {
+    vec4 px;       // camera x row; w: 1 / full width
+    vec4 py;       // camera y row; w: 1 / full height
+    vec4 pzw;
+    vec4 normal_x; // world-to-view rows; w: radius
+    vec4 normal_y; // w: horizon angle threshold
+    vec4 normal_z; // w: shadow multiplier
+    vec4 shape;    // power, clamp, fade-out from, fade-out to
+    vec4 misc;     // detail, sky depth, forward sign, adaptive limit
+} pc;
+
+VkaoCamera vkao_cam = VkaoCamera(pc.px, pc.py, pc.pzw);
+vec2 vkao_inv_size = vec2(pc.px.w, pc.py.w);
+ivec2 vkao_size = textureSize(depth_tex, 0);
+float vkao_sky_depth = pc.misc.y;
+float vkao_forward = pc.misc.z;
+bool vkao_ortho = ORTHOGRAPHIC;
+
+float vkao_depth_at(ivec2 q) {
+    return texelFetch(depth_tex, q, 0).r;
+}
+
+#include "common/normals.glsl"
+
+vec3 position_at(vec2 full_px, float dist) {
+    return vkao_view_from_ndc(vkao_cam, full_px * vkao_inv_size * 2.0 - 1.0, vkao_forward * dist);
+}
+
+float obscurance(vec3 c, vec3 n, vec3 s, float radius, float h) {
+    vec3 d = s - c;
+    float len2 = dot(d, d);
+    if (len2 < 1e-12) {
+        return 0.0;
+    }
+    return max(0.0, dot(n, d) * inversesqrt(len2) - h) * max(0.0, 1.0 - len2 / (radius * radius));
+}
+
+// Sum of obscurance over tap pairs [first, last) and their count.
+vec2 taps(int first, int last, ivec2 q, int layer, vec3 c, vec3 n, float r_layer, float radius, float h) {
+    ivec2 lsize = textureSize(layers, 0).xy;
+    vec2 sum = vec2(0.0);
+    for (int i = first; i < last; ++i) {
+        vec2 off = cacao_tap(i, layer) * r_layer;
+        int mip = MIPS > 1 ? clamp(int(floor(log2(max(length(off), 1.0)))) - 2, 0, MIPS - 1) : 0;
+        for (int side = 0; side < 2; ++side) {
+            vec2 t = vec2(q) + (side == 0 ? off : -off);
+            ivec2 tq = clamp(ivec2(floor(t + 0.5)), ivec2(0), lsize - 1);
+            ivec2 mq = min(tq >> mip, max((lsize >> mip) - 1, ivec2(0)));
+            float z = texelFetch(layers, ivec3(mq, layer), mip).r;
+            sum.y += 1.0;
+            if (isinf(z)) {
+                continue;
+            }
+            vec2 full = vec2(tq * 2 + cacao_layer_offset(layer)) + 0.5;
+            sum.x += obscurance(c, n, position_at(full, z), radius, h);
+        }
+    }
+    return sum;
+}
+
+void main() {
+    ivec2 q = ivec2(gl_GlobalInvocationID.xy);
+    int layer = int(gl_GlobalInvocationID.z) * LAYER_STEP;
+    ivec2 lsize = textureSize(layers, 0).xy;
+    if (any(greaterThanEqual(q, lsize))) {
+        return;
+    }
+    float radius = pc.normal_x.w;
+    float h = pc.normal_y.w;
+    float dist = texelFetch(layers, ivec3(q, layer), 0).r;
+    ivec2 p = cacao_full_pixel(q, layer, vkao_size);
+    if (isinf(dist)) {
+        imageStore(ao_out, ivec3(q, layer), vec4(0.0, cacao_pack_edges(vec4(0.0)), 0.0, 0.0));
+#ifdef DEBUG_TAPS
+        imageStore(taps_out, ivec3(q, layer), vec4(0.0));
+#endif
+        return;
+    }
+    vec3 c = position_at(vec2(p) + 0.5, dist);
+#ifdef NORMALS_FROM_INPUT
+    vec3 n = vkao_decode_normal(NORMAL_MODE, texelFetch(normal_tex, p, 0));
+    if (WORLD_NORMALS) {
+        n = normalize(vec3(dot(pc.normal_x.xyz, n), dot(pc.normal_y.xyz, n), dot(pc.normal_z.xyz, n)));
+    }
+#else
+    vec3 n = vkao_reconstruct_normal(NORMAL_MODE, p, vkao_position_at(p));
+#endif
+
+    // Edges against the layer's own neighbours (two full-resolution pixels away).
+    float zl = texelFetch(layers, ivec3(clamp(q + ivec2(-1, 0), ivec2(0), lsize - 1), layer), 0).r;
+    float zr = texelFetch(layers, ivec3(clamp(q + ivec2(1, 0), ivec2(0), lsize - 1), layer), 0).r;
+    float zt = texelFetch(layers, ivec3(clamp(q + ivec2(0, -1), ivec2(0), lsize - 1), layer), 0).r;
+    float zb = texelFetch(layers, ivec3(clamp(q + ivec2(0, 1), ivec2(0), lsize - 1), layer), 0).r;
+    vec4 edges = cacao_edges(dist, zl, zr, zt, zb);
+
+    // Projected radius in layer texels.
+    float w = pc.pzw.z * c.z + pc.pzw.w;
+    float r_layer = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x * 0.5;
+
+    float detail = pc.misc.x;
+    vec4 zn = vec4(zl, zr, zt, zb);
+    float detail_sum = 0.0;
+    for (int i = 0; i < 4; ++i) {
+        ivec2 o = i == 0 ? ivec2(-1, 0) : i == 1 ? ivec2(1, 0) : i == 2 ? ivec2(0, -1) : ivec2(0, 1);
+        if (!isinf(zn[i])) {
+            ivec2 nq = clamp(q + o, ivec2(0), lsize - 1);
+            detail_sum += obscurance(c, n, position_at(vec2(nq * 2 + cacao_layer_offset(layer)) + 0.5, zn[i]), radius, h);
+        }
+    }
+
+    vec2 sum = taps(0, TAP_PAIRS, q, layer, c, n, r_layer, radius, h);
+    float fade = clamp((dist - pc.shape.z) / max(pc.shape.w - pc.shape.z, 1e-6), 0.0, 1.0);
+    float obs = (sum.x + detail * detail_sum) / (sum.y + detail * 4.0) * (1.0 - fade);
+    float occ = min(pow(clamp(obs * pc.normal_z.w, 0.0, 1.0), pc.shape.x), pc.shape.y);
+
+#ifdef ADAPTIVE
+    // Importance of this pixel's 8×8 block, scaled down when the whole frame
+    // is important (the load counter) so the extra work stays bounded.
+    ivec2 block = p >> 3;
+    float importance = texelFetch(importance_tex, block, 0).r;
+    ivec2 isize = textureSize(importance_tex, 0);
+    float average = float(load_sum) / (255.0 * float(isize.x * isize.y));
+    float scale = min(1.0, pc.misc.w / max(average, 1e-4));
+    float effective = clamp(importance * scale, 0.0, 1.0);
+    int extra = int(round(effective * float(32 - TAP_PAIRS)));
+    if (extra > 0) {
+        sum += taps(TAP_PAIRS, TAP_PAIRS + extra, q, layer, c, n, r_layer, radius, h);
+        float obs_all = (sum.x + detail * detail_sum) / (sum.y + detail * 4.0) * (1.0 - fade);
+        float occ_all = min(pow(clamp(obs_all * pc.normal_z.w, 0.0, 1.0), pc.shape.x), pc.shape.y);
+        float base = texelFetch(base_ao, ivec3(q, layer), 0).r;
+        occ = mix(base, occ_all, effective);
+    }
+#ifdef DEBUG_TAPS
+    imageStore(taps_out, ivec3(q, layer), vec4(float(TAP_PAIRS + extra) / 32.0));
+#endif
+#endif
+    imageStore(ao_out, ivec3(q, layer), vec4(occ, cacao_pack_edges(edges), 0.0, 0.0));
+}
