@@ -256,6 +256,7 @@ struct ChainOutputs {
 
 /// Runs the whole chain; with `inspect`, also reads back the base AO layers
 /// (before the adaptive pass and the blurs), the importance map and the taps.
+#[allow(clippy::too_many_arguments)] // a test helper; each case varies a different one
 fn run_chain(
     gpu: &vkao::Gpu,
     cacao: &Cacao,
