@@ -62,9 +62,19 @@ fn headless_runs_clean_under_validation_in_single_and_split_mode() {
             stdout.contains(&format!("\"lanes\": \"{lanes}\"")),
             "{stdout}"
         );
-        for q in ["low", "medium", "high"] {
+        let runs = [
+            ("ssao", "low"),
+            ("ssao", "medium"),
+            ("ssao", "high"),
+            ("cacao", "lowest"),
+            ("cacao", "low"),
+            ("cacao", "medium"),
+            ("cacao", "high"),
+            ("cacao", "highest"),
+        ];
+        for (t, q) in runs {
             assert!(
-                stdout.contains(&format!("\"name\": \"ssao\", \"quality\": \"{q}\"")),
+                stdout.contains(&format!("\"name\": \"{t}\", \"quality\": \"{q}\"")),
                 "{stdout}"
             );
         }
@@ -73,6 +83,9 @@ fn headless_runs_clean_under_validation_in_single_and_split_mode() {
             "ssao_low.png",
             "ssao_medium.png",
             "ssao_high.png",
+            "cacao.png",
+            "cacao_lowest.png",
+            "cacao_highest.png",
             "contact_sheet.png",
         ] {
             let len = std::fs::metadata(out.join(f)).map(|m| m.len()).unwrap_or(0);

@@ -22,9 +22,17 @@ const USAGE: &str = "usage: headless [--technique NAME|all] [--quality NAME|all]
                 [--size WxH] [--scene room|spheres|PATH.obj] [--mesh-as-is] [--out DIR]
                 [--lanes auto|single|split] [--eye x,y,z] [--target x,y,z] [--fov-y DEG]
                 [--dump-gbuffer DIR] [--frames N] [--json]
-techniques: ssao (qualities low, medium, high)";
+techniques: ssao (qualities low, medium, high), cacao (lowest, low, medium, high, highest)";
 
-const TECHNIQUES: [&str; 1] = ["ssao"];
+const TECHNIQUES: [&str; 2] = ["ssao", "cacao"];
+
+/// The quality whose image is also written as `<technique>.png`.
+fn default_quality(technique: &str) -> &'static str {
+    match technique {
+        "cacao" => "high",
+        _ => "medium",
+    }
+}
 
 struct Args {
     techniques: Vec<String>,
@@ -147,6 +155,10 @@ fn parse() -> Result<Args, String> {
 fn qualities(technique: &str, requested: Option<&str>) -> Result<Vec<String>, String> {
     let all: Vec<&str> = match technique {
         "ssao" => SsaoQuality::ALL.iter().map(|q| q.name()).collect(),
+        "cacao" => vkao::ao::CacaoQuality::ALL
+            .iter()
+            .map(|q| q.name())
+            .collect(),
         other => return Err(format!("unknown technique '{other}'")),
     };
     match requested {
@@ -407,6 +419,7 @@ fn run(args: Args) -> vkao::Result<()> {
     let gbuffer = GBufferPass::new(&gpu)?;
     let buffers = gbuffer.upload(&scene.mesh)?;
     let ssao = Ssao::new(&gpu)?;
+    let cacao = vkao::ao::Cacao::new(&gpu)?;
     let depth = Image::new(
         &gpu,
         "scene depth",
@@ -446,11 +459,6 @@ fn run(args: Args) -> vkao::Result<()> {
             }
         })?;
         for quality in &qs {
-            let q: SsaoQuality = quality.parse()?;
-            let mut settings = SsaoSettings::preset(q);
-            if let Some(b) = args.blur {
-                settings.blur = b;
-            }
             // Several frames: the last one's timestamps are reported, after
             // pipelines and transients are warm.
             for frame in 0..args.frames {
@@ -470,7 +478,20 @@ fn run(args: Args) -> vkao::Result<()> {
                     frame,
                     queue: QueueClass::AsyncCompute,
                 };
-                let o = ssao.add(&mut g, &inputs, &settings)?;
+                let o = match technique.as_str() {
+                    "cacao" => cacao.add(
+                        &mut g,
+                        &inputs,
+                        &vkao::ao::CacaoSettings::preset(quality.parse()?),
+                    )?,
+                    _ => {
+                        let mut settings = SsaoSettings::preset(quality.parse()?);
+                        if let Some(b) = args.blur {
+                            settings.blur = b;
+                        }
+                        ssao.add(&mut g, &inputs, &settings)?
+                    }
+                };
                 let graphics = Some(gpu.graphics_queue().family);
                 g.export_image(
                     o,
@@ -512,7 +533,7 @@ fn run(args: Args) -> vkao::Result<()> {
             };
             let image = args.out.join(name);
             save_gray(&image, w, h, &visibility)?;
-            if qs.len() > 1 && q == SsaoQuality::Medium {
+            if qs.len() > 1 && quality == default_quality(technique) {
                 save_gray(
                     &args.out.join(format!("{technique}.png")),
                     w,

@@ -301,10 +301,7 @@ impl Cacao {
             "cacao ao b",
             ImageDesc::new_2d(hw, hh, vk::Format::R8G8_UNORM).with_layers(4),
         );
-        let (mut ao, mut spare) = (
-            self.add_ssao(graph, inputs, settings, layers, ao_a, None)?,
-            ao_b,
-        );
+        let (mut ao, mut spare) = (self.add_ssao(graph, inputs, settings, layers, ao_a)?, ao_b);
         let mut importance = None;
         let mut taps = None;
         if shape.adaptive {
@@ -511,7 +508,6 @@ impl Cacao {
         settings: &CacaoSettings,
         layers: ImageHandle,
         ao: ImageHandle,
-        _unused: Option<()>,
     ) -> Result<ImageHandle> {
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
