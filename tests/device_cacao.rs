@@ -335,7 +335,7 @@ fn run_chain(
             ImageDesc::new_2d(lw, lh, vk::Format::R8G8_UNORM).with_layers(4),
         );
         let base = cacao
-            .add_ssao(&mut g, &inputs, settings, layers, a, None)
+            .add_ssao(&mut g, &inputs, settings, layers, a)
             .unwrap();
         copy_out(&mut g, base, &base_rb);
         got_base = true;
