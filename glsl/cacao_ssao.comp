@@ -72,25 +72,47 @@ float obscurance(vec3 c, vec3 n, vec3 s, float radius, float h) {
     return max(0.0, dot(n, d) * inversesqrt(len2) - h) * max(0.0, 1.0 - len2 / (radius * radius));
 }
 
-// Sum of obscurance over tap pairs [first, last) and their count.
-vec2 taps(int first, int last, ivec2 q, int layer, vec3 c, vec3 n, float r_layer, float radius, float h) {
+// One tap pair's obscurance sum and count.
+vec2 tap_pair(vec2 off, ivec2 q, int layer, vec3 c, vec3 n, float radius, float h) {
     ivec2 lsize = textureSize(layers, 0).xy;
+    int mip = MIPS > 1 ? clamp(int(floor(log2(max(length(off), 1.0)))) - 2, 0, MIPS - 1) : 0;
     vec2 sum = vec2(0.0);
-    for (int i = first; i < last; ++i) {
-        vec2 off = cacao_tap(i, layer) * r_layer;
-        int mip = MIPS > 1 ? clamp(int(floor(log2(max(length(off), 1.0)))) - 2, 0, MIPS - 1) : 0;
-        for (int side = 0; side < 2; ++side) {
-            vec2 t = vec2(q) + (side == 0 ? off : -off);
-            ivec2 tq = clamp(ivec2(floor(t + 0.5)), ivec2(0), lsize - 1);
-            ivec2 mq = min(tq >> mip, max((lsize >> mip) - 1, ivec2(0)));
-            float z = texelFetch(layers, ivec3(mq, layer), mip).r;
-            sum.y += 1.0;
-            if (isinf(z)) {
-                continue;
-            }
+    [[unroll]] for (int side = 0; side < 2; ++side) {
+        vec2 t = vec2(q) + (side == 0 ? off : -off);
+        ivec2 tq = clamp(ivec2(floor(t + 0.5)), ivec2(0), lsize - 1);
+        ivec2 mq = min(tq >> mip, max((lsize >> mip) - 1, ivec2(0)));
+        float z = texelFetch(layers, ivec3(mq, layer), mip).r;
+        sum.y += 1.0;
+        if (!isinf(z)) {
             vec2 full = vec2(tq * 2 + cacao_layer_offset(layer)) + 0.5;
             sum.x += obscurance(c, n, position_at(full, z), radius, h);
         }
+    }
+    return sum;
+}
+
+// The base pass: TAP_PAIRS is a constant, so the loop unrolls and the tap
+// table is read with constant indices.
+vec2 base_taps(ivec2 q, int layer, vec3 c, vec3 n, float r_layer, float radius, float h) {
+    vec2 sum = vec2(0.0);
+    [[unroll]] for (int i = 0; i < TAP_PAIRS; ++i) {
+        sum += tap_pair(cacao_tap(i, layer) * r_layer, q, layer, c, n, radius, h);
+    }
+    return sum;
+}
+
+// The adaptive extra taps: a per-pixel count, so a rolled loop that stops
+// when the whole SIMD group is done; the direction is computed from the
+// table's own formula instead of indexing the table dynamically.
+vec2 extra_taps(int end, ivec2 q, int layer, vec3 c, vec3 n, float r_layer, float radius, float h) {
+    vec2 sum = vec2(0.0);
+    for (int i = TAP_PAIRS; i < end; ++i) {
+        float r = sqrt((float(i) + 0.5) / 32.0);
+        float a = float(i) * 2.39996323 + 0.3;
+        vec2 t = r * vec2(cos(a), sin(a));
+        int rot = layer & 3;
+        t = rot == 0 ? t : rot == 1 ? vec2(-t.y, t.x) : rot == 2 ? -t : vec2(t.y, -t.x);
+        sum += tap_pair(t * r_layer, q, layer, c, n, radius, h);
     }
     return sum;
 }
@@ -145,7 +167,7 @@ void main() {
         }
     }
 
-    vec2 sum = taps(0, TAP_PAIRS, q, layer, c, n, r_layer, radius, h);
+    vec2 sum = base_taps(q, layer, c, n, r_layer, radius, h);
     float fade = clamp((dist - pc.shape.z) / max(pc.shape.w - pc.shape.z, 1e-6), 0.0, 1.0);
     float obs = (sum.x + detail * detail_sum) / (sum.y + detail * 4.0) * (1.0 - fade);
     float occ = min(pow(clamp(obs * pc.normal_z.w, 0.0, 1.0), pc.shape.x), pc.shape.y);
@@ -161,7 +183,7 @@ void main() {
     float effective = clamp(importance * scale, 0.0, 1.0);
     int extra = int(round(effective * float(32 - TAP_PAIRS)));
     if (extra > 0) {
-        sum += taps(TAP_PAIRS, TAP_PAIRS + extra, q, layer, c, n, r_layer, radius, h);
+        sum += extra_taps(TAP_PAIRS + extra, q, layer, c, n, r_layer, radius, h);
         float obs_all = (sum.x + detail * detail_sum) / (sum.y + detail * 4.0) * (1.0 - fade);
         float occ_all = min(pow(clamp(obs_all * pc.normal_z.w, 0.0, 1.0), pc.shape.x), pc.shape.y);
         float base = texelFetch(base_ao, ivec3(q, layer), 0).r;

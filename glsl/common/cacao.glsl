@@ -34,12 +34,50 @@ vec4 cacao_unpack_edges(float packed) {
     return vec4(float((v >> 6) & 3u), float((v >> 4) & 3u), float((v >> 2) & 3u), float(v & 3u)) / 3.0;
 }
 
-// The i-th of 32 tap directions (unit disc, golden-angle spiral), rotated
-// per layer so the four layers sample different directions.
+// 32 tap directions in the unit disc: a golden-angle spiral, r = sqrt((i + 0.5) / 32),
+// angle = 2.39996323 i + 0.3 (a table, because per-pixel sin/cos dominate the
+// cost on lavapipe). Rust twin: reference::cacao::TAPS.
+const vec2 CACAO_TAPS[32] = vec2[32](
+    vec2(0.11941706, 0.03694003),
+    vec2(-0.19573396, 0.09253766),
+    vec2(0.10562896, -0.25878084),
+    vec2(0.11467307, 0.31020169),
+    vec2(-0.33347191, -0.17152691),
+    vec2(0.39993694, -0.10920367),
+    vec2(-0.24039913, 0.38122599),
+    vec2(-0.08620407, -0.47638625),
+    vec2(0.41024543, 0.31196744),
+    vec2(-0.54258412, 0.04977425),
+    vec2(0.38526764, -0.42390311),
+    vec2(0.00236316, 0.59947428),
+    vec2(-0.42399485, -0.45918772),
+    vec2(0.64725089, 0.05423362),
+    vec2(-0.53259018, 0.41167062),
+    vec2(0.11852298, -0.68580413),
+    vec2(0.38779387, 0.60435165),
+    vec2(-0.71490717, -0.18916327),
+    vec2(0.67338054, -0.35310572),
+    vec2(-0.26489185, 0.73430736),
+    vec2(-0.30830821, -0.73862781),
+    vec2(0.74377586, 0.34448871),
+    vec2(-0.79909545, 0.25410917),
+    vec2(0.42675851, -0.74313671),
+    vec2(0.19124685, 0.85384404),
+    vec2(-0.73228496, -0.51052300),
+    vec2(0.90200000, -0.12050312),
+    vec2(-0.59461941, 0.71119811),
+    vec2(-0.04270955, -0.94276237),
+    vec2(0.67994335, 0.67790268),
+    vec2(-0.97540932, -0.04125109),
+    vec2(0.75924997, -0.63868183)
+);
+
+// The i-th tap, rotated by a quarter turn per layer so the four layers
+// sample different directions.
 vec2 cacao_tap(int i, int layer) {
-    float r = sqrt((float(i) + 0.5) / 32.0);
-    float a = float(i) * 2.39996323 + float(layer) * 1.57079633 + 0.3;
-    return r * vec2(cos(a), sin(a));
+    vec2 t = CACAO_TAPS[i];
+    int r = layer & 3;
+    return r == 0 ? t : r == 1 ? vec2(-t.y, t.x) : r == 2 ? -t : vec2(t.y, -t.x);
 }
 
 #endif
