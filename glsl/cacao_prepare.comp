@@ -17,6 +17,7 @@ layout(push_constant) uniform Params {
     float forward;
     float sky_depth;
     int layer_step; // 1: layers 0,1,2,3; 3: layers 0 and 3
+    int stride;     // 1: full resolution; 2: half resolution (every other pixel)
 } pc;
 
 void main() {
@@ -26,7 +27,8 @@ void main() {
         return;
     }
     ivec2 size = textureSize(depth_in, 0);
-    ivec2 p = cacao_full_pixel(q, layer, size);
+    ivec2 ao_size = (size + pc.stride - 1) / pc.stride;
+    ivec2 p = min(cacao_full_pixel(q, layer, ao_size) * pc.stride, size - 1);
     float d = texelFetch(depth_in, p, 0).r;
     bool sky = isnan(d) || (pc.sky_depth > 0.5 ? d >= 1.0 : d <= 0.0);
     float z = VKAO_SKY;

@@ -19,6 +19,9 @@ layout(constant_id = 2) const int MIPS = 1;
 layout(constant_id = 3) const int LAYER_STEP = 1;
 layout(constant_id = 4) const bool WORLD_NORMALS = false;
 layout(constant_id = 5) const bool ORTHOGRAPHIC = false;
+// 1: AO at full resolution; 2: at half resolution (the layers sample every
+// other pixel and apply's result is upsampled).
+layout(constant_id = 6) const int STRIDE = 1;
 
 layout(set = 0, binding = 0) uniform sampler2DArray layers;   // view distance, R16F, MIPS levels
 layout(set = 0, binding = 1) uniform sampler2D depth_tex;     // full-resolution hardware depth
@@ -84,7 +87,7 @@ vec2 tap_pair(vec2 off, ivec2 q, int layer, vec3 c, vec3 n, float radius, float 
         float z = texelFetch(layers, ivec3(mq, layer), mip).r;
         sum.y += 1.0;
         if (!isinf(z)) {
-            vec2 full = vec2(tq * 2 + cacao_layer_offset(layer)) + 0.5;
+            vec2 full = vec2((tq * 2 + cacao_layer_offset(layer)) * STRIDE) + 0.5;
             sum.x += obscurance(c, n, position_at(full, z), radius, h);
         }
     }
@@ -127,7 +130,9 @@ void main() {
     float radius = pc.normal_x.w;
     float h = pc.normal_y.w;
     float dist = texelFetch(layers, ivec3(q, layer), 0).r;
-    ivec2 p = cacao_full_pixel(q, layer, vkao_size);
+    ivec2 ao_size = (vkao_size + STRIDE - 1) / STRIDE;
+    ivec2 p_ao = cacao_full_pixel(q, layer, ao_size);
+    ivec2 p = min(p_ao * STRIDE, vkao_size - 1);
     if (isinf(dist)) {
         imageStore(ao_out, ivec3(q, layer), vec4(0.0, cacao_pack_edges(vec4(0.0)), 0.0, 0.0));
 #ifdef DEBUG_TAPS
@@ -154,7 +159,7 @@ void main() {
 
     // Projected radius in layer texels.
     float w = pc.pzw.z * c.z + pc.pzw.w;
-    float r_layer = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x * 0.5;
+    float r_layer = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x * 0.5 / float(STRIDE);
 
     float detail = pc.misc.x;
     vec4 zn = vec4(zl, zr, zt, zb);
@@ -163,7 +168,7 @@ void main() {
         ivec2 o = i == 0 ? ivec2(-1, 0) : i == 1 ? ivec2(1, 0) : i == 2 ? ivec2(0, -1) : ivec2(0, 1);
         if (!isinf(zn[i])) {
             ivec2 nq = clamp(q + o, ivec2(0), lsize - 1);
-            detail_sum += obscurance(c, n, position_at(vec2(nq * 2 + cacao_layer_offset(layer)) + 0.5, zn[i]), radius, h);
+            detail_sum += obscurance(c, n, position_at(vec2((nq * 2 + cacao_layer_offset(layer)) * STRIDE) + 0.5, zn[i]), radius, h);
         }
     }
 
@@ -175,7 +180,7 @@ void main() {
 #ifdef ADAPTIVE
     // Importance of this pixel's 8×8 block, scaled down when the whole frame
     // is important (the load counter) so the extra work stays bounded.
-    ivec2 block = p >> 3;
+    ivec2 block = p_ao >> 3;
     float importance = texelFetch(importance_tex, block, 0).r;
     ivec2 isize = textureSize(importance_tex, 0);
     float average = float(load_sum) / (255.0 * float(isize.x * isize.y));

@@ -218,7 +218,7 @@ fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
             ex.wait_idle().unwrap();
             drop(ex);
             let got = f16s(&layers.download(Access::TransferSrc).unwrap());
-            let reference = rc::prepare(&camera, &hw, w, h, step);
+            let reference = rc::prepare(&camera, &hw, w, h, step, 1);
             for l in 0..4usize {
                 let plane = &got[l * (lw * lh) as usize..(l + 1) * (lw * lh) as usize];
                 let computed = rc::computed_layers(step).contains(&l);
@@ -464,7 +464,7 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
         );
         // The CPU twin, node by node; where a node's GPU output is available,
         // the next node is fed the GPU's own data, so each comparison isolates one node.
-        let mut layers = rc::prepare(&camera, &hw, w, h, shape.layer_step);
+        let mut layers = rc::prepare(&camera, &hw, w, h, shape.layer_step, 1);
         rc::mips(&mut layers, shape.mips, shape.layer_step);
         let ctx = rc::Context {
             camera: &camera,
@@ -662,7 +662,7 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
 
     // Error of the AO layers (before blurs) against 32 tap pairs everywhere.
     let shape = CacaoQuality::High.shape();
-    let mut layers = rc::prepare(&camera, &hw, w, h, 1);
+    let mut layers = rc::prepare(&camera, &hw, w, h, 1, 1);
     rc::mips(&mut layers, shape.mips, 1);
     let ctx = rc::Context {
         camera: &camera,
@@ -826,4 +826,68 @@ fn on_two_families_the_async_chain_transfers_ownership_and_waits_on_semaphores()
             "{text}"
         );
     }
+}
+
+#[test]
+fn half_resolution_mode_matches_the_reference_upsample() {
+    let gpu = gpu();
+    let cacao = Cacao::new(&gpu).unwrap();
+    let (w, h) = (101u32, 67u32);
+    let camera = test_camera(w, h);
+    let (hw, _) = TestScene::new(77).render(&camera, w, h);
+    for quality in [CacaoQuality::Low, CacaoQuality::High] {
+        let settings = CacaoSettings {
+            radius: 0.9,
+            half_resolution: true,
+            ..CacaoSettings::preset(quality)
+        };
+        let shape = quality.shape();
+        let got = run_chain(
+            &gpu,
+            &cacao,
+            &hw,
+            camera,
+            w,
+            h,
+            &settings,
+            LaneMode::Split,
+            false,
+        )
+        .visibility;
+        let (aw, ah) = (w.div_ceil(2), h.div_ceil(2));
+        let (lw, lh) = (aw.div_ceil(2), ah.div_ceil(2));
+        let mut layers = rc::prepare(&camera, &hw, w, h, shape.layer_step, 2);
+        rc::mips(&mut layers, shape.mips, shape.layer_step);
+        let ctx = rc::Context {
+            camera: &camera,
+            depth: &hw,
+            size: (w, h),
+            normals: None,
+            settings: &settings,
+        };
+        let mut ao = ctx.ssao(&layers, shape.tap_pairs, shape.layer_step);
+        for _ in 0..settings.blur_pass_count {
+            ao = rc::blur(&ao, lw, lh, settings.sharpness, shape.layer_step);
+        }
+        let half_vis: Vec<f32> = rc::apply(&ao, lw, aw, ah, shape.layer_step)
+            .iter()
+            .map(|&v| vkao::reference::ssao::unorm8(v))
+            .collect();
+        let want: Vec<f32> = rc::upsample(&camera, &hw, w, h, &layers, &half_vis)
+            .iter()
+            .map(|&v| vkao::reference::ssao::unorm8(v))
+            .collect();
+        let e = mae(&got, &want);
+        eprintln!(
+            "{quality:?} half resolution: mean abs error {:.3}/255",
+            e * 255.0
+        );
+        assert!(
+            e < 1.5 / 255.0,
+            "{quality:?}: half-resolution output differs from the reference by {} /255",
+            e * 255.0
+        );
+        assert!(got.iter().any(|&v| v < 0.8), "{quality:?}: no occlusion");
+    }
+    assert_clean(&gpu);
 }

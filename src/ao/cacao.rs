@@ -91,6 +91,9 @@ pub struct CacaoSettings {
     pub detail_shadow_strength: f32,
     /// Normal reconstruction when no normal buffer is given. Default high.
     pub normal_quality: NormalQuality,
+    /// Compute AO at half resolution and upsample it (bilateral 5×5) to
+    /// the output. Default off.
+    pub half_resolution: bool,
 }
 
 impl Default for CacaoSettings {
@@ -157,6 +160,16 @@ impl CacaoSettings {
             } else {
                 NormalQuality::High
             },
+            half_resolution: false,
+        }
+    }
+
+    /// 2 in half-resolution mode, else 1.
+    pub fn stride(&self) -> u32 {
+        if self.half_resolution {
+            2
+        } else {
+            1
         }
     }
 
@@ -283,7 +296,10 @@ impl Cacao {
         };
         let (w, h) = (checked.width, checked.height);
         let shape = settings.quality.shape();
-        let (hw, hh) = (half(w), half(h));
+        let stride = settings.stride();
+        // The resolution the AO is computed at, and its layers' size.
+        let (aw, ah) = (w.div_ceil(stride), h.div_ceil(stride));
+        let (hw, hh) = (half(aw), half(ah));
         let queue = inputs.queue;
         let layers = graph.create_image(
             "cacao layers",
@@ -291,7 +307,8 @@ impl Cacao {
                 .with_layers(4)
                 .with_mips(shape.mips),
         );
-        let layers = self.add_prepare(graph, inputs, layers, shape.layer_step, queue)?;
+        let layers =
+            self.add_prepare_strided(graph, inputs, layers, shape.layer_step, stride, queue)?;
         let layers = self.add_mips(graph, layers, shape, queue)?;
         let ao_a = graph.create_image(
             "cacao ao a",
@@ -305,7 +322,7 @@ impl Cacao {
         let mut importance = None;
         let mut taps = None;
         if shape.adaptive {
-            let imp = self.add_importance(graph, ao, shape.layer_step, (w, h), queue)?;
+            let imp = self.add_importance(graph, ao, shape.layer_step, (aw, ah), queue)?;
             importance = Some(imp.0);
             let taps_img = debug_taps.then(|| {
                 graph.create_image(
@@ -332,15 +349,33 @@ impl Cacao {
             spare = ao;
             ao = blurred;
         }
-        let out = self.add_apply(
-            graph,
-            ao,
-            inputs.output,
-            apply_module,
-            shape.layer_step,
-            (w, h),
-            queue,
-        )?;
+        let out = if stride == 1 {
+            self.add_apply(
+                graph,
+                ao,
+                inputs.output,
+                apply_module,
+                shape.layer_step,
+                (w, h),
+                queue,
+            )?
+        } else {
+            let half_vis = graph.create_image(
+                "cacao half-resolution ao",
+                ImageDesc::new_2d(aw, ah, vk::Format::R8_UNORM),
+            );
+            let half_vis = self.add_apply(
+                graph,
+                ao,
+                half_vis,
+                "cacao_apply_r8",
+                shape.layer_step,
+                (aw, ah),
+                queue,
+            )?;
+            let module = apply_module.replace("apply", "upsample");
+            self.add_upsample(graph, inputs, half_vis, layers, &module, (w, h), queue)?
+        };
         Ok((
             out,
             CacaoImages {
@@ -360,6 +395,19 @@ impl Cacao {
         inputs: &AoInputs,
         layers: ImageHandle,
         layer_step: u32,
+        queue: QueueClass,
+    ) -> Result<ImageHandle> {
+        self.add_prepare_strided(graph, inputs, layers, layer_step, 1, queue)
+    }
+
+    /// De-interleave of every `stride`-th pixel (2: the half-resolution mode).
+    pub fn add_prepare_strided(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        layers: ImageHandle,
+        layer_step: u32,
+        stride: u32,
         queue: QueueClass,
     ) -> Result<ImageHandle> {
         let d = graph.image_desc(inputs.depth).ok_or(Error::InvalidInput {
@@ -386,6 +434,7 @@ impl Cacao {
             .flat_map(|f| f.to_le_bytes())
             .collect();
         push.extend_from_slice(&(layer_step as i32).to_le_bytes());
+        push.extend_from_slice(&(stride as i32).to_le_bytes());
         push.resize(pipe.reflection().push_constant_size as usize, 0);
         let depth = inputs.depth;
         let count = 4u32.div_ceil(layer_step);
@@ -393,7 +442,7 @@ impl Cacao {
         p.read(depth, Access::ComputeSampledRead);
         let layers = write_layers(&mut p, layers, layer_step, Subresources::mip(0));
         p.record(move |ctx| {
-            let groups = pipe.groups_for(half(w), half(h), 1);
+            let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
             ctx.dispatch(
                 &pipe,
                 &[
@@ -498,6 +547,7 @@ impl Cacao {
                     .is_some_and(|n| n.space == NormalSpace::World),
             )
             .bool(5, inputs.camera.is_orthographic())
+            .i32(6, s.stride() as i32)
     }
 
     /// Base SSAO node over every computed layer.
@@ -521,6 +571,7 @@ impl Cacao {
         } else {
             "cacao_ssao"
         };
+        let stride = settings.stride();
         let pipe = self
             .pipelines
             .get(module, &Self::ssao_spec(inputs, settings, normal_mode))?;
@@ -549,7 +600,7 @@ impl Cacao {
             if let Some(n) = normals {
                 b.push(Binding::sampled(2, n));
             }
-            let groups = pipe.groups_for(half(w), half(h), 1);
+            let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
             ctx.dispatch(&pipe, &b, &push, [groups[0], groups[1], count])
         });
         Ok(ao)
@@ -680,6 +731,7 @@ impl Cacao {
                 })
             }
         };
+        let stride = settings.stride();
         let pipe = self
             .pipelines
             .get(module, &Self::ssao_spec(inputs, settings, normal_mode))?;
@@ -728,7 +780,7 @@ impl Cacao {
             if let Some(t) = taps {
                 b.push(Binding::storage_range(7, t, Subresources::ALL));
             }
-            let groups = pipe.groups_for(half(w), half(h), 1);
+            let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
             ctx.dispatch(&pipe, &b, &push, [groups[0], groups[1], count])
         });
         Ok((out, taps))
@@ -811,6 +863,46 @@ impl Cacao {
                 &[],
                 pipe.groups_for(full.0, full.1, 1),
             )
+        });
+        Ok(out)
+    }
+
+    /// Upsample node of the half-resolution mode: bilateral 5×5 from the
+    /// half-resolution visibility to the full-resolution output.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_upsample(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        half_vis: ImageHandle,
+        layers: ImageHandle,
+        module: &str,
+        full: (u32, u32),
+        queue: QueueClass,
+    ) -> Result<ImageHandle> {
+        let pipe = self.pipelines.get(module, &SpecConstants::new())?;
+        let cam = inputs.camera;
+        let pzw = cam.shader_coefficients()[2];
+        let mut push: Vec<u8> = pzw
+            .iter()
+            .chain([cam.sky_depth(), cam.forward_sign()].iter())
+            .flat_map(|f| f.to_le_bytes())
+            .collect();
+        push.resize(pipe.reflection().push_constant_size as usize, 0);
+        let depth = inputs.depth;
+        let mut p = graph.add_pass("cacao upsample", queue);
+        p.read(half_vis, Access::ComputeSampledRead)
+            .read_range(layers, Access::ComputeSampledRead, Subresources::mip(0))
+            .read(depth, Access::ComputeSampledRead);
+        let out = p.write(inputs.output, Access::ComputeStorageWrite);
+        p.record(move |ctx| {
+            let b = [
+                Binding::sampled(0, half_vis),
+                Binding::sampled_range(1, layers, Subresources::mip(0)),
+                Binding::sampled(2, depth),
+                Binding::storage(3, out),
+            ];
+            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(full.0, full.1, 1))
         });
         Ok(out)
     }

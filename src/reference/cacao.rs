@@ -92,17 +92,29 @@ pub fn computed_layers(layer_step: u32) -> Vec<usize> {
     (0..4).step_by(layer_step as usize).collect()
 }
 
-/// De-interleave: view distance per layer, R16F, mip 0 only; layers not
-/// computed stay NaN.
-pub fn prepare(camera: &Camera, depth: &[f32], w: u32, h: u32, layer_step: u32) -> Layers {
-    let (lw, lh) = (w.div_ceil(2), h.div_ceil(2));
+/// De-interleave of every `stride`-th pixel: view distance per layer, R16F,
+/// mip 0 only; layers not computed stay NaN.
+pub fn prepare(
+    camera: &Camera,
+    depth: &[f32],
+    w: u32,
+    h: u32,
+    layer_step: u32,
+    stride: u32,
+) -> Layers {
+    let (aw, ah) = (w.div_ceil(stride), h.div_ceil(stride));
+    let (lw, lh) = (aw.div_ceil(2), ah.div_ceil(2));
     let [rz, rw] = camera.linearize_rows();
     let inv = (1.0 / w as f32, 1.0 / h as f32);
     let mut mip0: [Vec<f32>; 4] = std::array::from_fn(|_| vec![f32::NAN; (lw * lh) as usize]);
     for l in computed_layers(layer_step) {
         for y in 0..lh as i32 {
             for x in 0..lw as i32 {
-                let (px, py) = full_pixel((x, y), l, w, h);
+                let (ax, ay) = full_pixel((x, y), l, aw, ah);
+                let (px, py) = (
+                    (ax * stride as i32).min(w as i32 - 1),
+                    (ay * stride as i32).min(h as i32 - 1),
+                );
                 let d = depth[(py as u32 * w + px as u32) as usize];
                 let z = if camera.is_sky(d) {
                     f32::INFINITY
@@ -225,7 +237,7 @@ pub const TAPS: [[f32; 2]; 32] = [
     [-0.04270955, -0.94276237],
     [0.67994335, 0.67790268],
     [-0.97540932, -0.04125109],
-    [0.75924997, -0.63868183]
+    [0.75924997, -0.63868183],
 ];
 
 /// The i-th tap, rotated by a quarter turn per layer.
@@ -286,13 +298,39 @@ impl Context<'_> {
         (n.dot(d) / len2.sqrt() - h).max(0.0) * (1.0 - len2 / (radius * radius)).max(0.0)
     }
 
+    fn stride(&self) -> i32 {
+        self.settings.stride() as i32
+    }
+
+    /// AO-resolution pixel of a layer texel, and the full-resolution pixel it samples.
+    fn pixels(&self, q: (i32, i32), l: usize) -> ((i32, i32), (i32, i32)) {
+        let (w, h) = self.size;
+        let s = self.stride();
+        let (aw, ah) = (w.div_ceil(s as u32), h.div_ceil(s as u32));
+        let pa = full_pixel(q, l, aw, ah);
+        (
+            pa,
+            ((pa.0 * s).min(w as i32 - 1), (pa.1 * s).min(h as i32 - 1)),
+        )
+    }
+
+    /// Full-resolution position of layer texel `tq`'s sample.
+    fn sample_px(&self, tq: (i32, i32), l: usize) -> Vec2 {
+        let (ox, oy) = layer_offset(l);
+        let s = self.stride();
+        Vec2::new(
+            ((tq.0 * 2 + ox) * s) as f32 + 0.5,
+            ((tq.1 * 2 + oy) * s) as f32 + 0.5,
+        )
+    }
+
     fn texel(&self, layers: &Layers, q: (i32, i32), l: usize) -> Option<Texel> {
         let dist = layers.at(0, l, q.0, q.1);
         if dist.is_infinite() {
             return None;
         }
         let (w, h) = self.size;
-        let p = full_pixel(q, l, w, h);
+        let (_, p) = self.pixels(q, l);
         let c = self.position_at(Vec2::new(p.0 as f32 + 0.5, p.1 as f32 + 0.5), dist);
         let view = DepthView {
             camera: self.camera,
@@ -329,7 +367,8 @@ impl Context<'_> {
             / wclip.abs()
             * 0.5
             / (1.0 / w as f32)
-            * 0.5;
+            * 0.5
+            / self.stride() as f32;
         let offs = [(-1, 0), (1, 0), (0, -1), (0, 1)];
         let mut detail_sum = 0.0;
         for (i, o) in offs.iter().enumerate() {
@@ -338,15 +377,7 @@ impl Context<'_> {
                     (q.0 + o.0).clamp(0, layers.width as i32 - 1),
                     (q.1 + o.1).clamp(0, layers.height as i32 - 1),
                 );
-                let (ox, oy) = layer_offset(l);
-                detail_sum += self.obscurance(
-                    c,
-                    n,
-                    self.position_at(
-                        Vec2::new((nq.0 * 2 + ox) as f32 + 0.5, (nq.1 * 2 + oy) as f32 + 0.5),
-                        zs[i],
-                    ),
-                );
+                detail_sum += self.obscurance(c, n, self.position_at(self.sample_px(nq, l), zs[i]));
             }
         }
         Some(Texel {
@@ -392,15 +423,7 @@ impl Context<'_> {
                 if z.is_infinite() {
                     continue;
                 }
-                let (ox, oy) = layer_offset(l);
-                sum += self.obscurance(
-                    t.c,
-                    t.n,
-                    self.position_at(
-                        Vec2::new((tq.0 * 2 + ox) as f32 + 0.5, (tq.1 * 2 + oy) as f32 + 0.5),
-                        z,
-                    ),
-                );
+                sum += self.obscurance(t.c, t.n, self.position_at(self.sample_px(tq, l), z));
             }
         }
         (sum, count)
@@ -466,7 +489,7 @@ impl Context<'_> {
                         out[l][idx] = [0.0, pack_edges(Vec4::ZERO)];
                         continue;
                     };
-                    let p = full_pixel((x, y), l, self.size.0, self.size.1);
+                    let (p, _) = self.pixels((x, y), l);
                     let imp = importance.blurred
                         [((p.1 >> 3) as u32 * importance.width + (p.0 >> 3) as u32) as usize];
                     let effective = (imp * scale).clamp(0.0, 1.0);
@@ -637,6 +660,63 @@ pub fn apply(ao: &LayerAo, lw: u32, w: u32, h: u32, layer_step: u32) -> Vec<f32>
                 }
             };
             out.push(1.0 - occ);
+        }
+    }
+    out
+}
+
+/// The half-resolution mode's bilateral 5×5 upsample: full-resolution
+/// visibility from the half-resolution one (`half_vis`, as stored).
+pub fn upsample(
+    camera: &Camera,
+    depth: &[f32],
+    w: u32,
+    h: u32,
+    layers: &Layers,
+    half_vis: &[f32],
+) -> Vec<f32> {
+    let (hw, hh) = (w.div_ceil(2), h.div_ceil(2));
+    let mut out = Vec::with_capacity((w * h) as usize);
+    for y in 0..h as i32 {
+        for x in 0..w as i32 {
+            let d = depth[(y as u32 * w + x as u32) as usize];
+            let sky = camera.is_sky(d);
+            let z = if sky {
+                f32::INFINITY
+            } else {
+                camera.forward_sign() * camera.view_z(d)
+            };
+            let hp = Vec2::new((x as f32 + 0.5) * 0.5 - 0.5, (y as f32 + 0.5) * 0.5 - 0.5);
+            let base = ((hp.x + 0.5).floor() as i32, (hp.y + 0.5).floor() as i32);
+            let (mut sum, mut wsum, mut nearest, mut best) = (0.0f32, 0.0f32, 1.0f32, 1e30f32);
+            for j in -2..=2 {
+                for i in -2..=2 {
+                    let hx = (base.0 + i).clamp(0, hw as i32 - 1);
+                    let hy = (base.1 + j).clamp(0, hh as i32 - 1);
+                    let l = ((hx & 1) + 2 * (hy & 1)) as usize;
+                    let hz = layers.at(0, l, hx >> 1, hy >> 1);
+                    let v = half_vis[(hy as u32 * hw + hx as u32) as usize];
+                    let dxy = Vec2::new(hx as f32, hy as f32) - hp;
+                    let dz = if sky || hz.is_infinite() {
+                        if sky == hz.is_infinite() {
+                            0.0
+                        } else {
+                            1e30
+                        }
+                    } else {
+                        (hz - z).abs() / z.max(1e-6)
+                    };
+                    if dz < best {
+                        best = dz;
+                        nearest = v;
+                    }
+                    let wgt = (-dxy.dot(dxy) / (2.0 * 1.5 * 1.5)).exp()
+                        * (-(dz / 0.02) * (dz / 0.02)).exp();
+                    sum += wgt * v;
+                    wsum += wgt;
+                }
+            }
+            out.push(if wsum > 1e-6 { sum / wsum } else { nearest });
         }
     }
     out
