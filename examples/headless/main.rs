@@ -6,6 +6,9 @@
 
 #[path = "../common/font.rs"]
 mod font;
+#[path = "../common/setup.rs"]
+#[allow(dead_code)]
+mod setup;
 
 use ash::vk;
 use glam::{Mat4, Vec3};
@@ -177,39 +180,6 @@ struct Run {
     stats: FrameStats,
     image: PathBuf,
     visibility: Vec<f32>,
-}
-
-fn camera_for(scene: &Scene, args: &Args) -> vkao::Result<(Camera, Mat4, Vec3, Vec3, f32)> {
-    let eye = args.eye.unwrap_or(scene.camera.eye);
-    let target = args.target.unwrap_or(scene.camera.target);
-    let fov = args.fov_y.unwrap_or(scene.camera.fov_y_degrees);
-    if (eye - target).length() < 1e-6 {
-        return Err(vkao::Error::InvalidInput {
-            what: "camera",
-            problem: "--eye and --target are the same point".into(),
-        });
-    }
-    let up = if (target - eye).normalize().cross(Vec3::Y).length() < 1e-3 {
-        Vec3::Z
-    } else {
-        Vec3::Y
-    };
-    let view = Mat4::look_at_rh(eye, target, up);
-    // An engine-like projection: reversed-Z, far plane from the scene, y down.
-    let mut proj = Mat4::perspective_rh(
-        fov.to_radians(),
-        args.width as f32 / args.height as f32,
-        scene.camera.far,
-        scene.camera.near,
-    );
-    proj.y_axis.y = -proj.y_axis.y;
-    Ok((
-        Camera::from_projection(proj)?.with_view(view)?,
-        view,
-        eye,
-        target,
-        fov,
-    ))
 }
 
 fn save_gray(path: &Path, w: u32, h: u32, values: &[f32]) -> vkao::Result<()> {
@@ -414,7 +384,8 @@ fn run(args: Args) -> vkao::Result<()> {
     )?;
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
     let (w, h) = (args.width, args.height);
-    let (camera, _view, eye, target, fov) = camera_for(&scene, &args)?;
+    let (camera, eye, target, fov) =
+        setup::engine_camera(&scene, args.eye, args.target, args.fov_y, w, h)?;
 
     let gbuffer = GBufferPass::new(&gpu)?;
     let buffers = gbuffer.upload(&scene.mesh)?;

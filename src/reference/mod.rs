@@ -5,6 +5,7 @@ pub mod blur;
 pub mod cacao;
 mod linearize;
 pub mod normals;
+pub mod raytrace;
 pub mod ssao;
 
 pub use linearize::linearize_depth;

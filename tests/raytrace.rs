@@ -1,0 +1,155 @@
+//! The ground-truth ray tracer against closed-form AO: an infinite plane
+//! (1), the foot of a wall (1/2), the inside corner of a box (1/4), and the
+//! bottom of V-grooves of known opening (sin of the half-angle), within the
+//! Monte-Carlo error; deterministic for a seed whatever the thread count.
+
+use glam::{Mat4, Vec3};
+use vkao::reference::raytrace::{trace_image, visibility, Bvh, TraceSettings};
+use vkao::scene::Mesh;
+
+/// A square of side 2·half centred at `c` spanned by unit axes `u`, `v`.
+fn quad(c: Vec3, u: Vec3, v: Vec3, half: f32) -> Mesh {
+    let n = u.cross(v).normalize();
+    let p = [
+        c - u * half - v * half,
+        c + u * half - v * half,
+        c + u * half + v * half,
+        c - u * half + v * half,
+    ];
+    Mesh {
+        positions: p.iter().map(|x| x.to_array()).collect(),
+        normals: vec![n.to_array(); 4],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+fn scene(parts: &[Mesh]) -> Bvh {
+    let mut m = Mesh::new();
+    for p in parts {
+        m.append(p);
+    }
+    Bvh::new(&m)
+}
+
+fn settings(samples: u32) -> TraceSettings {
+    TraceSettings {
+        samples,
+        radius: f32::INFINITY,
+        seed: 7,
+        threads: 1,
+        progress: false,
+    }
+}
+
+/// 4 standard deviations of a mean of `n` samples with values in [0, 1].
+fn tolerance(v: f32, n: u32) -> f32 {
+    4.0 * (v * (1.0 - v)).max(0.01).sqrt() / (n as f32).sqrt()
+}
+
+const BIG: f32 = 1.0e4;
+
+#[test]
+fn an_infinite_plane_is_unoccluded() {
+    let bvh = scene(&[quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG)]);
+    assert_eq!(
+        visibility(&bvh, Vec3::ZERO, Vec3::Y, &settings(4000), 1),
+        1.0
+    );
+}
+
+#[test]
+fn the_foot_of_a_wall_sees_half_and_a_box_corner_a_quarter() {
+    let n = 40_000;
+    let floor = quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG);
+    let wall_x = quad(Vec3::new(0.0, BIG, 0.0), Vec3::Z, Vec3::Y, BIG); // the plane x = 0
+    let wall_z = quad(Vec3::new(0.0, BIG, 0.0), Vec3::X, Vec3::Y, BIG); // the plane z = 0
+    let p = Vec3::new(-1e-3, 0.0, -1e-3);
+    let v = visibility(
+        &scene(&[floor.clone(), wall_x.clone()]),
+        p,
+        Vec3::Y,
+        &settings(n),
+        3,
+    );
+    assert!((v - 0.5).abs() < tolerance(0.5, n), "wall foot: {v}");
+    let v = visibility(
+        &scene(&[floor, wall_x, wall_z]),
+        p,
+        Vec3::Y,
+        &settings(n),
+        5,
+    );
+    assert!((v - 0.25).abs() < tolerance(0.25, n), "box corner: {v}");
+}
+
+#[test]
+fn the_bottom_of_a_groove_sees_the_sine_of_its_half_angle() {
+    let n = 40_000;
+    for half_angle_deg in [30.0f32, 45.0, 60.0] {
+        let beta = half_angle_deg.to_radians();
+        // Two half-planes from the groove's apex line (the z axis), each at
+        // `beta` from the vertical, opening upwards.
+        let side = |s: f32| {
+            let dir = Vec3::new(s * beta.sin(), beta.cos(), 0.0);
+            quad(dir * BIG, dir, Vec3::Z, BIG)
+        };
+        let bvh = scene(&[side(1.0), side(-1.0)]);
+        let v = visibility(&bvh, Vec3::new(0.0, 1e-3, 0.0), Vec3::Y, &settings(n), 11);
+        let want = beta.sin();
+        assert!(
+            (v - want).abs() < tolerance(want, n),
+            "groove half-angle {half_angle_deg}°: {v} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn occluders_beyond_the_radius_do_not_count_and_near_ones_fade() {
+    let floor = quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG);
+    let wall = quad(Vec3::new(5.0, BIG, 0.0), Vec3::Z, Vec3::Y, BIG); // x = 5
+    let bvh = scene(&[floor, wall]);
+    let s = TraceSettings {
+        radius: 2.0,
+        ..settings(20_000)
+    };
+    assert_eq!(visibility(&bvh, Vec3::ZERO, Vec3::Y, &s, 1), 1.0);
+    // Right at the wall's foot every hit is near: close to the radius-free 1/2, but above it.
+    let v = visibility(&bvh, Vec3::new(4.999, 0.0, 0.0), Vec3::Y, &s, 2);
+    assert!(v > 0.5 && v < 0.75, "{v}");
+}
+
+#[test]
+fn images_are_deterministic_for_a_seed_across_thread_counts() {
+    let room = vkao::scene::builtin("room").unwrap();
+    let bvh = Bvh::new(&room.mesh);
+    let mut proj = Mat4::perspective_rh(1.0, 1.5, 100.0, 0.1);
+    proj.y_axis.y = -proj.y_axis.y;
+    let camera = vkao::ao::Camera::from_projection(proj)
+        .unwrap()
+        .with_view(Mat4::look_at_rh(
+            room.camera.eye,
+            room.camera.target,
+            Vec3::Y,
+        ))
+        .unwrap();
+    let s = TraceSettings {
+        samples: 16,
+        radius: 1.0,
+        seed: 3,
+        threads: 1,
+        progress: false,
+    };
+    let a = trace_image(&bvh, &camera, 24, 16, &s);
+    let b = trace_image(&bvh, &camera, 24, 16, &TraceSettings { threads: 2, ..s });
+    assert_eq!(a, b);
+    let c = trace_image(&bvh, &camera, 24, 16, &TraceSettings { seed: 4, ..s });
+    assert_ne!(a, c);
+    assert!(
+        a.iter().all(|p| p.depth.is_finite()),
+        "a closed room has no sky"
+    );
+    assert!(
+        a.iter().any(|p| p.visibility < 0.9),
+        "a room's creases are occluded"
+    );
+}
