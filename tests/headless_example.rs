@@ -106,7 +106,8 @@ fn headless_runs_clean_under_validation_in_single_and_split_mode() {
             "{camera}"
         );
         let ao = image::open(out.join("ssao.png")).unwrap().to_luma8();
-        let dark = ao.pixels().filter(|p| p.0[0] < 128).count();
+        // Creases at least 15% occluded (the tuned defaults are soft, like the ground truth).
+        let dark = ao.pixels().filter(|p| p.0[0] < 217).count();
         assert!(
             dark > 50,
             "{lanes}: the room must show occlusion ({dark} dark pixels)"

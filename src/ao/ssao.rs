@@ -70,12 +70,14 @@ pub struct SsaoSettings {
     /// Sampling radius in view-space units. Default 0.3 (URP ships 0.035 for
     /// its own unit scale; vkao's scenes are metre-sized).
     pub radius: f32,
-    /// Multiplier of the estimator. Default 3.0 (URP).
+    /// Multiplier of the estimator. Default 1.0, tuned against ray-traced
+    /// ground truth (URP ships 3.0, which doubles the error on vkao's scenes).
     pub intensity: f32,
     /// Linear depth beyond which there is no AO; it fades out quadratically
     /// towards it. Default 100 (URP).
     pub falloff_distance: f32,
-    /// Power applied to the AO (URP's contrast constant). Default 0.6.
+    /// Power applied to the AO (URP's contrast constant). Default 1.5, tuned
+    /// with the intensity (URP uses 0.6).
     pub contrast: f32,
     /// How much AO an engine should apply to direct lighting (URP's "direct
     /// lighting strength"); vkao passes it through. Default 0.25.
@@ -105,9 +107,9 @@ impl SsaoSettings {
         Self {
             samples,
             radius: 0.3,
-            intensity: 3.0,
+            intensity: 1.0,
             falloff_distance: 100.0,
-            contrast: 0.6,
+            contrast: 1.5,
             direct_lighting_strength: 0.25,
             noise: NoiseKind::Blue,
             normal_quality,

@@ -4,6 +4,7 @@
 pub mod blur;
 pub mod cacao;
 mod linearize;
+pub mod metrics;
 pub mod normals;
 pub mod raytrace;
 pub mod ssao;

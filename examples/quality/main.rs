@@ -1,0 +1,459 @@
+//! The quality tool: ray-traced ground-truth AO for a scene (cached on
+//! disk), every technique at every preset on the same G-buffer with the same
+//! radius, scored against it (PSNR, mean absolute error, SSIM) beside the
+//! score of the trivial answer (visibility 1), with an error heatmap each.
+//!
+//! cargo run --release --example quality -- [--scene NAME|PATH.obj] [--size WxH] [--spp N]
+//!     [--radius R] [--eye x,y,z] [--target x,y,z] [--fov-y DEG] [--mesh-as-is]
+//!     [--score FILE.png|FILE.exr] [--out DIR] [--json]
+
+#[path = "../common/setup.rs"]
+mod setup;
+
+use ash::vk;
+use glam::Vec3;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use vkao::ao::*;
+use vkao::gpu::Image;
+use vkao::graph::*;
+use vkao::reference::metrics::{score, Scores};
+use vkao::reference::raytrace::{trace_image, Bvh, TraceSettings, TracedPixel};
+use vkao::scene::ObjOptions;
+
+struct Args {
+    scene: String,
+    width: u32,
+    height: u32,
+    spp: u32,
+    radius: f32,
+    eye: Option<Vec3>,
+    target: Option<Vec3>,
+    fov_y: Option<f32>,
+    as_is: bool,
+    score_file: Option<PathBuf>,
+    out: PathBuf,
+    json: bool,
+    /// Overrides of default settings, for tuning sweeps.
+    ssao_intensity: Option<f32>,
+    ssao_contrast: Option<f32>,
+    cacao_multiplier: Option<f32>,
+    cacao_power: Option<f32>,
+}
+
+fn vec3(flag: &str, v: &str) -> Result<Vec3, String> {
+    let p: Vec<f32> = v
+        .split(',')
+        .map(|s| s.trim().parse())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("{flag} '{v}': expected x,y,z"))?;
+    match p[..] {
+        [x, y, z] if x.is_finite() && y.is_finite() && z.is_finite() => Ok(Vec3::new(x, y, z)),
+        _ => Err(format!("{flag} '{v}': expected three finite numbers")),
+    }
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        scene: "room".into(),
+        width: 320,
+        height: 180,
+        spp: 64,
+        radius: 0.5,
+        eye: None,
+        target: None,
+        fov_y: None,
+        as_is: false,
+        score_file: None,
+        out: "out/quality".into(),
+        json: false,
+        ssao_intensity: None,
+        ssao_contrast: None,
+        cacao_multiplier: None,
+        cacao_power: None,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
+        match flag.as_str() {
+            "--scene" => a.scene = value()?,
+            "--size" => {
+                let v = value()?;
+                let (w, h) = v.split_once('x').ok_or_else(|| format!("--size '{v}': expected WxH"))?;
+                a.width = w.parse().map_err(|_| format!("--size '{v}': width is not a number"))?;
+                a.height = h.parse().map_err(|_| format!("--size '{v}': height is not a number"))?;
+                if a.width < 8 || a.height < 8 || a.width > 8192 || a.height > 8192 {
+                    return Err(format!("--size '{v}': each side must be 8 to 8192"));
+                }
+            }
+            "--spp" => a.spp = value()?.parse().ok().filter(|&n| (1..=65536).contains(&n)).ok_or("--spp needs a whole number from 1 to 65536")?,
+            "--radius" => a.radius = value()?.parse().ok().filter(|r: &f32| r.is_finite() && *r > 0.0).ok_or("--radius needs a positive number")?,
+            "--eye" => a.eye = Some(vec3("--eye", &value()?)?),
+            "--target" => a.target = Some(vec3("--target", &value()?)?),
+            "--fov-y" => a.fov_y = Some(value()?.parse().ok().filter(|f| (1.0..=170.0).contains(f)).ok_or("--fov-y needs degrees between 1 and 170")?),
+            "--mesh-as-is" => a.as_is = true,
+            "--score" => a.score_file = Some(value()?.into()),
+            "--out" => a.out = value()?.into(),
+            "--json" => a.json = true,
+            "--ssao-intensity" | "--ssao-contrast" | "--cacao-multiplier" | "--cacao-power" => {
+                let v: f32 = value()?.parse().ok().filter(|v: &f32| v.is_finite() && *v > 0.0).ok_or(format!("{flag} needs a positive number"))?;
+                match flag.as_str() {
+                    "--ssao-intensity" => a.ssao_intensity = Some(v),
+                    "--ssao-contrast" => a.ssao_contrast = Some(v),
+                    "--cacao-multiplier" => a.cacao_multiplier = Some(v),
+                    _ => a.cacao_power = Some(v),
+                }
+            }
+            "--help" | "-h" => return Err("usage: quality [--scene NAME|PATH.obj] [--size WxH] [--spp N] [--radius R] [--eye x,y,z] [--target x,y,z] [--fov-y DEG] [--mesh-as-is] [--score FILE] [--out DIR] [--json]".into()),
+            other => return Err(format!("unknown flag '{other}'; see --help")),
+        }
+    }
+    Ok(a)
+}
+
+/// FNV-1a, for the ground-truth cache key.
+fn fnv(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+fn load_or_trace(
+    path: &Path,
+    trace: impl FnOnce() -> Vec<TracedPixel>,
+    count: usize,
+) -> vkao::Result<Vec<TracedPixel>> {
+    const MAGIC: &[u8; 8] = b"VKAOGT1\n";
+    if let Ok(bytes) = std::fs::read(path) {
+        if bytes.len() == 8 + count * 8 && &bytes[..8] == MAGIC {
+            let f =
+                |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
+            return Ok((0..count)
+                .map(|i| TracedPixel {
+                    visibility: f(8 + i * 8),
+                    depth: f(12 + i * 8),
+                })
+                .collect());
+        }
+    }
+    let px = trace();
+    let mut bytes = MAGIC.to_vec();
+    for p in &px {
+        bytes.extend_from_slice(&p.visibility.to_le_bytes());
+        bytes.extend_from_slice(&p.depth.to_le_bytes());
+    }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|source| vkao::Error::Io {
+            what: "creating the cache folder",
+            path: dir.to_owned(),
+            source,
+        })?;
+    }
+    std::fs::write(path, bytes).map_err(|source| vkao::Error::Io {
+        what: "writing the ground-truth cache",
+        path: path.to_owned(),
+        source,
+    })?;
+    Ok(px)
+}
+
+fn heatmap(
+    path: &Path,
+    ao: &[f32],
+    truth: &[f32],
+    keep: &[bool],
+    w: u32,
+    h: u32,
+) -> vkao::Result<()> {
+    let mut img = image::RgbImage::new(w, h);
+    for i in 0..ao.len() {
+        let rgb = if !keep[i] {
+            [20, 30, 90]
+        } else {
+            // |error| 0 → black, 0.25 → red, 0.5 → yellow, ≥ 0.75 → white.
+            let e = ((ao[i] - truth[i]).abs() / 0.25).min(3.0);
+            let c = |v: f32| (v.clamp(0.0, 1.0) * 255.0) as u8;
+            [c(e), c(e - 1.0), c(e - 2.0)]
+        };
+        img.put_pixel(i as u32 % w, i as u32 / w, image::Rgb(rgb));
+    }
+    img.save(path).map_err(|e| vkao::Error::Io {
+        what: "writing",
+        path: path.to_owned(),
+        source: std::io::Error::other(e.to_string()),
+    })
+}
+
+struct Result1 {
+    technique: String,
+    quality: String,
+    scores: Scores,
+    baseline: Scores,
+    gpu_ms: Option<f64>,
+}
+
+fn run(args: Args) -> vkao::Result<()> {
+    let scene = vkao::scene::load(
+        &args.scene,
+        ObjOptions {
+            as_is: args.as_is,
+            ..Default::default()
+        },
+    )?;
+    let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
+    let (w, h) = (args.width, args.height);
+    let (camera, ..) = setup::engine_camera(&scene, args.eye, args.target, args.fov_y, w, h)?;
+    // Read the image to score before writing anything: it may live in --out.
+    let external = match &args.score_file {
+        None => None,
+        Some(file) => {
+            let img = image::open(file).map_err(|e| vkao::Error::Io {
+                what: "reading the image to score",
+                path: file.clone(),
+                source: std::io::Error::other(e.to_string()),
+            })?;
+            if (img.width(), img.height()) != (w, h) {
+                return Err(vkao::Error::InvalidInput { what: "--score image", problem: format!("it is {}x{}, the ground truth is {w}x{h}; render it at --size {w}x{h} with the same camera (see the headless example's --dump-gbuffer)", img.width(), img.height()) });
+            }
+            Some((
+                file.display().to_string(),
+                img.into_rgb32f()
+                    .pixels()
+                    .map(|p| p.0[0])
+                    .collect::<Vec<f32>>(),
+            ))
+        }
+    };
+    let gb = setup::GBuffer::render(&gpu, &scene, &camera, w, h)?;
+    let depth = gb.depth_values()?;
+
+    let bounds = scene.mesh.bounds().unwrap_or_default();
+    let key = format!(
+        "{}|{}|{:?}|{:?}|{:?}|{w}x{h}|{}|{}",
+        args.scene,
+        scene.mesh.triangle_count(),
+        bounds,
+        camera.projection().to_cols_array(),
+        camera.view().to_cols_array(),
+        args.spp,
+        args.radius
+    );
+    let cache = args
+        .out
+        .join("cache")
+        .join(format!("gt-{:016x}.bin", fnv(&key)));
+    let settings = TraceSettings {
+        samples: args.spp,
+        radius: args.radius,
+        seed: 1,
+        threads: 0,
+        progress: !args.json,
+    };
+    let truth = load_or_trace(
+        &cache,
+        || trace_image(&Bvh::new(&scene.mesh), &camera, w, h, &settings),
+        (w * h) as usize,
+    )?;
+
+    // Silhouettes, where the raster and the tracer see different surfaces, are not scored.
+    let linear = vkao::reference::linearize_depth(&camera, &depth, w, h);
+    let keep: Vec<bool> = truth
+        .iter()
+        .zip(&linear)
+        .map(|(t, l)| t.depth.is_finite() && l.is_finite() && (t.depth - l).abs() <= 0.01 * l)
+        .collect();
+    let masked = keep.iter().filter(|k| !**k).count();
+    let gt: Vec<f32> = truth.iter().map(|t| t.visibility).collect();
+    let ones = vec![1.0f32; gt.len()];
+    let baseline = score(&ones, &gt, &keep, w, h);
+    std::fs::create_dir_all(&args.out).map_err(|source| vkao::Error::Io {
+        what: "creating the output folder",
+        path: args.out.clone(),
+        source,
+    })?;
+    let gt_png = args.out.join("ground_truth.png");
+    image::GrayImage::from_raw(
+        w,
+        h,
+        gt.iter()
+            .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+            .collect(),
+    )
+    .ok_or(vkao::Error::InvalidInput {
+        what: "image",
+        problem: "size".into(),
+    })?
+    .save(&gt_png)
+    .map_err(|e| vkao::Error::Io {
+        what: "writing",
+        path: gt_png.clone(),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+
+    let out = Image::new(
+        &gpu,
+        "ao",
+        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
+        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+    )?;
+    let ssao = Ssao::new(&gpu)?;
+    let cacao = Cacao::new(&gpu)?;
+    let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto)?;
+    let mut results = Vec::new();
+    let configs: Vec<(&str, &str)> = SsaoQuality::ALL
+        .iter()
+        .map(|q| ("ssao", q.name()))
+        .chain(CacaoQuality::ALL.iter().map(|q| ("cacao", q.name())))
+        .collect();
+    for (technique, quality) in configs {
+        for _frame in 0..2 {
+            let mut g = FrameGraph::new();
+            let d = g.import_image("scene depth", gb.depth.import(Access::ComputeSampledRead));
+            let n = g.import_image(
+                "scene normals",
+                gb.normals.import(Access::ComputeSampledRead),
+            );
+            let o = g.import_image("ao", out.import(Access::Nothing));
+            let inputs = AoInputs {
+                depth: d,
+                normals: Some(NormalInput {
+                    image: n,
+                    space: NormalSpace::View,
+                }),
+                camera,
+                output: o,
+                frame: 0,
+                queue: QueueClass::AsyncCompute,
+            };
+            let o = match technique {
+                "ssao" => {
+                    let mut s = SsaoSettings {
+                        radius: args.radius,
+                        ..SsaoSettings::preset(quality.parse()?)
+                    };
+                    s.intensity = args.ssao_intensity.unwrap_or(s.intensity);
+                    s.contrast = args.ssao_contrast.unwrap_or(s.contrast);
+                    ssao.add(&mut g, &inputs, &s)?
+                }
+                _ => {
+                    let mut s = CacaoSettings {
+                        radius: args.radius,
+                        ..CacaoSettings::preset(quality.parse()?)
+                    };
+                    s.shadow_multiplier = args.cacao_multiplier.unwrap_or(s.shadow_multiplier);
+                    s.shadow_power = args.cacao_power.unwrap_or(s.shadow_power);
+                    cacao.add(&mut g, &inputs, &s)?
+                }
+            };
+            g.export_image(
+                o,
+                ExportState {
+                    access: Access::TransferSrc,
+                    queue_family: Some(gpu.graphics_queue().family),
+                },
+            );
+            executor.execute(g)?;
+        }
+        let stats = executor.wait_idle()?.unwrap_or_default();
+        let ao: Vec<f32> = out
+            .download(Access::TransferSrc)?
+            .iter()
+            .map(|&b| b as f32 / 255.0)
+            .collect();
+        heatmap(
+            &args.out.join(format!("error_{technique}_{quality}.png")),
+            &ao,
+            &gt,
+            &keep,
+            w,
+            h,
+        )?;
+        results.push(Result1 {
+            technique: technique.into(),
+            quality: quality.into(),
+            scores: score(&ao, &gt, &keep, w, h),
+            baseline,
+            gpu_ms: Some(stats.total_gpu_ms()),
+        });
+    }
+    if let Some((name, ao)) = &external {
+        heatmap(&args.out.join("error_external.png"), ao, &gt, &keep, w, h)?;
+        results.push(Result1 {
+            technique: "external".into(),
+            quality: name.clone(),
+            scores: score(ao, &gt, &keep, w, h),
+            baseline,
+            gpu_ms: None,
+        });
+    }
+    drop(executor);
+
+    if args.json {
+        let mut s = format!("{{\"scene\": {:?}, \"size\": [{w}, {h}], \"spp\": {}, \"radius\": {}, \"masked_pixels\": {masked}, \"results\": [", scene.name, args.spp, args.radius);
+        for (i, r) in results.iter().enumerate() {
+            let _ = write!(
+                s,
+                "{}{{\"technique\": {:?}, \"quality\": {:?}, \"psnr_db\": {:.3}, \"mae\": {:.5}, \"ssim\": {:.4}, \"gpu_ms\": {}, \"baseline_psnr_db\": {:.3}, \"baseline_mae\": {:.5}}}",
+                if i > 0 { ", " } else { "" },
+                r.technique,
+                r.quality,
+                r.scores.psnr_db,
+                r.scores.mae,
+                r.scores.ssim,
+                r.gpu_ms.map(|t| format!("{t:.3}")).unwrap_or_else(|| "null".into()),
+                r.baseline.psnr_db,
+                r.baseline.mae
+            );
+        }
+        s.push_str("]}");
+        println!("{s}");
+    } else {
+        println!("scene: {}   size: {w}x{h}   spp: {}   radius: {}   scored pixels: {} (masked silhouettes/sky: {masked})", scene.name, args.spp, args.radius, baseline.pixels);
+        println!(
+            "trivial answer (visibility 1): PSNR {:.2} dB, MAE {:.4}, SSIM {:.3}",
+            baseline.psnr_db, baseline.mae, baseline.ssim
+        );
+        println!(
+            "{:<9} {:<10} {:>9} {:>8} {:>7} {:>10} {:>9}",
+            "technique", "quality", "PSNR dB", "MAE", "SSIM", "gain dB", "GPU ms"
+        );
+        for r in &results {
+            println!(
+                "{:<9} {:<10} {:>9.2} {:>8.4} {:>7.3} {:>10.2} {:>9}",
+                r.technique,
+                r.quality,
+                r.scores.psnr_db,
+                r.scores.mae,
+                r.scores.ssim,
+                r.scores.psnr_db - r.baseline.psnr_db,
+                r.gpu_ms
+                    .map(|t| format!("{t:.2}"))
+                    .unwrap_or_else(|| "-".into())
+            );
+        }
+        println!(
+            "ground truth: {}   heatmaps: {}/error_*.png",
+            gt_png.display(),
+            args.out.display()
+        );
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args = match parse() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("quality: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match run(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("quality: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,123 @@
+//! Image quality scores against a reference, over the pixels a mask keeps:
+//! mean absolute error, PSNR and SSIM (8×8 windows).
+
+/// Scores of one image against a reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scores {
+    /// Mean absolute error.
+    pub mae: f64,
+    /// Peak signal-to-noise ratio in dB for a peak of 1 (capped at 99 for identical images).
+    pub psnr_db: f64,
+    /// Mean structural similarity over 8×8 windows whose pixels are all kept.
+    pub ssim: f64,
+    /// Pixels scored.
+    pub pixels: usize,
+}
+
+/// Scores `image` against `reference` (row-major `width`×`height`), using
+/// only pixels where `keep` is true.
+pub fn score(image: &[f32], reference: &[f32], keep: &[bool], width: u32, height: u32) -> Scores {
+    let (mut abs, mut sq, mut n) = (0.0f64, 0.0f64, 0usize);
+    for i in 0..image.len().min(reference.len()) {
+        if keep.get(i).copied().unwrap_or(false) {
+            let d = f64::from(image[i]) - f64::from(reference[i]);
+            abs += d.abs();
+            sq += d * d;
+            n += 1;
+        }
+    }
+    let (mae, mse) = if n > 0 {
+        (abs / n as f64, sq / n as f64)
+    } else {
+        (0.0, 0.0)
+    };
+    let psnr_db = if mse > 0.0 {
+        (10.0 * (1.0 / mse).log10()).min(99.0)
+    } else {
+        99.0
+    };
+    Scores {
+        mae,
+        psnr_db,
+        ssim: ssim(image, reference, keep, width, height),
+        pixels: n,
+    }
+}
+
+fn ssim(a: &[f32], b: &[f32], keep: &[bool], width: u32, height: u32) -> f64 {
+    const C1: f64 = 0.01 * 0.01;
+    const C2: f64 = 0.03 * 0.03;
+    let (w, h) = (width as usize, height as usize);
+    let (mut total, mut windows) = (0.0f64, 0usize);
+    let mut y = 0;
+    while y + 8 <= h {
+        let mut x = 0;
+        while x + 8 <= w {
+            let idx = |dx: usize, dy: usize| (y + dy) * w + x + dx;
+            if (0..64).all(|k| keep.get(idx(k % 8, k / 8)).copied().unwrap_or(false)) {
+                let (mut ma, mut mb) = (0.0, 0.0);
+                for k in 0..64 {
+                    ma += f64::from(a[idx(k % 8, k / 8)]);
+                    mb += f64::from(b[idx(k % 8, k / 8)]);
+                }
+                ma /= 64.0;
+                mb /= 64.0;
+                let (mut va, mut vb, mut cov) = (0.0, 0.0, 0.0);
+                for k in 0..64 {
+                    let (da, db) = (
+                        f64::from(a[idx(k % 8, k / 8)]) - ma,
+                        f64::from(b[idx(k % 8, k / 8)]) - mb,
+                    );
+                    va += da * da;
+                    vb += db * db;
+                    cov += da * db;
+                }
+                va /= 63.0;
+                vb /= 63.0;
+                cov /= 63.0;
+                total += ((2.0 * ma * mb + C1) * (2.0 * cov + C2))
+                    / ((ma * ma + mb * mb + C1) * (va + vb + C2));
+                windows += 1;
+            }
+            x += 4;
+        }
+        y += 4;
+    }
+    if windows == 0 {
+        1.0
+    } else {
+        total / windows as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identical_images_score_perfectly_and_errors_lower_the_scores() {
+        let (w, h) = (32u32, 24u32);
+        let r: Vec<f32> = (0..w * h)
+            .map(|i| ((i % 7) as f32 / 7.0 + (i / w) as f32 / h as f32) * 0.5)
+            .collect();
+        let keep = vec![true; r.len()];
+        let same = score(&r, &r, &keep, w, h);
+        assert_eq!((same.mae, same.psnr_db), (0.0, 99.0));
+        assert!((same.ssim - 1.0).abs() < 1e-12);
+        let off: Vec<f32> = r.iter().map(|v| v + 0.1).collect();
+        let s = score(&off, &r, &keep, w, h);
+        assert!(
+            (s.mae - 0.1).abs() < 1e-6 && (s.psnr_db - 20.0).abs() < 1e-3,
+            "{s:?}"
+        );
+        let flat = vec![0.5f32; r.len()];
+        assert!(score(&flat, &r, &keep, w, h).ssim < 0.5);
+        // Masked pixels do not count.
+        let mut bad = r.clone();
+        bad[5] = 10.0;
+        let mut keep2 = keep.clone();
+        keep2[5] = false;
+        assert_eq!(score(&bad, &r, &keep2, w, h).mae, 0.0);
+        assert_eq!(score(&bad, &r, &keep2, w, h).pixels, r.len() - 1);
+    }
+}
