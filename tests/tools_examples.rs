@@ -27,7 +27,7 @@ fn number(json: &str, key: &str) -> Vec<f64> {
     json.match_indices(&format!("\"{key}\": "))
         .map(|(i, m)| {
             json[i + m.len()..]
-                .split(|c| c == ',' || c == '}' || c == ']')
+                .split([',', '}', ']'])
                 .next()
                 .unwrap()
                 .trim()
