@@ -12,49 +12,6 @@ use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::cacao as rc;
 
-/// Copies a (transient) image into the caller's image, all layers of mip 0.
-fn copy_out(g: &mut FrameGraph<'_>, src: ImageHandle, dst: &Image) -> ImageHandle {
-    let d = dst.desc();
-    let o = g.import_image("readback", dst.import(Access::Nothing));
-    let mut p = g.add_pass("copy out", QueueClass::Graphics);
-    p.read_range(src, Access::TransferSrc, Subresources::mip(0));
-    let o = p.write(o, Access::TransferDst);
-    p.record(move |ctx| {
-        let (s, t) = (ctx.image(src)?, ctx.image(o)?);
-        let layers = vk::ImageSubresourceLayers {
-            aspect_mask: vk::ImageAspectFlags::COLOR,
-            mip_level: 0,
-            base_array_layer: 0,
-            layer_count: d.array_layers,
-        };
-        let region = vk::ImageCopy {
-            src_subresource: layers,
-            dst_subresource: layers,
-            extent: d.extent,
-            ..Default::default()
-        };
-        unsafe {
-            ctx.device().cmd_copy_image(
-                ctx.command_buffer(),
-                s,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                t,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[region],
-            )
-        };
-        Ok(())
-    });
-    g.export_image(
-        o,
-        ExportState {
-            access: Access::TransferSrc,
-            queue_family: None,
-        },
-    );
-    o
-}
-
 fn readback(gpu: &vkao::Gpu, name: &str, desc: ImageDesc) -> Image {
     Image::new(
         gpu,

@@ -25,14 +25,14 @@ const USAGE: &str = "usage: headless [--technique NAME|all] [--quality NAME|all]
                 [--size WxH] [--scene room|spheres|PATH.obj] [--mesh-as-is] [--out DIR]
                 [--lanes auto|single|split] [--eye x,y,z] [--target x,y,z] [--fov-y DEG]
                 [--dump-gbuffer DIR] [--frames N] [--json]
-techniques: ssao (qualities low, medium, high), cacao (lowest, low, medium, high, highest)";
+techniques: ssao (qualities low, medium, high), gtao (low, medium, high, ultra), cacao (lowest, low, medium, high, highest)";
 
-const TECHNIQUES: [&str; 2] = ["ssao", "cacao"];
+const TECHNIQUES: [&str; 3] = ["ssao", "gtao", "cacao"];
 
 /// The quality whose image is also written as `<technique>.png`.
 fn default_quality(technique: &str) -> &'static str {
     match technique {
-        "cacao" => "high",
+        "cacao" | "gtao" => "high",
         _ => "medium",
     }
 }
@@ -159,6 +159,10 @@ fn qualities(technique: &str, requested: Option<&str>) -> Result<Vec<String>, St
     let all: Vec<&str> = match technique {
         "ssao" => SsaoQuality::ALL.iter().map(|q| q.name()).collect(),
         "cacao" => vkao::ao::CacaoQuality::ALL
+            .iter()
+            .map(|q| q.name())
+            .collect(),
+        "gtao" => vkao::ao::GtaoQuality::ALL
             .iter()
             .map(|q| q.name())
             .collect(),
@@ -391,6 +395,7 @@ fn run(args: Args) -> vkao::Result<()> {
     let buffers = gbuffer.upload(&scene.mesh)?;
     let ssao = Ssao::new(&gpu)?;
     let cacao = vkao::ao::Cacao::new(&gpu)?;
+    let gtao = vkao::ao::Gtao::new(&gpu)?;
     let depth = Image::new(
         &gpu,
         "scene depth",
@@ -450,6 +455,11 @@ fn run(args: Args) -> vkao::Result<()> {
                     queue: QueueClass::AsyncCompute,
                 };
                 let o = match technique.as_str() {
+                    "gtao" => gtao.add(
+                        &mut g,
+                        &inputs,
+                        &vkao::ao::GtaoSettings::preset(quality.parse()?),
+                    )?,
                     "cacao" => cacao.add(
                         &mut g,
                         &inputs,

@@ -299,11 +299,13 @@ fn run(args: Args) -> vkao::Result<()> {
     )?;
     let ssao = Ssao::new(&gpu)?;
     let cacao = Cacao::new(&gpu)?;
+    let gtao = Gtao::new(&gpu)?;
     let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto)?;
     let mut results = Vec::new();
     let configs: Vec<(&str, &str)> = SsaoQuality::ALL
         .iter()
         .map(|q| ("ssao", q.name()))
+        .chain(GtaoQuality::ALL.iter().map(|q| ("gtao", q.name())))
         .chain(CacaoQuality::ALL.iter().map(|q| ("cacao", q.name())))
         .collect();
     for (technique, quality) in configs {
@@ -336,6 +338,14 @@ fn run(args: Args) -> vkao::Result<()> {
                     s.contrast = args.ssao_contrast.unwrap_or(s.contrast);
                     ssao.add(&mut g, &inputs, &s)?
                 }
+                "gtao" => gtao.add(
+                    &mut g,
+                    &inputs,
+                    &GtaoSettings {
+                        radius: args.radius,
+                        ..GtaoSettings::preset(quality.parse()?)
+                    },
+                )?,
                 _ => {
                     let mut s = CacaoSettings {
                         radius: args.radius,

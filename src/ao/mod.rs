@@ -3,6 +3,7 @@
 mod blur;
 mod cacao;
 mod camera;
+mod gtao;
 mod inputs;
 mod linearize;
 mod noise;
@@ -12,6 +13,7 @@ pub use crate::reference::normals::{NormalEncoding, NormalQuality};
 pub use blur::Blur;
 pub use cacao::{Cacao, CacaoImages, CacaoQuality, CacaoSettings, CacaoShape};
 pub use camera::{Camera, DepthConvention};
+pub use gtao::{Gtao, GtaoQuality, GtaoSettings, GTAO_MIPS};
 pub use inputs::{normal_encoding, output_module, AoInputs, NormalInput, NormalSpace};
 pub use linearize::{Linearize, DEPTH_INPUT_FORMATS};
 pub use noise::*;

@@ -3,6 +3,7 @@
 
 pub mod blur;
 pub mod cacao;
+pub mod gtao;
 mod linearize;
 pub mod metrics;
 pub mod normals;

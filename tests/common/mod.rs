@@ -210,3 +210,52 @@ pub fn f32_to_f16(v: f32) -> u16 {
 
 #[allow(unused_imports)] // not every test binary reads half floats
 pub use vkao::reference::f16_to_f32;
+
+/// Copies an image (often a transient) into the caller's image, all layers
+/// of mip 0, and exports it for readback.
+pub fn copy_out(
+    g: &mut vkao::graph::FrameGraph<'_>,
+    src: vkao::graph::ImageHandle,
+    dst: &Image,
+) -> vkao::graph::ImageHandle {
+    use vkao::graph::*;
+    let d = dst.desc();
+    let o = g.import_image("readback", dst.import(Access::Nothing));
+    let mut p = g.add_pass("copy out", QueueClass::Graphics);
+    p.read_range(src, Access::TransferSrc, Subresources::mip(0));
+    let o = p.write(o, Access::TransferDst);
+    p.record(move |ctx| {
+        let (s, t) = (ctx.image(src)?, ctx.image(o)?);
+        let layers = vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: d.array_layers,
+        };
+        let region = vk::ImageCopy {
+            src_subresource: layers,
+            dst_subresource: layers,
+            extent: d.extent,
+            ..Default::default()
+        };
+        unsafe {
+            ctx.device().cmd_copy_image(
+                ctx.command_buffer(),
+                s,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                t,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[region],
+            )
+        };
+        Ok(())
+    });
+    g.export_image(
+        o,
+        ExportState {
+            access: Access::TransferSrc,
+            queue_family: None,
+        },
+    );
+    o
+}

@@ -1,0 +1,173 @@
+#version 460
+// Ground-truth ambient occlusion (Jimenez et al. 2016, after XeGTAO): per
+// slice, march both directions of a screen-space line, keep the highest
+// horizon cosine on each side (falling off past the radius towards the
+// lowest), clamp the two horizons to the hemisphere around the normal
+// projected into the slice, integrate the cosine-weighted visible arc
+// analytically, and weight by the projected normal's length. Writes
+// (visibility, packed depth edges) for the denoiser. Rust twin: reference::gtao.
+#extension GL_EXT_control_flow_attributes : require
+#include "common/vkao.glsl"
+#include "common/camera.glsl"
+#include "common/cacao.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(constant_id = 0) const int SLICES = 3;
+layout(constant_id = 1) const int STEPS = 3;
+layout(constant_id = 2) const int NORMAL_MODE = 2;
+layout(constant_id = 3) const bool WORLD_NORMALS = false;
+layout(constant_id = 4) const bool ORTHOGRAPHIC = false;
+layout(constant_id = 5) const bool BLUE_NOISE = false;
+
+layout(set = 0, binding = 0) uniform sampler2D depth_mips; // view distance, 5 levels
+layout(set = 0, binding = 1) uniform sampler2D depth_tex;  // hardware depth (normals)
+#ifdef NORMALS_FROM_INPUT
+layout(set = 0, binding = 2) uniform sampler2D normal_tex;
+#endif
+layout(set = 0, binding = 3, rg8) uniform writeonly image2D ao_out;
+layout(set = 0, binding = 4) uniform sampler2D noise_tex;
+
+layout(push_constant) uniform Params {
+    vec4 px;       // camera x row; w: 1 / width
+    vec4 py;       // camera y row; w: 1 / height
+    vec4 pzw;
+    vec4 normal_x; // world-to-view rows; w: radius
+    vec4 normal_y; // w: falloff range (fraction of the radius)
+    vec4 normal_z; // w: sample distribution power
+    vec4 shape;    // thin occluder compensation, final power, MIP sampling offset, frame noise offset (packed)
+    vec4 misc;     // slice rotation offset (temporal), sky depth, forward sign, -
+} pc;
+
+VkaoCamera vkao_cam = VkaoCamera(pc.px, pc.py, pc.pzw);
+vec2 vkao_inv_size = vec2(pc.px.w, pc.py.w);
+ivec2 vkao_size = textureSize(depth_tex, 0);
+float vkao_sky_depth = pc.misc.y;
+float vkao_forward = pc.misc.z;
+bool vkao_ortho = ORTHOGRAPHIC;
+
+float vkao_depth_at(ivec2 q) {
+    return texelFetch(depth_tex, q, 0).r;
+}
+
+#include "common/normals.glsl"
+
+const float PI = 3.14159265359;
+const float HALF_PI = 1.57079632679;
+
+vec3 position_at(vec2 pixel_centre, float dist) {
+    return vkao_view_from_ndc(vkao_cam, pixel_centre * vkao_inv_size * 2.0 - 1.0, vkao_forward * dist);
+}
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(p, vkao_size))) {
+        return;
+    }
+    float dist = texelFetch(depth_mips, p, 0).r;
+    ivec2 lim = vkao_size - 1;
+    float zl = texelFetch(depth_mips, clamp(p + ivec2(-1, 0), ivec2(0), lim), 0).r;
+    float zr = texelFetch(depth_mips, clamp(p + ivec2(1, 0), ivec2(0), lim), 0).r;
+    float zt = texelFetch(depth_mips, clamp(p + ivec2(0, -1), ivec2(0), lim), 0).r;
+    float zb = texelFetch(depth_mips, clamp(p + ivec2(0, 1), ivec2(0), lim), 0).r;
+    if (isinf(dist)) {
+        imageStore(ao_out, p, vec4(1.0, cacao_pack_edges(vec4(0.0)), 0.0, 0.0));
+        return;
+    }
+    float edges = cacao_pack_edges(cacao_edges(dist, zl, zr, zt, zb));
+    vec3 c = position_at(vec2(p) + 0.5, dist);
+    vec3 v = ORTHOGRAPHIC ? vec3(0.0, 0.0, -vkao_forward) : -normalize(c);
+#ifdef NORMALS_FROM_INPUT
+    vec3 n = vkao_decode_normal(NORMAL_MODE, texelFetch(normal_tex, p, 0));
+    if (WORLD_NORMALS) {
+        n = normalize(vec3(dot(pc.normal_x.xyz, n), dot(pc.normal_y.xyz, n), dot(pc.normal_z.xyz, n)));
+    }
+#else
+    vec3 n = vkao_reconstruct_normal(NORMAL_MODE, p, vkao_position_at(p));
+#endif
+
+    float radius = pc.normal_x.w;
+    float falloff_range = pc.normal_y.w * radius;
+    float falloff_from = radius - falloff_range;
+    float falloff_mul = -1.0 / falloff_range;
+    float falloff_add = falloff_from / falloff_range + 1.0;
+
+    // Radius in pixels at this depth.
+    float w = pc.pzw.z * c.z + pc.pzw.w;
+    float r_px = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x;
+    if (r_px < 1.3) {
+        imageStore(ao_out, p, vec4(1.0, edges, 0.0, 0.0));
+        return;
+    }
+    float min_s = 1.3 / r_px;
+
+    vec2 noise;
+    if (BLUE_NOISE) {
+        int packed_offset = int(pc.shape.w);
+        noise = texelFetch(noise_tex, (p + ivec2(packed_offset & 255, packed_offset >> 8)) % textureSize(noise_tex, 0), 0).rg;
+    } else {
+        noise = vec2(vkao_ign(vec2(p)), vkao_ign(vec2(p) + vec2(5.588238)));
+    }
+
+    float visibility = 0.0;
+    float weight_sum = 0.0;
+    [[unroll]] for (int slice = 0; slice < SLICES; ++slice) {
+        float phi = (float(slice) + noise.x + pc.misc.x) / float(SLICES) * PI;
+        vec2 omega = vec2(cos(phi), -sin(phi));
+        // The view-space direction of the screen direction omega: the signs of
+        // P00 and P11 say which way view x and y run on screen.
+        vec3 dir = vec3(omega.x * sign(pc.px.x), omega.y * sign(pc.py.x), 0.0);
+        vec3 ortho_dir = dir - dot(dir, v) * v;
+        vec3 axis = normalize(cross(ortho_dir, v));
+        vec3 proj_n = n - axis * dot(n, axis);
+        float proj_len = length(proj_n);
+        if (proj_len < 1e-4) {
+            continue;
+        }
+        float sign_n = sign(dot(ortho_dir, proj_n));
+        float cos_n = clamp(dot(proj_n, v) / proj_len, -1.0, 1.0);
+        float n_angle = sign_n * acos(cos_n);
+        float low0 = cos(n_angle + HALF_PI);
+        float low1 = cos(n_angle - HALF_PI);
+        float hc0 = low0;
+        float hc1 = low1;
+        [[unroll]] for (int step = 0; step < STEPS; ++step) {
+            float s = (float(step) + noise.y) / float(STEPS);
+            s = pow(s, pc.normal_z.w) + min_s;
+            vec2 offset = round(s * omega * r_px);
+            float len_px = length(offset);
+            int mip = clamp(int(log2(max(len_px, 1.0)) - pc.shape.z), 0, textureQueryLevels(depth_mips) - 1);
+            for (int side = 0; side < 2; ++side) {
+                vec2 sp = vec2(p) + (side == 0 ? offset : -offset);
+                ivec2 sq = clamp(ivec2(sp), ivec2(0), lim);
+                ivec2 mq = min(sq >> mip, max((vkao_size >> mip) - 1, ivec2(0)));
+                float sz = texelFetch(depth_mips, mq, mip).r;
+                if (isinf(sz)) {
+                    continue;
+                }
+                vec3 delta = position_at(vec2(sq) + 0.5, sz) - c;
+                float d_len = length(delta);
+                float fall_len = length(vec3(delta.xy, delta.z * (1.0 + pc.shape.x)));
+                float hor = dot(delta / d_len, v);
+                float wgt = clamp(fall_len * falloff_mul + falloff_add, 0.0, 1.0);
+                if (side == 0) {
+                    hc0 = max(hc0, mix(low0, hor, wgt));
+                } else {
+                    hc1 = max(hc1, mix(low1, hor, wgt));
+                }
+            }
+        }
+        float h0 = -acos(clamp(hc1, -1.0, 1.0));
+        float h1 = acos(clamp(hc0, -1.0, 1.0));
+        h0 = n_angle + clamp(h0 - n_angle, -HALF_PI, HALF_PI);
+        h1 = n_angle + clamp(h1 - n_angle, -HALF_PI, HALF_PI);
+        float sin_n = sin(n_angle);
+        float arc0 = (cos_n + 2.0 * h0 * sin_n - cos(2.0 * h0 - n_angle)) * 0.25;
+        float arc1 = (cos_n + 2.0 * h1 * sin_n - cos(2.0 * h1 - n_angle)) * 0.25;
+        visibility += proj_len * (arc0 + arc1);
+        weight_sum += proj_len;
+    }
+    visibility = weight_sum > 0.0 ? visibility / weight_sum : 1.0;
+    visibility = pow(clamp(visibility, 0.0, 1.0), pc.shape.y);
+    imageStore(ao_out, p, vec4(max(visibility, 0.03), edges, 0.0, 0.0));
+}

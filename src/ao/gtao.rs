@@ -1,0 +1,444 @@
+//! GTAO (Jimenez et al. 2016, after Intel's XeGTAO) as frame-graph nodes:
+//! depth pyramid prefilter → horizon search per slice with the analytic
+//! inner integral → edge-aware spatial denoise (1 to 3 passes).
+
+use super::inputs::{AoInputs, NormalSpace};
+use super::noise::{blue_noise_rg8, r2};
+use super::NoiseKind;
+use crate::gpu::Image;
+use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, Subresources};
+use crate::reference::normals::NormalQuality;
+use crate::shader::{PipelineSet, SpecConstants};
+use crate::{Error, Gpu, Result};
+use ash::vk;
+
+/// XeGTAO's presets: slices × steps per side.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum GtaoQuality {
+    /// 1 slice × 2 steps.
+    Low,
+    /// 2 × 2.
+    Medium,
+    /// 3 × 3.
+    High,
+    /// 9 × 3.
+    Ultra,
+}
+
+impl GtaoQuality {
+    /// Every preset.
+    pub const ALL: [GtaoQuality; 4] = [
+        GtaoQuality::Low,
+        GtaoQuality::Medium,
+        GtaoQuality::High,
+        GtaoQuality::Ultra,
+    ];
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            GtaoQuality::Low => "low",
+            GtaoQuality::Medium => "medium",
+            GtaoQuality::High => "high",
+            GtaoQuality::Ultra => "ultra",
+        }
+    }
+    /// (slices, steps per side).
+    pub fn slices_steps(self) -> (u32, u32) {
+        match self {
+            GtaoQuality::Low => (1, 2),
+            GtaoQuality::Medium => (2, 2),
+            GtaoQuality::High => (3, 3),
+            GtaoQuality::Ultra => (9, 3),
+        }
+    }
+}
+
+impl std::str::FromStr for GtaoQuality {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        GtaoQuality::ALL
+            .into_iter()
+            .find(|q| q.name() == s)
+            .ok_or_else(|| Error::InvalidInput {
+                what: "GTAO quality",
+                problem: format!("'{s}' is not one of low, medium, high, ultra"),
+            })
+    }
+}
+
+/// Every GTAO setting; defaults are XeGTAO's unless noted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GtaoSettings {
+    /// Slices × steps preset.
+    pub quality: GtaoQuality,
+    /// World-space radius. Default 0.5.
+    pub radius: f32,
+    /// Fraction of the radius over which samples fade out. Default 0.615.
+    pub falloff_range: f32,
+    /// Power distributing steps along a slice (more near the centre). Default 2.0.
+    pub sample_distribution_power: f32,
+    /// How much faster thin occluders (large depth difference) fade. Default 0.
+    pub thin_occluder_compensation: f32,
+    /// Power applied to the final visibility. Default 2.2.
+    pub final_value_power: f32,
+    /// Pixels of offset below which the depth MIP 0 is used (log2 scale). Default 3.3.
+    pub depth_mip_sampling_offset: f32,
+    /// Denoise passes, 1 to 3. Default 1.
+    pub denoise_passes: u32,
+    /// Weight of the centre in the denoiser (XeGTAO's blur beta). Default 1.2.
+    pub denoise_blur_beta: f32,
+    /// Noise rotating slices and offsetting steps. Default interleaved gradient.
+    pub noise: NoiseKind,
+    /// Normal reconstruction when no normal buffer is given. Default high.
+    pub normal_quality: NormalQuality,
+}
+
+impl GtaoSettings {
+    /// A preset with the defaults.
+    pub fn preset(quality: GtaoQuality) -> Self {
+        Self {
+            quality,
+            radius: 0.5,
+            falloff_range: 0.615,
+            sample_distribution_power: 2.0,
+            thin_occluder_compensation: 0.0,
+            final_value_power: 2.2,
+            depth_mip_sampling_offset: 3.3,
+            denoise_passes: 1,
+            denoise_blur_beta: 1.2,
+            noise: NoiseKind::InterleavedGradient,
+            normal_quality: NormalQuality::High,
+        }
+    }
+
+    /// Checks every value, naming the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |what: &'static str, problem: String| Err(Error::InvalidInput { what, problem });
+        for (what, v) in [
+            ("GTAO radius", self.radius),
+            (
+                "GTAO sample distribution power",
+                self.sample_distribution_power,
+            ),
+            ("GTAO final value power", self.final_value_power),
+            ("GTAO denoise blur beta", self.denoise_blur_beta),
+        ] {
+            if !v.is_finite() || v <= 0.0 {
+                return bad(what, format!("{v} must be a finite number above zero"));
+            }
+        }
+        if !self.falloff_range.is_finite() || !(0.01..=1.0).contains(&self.falloff_range) {
+            return bad(
+                "GTAO falloff range",
+                format!("{} must be in [0.01, 1]", self.falloff_range),
+            );
+        }
+        if !self.thin_occluder_compensation.is_finite()
+            || !(0.0..=0.7).contains(&self.thin_occluder_compensation)
+        {
+            return bad(
+                "GTAO thin occluder compensation",
+                format!("{} must be in [0, 0.7]", self.thin_occluder_compensation),
+            );
+        }
+        if !self.depth_mip_sampling_offset.is_finite()
+            || !(0.0..=30.0).contains(&self.depth_mip_sampling_offset)
+        {
+            return bad(
+                "GTAO depth MIP sampling offset",
+                format!("{} must be in [0, 30]", self.depth_mip_sampling_offset),
+            );
+        }
+        if !(1..=3).contains(&self.denoise_passes) {
+            return bad(
+                "GTAO denoise passes",
+                format!("{} is outside 1..=3", self.denoise_passes),
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Default for GtaoSettings {
+    fn default() -> Self {
+        Self::preset(GtaoQuality::High)
+    }
+}
+
+/// Depth pyramid levels (XeGTAO keeps five).
+pub const GTAO_MIPS: u32 = 5;
+const NOISE_SIZE: u32 = 64;
+
+/// The GTAO nodes, their pipelines and noise.
+#[derive(Debug)]
+pub struct Gtao {
+    pipelines: PipelineSet,
+    noise: Image,
+    noise_bytes: Vec<u8>,
+}
+
+impl Gtao {
+    /// Builds the noise texture; pipelines are built on first use.
+    pub fn new(gpu: &Gpu) -> Result<Self> {
+        let noise_bytes = blue_noise_rg8(NOISE_SIZE, 0x67a0);
+        let noise = Image::new(
+            gpu,
+            "vkao gtao blue noise",
+            ImageDesc::new_2d(NOISE_SIZE, NOISE_SIZE, vk::Format::R8G8_UNORM),
+            vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        )?;
+        noise.upload(&noise_bytes, Access::Nothing, Access::ComputeSampledRead)?;
+        Ok(Self {
+            pipelines: PipelineSet::new(gpu),
+            noise,
+            noise_bytes,
+        })
+    }
+
+    /// The noise as the shader reads it.
+    pub fn noise_texture(&self) -> crate::reference::ssao::NoiseTexture {
+        crate::reference::ssao::NoiseTexture::from_rg8(NOISE_SIZE, &self.noise_bytes)
+    }
+
+    /// Pixel offset into the noise for `frame`.
+    pub fn noise_offset(frame: u32) -> (u32, u32) {
+        let [x, y] = r2(frame);
+        (
+            ((x * NOISE_SIZE as f32) as u32) % NOISE_SIZE,
+            ((y * NOISE_SIZE as f32) as u32) % NOISE_SIZE,
+        )
+    }
+
+    /// The whole chain; returns the output's new version.
+    pub fn add(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+    ) -> Result<ImageHandle> {
+        settings.validate()?;
+        let checked = inputs.check(graph)?;
+        let (w, h) = (checked.width, checked.height);
+        let queue = inputs.queue;
+        let mips = graph.create_image(
+            "gtao depth pyramid",
+            ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT)
+                .with_mips(GTAO_MIPS.min(32 - w.max(h).leading_zeros())),
+        );
+        let mips = self.add_prefilter(graph, inputs, mips, settings)?;
+        let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
+        let raw = self.add_main(graph, inputs, settings, mips, raw)?;
+        let spare = graph.create_image(
+            "gtao denoised",
+            ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM),
+        );
+        let out_module = match checked.output_module {
+            "blur_r8" => "gtao_denoise_r8",
+            "blur_r16f" => "gtao_denoise_r16f",
+            _ => "gtao_denoise_alpha",
+        };
+        let (mut src, mut dst) = (raw, spare);
+        for pass in 0..settings.denoise_passes {
+            let last = pass + 1 == settings.denoise_passes;
+            let (module, target) = if last {
+                (out_module, inputs.output)
+            } else {
+                ("gtao_denoise", dst)
+            };
+            let pipe = self.pipelines.get(module, &SpecConstants::new())?;
+            let push = settings.denoise_blur_beta.to_le_bytes().to_vec();
+            let mut p = graph.add_pass(&format!("gtao denoise {}", pass + 1), queue);
+            p.read(src, Access::ComputeSampledRead);
+            let out = p.write(target, Access::ComputeStorageWrite);
+            let s = src;
+            p.record(move |ctx| {
+                ctx.dispatch(
+                    &pipe,
+                    &[Binding::sampled(0, s), Binding::storage(1, out)],
+                    &push,
+                    pipe.groups_for(w, h, 1),
+                )
+            });
+            if last {
+                return Ok(out);
+            }
+            dst = src;
+            src = out;
+        }
+        unreachable_output()
+    }
+
+    /// Depth pyramid node(s): level 0 from hardware depth, then each level.
+    pub fn add_prefilter(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        mut mips: ImageHandle,
+        settings: &GtaoSettings,
+    ) -> Result<ImageHandle> {
+        let desc = graph.image_desc(mips).ok_or(Error::InvalidInput {
+            what: "depth pyramid",
+            problem: "not an image of this graph".into(),
+        })?;
+        let cam = inputs.camera;
+        let [rz, rw] = cam.linearize_rows();
+        let (w, h) = (desc.extent.width, desc.extent.height);
+        let falloff = settings.radius * settings.falloff_range;
+        let push: Vec<u8> = rz
+            .to_array()
+            .iter()
+            .chain(rw.to_array().iter())
+            .chain(
+                [
+                    1.0 / w as f32,
+                    1.0 / h as f32,
+                    cam.forward_sign(),
+                    cam.sky_depth(),
+                    falloff,
+                ]
+                .iter(),
+            )
+            .flat_map(|f| f.to_le_bytes())
+            .collect();
+        for level in 0..desc.mip_levels {
+            let first = level == 0;
+            let pipe = self
+                .pipelines
+                .get("gtao_prefilter", &SpecConstants::new().bool(0, first))?;
+            let mut push = push.clone();
+            push.resize(pipe.reflection().push_constant_size as usize, 0);
+            let e = desc.mip_extent(level);
+            let mut p = graph.add_pass(&format!("gtao depth mip {level}"), inputs.queue);
+            let src_depth = inputs.depth;
+            let prev = mips;
+            if first {
+                p.read(src_depth, Access::ComputeSampledRead);
+            } else {
+                p.read_range(
+                    prev,
+                    Access::ComputeSampledRead,
+                    Subresources::mip(level - 1),
+                );
+            }
+            let out = p.write_range(prev, Access::ComputeStorageWrite, Subresources::mip(level));
+            p.record(move |ctx| {
+                let src = if first {
+                    Binding::sampled(0, src_depth)
+                } else {
+                    Binding::sampled_range(0, prev, Subresources::mip(level - 1))
+                };
+                ctx.dispatch(
+                    &pipe,
+                    &[
+                        src,
+                        Binding::storage_range(1, out, Subresources::mip(level)),
+                    ],
+                    &push,
+                    pipe.groups_for(e.width, e.height, 1),
+                )
+            });
+            mips = out;
+        }
+        Ok(mips)
+    }
+
+    /// The horizon-search node.
+    pub fn add_main(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+        mips: ImageHandle,
+        out: ImageHandle,
+    ) -> Result<ImageHandle> {
+        let checked = inputs.check(graph)?;
+        let (w, h) = (checked.width, checked.height);
+        let (slices, steps) = settings.quality.slices_steps();
+        let normal_mode = checked
+            .normal_encoding
+            .map(|e| e.shader_mode())
+            .unwrap_or(settings.normal_quality.shader_mode());
+        let module = if inputs.normals.is_some() {
+            "gtao_normals"
+        } else {
+            "gtao"
+        };
+        let spec = SpecConstants::new()
+            .i32(0, slices as i32)
+            .i32(1, steps as i32)
+            .i32(2, normal_mode)
+            .bool(
+                3,
+                inputs
+                    .normals
+                    .is_some_and(|n| n.space == NormalSpace::World),
+            )
+            .bool(4, inputs.camera.is_orthographic())
+            .bool(5, settings.noise == NoiseKind::Blue);
+        let pipe = self.pipelines.get(module, &spec)?;
+        let push = main_push(inputs, settings, w, h);
+        let noise = graph.import_image(
+            "gtao blue noise",
+            self.noise.import(Access::ComputeSampledRead),
+        );
+        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
+        let mut p = graph.add_pass("gtao", inputs.queue);
+        p.read(mips, Access::ComputeSampledRead)
+            .read(depth, Access::ComputeSampledRead)
+            .read(noise, Access::ComputeSampledRead);
+        if let Some(n) = normals {
+            p.read(n, Access::ComputeSampledRead);
+        }
+        let out = p.write(out, Access::ComputeStorageWrite);
+        p.record(move |ctx| {
+            let mut b = vec![
+                Binding::sampled(0, mips),
+                Binding::sampled(1, depth),
+                Binding::storage(3, out),
+                Binding::sampled(4, noise),
+            ];
+            if let Some(n) = normals {
+                b.push(Binding::sampled(2, n));
+            }
+            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
+        });
+        Ok(out)
+    }
+}
+
+fn unreachable_output() -> Result<ImageHandle> {
+    Err(Error::InvalidInput {
+        what: "GTAO denoise passes",
+        problem: "at least one pass is needed".into(),
+    })
+}
+
+/// Push constants of glsl/gtao.comp.
+pub(crate) fn main_push(inputs: &AoInputs, s: &GtaoSettings, w: u32, h: u32) -> Vec<u8> {
+    let cam = &inputs.camera;
+    let [px, py, pzw] = cam.shader_coefficients();
+    let m = cam.normal_matrix().transpose();
+    let (ox, oy) = Gtao::noise_offset(inputs.frame);
+    let v: Vec<f32> = [
+        [px[0], px[1], px[2], 1.0 / w as f32],
+        [py[0], py[1], py[2], 1.0 / h as f32],
+        pzw,
+        [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
+        [m.y_axis.x, m.y_axis.y, m.y_axis.z, s.falloff_range],
+        [
+            m.z_axis.x,
+            m.z_axis.y,
+            m.z_axis.z,
+            s.sample_distribution_power,
+        ],
+        [
+            s.thin_occluder_compensation,
+            s.final_value_power,
+            s.depth_mip_sampling_offset,
+            (ox + oy * 256) as f32,
+        ],
+        [0.0, cam.sky_depth(), cam.forward_sign(), 0.0],
+    ]
+    .concat();
+    v.iter().flat_map(|f| f.to_le_bytes()).collect()
+}

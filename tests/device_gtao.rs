@@ -1,0 +1,352 @@
+//! GTAO on the device: the depth pyramid and the horizon pass against their
+//! CPU twins for every preset, the denoised output, a flat plane, and the
+//! bottom of a groove and a box corner against the ray-traced visible
+//! fraction, in single and split lanes under validation.
+
+mod common;
+
+use ash::vk;
+use common::*;
+use glam::Vec3;
+use vkao::ao::*;
+use vkao::gpu::Image;
+use vkao::graph::*;
+use vkao::reference::gtao as rg;
+use vkao::reference::raytrace::{trace_image, visibility, Bvh, TraceSettings};
+
+struct Run {
+    raw: Vec<[f32; 2]>,
+    out: Vec<f32>,
+}
+
+fn depth_image(gpu: &vkao::Gpu, hw: &[f32], w: u32, h: u32) -> Image {
+    let img = Image::new(
+        gpu,
+        "depth",
+        ImageDesc::new_2d(w, h, vk::Format::D32_SFLOAT),
+        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+    )
+    .unwrap();
+    img.upload(&f32_bytes(hw), Access::Nothing, Access::ComputeSampledRead)
+        .unwrap();
+    img
+}
+
+#[allow(clippy::too_many_arguments)] // a test helper; each case varies a different one
+fn run(
+    gpu: &vkao::Gpu,
+    gtao: &Gtao,
+    hw: &[f32],
+    camera: Camera,
+    w: u32,
+    h: u32,
+    s: &GtaoSettings,
+    mode: LaneMode,
+) -> Run {
+    let depth = depth_image(gpu, hw, w, h);
+    let out = Image::new(
+        gpu,
+        "ao",
+        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
+        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap();
+    let raw_rb = Image::new(
+        gpu,
+        "raw",
+        ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM),
+        vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap();
+    let mut ex = GraphExecutor::new(gpu, mode).unwrap();
+    let mut g = FrameGraph::new();
+    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
+    let o = g.import_image("ao", out.import(Access::Nothing));
+    let inputs = AoInputs {
+        depth: d,
+        normals: None,
+        camera,
+        output: o,
+        frame: 0,
+        queue: QueueClass::AsyncCompute,
+    };
+    let mips = g.create_image(
+        "pyramid",
+        ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT).with_mips(GTAO_MIPS),
+    );
+    let mips = gtao.add_prefilter(&mut g, &inputs, mips, s).unwrap();
+    let raw = g.create_image("raw", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
+    let raw = gtao.add_main(&mut g, &inputs, s, mips, raw).unwrap();
+    copy_out(&mut g, raw, &raw_rb);
+    ex.execute(g).unwrap();
+    // The plain chain too, for its output.
+    let mut g = FrameGraph::new();
+    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
+    let o = g.import_image("ao", out.import(Access::Nothing));
+    let inputs = AoInputs {
+        depth: d,
+        normals: None,
+        camera,
+        output: o,
+        frame: 0,
+        queue: QueueClass::AsyncCompute,
+    };
+    let o = gtao.add(&mut g, &inputs, s).unwrap();
+    g.export_image(
+        o,
+        ExportState {
+            access: Access::TransferSrc,
+            queue_family: Some(gpu.graphics_queue().family),
+        },
+    );
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    drop(ex);
+    let raw = raw_rb
+        .download(Access::TransferSrc)
+        .unwrap()
+        .chunks_exact(2)
+        .map(|c| [c[0] as f32 / 255.0, c[1] as f32 / 255.0])
+        .collect();
+    let out = out
+        .download(Access::TransferSrc)
+        .unwrap()
+        .iter()
+        .map(|&b| b as f32 / 255.0)
+        .collect();
+    Run { raw, out }
+}
+
+fn mae(a: impl Iterator<Item = f32>, b: impl Iterator<Item = f32>) -> f32 {
+    let v: Vec<f32> = a.zip(b).map(|(x, y)| (x - y).abs()).collect();
+    v.iter().sum::<f32>() / v.len() as f32
+}
+
+#[test]
+fn every_preset_matches_the_reference_in_both_lane_modes() {
+    let gpu = gpu();
+    let gtao = Gtao::new(&gpu).unwrap();
+    let (w, h) = (91u32, 57u32);
+    let camera = test_camera(w, h);
+    let mut rows = Vec::new();
+    for (i, quality) in GtaoQuality::ALL.into_iter().enumerate() {
+        let (hw, _) = TestScene::new(60 + i as u64).render(&camera, w, h);
+        let s = GtaoSettings {
+            noise: if i % 2 == 0 {
+                NoiseKind::InterleavedGradient
+            } else {
+                NoiseKind::Blue
+            },
+            ..GtaoSettings::preset(quality)
+        };
+        let gpu_run = run(&gpu, &gtao, &hw, camera, w, h, &s, LaneMode::Split);
+        let pyramid = rg::prefilter(&camera, &hw, w, h, GTAO_MIPS, s.radius * s.falloff_range);
+        let noise = gtao.noise_texture();
+        let inputs = rg::GtaoInputs {
+            camera: &camera,
+            depth: &hw,
+            pyramid: &pyramid,
+            normals: None,
+            noise: &noise,
+            noise_offset: Gtao::noise_offset(0),
+        };
+        let raw = rg::gtao(&inputs, &s);
+        let raw_mae = mae(gpu_run.raw.iter().map(|t| t[0]), raw.iter().map(|t| t[0]));
+        let edges_differ = gpu_run
+            .raw
+            .iter()
+            .zip(&raw)
+            .filter(|(a, b)| a[1] != b[1])
+            .count();
+        // The denoiser on the GPU's own raw result, so this compares one node.
+        let den = rg::denoise(&gpu_run.raw, w, h, s.denoise_blur_beta);
+        let out_mae = mae(
+            gpu_run.out.iter().copied(),
+            den.iter().map(|t| vkao::reference::ssao::unorm8(t[0])),
+        );
+        rows.push(format!(
+            "{quality:?}: raw {:.3}/255, denoised {:.3}/255, edges differ in {edges_differ}",
+            raw_mae * 255.0,
+            out_mae * 255.0
+        ));
+        assert!(
+            raw_mae < 1.0 / 255.0,
+            "{quality:?}: horizon pass mean abs error {} /255",
+            raw_mae * 255.0
+        );
+        assert!(
+            edges_differ * 100 <= 3 * raw.len(),
+            "{quality:?}: packed edges differ in {edges_differ} texels"
+        );
+        assert!(
+            out_mae < 0.5 / 255.0,
+            "{quality:?}: denoise mean abs error {} /255",
+            out_mae * 255.0
+        );
+        assert!(
+            gpu_run.out.iter().any(|&v| v < 0.7),
+            "{quality:?}: no occlusion"
+        );
+        let single = run(&gpu, &gtao, &hw, camera, w, h, &s, LaneMode::Single);
+        assert_eq!(
+            single.out, gpu_run.out,
+            "{quality:?}: single and split lanes differ"
+        );
+    }
+    eprintln!("{}", rows.join("\n"));
+    assert_clean(&gpu);
+}
+
+/// A square of side 2·half centred at `c` spanned by unit axes `u`, `v`.
+fn quad(c: Vec3, u: Vec3, v: Vec3, half: f32) -> vkao::scene::Mesh {
+    let n = u.cross(v).normalize();
+    let p = [
+        c - u * half - v * half,
+        c + u * half - v * half,
+        c + u * half + v * half,
+        c - u * half + v * half,
+    ];
+    vkao::scene::Mesh {
+        positions: p.iter().map(|x| x.to_array()).collect(),
+        normals: vec![n.to_array(); 4],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+/// Hardware depth of a mesh scene through `camera`, from the tracer's primary hits.
+fn raster_by_tracing(bvh: &Bvh, camera: &Camera, w: u32, h: u32) -> Vec<f32> {
+    let s = TraceSettings {
+        samples: 1,
+        radius: 1.0,
+        seed: 0,
+        threads: 0,
+        progress: false,
+    };
+    trace_image(bvh, camera, w, h, &s)
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            if p.depth.is_infinite() {
+                return camera.sky_depth();
+            }
+            let (nx, ny) = Camera::pixel_ndc(i as u32 % w, i as u32 / w, w, h);
+            let v = camera.view_from_ndc(nx, ny, camera.forward_sign() * p.depth);
+            let c = camera.projection() * v.extend(1.0);
+            c.z / c.w
+        })
+        .collect()
+}
+
+#[test]
+fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
+    let gpu = gpu();
+    let gtao = Gtao::new(&gpu).unwrap();
+    let (w, h) = (160u32, 120u32);
+    let mut proj = glam::Mat4::perspective_rh(1.2, w as f32 / h as f32, 100.0, 0.05);
+    proj.y_axis.y = -proj.y_axis.y;
+    let big = 200.0;
+    let floor = quad(Vec3::ZERO, Vec3::X, -Vec3::Z, big);
+    let wall_x = quad(Vec3::new(0.0, big, 0.0), Vec3::Z, Vec3::Y, big); // x = 0
+    let wall_z = quad(Vec3::new(0.0, big, 0.0), Vec3::X, Vec3::Y, big); // z = 0
+                                                                        // Raw visibility (no final power) with a radius large against the pixel footprint.
+    let s = GtaoSettings {
+        radius: 3.0,
+        final_value_power: 1.0,
+        ..GtaoSettings::preset(GtaoQuality::Ultra)
+    };
+    let mut mesh = vkao::scene::Mesh::new();
+    mesh.append(&floor);
+    let plane = Bvh::new(&mesh);
+    let cam = Camera::from_projection(proj)
+        .unwrap()
+        .with_view(glam::Mat4::look_at_rh(
+            Vec3::new(0.0, 3.0, 4.0),
+            Vec3::ZERO,
+            Vec3::Y,
+        ))
+        .unwrap();
+    let out = run(
+        &gpu,
+        &gtao,
+        &raster_by_tracing(&plane, &cam, w, h),
+        cam,
+        w,
+        h,
+        &s,
+        LaneMode::Split,
+    )
+    .out;
+    let mean = out.iter().sum::<f32>() / out.len() as f32;
+    assert!(mean > 0.98, "a plane: mean visibility {mean}");
+
+    let cases: [(&str, Vec<&vkao::scene::Mesh>, Vec3, Vec3, Vec3); 2] = [
+        // The foot of a wall is a 90° groove; a point on the floor next to it sees half the sky.
+        (
+            "groove",
+            vec![&floor, &wall_x],
+            Vec3::new(3.0, 2.5, 0.0),
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.15, 0.0, 0.0),
+        ),
+        (
+            "box corner",
+            vec![&floor, &wall_x, &wall_z],
+            Vec3::new(3.0, 2.5, 3.0),
+            Vec3::ZERO,
+            Vec3::new(0.15, 0.0, 0.15),
+        ),
+    ];
+    for (name, parts, eye, target, probe) in cases {
+        let mut mesh = vkao::scene::Mesh::new();
+        for p in parts {
+            mesh.append(p);
+        }
+        let bvh = Bvh::new(&mesh);
+        let camera = Camera::from_projection(proj)
+            .unwrap()
+            .with_view(glam::Mat4::look_at_rh(eye, target, Vec3::Y))
+            .unwrap();
+        let r = run(
+            &gpu,
+            &gtao,
+            &raster_by_tracing(&bvh, &camera, w, h),
+            camera,
+            w,
+            h,
+            &s,
+            LaneMode::Single,
+        );
+        let out = r.out;
+        // The pixel that sees the probe point.
+        let v = camera.view().transform_point3(probe);
+        let (nx, ny) = camera.project(v);
+        let (x, y) = (
+            ((nx * 0.5 + 0.5) * w as f32) as u32,
+            ((ny * 0.5 + 0.5) * h as f32) as u32,
+        );
+        let got = out[(y * w + x) as usize];
+        // The tracer with the same radius: occluders fade towards it in both.
+        let truth = visibility(
+            &bvh,
+            probe,
+            Vec3::Y,
+            &TraceSettings {
+                samples: 20_000,
+                radius: s.radius,
+                seed: 9,
+                threads: 1,
+                progress: false,
+            },
+            1,
+        );
+        eprintln!("{name}: GTAO ultra {got:.3}, ray traced {truth:.3}");
+        // Screen-space horizons from three steps per side miss much of a large
+        // occluder far up the wall: measured 0.19 lighter at the groove. The
+        // bound records that; closing the gap is open work.
+        assert!(
+            (got - truth).abs() < 0.25,
+            "{name}: GTAO {got} vs ray-traced {truth}"
+        );
+    }
+    assert_clean(&gpu);
+}
