@@ -28,19 +28,6 @@ fn f16s(b: &[u8]) -> Vec<f32> {
         .collect()
 }
 
-fn depth_image(gpu: &vkao::Gpu, hw: &[f32], w: u32, h: u32) -> Image {
-    let img = Image::new(
-        gpu,
-        "depth",
-        ImageDesc::new_2d(w, h, vk::Format::D32_SFLOAT),
-        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-    )
-    .unwrap();
-    img.upload(&f32_bytes(hw), Access::Nothing, Access::ComputeSampledRead)
-        .unwrap();
-    img
-}
-
 #[test]
 fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
     let gpu = gpu();
@@ -49,7 +36,7 @@ fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
     for (w, h) in [(64u32, 48u32), (67, 45), (1, 1), (3, 5), (17, 9)] {
         let camera = test_camera(w, h);
         let (hw, _) = TestScene::new(w as u64).render(&camera, w, h);
-        let depth = depth_image(&gpu, &hw, w, h);
+        let depth = d32_depth(&gpu, &hw, w, h);
         let back = Image::new(
             &gpu,
             "interleaved",
@@ -225,7 +212,7 @@ fn run_chain(
     mode: LaneMode,
     inspect: bool,
 ) -> ChainOutputs {
-    let depth = depth_image(gpu, hw, w, h);
+    let depth = d32_depth(gpu, hw, w, h);
     let out = Image::new(
         gpu,
         "ao",

@@ -19,19 +19,6 @@ struct Run {
     out: Vec<f32>,
 }
 
-fn depth_image(gpu: &vkao::Gpu, hw: &[f32], w: u32, h: u32) -> Image {
-    let img = Image::new(
-        gpu,
-        "depth",
-        ImageDesc::new_2d(w, h, vk::Format::D32_SFLOAT),
-        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-    )
-    .unwrap();
-    img.upload(&f32_bytes(hw), Access::Nothing, Access::ComputeSampledRead)
-        .unwrap();
-    img
-}
-
 #[allow(clippy::too_many_arguments)] // a test helper; each case varies a different one
 fn run(
     gpu: &vkao::Gpu,
@@ -43,7 +30,7 @@ fn run(
     s: &GtaoSettings,
     mode: LaneMode,
 ) -> Run {
-    let depth = depth_image(gpu, hw, w, h);
+    let depth = d32_depth(gpu, hw, w, h);
     let out = Image::new(
         gpu,
         "ao",

@@ -86,7 +86,7 @@ fn run_case(
 ) -> (f32, f32, f32) {
     let camera = test_camera(W, H);
     let (hw, world_normals) = scene.render(&camera, W, H);
-    let depth = r32f_depth(gpu, &hw);
+    let depth = d32_depth(gpu, &hw, W, H);
     let out = Image::new(
         gpu,
         "ao",
@@ -213,19 +213,6 @@ fn run_case(
         .fold(0.0, f32::max);
     let min_vis = got.iter().copied().fold(1.0, f32::min);
     (mae, max, min_vis)
-}
-
-fn r32f_depth(gpu: &vkao::Gpu, hw: &[f32]) -> Image {
-    let img = Image::new(
-        gpu,
-        "depth",
-        ImageDesc::new_2d(W, H, vk::Format::D32_SFLOAT),
-        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-    )
-    .unwrap();
-    img.upload(&f32_bytes(hw), Access::Nothing, Access::ComputeSampledRead)
-        .unwrap();
-    img
 }
 
 #[test]

@@ -3,9 +3,7 @@
 //! inner integral → edge-aware spatial denoise (1 to 3 passes).
 
 use super::inputs::{AoInputs, NormalSpace};
-use super::noise::{blue_noise_rg8, r2};
 use super::NoiseKind;
-use crate::gpu::Image;
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, Subresources};
 use crate::reference::normals::NormalQuality;
 use crate::shader::{PipelineSet, SpecConstants};
@@ -167,46 +165,32 @@ impl Default for GtaoSettings {
 
 /// Depth pyramid levels (XeGTAO keeps five).
 pub const GTAO_MIPS: u32 = 5;
-const NOISE_SIZE: u32 = 64;
 
 /// The GTAO nodes, their pipelines and noise.
 #[derive(Debug)]
 pub struct Gtao {
     pipelines: PipelineSet,
-    noise: Image,
-    noise_bytes: Vec<u8>,
+    noise: super::noise_texture::BlueNoiseImage,
 }
 
 impl Gtao {
     /// Builds the noise texture; pipelines are built on first use.
     pub fn new(gpu: &Gpu) -> Result<Self> {
-        let noise_bytes = blue_noise_rg8(NOISE_SIZE, 0x67a0);
-        let noise = Image::new(
-            gpu,
-            "vkao gtao blue noise",
-            ImageDesc::new_2d(NOISE_SIZE, NOISE_SIZE, vk::Format::R8G8_UNORM),
-            vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-        )?;
-        noise.upload(&noise_bytes, Access::Nothing, Access::ComputeSampledRead)?;
+        let noise = super::noise_texture::BlueNoiseImage::new(gpu, "vkao gtao blue noise", 0x67a0)?;
         Ok(Self {
             pipelines: PipelineSet::new(gpu),
             noise,
-            noise_bytes,
         })
     }
 
     /// The noise as the shader reads it.
     pub fn noise_texture(&self) -> crate::reference::ssao::NoiseTexture {
-        crate::reference::ssao::NoiseTexture::from_rg8(NOISE_SIZE, &self.noise_bytes)
+        self.noise.texture()
     }
 
     /// Pixel offset into the noise for `frame`.
     pub fn noise_offset(frame: u32) -> (u32, u32) {
-        let [x, y] = r2(frame);
-        (
-            ((x * NOISE_SIZE as f32) as u32) % NOISE_SIZE,
-            ((y * NOISE_SIZE as f32) as u32) % NOISE_SIZE,
-        )
+        super::noise_texture::noise_offset(frame)
     }
 
     /// The whole chain; returns the output's new version.
@@ -379,7 +363,7 @@ impl Gtao {
         let push = main_push(inputs, settings, w, h);
         let noise = graph.import_image(
             "gtao blue noise",
-            self.noise.import(Access::ComputeSampledRead),
+            self.noise.image.import(Access::ComputeSampledRead),
         );
         let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
         let mut p = graph.add_pass("gtao", inputs.queue);

@@ -7,6 +7,7 @@ mod gtao;
 mod inputs;
 mod linearize;
 mod noise;
+mod noise_texture;
 mod ssao;
 
 pub use crate::reference::normals::{NormalEncoding, NormalQuality};
@@ -17,4 +18,5 @@ pub use gtao::{Gtao, GtaoQuality, GtaoSettings, GTAO_MIPS};
 pub use inputs::{normal_encoding, output_module, AoInputs, NormalInput, NormalSpace};
 pub use linearize::{Linearize, DEPTH_INPUT_FORMATS};
 pub use noise::*;
+pub use noise_texture::{noise_offset, NOISE_SIZE};
 pub use ssao::{NoiseKind, Ssao, SsaoQuality, SsaoSettings};

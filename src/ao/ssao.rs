@@ -4,8 +4,6 @@
 
 use super::blur::{add_blur, Blur};
 use super::inputs::{AoInputs, NormalSpace};
-use super::noise::{blue_noise_rg8, r2};
-use crate::gpu::Image;
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
 use crate::reference::normals::NormalQuality;
 use crate::reference::ssao::NoiseTexture;
@@ -148,49 +146,34 @@ impl SsaoSettings {
     }
 }
 
-const NOISE_SIZE: u32 = 64;
-
 /// The SSAO node: its pipelines and its blue-noise texture.
 #[derive(Debug)]
 pub struct Ssao {
     gpu: Gpu,
     pipelines: PipelineSet,
-    noise: Image,
-    noise_bytes: Vec<u8>,
+    noise: super::noise_texture::BlueNoiseImage,
 }
 
 impl Ssao {
     /// Generates the blue noise and uploads it.
     pub fn new(gpu: &Gpu) -> Result<Self> {
-        let noise_bytes = blue_noise_rg8(NOISE_SIZE, 0x5a0);
-        let noise = Image::new(
-            gpu,
-            "vkao ssao blue noise",
-            ImageDesc::new_2d(NOISE_SIZE, NOISE_SIZE, vk::Format::R8G8_UNORM),
-            vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-        )?;
-        noise.upload(&noise_bytes, Access::Nothing, Access::ComputeSampledRead)?;
+        let noise = super::noise_texture::BlueNoiseImage::new(gpu, "vkao ssao blue noise", 0x5a0)?;
         Ok(Self {
             gpu: gpu.clone(),
             pipelines: PipelineSet::new(gpu),
             noise,
-            noise_bytes,
         })
     }
 
     /// The noise texture as the shader reads it (for the CPU reference).
     pub fn noise_texture(&self) -> NoiseTexture {
-        NoiseTexture::from_rg8(NOISE_SIZE, &self.noise_bytes)
+        self.noise.texture()
     }
 
     /// Pixel offset into the noise for `frame` (R2 sequence, so successive
     /// frames see well-spread rotations).
     pub fn noise_offset(frame: u32) -> (u32, u32) {
-        let [x, y] = r2(frame);
-        (
-            ((x * NOISE_SIZE as f32) as u32) % NOISE_SIZE,
-            ((y * NOISE_SIZE as f32) as u32) % NOISE_SIZE,
-        )
+        super::noise_texture::noise_offset(frame)
     }
 
     /// Adds SSAO and its blur; returns the output's new version.
@@ -251,7 +234,7 @@ impl Ssao {
 
         let noise = graph.import_image(
             "ssao blue noise",
-            self.noise.import(Access::ComputeSampledRead),
+            self.noise.image.import(Access::ComputeSampledRead),
         );
         let raw = graph.create_image(
             "ssao raw",

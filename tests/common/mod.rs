@@ -259,3 +259,17 @@ pub fn copy_out(
     );
     o
 }
+
+/// A D32_SFLOAT depth image holding `hw` (row-major), left in ComputeSampledRead.
+pub fn d32_depth(gpu: &Gpu, hw: &[f32], w: u32, h: u32) -> Image {
+    let img = Image::new(
+        gpu,
+        "depth",
+        ImageDesc::new_2d(w, h, vk::Format::D32_SFLOAT),
+        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+    )
+    .expect("create depth");
+    img.upload(&f32_bytes(hw), Access::Nothing, Access::ComputeSampledRead)
+        .expect("upload depth");
+    img
+}
