@@ -12,7 +12,7 @@ use vkao::ao::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::gtao as rg;
-use vkao::reference::raytrace::{trace_image, visibility, Bvh, TraceSettings};
+use vkao::reference::raytrace::{visibility, Bvh, TraceSettings};
 
 struct Run {
     raw: Vec<[f32; 2]>,
@@ -182,46 +182,6 @@ fn every_preset_matches_the_reference_in_both_lane_modes() {
     }
     eprintln!("{}", rows.join("\n"));
     assert_clean(&gpu);
-}
-
-/// A square of side 2·half centred at `c` spanned by unit axes `u`, `v`.
-fn quad(c: Vec3, u: Vec3, v: Vec3, half: f32) -> vkao::scene::Mesh {
-    let n = u.cross(v).normalize();
-    let p = [
-        c - u * half - v * half,
-        c + u * half - v * half,
-        c + u * half + v * half,
-        c - u * half + v * half,
-    ];
-    vkao::scene::Mesh {
-        positions: p.iter().map(|x| x.to_array()).collect(),
-        normals: vec![n.to_array(); 4],
-        indices: vec![0, 1, 2, 0, 2, 3],
-    }
-}
-
-/// Hardware depth of a mesh scene through `camera`, from the tracer's primary hits.
-fn raster_by_tracing(bvh: &Bvh, camera: &Camera, w: u32, h: u32) -> Vec<f32> {
-    let s = TraceSettings {
-        samples: 1,
-        radius: 1.0,
-        seed: 0,
-        threads: 0,
-        progress: false,
-    };
-    trace_image(bvh, camera, w, h, &s)
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            if p.depth.is_infinite() {
-                return camera.sky_depth();
-            }
-            let (nx, ny) = Camera::pixel_ndc(i as u32 % w, i as u32 / w, w, h);
-            let v = camera.view_from_ndc(nx, ny, camera.forward_sign() * p.depth);
-            let c = camera.projection() * v.extend(1.0);
-            c.z / c.w
-        })
-        .collect()
 }
 
 #[test]

@@ -14,8 +14,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::process::ExitCode;
 use vkao::ao::{
-    AoInputs, Cacao, CacaoQuality, CacaoSettings, Gtao, GtaoQuality, GtaoSettings, NormalInput,
-    NormalSpace, Ssao, SsaoQuality, SsaoSettings,
+    AoInputs, Cacao, CacaoQuality, CacaoSettings, Gtao, GtaoQuality, GtaoSettings, Hbao,
+    HbaoSettings, NormalInput, NormalSpace, Ssao, SsaoQuality, SsaoSettings,
 };
 use vkao::gpu::Image;
 use vkao::graph::*;
@@ -61,8 +61,8 @@ fn parse() -> Result<Args, String> {
             "--scene" => a.scene = value()?,
             "--technique" => {
                 a.technique = value()?;
-                if !["all", "ssao", "gtao", "cacao"].contains(&a.technique.as_str()) {
-                    return Err(format!("unknown technique '{}'; available: ssao, gtao, cacao, all", a.technique));
+                if !["all", "ssao", "hbao", "gtao", "cacao"].contains(&a.technique.as_str()) {
+                    return Err(format!("unknown technique '{}'; available: ssao, hbao, gtao, cacao, all", a.technique));
                 }
             }
             "--json" => a.json = true,
@@ -198,6 +198,7 @@ fn run(args: Args) -> vkao::Result<()> {
     let ssao = Ssao::new(&gpu)?;
     let cacao = Cacao::new(&gpu)?;
     let gtao = Gtao::new(&gpu)?;
+    let hbao = Hbao::new(&gpu)?;
     let mut rows = Vec::new();
     let inputs = |g: &mut FrameGraph<'_>| {
         let d = g.import_image("scene depth", gb.depth.import(Access::ComputeSampledRead));
@@ -225,6 +226,21 @@ fn run(args: Args) -> vkao::Result<()> {
                 ssao.add(g, &i, &SsaoSettings::preset(q)).map(|_| ())
             })?;
             rows.push(rows_from("ssao", q.name(), &stats, bytes, pixels));
+        }
+    }
+    if args.technique == "all" || args.technique == "hbao" {
+        for dirs in [4u32, 8] {
+            let (stats, bytes) = measure(&mut executor, args.frames, |g| {
+                let i = inputs(g);
+                hbao.add(g, &i, &HbaoSettings::preset(dirs)).map(|_| ())
+            })?;
+            rows.push(rows_from(
+                "hbao",
+                &format!("{dirs}dir"),
+                &stats,
+                bytes,
+                pixels,
+            ));
         }
     }
     if args.technique == "all" || args.technique == "gtao" {

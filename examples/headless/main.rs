@@ -25,14 +25,15 @@ const USAGE: &str = "usage: headless [--technique NAME|all] [--quality NAME|all]
                 [--size WxH] [--scene room|spheres|PATH.obj] [--mesh-as-is] [--out DIR]
                 [--lanes auto|single|split] [--eye x,y,z] [--target x,y,z] [--fov-y DEG]
                 [--dump-gbuffer DIR] [--frames N] [--json]
-techniques: ssao (qualities low, medium, high), gtao (low, medium, high, ultra), cacao (lowest, low, medium, high, highest)";
+techniques: ssao (qualities low, medium, high), hbao (4dir, 8dir), gtao (low, medium, high, ultra), cacao (lowest, low, medium, high, highest)";
 
-const TECHNIQUES: [&str; 3] = ["ssao", "gtao", "cacao"];
+const TECHNIQUES: [&str; 4] = ["ssao", "hbao", "gtao", "cacao"];
 
 /// The quality whose image is also written as `<technique>.png`.
 fn default_quality(technique: &str) -> &'static str {
     match technique {
         "cacao" | "gtao" => "high",
+        "hbao" => "8dir",
         _ => "medium",
     }
 }
@@ -166,6 +167,7 @@ fn qualities(technique: &str, requested: Option<&str>) -> Result<Vec<String>, St
             .iter()
             .map(|q| q.name())
             .collect(),
+        "hbao" => vec!["4dir", "8dir"],
         other => return Err(format!("unknown technique '{other}'")),
     };
     match requested {
@@ -396,6 +398,7 @@ fn run(args: Args) -> vkao::Result<()> {
     let ssao = Ssao::new(&gpu)?;
     let cacao = vkao::ao::Cacao::new(&gpu)?;
     let gtao = vkao::ao::Gtao::new(&gpu)?;
+    let hbao = vkao::ao::Hbao::new(&gpu)?;
     let depth = Image::new(
         &gpu,
         "scene depth",
@@ -455,6 +458,11 @@ fn run(args: Args) -> vkao::Result<()> {
                     queue: QueueClass::AsyncCompute,
                 };
                 let o = match technique.as_str() {
+                    "hbao" => hbao.add(
+                        &mut g,
+                        &inputs,
+                        &vkao::ao::HbaoSettings::preset(if quality == "4dir" { 4 } else { 8 }),
+                    )?,
                     "gtao" => gtao.add(
                         &mut g,
                         &inputs,

@@ -300,11 +300,13 @@ fn run(args: Args) -> vkao::Result<()> {
     let ssao = Ssao::new(&gpu)?;
     let cacao = Cacao::new(&gpu)?;
     let gtao = Gtao::new(&gpu)?;
+    let hbao = Hbao::new(&gpu)?;
     let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto)?;
     let mut results = Vec::new();
     let configs: Vec<(&str, &str)> = SsaoQuality::ALL
         .iter()
         .map(|q| ("ssao", q.name()))
+        .chain([("hbao", "4dir"), ("hbao", "8dir")])
         .chain(GtaoQuality::ALL.iter().map(|q| ("gtao", q.name())))
         .chain(CacaoQuality::ALL.iter().map(|q| ("cacao", q.name())))
         .collect();
@@ -338,6 +340,14 @@ fn run(args: Args) -> vkao::Result<()> {
                     s.contrast = args.ssao_contrast.unwrap_or(s.contrast);
                     ssao.add(&mut g, &inputs, &s)?
                 }
+                "hbao" => hbao.add(
+                    &mut g,
+                    &inputs,
+                    &HbaoSettings {
+                        radius: args.radius,
+                        ..HbaoSettings::preset(if quality == "4dir" { 4 } else { 8 })
+                    },
+                )?,
                 "gtao" => gtao.add(
                     &mut g,
                     &inputs,

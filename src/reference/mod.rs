@@ -4,6 +4,7 @@
 pub mod blur;
 pub mod cacao;
 pub mod gtao;
+pub mod hbao;
 mod linearize;
 pub mod metrics;
 pub mod normals;

@@ -273,3 +273,48 @@ pub fn d32_depth(gpu: &Gpu, hw: &[f32], w: u32, h: u32) -> Image {
         .expect("upload depth");
     img
 }
+
+/// A square of side 2·half centred at `c` spanned by unit axes `u`, `v`.
+pub fn quad(c: glam::Vec3, u: glam::Vec3, v: glam::Vec3, half: f32) -> vkao::scene::Mesh {
+    let n = u.cross(v).normalize();
+    let p = [
+        c - u * half - v * half,
+        c + u * half - v * half,
+        c + u * half + v * half,
+        c - u * half + v * half,
+    ];
+    vkao::scene::Mesh {
+        positions: p.iter().map(|x| x.to_array()).collect(),
+        normals: vec![n.to_array(); 4],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    }
+}
+
+/// Hardware depth of a mesh scene through `camera`, from the tracer's primary hits.
+pub fn raster_by_tracing(
+    bvh: &vkao::reference::raytrace::Bvh,
+    camera: &vkao::ao::Camera,
+    w: u32,
+    h: u32,
+) -> Vec<f32> {
+    let s = vkao::reference::raytrace::TraceSettings {
+        samples: 1,
+        radius: 1.0,
+        seed: 0,
+        threads: 0,
+        progress: false,
+    };
+    vkao::reference::raytrace::trace_image(bvh, camera, w, h, &s)
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            if p.depth.is_infinite() {
+                return camera.sky_depth();
+            }
+            let (nx, ny) = vkao::ao::Camera::pixel_ndc(i as u32 % w, i as u32 / w, w, h);
+            let v = camera.view_from_ndc(nx, ny, camera.forward_sign() * p.depth);
+            let c = camera.projection() * v.extend(1.0);
+            c.z / c.w
+        })
+        .collect()
+}

@@ -1,0 +1,125 @@
+#version 460
+// Horizon-based AO (Bavoil & Sainz 2008): per direction (randomly rotated
+// per pixel), march in screen space up to the projected radius from a
+// jittered start; the horizon elevation rises from the tangent angle plus an
+// angle bias, and each rise adds W(r)·(sin h_i − sin h_{i−1}) with
+// W(r) = 1 − r²/R², so an occluder fades in as it nears rather than popping.
+// Elevations are measured from the view plane, towards the viewer.
+// Writes occlusion (R8). Rust twin: reference::hbao.
+#extension GL_EXT_control_flow_attributes : require
+#include "common/vkao.glsl"
+#include "common/camera.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(constant_id = 0) const int DIRECTIONS = 8;
+layout(constant_id = 1) const int STEPS = 6;
+layout(constant_id = 2) const int NORMAL_MODE = 2;
+layout(constant_id = 3) const bool WORLD_NORMALS = false;
+layout(constant_id = 4) const bool ORTHOGRAPHIC = false;
+
+layout(set = 0, binding = 0) uniform sampler2D depth_tex;
+#ifdef NORMALS_FROM_INPUT
+layout(set = 0, binding = 2) uniform sampler2D normal_tex;
+#endif
+layout(set = 0, binding = 3, r8) uniform writeonly image2D ao_out;
+
+layout(push_constant) uniform Params {
+    vec4 px;       // camera x row; w: 1 / width
+    vec4 py;       // camera y row; w: 1 / height
+    vec4 pzw;
+    vec4 normal_x; // world-to-view rows; w: radius
+    vec4 normal_y; // w: angle bias (radians)
+    vec4 normal_z; // w: strength
+    vec4 misc;     // -, sky depth, forward sign, -
+} pc;
+
+VkaoCamera vkao_cam = VkaoCamera(pc.px, pc.py, pc.pzw);
+vec2 vkao_inv_size = vec2(pc.px.w, pc.py.w);
+ivec2 vkao_size = textureSize(depth_tex, 0);
+float vkao_sky_depth = pc.misc.y;
+float vkao_forward = pc.misc.z;
+bool vkao_ortho = ORTHOGRAPHIC;
+
+float vkao_depth_at(ivec2 q) {
+    return texelFetch(depth_tex, q, 0).r;
+}
+
+#include "common/normals.glsl"
+
+const float TAU = 6.28318530718;
+
+// Sine of the elevation of v above the view plane, towards the viewer.
+float sin_elevation(vec3 v) {
+    return -vkao_forward * v.z / length(v);
+}
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(p, vkao_size))) {
+        return;
+    }
+    vec4 c = vkao_position_at(p);
+    if (c.w == 0.0) {
+        imageStore(ao_out, p, vec4(0.0));
+        return;
+    }
+#ifdef NORMALS_FROM_INPUT
+    vec3 n = vkao_decode_normal(NORMAL_MODE, texelFetch(normal_tex, p, 0));
+    if (WORLD_NORMALS) {
+        n = normalize(vec3(dot(pc.normal_x.xyz, n), dot(pc.normal_y.xyz, n), dot(pc.normal_z.xyz, n)));
+    }
+#else
+    vec3 n = vkao_reconstruct_normal(NORMAL_MODE, p, c);
+#endif
+    float radius = pc.normal_x.w;
+    float w = pc.pzw.z * c.z + pc.pzw.w;
+    float r_px = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x;
+    // At least a pixel per step; steps past the radius find nothing (r ≥ R).
+    float step_px = max(r_px / float(STEPS + 1), 1.0);
+    if (r_px < 1.0) {
+        imageStore(ao_out, p, vec4(0.0));
+        return;
+    }
+    vec2 noise = vec2(vkao_ign(vec2(p)), vkao_ign(vec2(p) + vec2(5.588238)));
+    float ao = 0.0;
+    [[unroll]] for (int d = 0; d < DIRECTIONS; ++d) {
+        float angle = (float(d) + noise.x) * TAU / float(DIRECTIONS);
+        vec2 dir = vec2(cos(angle), sin(angle));
+        // The surface tangent along this screen direction: where the ray of
+        // the next pixel meets the tangent plane, so it follows the samples
+        // even under perspective.
+        vec2 ndc_q = (vec2(p) + 0.5 + dir) * vkao_inv_size * 2.0 - 1.0;
+        vec3 ra = vkao_view_from_ndc(vkao_cam, ndc_q, c.z);
+        vec3 rb = vkao_view_from_ndc(vkao_cam, ndc_q, 2.0 * c.z);
+        float denom = dot(n, rb - ra);
+        vec3 t = abs(denom) > 1e-9 ? ra + (rb - ra) * (dot(n, c.xyz - ra) / denom) - c.xyz : vec3(0.0, 0.0, -vkao_forward);
+        float tangent = asin(clamp(sin_elevation(t), -1.0, 1.0));
+        float sin_prev = sin(min(tangent + pc.normal_y.w, 1.5707963));
+        float dir_ao = 0.0;
+        for (int s = 0; s < STEPS; ++s) {
+            vec2 off = dir * (step_px * (float(s) + noise.y + 1.0));
+            ivec2 q = ivec2(round(vec2(p) + off));
+            if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, vkao_size))) {
+                break;
+            }
+            vec4 sp = vkao_position_at(q);
+            if (sp.w == 0.0) {
+                continue;
+            }
+            vec3 v = sp.xyz - c.xyz;
+            float r2 = dot(v, v);
+            if (r2 >= radius * radius) {
+                continue;
+            }
+            float sin_h = sin_elevation(v);
+            if (sin_h > sin_prev) {
+                dir_ao += (1.0 - r2 / (radius * radius)) * (sin_h - sin_prev);
+                sin_prev = sin_h;
+            }
+        }
+        ao += dir_ao;
+    }
+    ao = clamp(ao / float(DIRECTIONS) * pc.normal_z.w, 0.0, 1.0);
+    imageStore(ao_out, p, vec4(ao));
+}

@@ -1,0 +1,63 @@
+#version 460
+// HBAO's cross-bilateral blur: a separable Gaussian (9 taps per axis) whose
+// weights also fall with the view-distance difference to the centre,
+// exp(−(Δz · sharpness / z)²), so AO does not bleed across depth edges.
+// Intermediate passes write occlusion; the last writes visibility.
+#include "common/vkao.glsl"
+#include "common/camera.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(constant_id = 0) const int AXIS = 0;
+
+layout(set = 0, binding = 0) uniform sampler2D ao_in;
+layout(set = 0, binding = 1) uniform sampler2D depth_tex;
+#if defined(OUT_R8)
+layout(set = 0, binding = 2, r8) uniform writeonly image2D dst;
+#elif defined(OUT_R16F)
+layout(set = 0, binding = 2, r16f) uniform writeonly image2D dst;
+#elif defined(OUT_ALPHA)
+layout(set = 0, binding = 2, rgba8) uniform writeonly image2D dst;
+#else
+layout(set = 0, binding = 2, r8) uniform writeonly image2D dst;
+#endif
+
+layout(push_constant) uniform Params {
+    vec4 pzw;
+    float sky_depth;
+    float forward;
+    float sharpness;
+} pc;
+
+float distance_at(ivec2 q) {
+    float d = texelFetch(depth_tex, q, 0).r;
+    bool sky = isnan(d) || (pc.sky_depth > 0.5 ? d >= 1.0 : d <= 0.0);
+    return sky ? VKAO_SKY : pc.forward * vkao_view_z(VkaoCamera(vec4(0.0), vec4(0.0), pc.pzw), d);
+}
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 size = textureSize(ao_in, 0);
+    if (any(greaterThanEqual(p, size))) {
+        return;
+    }
+    float z0 = distance_at(p);
+    float sum = 0.0;
+    float wsum = 0.0;
+    for (int i = -4; i <= 4; ++i) {
+        ivec2 q = clamp(p + (AXIS == 0 ? ivec2(i, 0) : ivec2(0, i)), ivec2(0), size - 1);
+        float z = distance_at(q);
+        float dz = isinf(z0) || isinf(z) ? (isinf(z0) == isinf(z) ? 0.0 : 1e30) : (z - z0) * pc.sharpness / z0;
+        float w = exp(-float(i * i) / (2.0 * 2.0 * 2.0) - dz * dz);
+        sum += w * texelFetch(ao_in, q, 0).r;
+        wsum += w;
+    }
+    float ao = sum / wsum;
+#if defined(OUT_ALPHA)
+    imageStore(dst, p, vec4(0.0, 0.0, 0.0, 1.0 - ao));
+#elif defined(OUT_R8) || defined(OUT_R16F)
+    imageStore(dst, p, vec4(1.0 - ao));
+#else
+    imageStore(dst, p, vec4(ao));
+#endif
+}

@@ -1,0 +1,230 @@
+//! HBAO (Bavoil & Sainz 2008) with its cross-bilateral blur.
+
+use super::inputs::{AoInputs, NormalSpace};
+use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
+use crate::reference::normals::NormalQuality;
+use crate::shader::{PipelineSet, SpecConstants};
+use crate::{Error, Gpu, Result};
+use ash::vk;
+
+/// Every HBAO setting, with its default.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HbaoSettings {
+    /// Directions per pixel, 4 or 8. Default 8.
+    pub directions: u32,
+    /// Steps per direction (1 to 16). Default 6.
+    pub steps: u32,
+    /// World-space radius R. Default 0.5.
+    pub radius: f32,
+    /// Angle bias in radians added to the tangent angle, against false
+    /// occlusion on coarse tessellation. Default 0.17 (10°; the original's
+    /// 30° predates tangents taken along the samples, which need less).
+    pub angle_bias: f32,
+    /// Multiplier of the AO. Default 1.0.
+    pub strength: f32,
+    /// Depth sharpness of the cross-bilateral blur (0: plain Gaussian). Default 8.
+    pub blur_sharpness: f32,
+    /// Normal reconstruction when no normal buffer is given. Default high.
+    pub normal_quality: NormalQuality,
+}
+
+impl Default for HbaoSettings {
+    fn default() -> Self {
+        Self::preset(8)
+    }
+}
+
+impl HbaoSettings {
+    /// The 4- or 8-direction preset.
+    pub fn preset(directions: u32) -> Self {
+        Self {
+            directions,
+            steps: 6,
+            radius: 0.5,
+            angle_bias: 0.17,
+            strength: 1.0,
+            blur_sharpness: 8.0,
+            normal_quality: NormalQuality::High,
+        }
+    }
+
+    /// Checks every value, naming the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |what: &'static str, problem: String| Err(Error::InvalidInput { what, problem });
+        if self.directions != 4 && self.directions != 8 {
+            return bad(
+                "HBAO directions",
+                format!("{} must be 4 or 8", self.directions),
+            );
+        }
+        if !(1..=16).contains(&self.steps) {
+            return bad("HBAO steps", format!("{} is outside 1..=16", self.steps));
+        }
+        for (what, v) in [
+            ("HBAO radius", self.radius),
+            ("HBAO strength", self.strength),
+        ] {
+            if !v.is_finite() || v <= 0.0 {
+                return bad(what, format!("{v} must be a finite number above zero"));
+            }
+        }
+        if !self.angle_bias.is_finite() || !(0.0..1.5).contains(&self.angle_bias) {
+            return bad(
+                "HBAO angle bias",
+                format!("{} must be in [0, 1.5) radians", self.angle_bias),
+            );
+        }
+        if !self.blur_sharpness.is_finite() || self.blur_sharpness < 0.0 {
+            return bad(
+                "HBAO blur sharpness",
+                format!("{} must be zero or more", self.blur_sharpness),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The HBAO nodes and their pipelines.
+#[derive(Debug)]
+pub struct Hbao {
+    pipelines: PipelineSet,
+}
+
+impl Hbao {
+    /// Pipelines are built on first use.
+    pub fn new(gpu: &Gpu) -> Result<Self> {
+        Ok(Self {
+            pipelines: PipelineSet::new(gpu),
+        })
+    }
+
+    /// HBAO and its blur; returns the output's new version.
+    pub fn add(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        s: &HbaoSettings,
+    ) -> Result<ImageHandle> {
+        s.validate()?;
+        let checked = inputs.check(graph)?;
+        let (w, h) = (checked.width, checked.height);
+        let raw = graph.create_image("hbao ao", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
+        let raw = self.add_main(graph, inputs, s, raw)?;
+        let suffix = match checked.output_module {
+            "blur_r8" => "_r8",
+            "blur_r16f" => "_r16f",
+            _ => "_alpha",
+        };
+        let cam = inputs.camera;
+        let pzw = cam.shader_coefficients()[2];
+        let sharpness = s.blur_sharpness;
+        let push: Vec<u8> = pzw
+            .iter()
+            .chain([cam.sky_depth(), cam.forward_sign(), sharpness].iter())
+            .flat_map(|f| f.to_le_bytes())
+            .collect();
+        let depth = inputs.depth;
+        let blur_pass = |g: &mut FrameGraph<'_>,
+                         name: &str,
+                         module: &str,
+                         axis: i32,
+                         src: ImageHandle,
+                         dst: ImageHandle|
+         -> Result<ImageHandle> {
+            let pipe = self
+                .pipelines
+                .get(module, &SpecConstants::new().i32(0, axis))?;
+            let mut push = push.clone();
+            push.resize(pipe.reflection().push_constant_size as usize, 0);
+            let mut p = g.add_pass(name, inputs.queue);
+            p.read(src, Access::ComputeSampledRead)
+                .read(depth, Access::ComputeSampledRead);
+            let out = p.write(dst, Access::ComputeStorageWrite);
+            p.record(move |ctx| {
+                ctx.dispatch(
+                    &pipe,
+                    &[
+                        Binding::sampled(0, src),
+                        Binding::sampled(1, depth),
+                        Binding::storage(2, out),
+                    ],
+                    &push,
+                    pipe.groups_for(w, h, 1),
+                )
+            });
+            Ok(out)
+        };
+        let tmp = graph.create_image("hbao blur x", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
+        let tmp = blur_pass(graph, "hbao blur x", "hbao_blur", 0, raw, tmp)?;
+        blur_pass(
+            graph,
+            "hbao blur y",
+            &format!("hbao_blur{suffix}"),
+            1,
+            tmp,
+            inputs.output,
+        )
+    }
+
+    /// The horizon pass: occlusion into `out` (R8).
+    pub fn add_main(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        s: &HbaoSettings,
+        out: ImageHandle,
+    ) -> Result<ImageHandle> {
+        let checked = inputs.check(graph)?;
+        let (w, h) = (checked.width, checked.height);
+        let normal_mode = checked
+            .normal_encoding
+            .map(|e| e.shader_mode())
+            .unwrap_or(s.normal_quality.shader_mode());
+        let module = if inputs.normals.is_some() {
+            "hbao_normals"
+        } else {
+            "hbao"
+        };
+        let spec = SpecConstants::new()
+            .i32(0, s.directions as i32)
+            .i32(1, s.steps as i32)
+            .i32(2, normal_mode)
+            .bool(
+                3,
+                inputs
+                    .normals
+                    .is_some_and(|n| n.space == NormalSpace::World),
+            )
+            .bool(4, inputs.camera.is_orthographic());
+        let pipe = self.pipelines.get(module, &spec)?;
+        let cam = &inputs.camera;
+        let [px, py, pzw] = cam.shader_coefficients();
+        let m = cam.normal_matrix().transpose();
+        let v: Vec<f32> = [
+            [px[0], px[1], px[2], 1.0 / w as f32],
+            [py[0], py[1], py[2], 1.0 / h as f32],
+            pzw,
+            [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
+            [m.y_axis.x, m.y_axis.y, m.y_axis.z, s.angle_bias],
+            [m.z_axis.x, m.z_axis.y, m.z_axis.z, s.strength],
+            [0.0, cam.sky_depth(), cam.forward_sign(), 0.0],
+        ]
+        .concat();
+        let push: Vec<u8> = v.iter().flat_map(|f| f.to_le_bytes()).collect();
+        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
+        let mut p = graph.add_pass("hbao", inputs.queue);
+        p.read(depth, Access::ComputeSampledRead);
+        if let Some(n) = normals {
+            p.read(n, Access::ComputeSampledRead);
+        }
+        let out = p.write(out, Access::ComputeStorageWrite);
+        p.record(move |ctx| {
+            let mut b = vec![Binding::sampled(0, depth), Binding::storage(3, out)];
+            if let Some(n) = normals {
+                b.push(Binding::sampled(2, n));
+            }
+            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
+        });
+        Ok(out)
+    }
+}
