@@ -25,7 +25,13 @@ layout(set = 0, binding = 1) uniform sampler2D depth_tex;  // hardware depth (no
 #ifdef NORMALS_FROM_INPUT
 layout(set = 0, binding = 2) uniform sampler2D normal_tex;
 #endif
+#ifdef TEMPORAL
+// One slice per frame: (visibility · |n̂|, |n̂|, view distance, packed edges)
+// for the accumulation pass, before the final power.
+layout(set = 0, binding = 3, rgba16f) uniform writeonly image2D ao_out;
+#else
 layout(set = 0, binding = 3, rg8) uniform writeonly image2D ao_out;
+#endif
 layout(set = 0, binding = 4) uniform sampler2D noise_tex;
 
 layout(push_constant) uniform Params {
@@ -36,7 +42,7 @@ layout(push_constant) uniform Params {
     vec4 normal_y; // w: falloff range (fraction of the radius)
     vec4 normal_z; // w: sample distribution power
     vec4 shape;    // thin occluder compensation, final power, MIP sampling offset, frame noise offset (packed)
-    vec4 misc;     // slice rotation offset (temporal), sky depth, forward sign, -
+    vec4 misc;     // slice index of this frame (temporal), sky depth, forward sign, slices per cycle (temporal; 1 otherwise)
 } pc;
 
 VkaoCamera vkao_cam = VkaoCamera(pc.px, pc.py, pc.pzw);
@@ -71,7 +77,11 @@ void main() {
     float zt = texelFetch(depth_mips, clamp(p + ivec2(0, -1), ivec2(0), lim), 0).r;
     float zb = texelFetch(depth_mips, clamp(p + ivec2(0, 1), ivec2(0), lim), 0).r;
     if (isinf(dist)) {
+#ifdef TEMPORAL
+        imageStore(ao_out, p, vec4(1.0, 1.0, VKAO_SKY, cacao_pack_edges(vec4(0.0))));
+#else
         imageStore(ao_out, p, vec4(1.0, cacao_pack_edges(vec4(0.0)), 0.0, 0.0));
+#endif
         return;
     }
     float edges = cacao_pack_edges(cacao_edges(dist, zl, zr, zt, zb));
@@ -96,7 +106,11 @@ void main() {
     float w = pc.pzw.z * c.z + pc.pzw.w;
     float r_px = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x;
     if (r_px < 1.3) {
+#ifdef TEMPORAL
+        imageStore(ao_out, p, vec4(1.0, 1.0, dist, edges));
+#else
         imageStore(ao_out, p, vec4(1.0, edges, 0.0, 0.0));
+#endif
         return;
     }
     float min_s = 1.3 / r_px;
@@ -112,7 +126,8 @@ void main() {
     float visibility = 0.0;
     float weight_sum = 0.0;
     [[unroll]] for (int slice = 0; slice < SLICES; ++slice) {
-        float phi = (float(slice) + noise.x + pc.misc.x) / float(SLICES) * PI;
+        // Temporal mode walks the full-directional slice set one per frame.
+        float phi = (float(slice) + noise.x + pc.misc.x) / (float(SLICES) * pc.misc.w) * PI;
         vec2 omega = vec2(cos(phi), -sin(phi));
         // The view-space direction of the screen direction omega: the signs of
         // P00 and P11 say which way view x and y run on screen.
@@ -167,7 +182,11 @@ void main() {
         visibility += proj_len * (arc0 + arc1);
         weight_sum += proj_len;
     }
+#ifdef TEMPORAL
+    imageStore(ao_out, p, weight_sum > 0.0 ? vec4(visibility, weight_sum, dist, edges) : vec4(1.0, 1.0, dist, edges));
+#else
     visibility = weight_sum > 0.0 ? visibility / weight_sum : 1.0;
     visibility = pow(clamp(visibility, 0.0, 1.0), pc.shape.y);
     imageStore(ao_out, p, vec4(max(visibility, 0.03), edges, 0.0, 0.0));
+#endif
 }

@@ -297,3 +297,209 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
     }
     assert_clean(&gpu);
 }
+
+/// One temporal frame: hardware depth, camera, motion vectors (pixels, RG).
+type Frame = (Vec<f32>, Camera, Option<Vec<f32>>);
+
+/// Runs `frames` consecutive temporal frames (frame indices `first..`) with
+/// one executor and node; returns the last output.
+#[allow(clippy::too_many_arguments)] // a test helper
+fn temporal(
+    gpu: &vkao::Gpu,
+    gtao: &Gtao,
+    ex: &mut GraphExecutor,
+    frames: &[Frame],
+    first: u32,
+    w: u32,
+    h: u32,
+    s: &GtaoSettings,
+) -> Vec<f32> {
+    let out = Image::new(
+        gpu,
+        "ao",
+        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
+        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap();
+    let mut keep = Vec::new();
+    for (i, (hw, camera, motion)) in frames.iter().enumerate() {
+        let depth = d32_depth(gpu, hw, w, h);
+        let mv = motion.as_ref().map(|m| {
+            let img = Image::new(
+                gpu,
+                "motion",
+                ImageDesc::new_2d(w, h, vk::Format::R32G32_SFLOAT),
+                vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            )
+            .unwrap();
+            img.upload(&f32_bytes(m), Access::Nothing, Access::ComputeSampledRead)
+                .unwrap();
+            img
+        });
+        let mut g = FrameGraph::new();
+        let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
+        let o = g.import_image("ao", out.import(Access::Nothing));
+        let m = mv
+            .as_ref()
+            .map(|img| g.import_image("motion", img.import(Access::ComputeSampledRead)));
+        let inputs = AoInputs {
+            depth: d,
+            normals: None,
+            camera: *camera,
+            output: o,
+            frame: first + i as u32,
+            queue: QueueClass::AsyncCompute,
+        };
+        let o = gtao.add_temporal(&mut g, &inputs, s, m).unwrap();
+        g.export_image(
+            o,
+            ExportState {
+                access: Access::TransferSrc,
+                queue_family: Some(gpu.graphics_queue().family),
+            },
+        );
+        ex.execute(g).unwrap();
+        keep.push((depth, mv));
+    }
+    ex.wait_idle().unwrap();
+    drop(keep);
+    out.download(Access::TransferSrc)
+        .unwrap()
+        .iter()
+        .map(|&b| b as f32 / 255.0)
+        .collect()
+}
+
+#[test]
+fn temporal_gtao_converges_to_full_directional_and_rejects_disoccluded_history() {
+    let gpu = gpu();
+    let (w, h) = (96u32, 64u32);
+    let s = GtaoSettings::preset(GtaoQuality::Ultra);
+    let (slices, _) = s.quality.slices_steps();
+    let scene = TestScene::new(21);
+    let camera = test_camera(w, h);
+    let (hw, _) = scene.render(&camera, w, h);
+    let full_node = Gtao::new(&gpu).unwrap();
+    let full = run(&gpu, &full_node, &hw, camera, w, h, &s, LaneMode::Split).out;
+
+    // A still camera: after one cycle of slices the running mean is the full result.
+    let node = Gtao::new(&gpu).unwrap();
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
+    let still: Vec<_> = (0..slices).map(|_| (hw.clone(), camera, None)).collect();
+    let converged = temporal(&gpu, &node, &mut ex, &still, 0, w, h, &s);
+    let e = mae(converged.iter().copied(), full.iter().copied());
+    let first = temporal(
+        &gpu,
+        &Gtao::new(&gpu).unwrap(),
+        &mut GraphExecutor::new(&gpu, LaneMode::Split).unwrap(),
+        &still[..1],
+        0,
+        w,
+        h,
+        &s,
+    );
+    let e1 = mae(first.iter().copied(), full.iter().copied());
+    eprintln!(
+        "temporal vs full-directional: one frame {:.3}/255, after {slices} frames {:.3}/255",
+        e1 * 255.0,
+        e * 255.0
+    );
+    assert!(
+        e < 0.5 / 255.0,
+        "after {slices} frames the temporal result differs by {} /255",
+        e * 255.0
+    );
+    assert!(
+        e1 > 4.0 * e,
+        "one slice should be far from converged ({e1} vs {e})"
+    );
+
+    // The camera moves sideways: pixels that saw a sphere last frame and see
+    // the wall or floor now must not inherit the sphere's history.
+    let view2 =
+        glam::Mat4::look_at_rh(Vec3::new(1.7, 2.2, 4.5), Vec3::new(1.2, 0.4, -0.8), Vec3::Y);
+    let camera2 = Camera::from_projection(camera.projection())
+        .unwrap()
+        .with_view(view2)
+        .unwrap();
+    let (hw2, _) = scene.render(&camera2, w, h);
+    let lin1 = vkao::reference::linearize_depth(&camera, &hw, w, h);
+    let lin2 = vkao::reference::linearize_depth(&camera2, &hw2, w, h);
+    let mut motion = Vec::with_capacity((w * h * 2) as usize);
+    let mut disoccluded = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let (nx, ny) = Camera::pixel_ndc(x, y, w, h);
+            if lin2[i].is_infinite() {
+                motion.extend([0.0, 0.0]);
+                continue;
+            }
+            let world = camera2
+                .view()
+                .inverse()
+                .transform_point3(camera2.view_from_ndc(nx, ny, camera2.forward_sign() * lin2[i]));
+            let (px, py) = camera.project(camera.view().transform_point3(world));
+            let (ox, oy) = (
+                (px * 0.5 + 0.5) * w as f32 - 0.5,
+                (py * 0.5 + 0.5) * h as f32 - 0.5,
+            );
+            motion.extend([x as f32 - ox, y as f32 - oy]);
+            let (qx, qy) = (ox.round() as i64, oy.round() as i64);
+            if qx >= 0 && qy >= 0 && qx < w as i64 && qy < h as i64 {
+                let before = lin1[(qy as u32 * w + qx as u32) as usize];
+                // Last frame saw something much nearer there: the surface was hidden.
+                if before < lin2[i] * 0.8 {
+                    disoccluded.push(i);
+                }
+            }
+        }
+    }
+    assert!(
+        disoccluded.len() > 20,
+        "the move must uncover something ({} pixels)",
+        disoccluded.len()
+    );
+    let mut frames = still.clone();
+    frames.push((hw2.clone(), camera2, Some(motion)));
+    let moved = temporal(
+        &gpu,
+        &Gtao::new(&gpu).unwrap(),
+        &mut GraphExecutor::new(&gpu, LaneMode::Split).unwrap(),
+        &frames,
+        0,
+        w,
+        h,
+        &s,
+    );
+    // The same frame with no history at all: what rejected pixels must show
+    // (before the denoiser mixes in neighbours, which may keep history).
+    let fresh = temporal(
+        &gpu,
+        &Gtao::new(&gpu).unwrap(),
+        &mut GraphExecutor::new(&gpu, LaneMode::Split).unwrap(),
+        &frames[slices as usize..],
+        slices,
+        w,
+        h,
+        &s,
+    );
+    let ghost = disoccluded
+        .iter()
+        .filter(|&&i| (moved[i] - fresh[i]).abs() > 0.25)
+        .count();
+    let mean_diff = disoccluded
+        .iter()
+        .map(|&i| (moved[i] - fresh[i]).abs())
+        .sum::<f32>()
+        / disoccluded.len() as f32;
+    eprintln!("disoccluded pixels: {}, differing from no-history by more than 0.25: {ghost}, mean difference {:.2}/255", disoccluded.len(), mean_diff * 255.0);
+    // Measured: 3.5/255 with rejection (the denoiser mixes in neighbours that
+    // keep their history) and 10.9/255 with rejection switched off.
+    assert!(
+        ghost == 0 && mean_diff < 6.0 / 255.0,
+        "disoccluded pixels kept the old surface's history: mean difference {} /255",
+        mean_diff * 255.0
+    );
+    assert_clean(&gpu);
+}

@@ -169,18 +169,262 @@ pub const GTAO_MIPS: u32 = 5;
 /// The GTAO nodes, their pipelines and noise.
 #[derive(Debug)]
 pub struct Gtao {
+    gpu: Gpu,
     pipelines: PipelineSet,
     noise: super::noise_texture::BlueNoiseImage,
+    history: std::sync::Mutex<Option<History>>,
 }
+
+/// The temporal mode's two history images, written in turn, kept across
+/// frames with the access each was last left in.
+#[derive(Debug)]
+struct History {
+    size: (u32, u32),
+    images: [crate::gpu::Image; 2],
+    last: [Access; 2],
+    /// Index of the image the previous frame wrote.
+    written: usize,
+    frames: u64,
+}
+
+/// Relative change of view distance beyond which history is rejected.
+pub const GTAO_DISOCCLUSION_TOLERANCE: f32 = 0.05;
 
 impl Gtao {
     /// Builds the noise texture; pipelines are built on first use.
     pub fn new(gpu: &Gpu) -> Result<Self> {
         let noise = super::noise_texture::BlueNoiseImage::new(gpu, "vkao gtao blue noise", 0x67a0)?;
         Ok(Self {
+            gpu: gpu.clone(),
             pipelines: PipelineSet::new(gpu),
             noise,
+            history: std::sync::Mutex::new(None),
         })
+    }
+
+    /// Temporal GTAO: one slice per frame (cycling through the preset's
+    /// slices with the frame index), accumulated with the history kept by
+    /// this node, reprojected with the caller's motion vectors (RG16F or
+    /// RG32F, pixels from the previous frame to this one; `None` for a still
+    /// camera) and rejected where the surface changed. Then the denoiser.
+    pub fn add_temporal(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+        motion: Option<ImageHandle>,
+    ) -> Result<ImageHandle> {
+        settings.validate()?;
+        let checked = inputs.check(graph)?;
+        let (w, h) = (checked.width, checked.height);
+        let (slices, steps) = settings.quality.slices_steps();
+        let queue = inputs.queue;
+        let mips = graph.create_image(
+            "gtao depth pyramid",
+            ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT)
+                .with_mips(GTAO_MIPS.min(32 - w.max(h).leading_zeros())),
+        );
+        let mips = self.add_prefilter(graph, inputs, mips, settings)?;
+
+        // This frame's slice.
+        let normal_mode = checked
+            .normal_encoding
+            .map(|e| e.shader_mode())
+            .unwrap_or(settings.normal_quality.shader_mode());
+        let module = if inputs.normals.is_some() {
+            "gtao_temporal_normals"
+        } else {
+            "gtao_temporal"
+        };
+        let spec = SpecConstants::new()
+            .i32(0, 1)
+            .i32(1, steps as i32)
+            .i32(2, normal_mode)
+            .bool(
+                3,
+                inputs
+                    .normals
+                    .is_some_and(|n| n.space == NormalSpace::World),
+            )
+            .bool(4, inputs.camera.is_orthographic())
+            .bool(5, settings.noise == NoiseKind::Blue);
+        let pipe = self.pipelines.get(module, &spec)?;
+        let push = main_push(inputs, settings, w, h, inputs.frame % slices, slices);
+        let noise = graph.import_image(
+            "gtao blue noise",
+            self.noise.image.import(Access::ComputeSampledRead),
+        );
+        let current = graph.create_image(
+            "gtao slice",
+            ImageDesc::new_2d(w, h, vk::Format::R16G16B16A16_SFLOAT),
+        );
+        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
+        let mut p = graph.add_pass("gtao slice", queue);
+        p.read(mips, Access::ComputeSampledRead)
+            .read(depth, Access::ComputeSampledRead)
+            .read(noise, Access::ComputeSampledRead);
+        if let Some(n) = normals {
+            p.read(n, Access::ComputeSampledRead);
+        }
+        let current = p.write(current, Access::ComputeStorageWrite);
+        p.record(move |ctx| {
+            let mut b = vec![
+                Binding::sampled(0, mips),
+                Binding::sampled(1, depth),
+                Binding::storage(3, current),
+                Binding::sampled(4, noise),
+            ];
+            if let Some(n) = normals {
+                b.push(Binding::sampled(2, n));
+            }
+            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
+        });
+
+        // History: read last frame's image, write the other.
+        let mut guard = self
+            .history
+            .lock()
+            .map_err(|_| Error::Poisoned("GTAO history"))?;
+        if guard.as_ref().map(|hst| hst.size) != Some((w, h)) {
+            let make = |i: usize| {
+                crate::gpu::Image::new(
+                    &self.gpu,
+                    &format!("vkao gtao history {i}"),
+                    ImageDesc::new_2d(w, h, vk::Format::R16G16B16A16_SFLOAT),
+                    vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED,
+                )
+            };
+            // Frames in flight may still read the old history: wait for them
+            // before it is destroyed (a resize, not a per-frame cost).
+            if guard.is_some() {
+                self.gpu.wait_idle()?;
+            }
+            *guard = Some(History {
+                size: (w, h),
+                images: [make(0)?, make(1)?],
+                last: [Access::Nothing; 2],
+                written: 1,
+                frames: 0,
+            });
+        }
+        let hist = guard.as_mut().ok_or(Error::Poisoned("GTAO history"))?;
+        let (read_i, write_i) = (hist.written, 1 - hist.written);
+        let reset = hist.frames == 0;
+        let prev = graph.import_image(
+            "gtao history (previous)",
+            hist.images[read_i].import(if reset {
+                Access::Nothing
+            } else {
+                hist.last[read_i]
+            }),
+        );
+        let next = graph.import_image(
+            "gtao history",
+            hist.images[write_i].import(hist.last[write_i]),
+        );
+        let read_last = if reset {
+            hist.last[read_i]
+        } else {
+            Access::ComputeSampledRead
+        };
+        hist.last[write_i] = Access::ComputeStorageWrite;
+        hist.last[read_i] = read_last;
+        hist.written = write_i;
+        hist.frames += 1;
+        drop(guard);
+
+        let acc_module = if motion.is_some() {
+            "gtao_accumulate_motion"
+        } else {
+            "gtao_accumulate"
+        };
+        let acc = self.pipelines.get(acc_module, &SpecConstants::new())?;
+        let acc_push: Vec<u8> = [
+            slices as f32,
+            settings.final_value_power,
+            GTAO_DISOCCLUSION_TOLERANCE,
+            if reset { 1.0 } else { 0.0 },
+        ]
+        .iter()
+        .flat_map(|f| f.to_le_bytes())
+        .collect();
+        let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
+        let mut p = graph.add_pass("gtao accumulate", queue);
+        p.read(current, Access::ComputeSampledRead);
+        // With no history yet the shader's history binding reads `current`
+        // (ignored through `reset`), which the pass already declares.
+        let prev = if reset { None } else { Some(prev) };
+        if let Some(prv) = prev {
+            p.read(prv, Access::ComputeSampledRead);
+        }
+        if let Some(m) = motion {
+            p.read(m, Access::ComputeSampledRead);
+        }
+        let next = p.write(next, Access::ComputeStorageWrite);
+        let raw = p.write(raw, Access::ComputeStorageWrite);
+        p.record(move |ctx| {
+            let mut b = vec![
+                Binding::sampled(0, current),
+                Binding::sampled(1, prev.unwrap_or(current)),
+                Binding::storage(3, next),
+                Binding::storage(4, raw),
+            ];
+            if let Some(m) = motion {
+                b.push(Binding::sampled(2, m));
+            }
+            ctx.dispatch(&acc, &b, &acc_push, acc.groups_for(w, h, 1))
+        });
+        self.add_denoise(graph, inputs, settings, raw, checked.output_module, (w, h))
+    }
+
+    /// The denoise passes, the last writing the output.
+    fn add_denoise(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+        raw: ImageHandle,
+        output_module: &str,
+        (w, h): (u32, u32),
+    ) -> Result<ImageHandle> {
+        let spare = graph.create_image(
+            "gtao denoised",
+            ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM),
+        );
+        let out_module = match output_module {
+            "blur_r8" => "gtao_denoise_r8",
+            "blur_r16f" => "gtao_denoise_r16f",
+            _ => "gtao_denoise_alpha",
+        };
+        let (mut src, mut dst) = (raw, spare);
+        for pass in 0..settings.denoise_passes {
+            let last = pass + 1 == settings.denoise_passes;
+            let (module, target) = if last {
+                (out_module, inputs.output)
+            } else {
+                ("gtao_denoise", dst)
+            };
+            let pipe = self.pipelines.get(module, &SpecConstants::new())?;
+            let push = settings.denoise_blur_beta.to_le_bytes().to_vec();
+            let mut p = graph.add_pass(&format!("gtao denoise {}", pass + 1), inputs.queue);
+            p.read(src, Access::ComputeSampledRead);
+            let out = p.write(target, Access::ComputeStorageWrite);
+            let s = src;
+            p.record(move |ctx| {
+                ctx.dispatch(
+                    &pipe,
+                    &[Binding::sampled(0, s), Binding::storage(1, out)],
+                    &push,
+                    pipe.groups_for(w, h, 1),
+                )
+            });
+            if last {
+                return Ok(out);
+            }
+            dst = src;
+            src = out;
+        }
+        unreachable_output()
     }
 
     /// The noise as the shader reads it.
@@ -203,7 +447,6 @@ impl Gtao {
         settings.validate()?;
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
-        let queue = inputs.queue;
         let mips = graph.create_image(
             "gtao depth pyramid",
             ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT)
@@ -212,44 +455,7 @@ impl Gtao {
         let mips = self.add_prefilter(graph, inputs, mips, settings)?;
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
         let raw = self.add_main(graph, inputs, settings, mips, raw)?;
-        let spare = graph.create_image(
-            "gtao denoised",
-            ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM),
-        );
-        let out_module = match checked.output_module {
-            "blur_r8" => "gtao_denoise_r8",
-            "blur_r16f" => "gtao_denoise_r16f",
-            _ => "gtao_denoise_alpha",
-        };
-        let (mut src, mut dst) = (raw, spare);
-        for pass in 0..settings.denoise_passes {
-            let last = pass + 1 == settings.denoise_passes;
-            let (module, target) = if last {
-                (out_module, inputs.output)
-            } else {
-                ("gtao_denoise", dst)
-            };
-            let pipe = self.pipelines.get(module, &SpecConstants::new())?;
-            let push = settings.denoise_blur_beta.to_le_bytes().to_vec();
-            let mut p = graph.add_pass(&format!("gtao denoise {}", pass + 1), queue);
-            p.read(src, Access::ComputeSampledRead);
-            let out = p.write(target, Access::ComputeStorageWrite);
-            let s = src;
-            p.record(move |ctx| {
-                ctx.dispatch(
-                    &pipe,
-                    &[Binding::sampled(0, s), Binding::storage(1, out)],
-                    &push,
-                    pipe.groups_for(w, h, 1),
-                )
-            });
-            if last {
-                return Ok(out);
-            }
-            dst = src;
-            src = out;
-        }
-        unreachable_output()
+        self.add_denoise(graph, inputs, settings, raw, checked.output_module, (w, h))
     }
 
     /// Depth pyramid node(s): level 0 from hardware depth, then each level.
@@ -360,7 +566,7 @@ impl Gtao {
             .bool(4, inputs.camera.is_orthographic())
             .bool(5, settings.noise == NoiseKind::Blue);
         let pipe = self.pipelines.get(module, &spec)?;
-        let push = main_push(inputs, settings, w, h);
+        let push = main_push(inputs, settings, w, h, 0, 1);
         let noise = graph.import_image(
             "gtao blue noise",
             self.noise.image.import(Access::ComputeSampledRead),
@@ -398,7 +604,16 @@ fn unreachable_output() -> Result<ImageHandle> {
 }
 
 /// Push constants of glsl/gtao.comp.
-pub(crate) fn main_push(inputs: &AoInputs, s: &GtaoSettings, w: u32, h: u32) -> Vec<u8> {
+/// `slice_index` / `cycle`: the temporal mode's slice of this frame and the
+/// number of slices it cycles through (0 / 1 for full-directional).
+pub(crate) fn main_push(
+    inputs: &AoInputs,
+    s: &GtaoSettings,
+    w: u32,
+    h: u32,
+    slice_index: u32,
+    cycle: u32,
+) -> Vec<u8> {
     let cam = &inputs.camera;
     let [px, py, pzw] = cam.shader_coefficients();
     let m = cam.normal_matrix().transpose();
@@ -421,7 +636,12 @@ pub(crate) fn main_push(inputs: &AoInputs, s: &GtaoSettings, w: u32, h: u32) -> 
             s.depth_mip_sampling_offset,
             (ox + oy * 256) as f32,
         ],
-        [0.0, cam.sky_depth(), cam.forward_sign(), 0.0],
+        [
+            slice_index as f32,
+            cam.sky_depth(),
+            cam.forward_sign(),
+            cycle as f32,
+        ],
     ]
     .concat();
     v.iter().flat_map(|f| f.to_le_bytes()).collect()

@@ -15,7 +15,7 @@ pub use crate::reference::normals::{NormalEncoding, NormalQuality};
 pub use blur::Blur;
 pub use cacao::{Cacao, CacaoImages, CacaoQuality, CacaoSettings, CacaoShape};
 pub use camera::{Camera, DepthConvention};
-pub use gtao::{Gtao, GtaoQuality, GtaoSettings, GTAO_MIPS};
+pub use gtao::{Gtao, GtaoQuality, GtaoSettings, GTAO_DISOCCLUSION_TOLERANCE, GTAO_MIPS};
 pub use hbao::{Hbao, HbaoSettings};
 pub use inputs::{normal_encoding, output_module, AoInputs, NormalInput, NormalSpace};
 pub use linearize::{Linearize, DEPTH_INPUT_FORMATS};
