@@ -26,9 +26,10 @@ layout(set = 0, binding = 1) uniform sampler2D depth_tex;  // hardware depth (no
 layout(set = 0, binding = 2) uniform sampler2D normal_tex;
 #endif
 #ifdef TEMPORAL
-// One slice per frame: (visibility · |n̂|, |n̂|, view distance, packed edges)
-// for the accumulation pass, before the final power.
-layout(set = 0, binding = 3, rgba16f) uniform writeonly image2D ao_out;
+// One slice per frame: (visibility · |n̂|, |n̂|), both in [0, 1], for the
+// accumulation pass, before the final power. UNORM8 keeps the transients
+// within budget; the running mean averages the rounding out.
+layout(set = 0, binding = 3, rg8) uniform writeonly image2D ao_out;
 #else
 layout(set = 0, binding = 3, rg8) uniform writeonly image2D ao_out;
 #endif
@@ -78,7 +79,7 @@ void main() {
     float zb = texelFetch(depth_mips, clamp(p + ivec2(0, 1), ivec2(0), lim), 0).r;
     if (isinf(dist)) {
 #ifdef TEMPORAL
-        imageStore(ao_out, p, vec4(1.0, 1.0, VKAO_SKY, cacao_pack_edges(vec4(0.0))));
+        imageStore(ao_out, p, vec4(1.0, 1.0, 0.0, 0.0));
 #else
         imageStore(ao_out, p, vec4(1.0, cacao_pack_edges(vec4(0.0)), 0.0, 0.0));
 #endif
@@ -107,7 +108,7 @@ void main() {
     float r_px = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x;
     if (r_px < 1.3) {
 #ifdef TEMPORAL
-        imageStore(ao_out, p, vec4(1.0, 1.0, dist, edges));
+        imageStore(ao_out, p, vec4(1.0, 1.0, 0.0, 0.0));
 #else
         imageStore(ao_out, p, vec4(1.0, edges, 0.0, 0.0));
 #endif
@@ -183,7 +184,7 @@ void main() {
         weight_sum += proj_len;
     }
 #ifdef TEMPORAL
-    imageStore(ao_out, p, weight_sum > 0.0 ? vec4(visibility, weight_sum, dist, edges) : vec4(1.0, 1.0, dist, edges));
+    imageStore(ao_out, p, weight_sum > 0.0 ? vec4(visibility, weight_sum, 0.0, 0.0) : vec4(1.0, 1.0, 0.0, 0.0));
 #else
     visibility = weight_sum > 0.0 ? visibility / weight_sum : 1.0;
     visibility = pow(clamp(visibility, 0.0, 1.0), pc.shape.y);

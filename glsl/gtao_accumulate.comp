@@ -6,16 +6,18 @@
 // more than the tolerance) or lies off screen. After one cycle with a still
 // camera the mean is exactly the full-directional result.
 #include "common/vkao.glsl"
+#include "common/cacao.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(set = 0, binding = 0) uniform sampler2D current;   // (vis·w, w, distance, edges)
+layout(set = 0, binding = 0) uniform sampler2D current;   // (vis·w, w)
 layout(set = 0, binding = 1) uniform sampler2D history;   // (mean vis·w, mean w, distance, frames)
 #ifdef MOTION
 layout(set = 0, binding = 2) uniform sampler2D motion;    // pixels from the previous frame to this one
 #endif
 layout(set = 0, binding = 3, rgba16f) uniform writeonly image2D history_out;
 layout(set = 0, binding = 4, rg8) uniform writeonly image2D ao_out;
+layout(set = 0, binding = 5) uniform sampler2D distance_tex; // the depth pyramid's level 0
 
 layout(push_constant) uniform Params {
     float window;        // frames of the running mean (the slice cycle)
@@ -30,7 +32,15 @@ void main() {
     if (any(greaterThanEqual(p, size))) {
         return;
     }
-    vec4 c = texelFetch(current, p, 0);
+    vec2 cur = texelFetch(current, p, 0).rg;
+    ivec2 lim = size - 1;
+    float dist = texelFetch(distance_tex, p, 0).r;
+    vec4 c = vec4(cur, dist, 0.0);
+    float edges = cacao_pack_edges(isinf(dist) ? vec4(0.0) : cacao_edges(dist,
+        texelFetch(distance_tex, clamp(p + ivec2(-1, 0), ivec2(0), lim), 0).r,
+        texelFetch(distance_tex, clamp(p + ivec2(1, 0), ivec2(0), lim), 0).r,
+        texelFetch(distance_tex, clamp(p + ivec2(0, -1), ivec2(0), lim), 0).r,
+        texelFetch(distance_tex, clamp(p + ivec2(0, 1), ivec2(0), lim), 0).r));
     vec2 prev_pos = vec2(p);
 #ifdef MOTION
     prev_pos -= texelFetch(motion, p, 0).rg;
@@ -49,5 +59,5 @@ void main() {
     imageStore(history_out, p, mean);
     float vis = mean.g > 0.0 ? mean.r / mean.g : 1.0;
     vis = max(pow(clamp(vis, 0.0, 1.0), pc.final_power), 0.03);
-    imageStore(ao_out, p, vec4(vis, c.a, 0.0, 0.0));
+    imageStore(ao_out, p, vec4(vis, edges, 0.0, 0.0));
 }

@@ -24,7 +24,7 @@ use vkao::scene::{ObjOptions, Scene};
 const USAGE: &str = "usage: headless [--technique NAME|all] [--quality NAME|all] [--blur none|bilateral|gaussian|kawase]
                 [--size WxH] [--scene room|spheres|PATH.obj] [--mesh-as-is] [--out DIR]
                 [--lanes auto|single|split] [--eye x,y,z] [--target x,y,z] [--fov-y DEG]
-                [--dump-gbuffer DIR] [--frames N] [--json]
+                [--dump-gbuffer DIR] [--frames N] [--gtao-mode full|temporal] [--json]
 techniques: ssao (qualities low, medium, high), hbao (4dir, 8dir), gtao (low, medium, high, ultra), cacao (lowest, low, medium, high, highest)";
 
 const TECHNIQUES: [&str; 4] = ["ssao", "hbao", "gtao", "cacao"];
@@ -54,6 +54,8 @@ struct Args {
     dump: Option<PathBuf>,
     frames: u32,
     json: bool,
+    /// GTAO temporal mode (one slice per frame, accumulated over --frames).
+    gtao_temporal: bool,
 }
 
 fn vec3(flag: &str, v: &str) -> Result<Vec3, String> {
@@ -85,6 +87,7 @@ fn parse() -> Result<Args, String> {
         dump: None,
         frames: 3,
         json: false,
+        gtao_temporal: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -148,6 +151,15 @@ fn parse() -> Result<Args, String> {
                     .ok_or("--frames needs a whole number of at least 1")?
             }
             "--json" => a.json = true,
+            "--gtao-mode" => {
+                a.gtao_temporal = match value()?.as_str() {
+                    "full" => false,
+                    "temporal" => true,
+                    other => {
+                        return Err(format!("--gtao-mode '{other}': expected full or temporal"))
+                    }
+                }
+            }
             "--help" | "-h" => return Err(USAGE.into()),
             other => return Err(format!("unknown flag '{other}'; see --help")),
         }
@@ -462,6 +474,12 @@ fn run(args: Args) -> vkao::Result<()> {
                         &mut g,
                         &inputs,
                         &vkao::ao::HbaoSettings::preset(if quality == "4dir" { 4 } else { 8 }),
+                    )?,
+                    "gtao" if args.gtao_temporal => gtao.add_temporal(
+                        &mut g,
+                        &inputs,
+                        &vkao::ao::GtaoSettings::preset(quality.parse()?),
+                        None,
                     )?,
                     "gtao" => gtao.add(
                         &mut g,

@@ -256,7 +256,7 @@ impl Gtao {
         );
         let current = graph.create_image(
             "gtao slice",
-            ImageDesc::new_2d(w, h, vk::Format::R16G16B16A16_SFLOAT),
+            ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM),
         );
         let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
         let mut p = graph.add_pass("gtao slice", queue);
@@ -350,7 +350,11 @@ impl Gtao {
         .collect();
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
         let mut p = graph.add_pass("gtao accumulate", queue);
-        p.read(current, Access::ComputeSampledRead);
+        p.read(current, Access::ComputeSampledRead).read_range(
+            mips,
+            Access::ComputeSampledRead,
+            Subresources::mip(0),
+        );
         // With no history yet the shader's history binding reads `current`
         // (ignored through `reset`), which the pass already declares.
         let prev = if reset { None } else { Some(prev) };
@@ -368,6 +372,7 @@ impl Gtao {
                 Binding::sampled(1, prev.unwrap_or(current)),
                 Binding::storage(3, next),
                 Binding::storage(4, raw),
+                Binding::sampled_range(5, mips, Subresources::mip(0)),
             ];
             if let Some(m) = motion {
                 b.push(Binding::sampled(2, m));
