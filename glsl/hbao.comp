@@ -22,7 +22,14 @@ layout(set = 0, binding = 0) uniform sampler2D depth_tex;
 #ifdef NORMALS_FROM_INPUT
 layout(set = 0, binding = 2) uniform sampler2D normal_tex;
 #endif
+#ifdef LAYERED
+// Cache-aware variant: march inside one de-interleaved layer (CACAO's
+// prepare node), where neighbouring texels are two pixels apart.
+layout(set = 0, binding = 1) uniform sampler2DArray layers;
+layout(set = 0, binding = 3, r8) uniform writeonly image2DArray ao_out;
+#else
 layout(set = 0, binding = 3, r8) uniform writeonly image2D ao_out;
+#endif
 
 layout(push_constant) uniform Params {
     vec4 px;       // camera x row; w: 1 / width
@@ -46,6 +53,7 @@ float vkao_depth_at(ivec2 q) {
 }
 
 #include "common/normals.glsl"
+#include "common/cacao.glsl"
 
 const float TAU = 6.28318530718;
 
@@ -54,14 +62,44 @@ float sin_elevation(vec3 v) {
     return -vkao_forward * v.z / length(v);
 }
 
+#ifdef LAYERED
+int layer = int(gl_GlobalInvocationID.z);
+ivec2 lq = ivec2(gl_GlobalInvocationID.xy);
+#define STORE(v) imageStore(ao_out, ivec3(lq, layer), v)
+
+// Position of layer texel t (clamped), w = 0 for sky.
+vec4 sample_position(ivec2 t) {
+    ivec2 lsize = textureSize(layers, 0).xy;
+    t = clamp(t, ivec2(0), lsize - 1);
+    float z = texelFetch(layers, ivec3(t, layer), 0).r;
+    if (isinf(z)) {
+        return vec4(0.0);
+    }
+    vec2 full = vec2(cacao_full_pixel(t, layer, vkao_size)) + 0.5;
+    return vec4(vkao_view_from_ndc(vkao_cam, full * vkao_inv_size * 2.0 - 1.0, vkao_forward * z), 1.0);
+}
+#else
+#define STORE(v) imageStore(ao_out, p, v)
+#endif
+
 void main() {
+#ifdef LAYERED
+    if (any(greaterThanEqual(lq, textureSize(layers, 0).xy))) {
+        return;
+    }
+    ivec2 p = cacao_full_pixel(lq, layer, vkao_size);
+    // The sample grid of a layer: texel steps are two full-resolution pixels.
+    const float GRID = 2.0;
+#else
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(p, vkao_size))) {
         return;
     }
+    const float GRID = 1.0;
+#endif
     vec4 c = vkao_position_at(p);
     if (c.w == 0.0) {
-        imageStore(ao_out, p, vec4(0.0));
+        STORE(vec4(0.0));
         return;
     }
 #ifdef NORMALS_FROM_INPUT
@@ -75,10 +113,10 @@ void main() {
     float radius = pc.normal_x.w;
     float w = pc.pzw.z * c.z + pc.pzw.w;
     float r_px = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x;
-    // At least a pixel per step; steps past the radius find nothing (r ≥ R).
-    float step_px = max(r_px / float(STEPS + 1), 1.0);
-    if (r_px < 1.0) {
-        imageStore(ao_out, p, vec4(0.0));
+    // At least a grid cell per step; steps past the radius find nothing (r ≥ R).
+    float step_px = max(r_px / float(STEPS + 1), GRID);
+    if (r_px < GRID) {
+        STORE(vec4(0.0));
         return;
     }
     vec2 noise = vec2(vkao_ign(vec2(p)), vkao_ign(vec2(p) + vec2(5.588238)));
@@ -99,11 +137,19 @@ void main() {
         float dir_ao = 0.0;
         for (int s = 0; s < STEPS; ++s) {
             vec2 off = dir * (step_px * (float(s) + noise.y + 1.0));
+#ifdef LAYERED
+            ivec2 t = ivec2(round(vec2(lq) + off / GRID));
+            if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, textureSize(layers, 0).xy))) {
+                break;
+            }
+            vec4 sp = sample_position(t);
+#else
             ivec2 q = ivec2(round(vec2(p) + off));
             if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, vkao_size))) {
                 break;
             }
             vec4 sp = vkao_position_at(q);
+#endif
             if (sp.w == 0.0) {
                 continue;
             }
@@ -121,5 +167,5 @@ void main() {
         ao += dir_ao;
     }
     ao = clamp(ao / float(DIRECTIONS) * pc.normal_z.w, 0.0, 1.0);
-    imageStore(ao_out, p, vec4(ao));
+    STORE(vec4(ao));
 }

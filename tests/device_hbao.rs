@@ -260,3 +260,75 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
     }
     assert_clean(&gpu);
 }
+
+#[test]
+fn the_cache_aware_deinterleaved_variant_agrees_with_the_plain_one() {
+    let gpu = gpu();
+    let hbao = Hbao::new(&gpu).unwrap();
+    let cacao = Cacao::new(&gpu).unwrap();
+    let (w, h) = (160u32, 96u32);
+    let camera = test_camera(w, h);
+    let (hw, _) = TestScene::new(91).render(&camera, w, h);
+    let s = HbaoSettings {
+        radius: 1.0,
+        ..HbaoSettings::preset(8)
+    };
+    let (_, plain) = run(&gpu, &hbao, &hw, camera, w, h, &s, LaneMode::Single);
+    let depth = d32_depth(&gpu, &hw, w, h);
+    let out = Image::new(
+        &gpu,
+        "ao",
+        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
+        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap();
+    for mode in [LaneMode::Single, LaneMode::Split] {
+        let mut ex = GraphExecutor::new(&gpu, mode).unwrap();
+        let mut g = FrameGraph::new();
+        let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
+        let o = g.import_image("ao", out.import(Access::Nothing));
+        let inputs = AoInputs {
+            depth: d,
+            normals: None,
+            camera,
+            output: o,
+            frame: 0,
+            queue: QueueClass::AsyncCompute,
+        };
+        let o = hbao.add_deinterleaved(&mut g, &inputs, &s, &cacao).unwrap();
+        g.export_image(
+            o,
+            ExportState {
+                access: Access::TransferSrc,
+                queue_family: None,
+            },
+        );
+        let plan = ex.compile(&g).unwrap();
+        assert!(
+            plan.pass("cacao prepare depth").is_some() && plan.pass("cacao interleave").is_some(),
+            "reuses CACAO's nodes:\n{plan}"
+        );
+        ex.execute(g).unwrap();
+        ex.wait_idle().unwrap();
+        let layered: Vec<f32> = out
+            .download(Access::TransferSrc)
+            .unwrap()
+            .iter()
+            .map(|&b| b as f32 / 255.0)
+            .collect();
+        let e = mae(&layered, &plain);
+        eprintln!(
+            "{mode:?}: de-interleaved vs plain mean abs difference {:.2}/255",
+            e * 255.0
+        );
+        // Each layer samples every other pixel, so the two differ by sampling, not by method.
+        // Measured 1.26/255.
+        assert!(
+            e < 2.0 / 255.0,
+            "de-interleaved HBAO differs from plain by {} /255",
+            e * 255.0
+        );
+        assert!(layered.iter().any(|&v| v < 0.9));
+    }
+    assert_clean(&gpu);
+}

@@ -120,7 +120,7 @@ fn bench_reports_ratios_to_the_floor_and_stays_within_8_bytes_per_pixel() {
     );
     assert!(number(&json, "floor_ms")[0] > 0.0, "{json}");
     let ratios = number(&json, "ratio_to_floor");
-    assert_eq!(ratios.len(), 14, "{json}");
+    assert_eq!(ratios.len(), 15, "{json}");
     assert!(
         ratios.iter().all(|r| *r > 1.0),
         "every technique costs more than the floor: {ratios:?}"

@@ -242,6 +242,19 @@ fn run(args: Args) -> vkao::Result<()> {
                 pixels,
             ));
         }
+        // The cache-aware variant on CACAO's de-interleave, for comparison.
+        let (stats, bytes) = measure(&mut executor, args.frames, |g| {
+            let i = inputs(g);
+            hbao.add_deinterleaved(g, &i, &HbaoSettings::preset(8), &cacao)
+                .map(|_| ())
+        })?;
+        rows.push(rows_from(
+            "hbao",
+            "8dir-deinterleaved",
+            &stats,
+            bytes,
+            pixels,
+        ));
     }
     if args.technique == "all" || args.technique == "gtao" {
         for q in GtaoQuality::ALL {

@@ -916,13 +916,24 @@ impl Cacao {
         output: ImageHandle,
         queue: QueueClass,
     ) -> Result<ImageHandle> {
+        self.add_interleave_module(graph, layers, output, "cacao_interleave", queue)
+    }
+
+    /// Re-interleave with `module`: `cacao_interleave` (R16F) or
+    /// `cacao_interleave_r8` (R8 layers, e.g. HBAO's cache-aware variant).
+    pub fn add_interleave_module(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        layers: ImageHandle,
+        output: ImageHandle,
+        module: &str,
+        queue: QueueClass,
+    ) -> Result<ImageHandle> {
         let d = graph.image_desc(output).ok_or(Error::InvalidInput {
             what: "output",
             problem: "not an image of this graph".into(),
         })?;
-        let pipe = self
-            .pipelines
-            .get("cacao_interleave", &SpecConstants::new())?;
+        let pipe = self.pipelines.get(module, &SpecConstants::new())?;
         let mut p = graph.add_pass("cacao interleave", queue);
         p.read_range(layers, Access::ComputeSampledRead, Subresources::mip(0));
         let out = p.write(output, Access::ComputeStorageWrite);
