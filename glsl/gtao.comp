@@ -34,6 +34,11 @@ layout(set = 0, binding = 3, rg8) uniform writeonly image2D ao_out;
 layout(set = 0, binding = 3, rg8) uniform writeonly image2D ao_out;
 #endif
 layout(set = 0, binding = 4) uniform sampler2D noise_tex;
+#ifdef BENT_NORMALS
+// The visibility-weighted mean unoccluded direction (view space) · 0.5 + 0.5,
+// visibility in alpha.
+layout(set = 0, binding = 6, rgba8) uniform writeonly image2D bent_out;
+#endif
 
 layout(push_constant) uniform Params {
     vec4 px;       // camera x row; w: 1 / width
@@ -126,6 +131,9 @@ void main() {
 
     float visibility = 0.0;
     float weight_sum = 0.0;
+#ifdef BENT_NORMALS
+    vec3 bent = vec3(0.0);
+#endif
     [[unroll]] for (int slice = 0; slice < SLICES; ++slice) {
         // Temporal mode walks the full-directional slice set one per frame.
         float phi = (float(slice) + noise.x + pc.misc.x) / (float(SLICES) * pc.misc.w) * PI;
@@ -182,6 +190,15 @@ void main() {
         float arc1 = (cos_n + 2.0 * h1 * sin_n - cos(2.0 * h1 - n_angle)) * 0.25;
         visibility += proj_len * (arc0 + arc1);
         weight_sum += proj_len;
+#ifdef BENT_NORMALS
+        // XeGTAO's bent normal of the slice: the arc's mean direction in the
+        // slice frame (x along the slice, z towards the viewer), turned so
+        // that frame's -z axis becomes the view vector.
+        float t0 = (6.0 * sin(h0 - n_angle) - sin(3.0 * h0 - n_angle) + 6.0 * sin(h1 - n_angle) - sin(3.0 * h1 - n_angle) + 16.0 * sin(n_angle) - 3.0 * (sin(h0 + n_angle) + sin(h1 + n_angle))) / 12.0;
+        float t1 = (-cos(3.0 * h0 - n_angle) - cos(3.0 * h1 - n_angle) + 8.0 * cos(n_angle) - 3.0 * (cos(h0 + n_angle) + cos(h1 + n_angle))) / 12.0;
+        vec3 along = normalize(ortho_dir);
+        bent += (along * t0 + v * t1) * proj_len;
+#endif
     }
 #ifdef TEMPORAL
     imageStore(ao_out, p, weight_sum > 0.0 ? vec4(visibility, weight_sum, 0.0, 0.0) : vec4(1.0, 1.0, 0.0, 0.0));
@@ -189,5 +206,9 @@ void main() {
     visibility = weight_sum > 0.0 ? visibility / weight_sum : 1.0;
     visibility = pow(clamp(visibility, 0.0, 1.0), pc.shape.y);
     imageStore(ao_out, p, vec4(max(visibility, 0.03), edges, 0.0, 0.0));
+#ifdef BENT_NORMALS
+    vec3 bn = length(bent) > 1e-6 ? normalize(bent) : n;
+    imageStore(bent_out, p, vec4(bn * 0.5 + 0.5, max(visibility, 0.03)));
+#endif
 #endif
 }

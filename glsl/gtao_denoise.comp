@@ -21,7 +21,17 @@ layout(set = 0, binding = 1, rg8) uniform writeonly image2D dst;
 
 layout(push_constant) uniform Params {
     float blur_beta; // how strongly neighbours count against the centre
+    float albedo;    // multi-bounce albedo on the final pass; negative: off
 } pc;
+
+// Jimenez et al. 2016: light bouncing off nearby surfaces of albedo ρ
+// brightens the occlusion, fitted as a cubic in the visibility.
+float multi_bounce(float v, float rho) {
+    float a = 2.0404 * rho - 0.3324;
+    float b = -4.7951 * rho + 0.6417;
+    float c = 2.7552 * rho + 0.6903;
+    return max(v, ((v * a + b) * v + c) * v);
+}
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
@@ -45,6 +55,11 @@ void main() {
         wsum += w;
     }
     float vis = sum / wsum;
+#if defined(OUT_R8) || defined(OUT_R16F) || defined(OUT_ALPHA)
+    if (pc.albedo >= 0.0) {
+        vis = multi_bounce(vis, pc.albedo);
+    }
+#endif
 #if defined(OUT_ALPHA)
     imageStore(dst, p, vec4(0.0, 0.0, 0.0, vis));
 #elif defined(OUT_R8) || defined(OUT_R16F)

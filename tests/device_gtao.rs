@@ -503,3 +503,133 @@ fn temporal_gtao_converges_to_full_directional_and_rejects_disoccluded_history()
     );
     assert_clean(&gpu);
 }
+
+#[test]
+fn multi_bounce_brightens_as_the_fit_says_and_bent_normals_lean_away_from_occluders() {
+    let gpu = gpu();
+    let gtao = Gtao::new(&gpu).unwrap();
+    let (w, h) = (160u32, 120u32);
+    let mut proj = glam::Mat4::perspective_rh(1.2, w as f32 / h as f32, 100.0, 0.05);
+    proj.y_axis.y = -proj.y_axis.y;
+    let big = 200.0;
+    let mut m = vkao::scene::Mesh::new();
+    m.append(&quad(Vec3::ZERO, Vec3::X, -Vec3::Z, big));
+    m.append(&quad(Vec3::new(0.0, big, 0.0), Vec3::Z, Vec3::Y, big)); // wall x = 0
+    let bvh = Bvh::new(&m);
+    let camera = Camera::from_projection(proj)
+        .unwrap()
+        .with_view(glam::Mat4::look_at_rh(
+            Vec3::new(3.0, 2.5, 0.0),
+            Vec3::ZERO,
+            Vec3::Y,
+        ))
+        .unwrap();
+    let hw = raster_by_tracing(&bvh, &camera, w, h);
+    let s = GtaoSettings {
+        radius: 3.0,
+        ..GtaoSettings::preset(GtaoQuality::High)
+    };
+    let plain = run(&gpu, &gtao, &hw, camera, w, h, &s, LaneMode::Single).out;
+
+    let depth = d32_depth(&gpu, &hw, w, h);
+    let out = Image::new(
+        &gpu,
+        "ao",
+        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
+        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap();
+    let bent = Image::new(
+        &gpu,
+        "bent",
+        ImageDesc::new_2d(w, h, vk::Format::R8G8B8A8_UNORM),
+        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap();
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
+    let mut g = FrameGraph::new();
+    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
+    let o = g.import_image("ao", out.import(Access::Nothing));
+    let b = g.import_image("bent", bent.import(Access::Nothing));
+    let inputs = AoInputs {
+        depth: d,
+        normals: None,
+        camera,
+        output: o,
+        frame: 0,
+        queue: QueueClass::AsyncCompute,
+    };
+    let bounce = GtaoSettings {
+        multi_bounce_albedo: Some(0.8),
+        ..s
+    };
+    let (o, b) = gtao
+        .add_with_bent_normals(&mut g, &inputs, &bounce, b)
+        .unwrap();
+    g.export_image(
+        o,
+        ExportState {
+            access: Access::TransferSrc,
+            queue_family: None,
+        },
+    );
+    g.export_image(
+        b,
+        ExportState {
+            access: Access::TransferSrc,
+            queue_family: None,
+        },
+    );
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    drop(ex);
+    let bounced: Vec<f32> = out
+        .download(Access::TransferSrc)
+        .unwrap()
+        .iter()
+        .map(|&v| v as f32 / 255.0)
+        .collect();
+    let fit = |v: f32, rho: f32| {
+        ((v * (2.0404 * rho - 0.3324) + (-4.7951 * rho + 0.6417)) * v + (2.7552 * rho + 0.6903)) * v
+    };
+    let mut worst = 0.0f32;
+    for (p, bo) in plain.iter().zip(&bounced) {
+        worst = worst.max((bo - p.max(fit(*p, 0.8))).abs());
+    }
+    // Rounding of the plain output to 8 bits before the fit is the only difference.
+    assert!(
+        worst <= 3.0 / 255.0,
+        "multi-bounce differs from the fit by {worst}"
+    );
+    assert!(
+        bounced.iter().sum::<f32>() > plain.iter().sum::<f32>() + 1.0,
+        "multi-bounce must brighten"
+    );
+
+    let texels = bent.download(Access::TransferSrc).unwrap();
+    let inv = camera.view().inverse();
+    let bent_at = |x: u32, y: u32| {
+        let t = &texels[((y * w + x) * 4) as usize..][..4];
+        let v = Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32) / 255.0 * 2.0 - 1.0;
+        inv.transform_vector3(v).normalize()
+    };
+    let pixel_of = |p: Vec3| {
+        let (nx, ny) = camera.project(camera.view().transform_point3(p));
+        (
+            ((nx * 0.5 + 0.5) * w as f32) as u32,
+            ((ny * 0.5 + 0.5) * h as f32) as u32,
+        )
+    };
+    // Open floor far from the wall: bent normal is the floor normal.
+    let (fx, fy) = pixel_of(Vec3::new(2.0, 0.0, 0.6));
+    let open = bent_at(fx, fy);
+    assert!(open.dot(Vec3::Y) > 0.95, "open floor bent normal {open}");
+    // Next to the wall: it leans away from the wall (towards +x).
+    let (cx, cy) = pixel_of(Vec3::new(0.15, 0.0, 0.0));
+    let crease = bent_at(cx, cy);
+    assert!(
+        crease.x > 0.2 && crease.y > 0.5,
+        "bent normal at the wall's foot {crease}"
+    );
+    assert_clean(&gpu);
+}

@@ -89,6 +89,9 @@ pub struct GtaoSettings {
     pub noise: NoiseKind,
     /// Normal reconstruction when no normal buffer is given. Default high.
     pub normal_quality: NormalQuality,
+    /// Albedo for the multi-bounce approximation (Jimenez et al. 2016),
+    /// applied on the output; `None` (default) leaves single-bounce AO.
+    pub multi_bounce_albedo: Option<f32>,
 }
 
 impl GtaoSettings {
@@ -106,11 +109,20 @@ impl GtaoSettings {
             denoise_blur_beta: 1.2,
             noise: NoiseKind::InterleavedGradient,
             normal_quality: NormalQuality::High,
+            multi_bounce_albedo: None,
         }
     }
 
     /// Checks every value, naming the first bad one.
     pub fn validate(&self) -> Result<()> {
+        if let Some(a) = self.multi_bounce_albedo {
+            if !a.is_finite() || !(0.0..=1.0).contains(&a) {
+                return Err(Error::InvalidInput {
+                    what: "GTAO multi-bounce albedo",
+                    problem: format!("{a} must be in [0, 1]"),
+                });
+            }
+        }
         let bad = |what: &'static str, problem: String| Err(Error::InvalidInput { what, problem });
         for (what, v) in [
             ("GTAO radius", self.radius),
@@ -410,7 +422,11 @@ impl Gtao {
                 ("gtao_denoise", dst)
             };
             let pipe = self.pipelines.get(module, &SpecConstants::new())?;
-            let push = settings.denoise_blur_beta.to_le_bytes().to_vec();
+            let albedo = settings.multi_bounce_albedo.unwrap_or(-1.0);
+            let push: Vec<u8> = [settings.denoise_blur_beta, albedo]
+                .iter()
+                .flat_map(|f| f.to_le_bytes())
+                .collect();
             let mut p = graph.add_pass(&format!("gtao denoise {}", pass + 1), inputs.queue);
             p.read(src, Access::ComputeSampledRead);
             let out = p.write(target, Access::ComputeStorageWrite);
@@ -546,6 +562,21 @@ impl Gtao {
         mips: ImageHandle,
         out: ImageHandle,
     ) -> Result<ImageHandle> {
+        Ok(self
+            .add_main_with(graph, inputs, settings, mips, out, None)?
+            .0)
+    }
+
+    /// The horizon-search node, optionally also writing bent normals.
+    fn add_main_with(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+        mips: ImageHandle,
+        out: ImageHandle,
+        bent: Option<ImageHandle>,
+    ) -> Result<(ImageHandle, Option<ImageHandle>)> {
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
         let (slices, steps) = settings.quality.slices_steps();
@@ -553,10 +584,11 @@ impl Gtao {
             .normal_encoding
             .map(|e| e.shader_mode())
             .unwrap_or(settings.normal_quality.shader_mode());
-        let module = if inputs.normals.is_some() {
-            "gtao_normals"
-        } else {
-            "gtao"
+        let module = match (inputs.normals.is_some(), bent.is_some()) {
+            (false, false) => "gtao",
+            (true, false) => "gtao_normals",
+            (false, true) => "gtao_bent",
+            (true, true) => "gtao_bent_normals",
         };
         let spec = SpecConstants::new()
             .i32(0, slices as i32)
@@ -585,6 +617,7 @@ impl Gtao {
             p.read(n, Access::ComputeSampledRead);
         }
         let out = p.write(out, Access::ComputeStorageWrite);
+        let bent = bent.map(|b| p.write(b, Access::ComputeStorageWrite));
         p.record(move |ctx| {
             let mut b = vec![
                 Binding::sampled(0, mips),
@@ -595,9 +628,52 @@ impl Gtao {
             if let Some(n) = normals {
                 b.push(Binding::sampled(2, n));
             }
+            if let Some(bn) = bent {
+                b.push(Binding::storage(6, bn));
+            }
             ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
         });
-        Ok(out)
+        Ok((out, bent))
+    }
+
+    /// Full-directional GTAO that also writes bent normals into `bent`
+    /// (R8G8B8A8_UNORM: view-space direction · 0.5 + 0.5, visibility in
+    /// alpha, before the denoiser). Returns (output, bent).
+    pub fn add_with_bent_normals(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+        bent: ImageHandle,
+    ) -> Result<(ImageHandle, ImageHandle)> {
+        settings.validate()?;
+        let checked = inputs.check(graph)?;
+        let bd = graph.image_desc(bent).ok_or(Error::InvalidInput {
+            what: "bent normal image",
+            problem: "not an image of this graph".into(),
+        })?;
+        if bd.format != vk::Format::R8G8B8A8_UNORM
+            || (bd.extent.width, bd.extent.height) != (checked.width, checked.height)
+        {
+            return Err(Error::InvalidInput {
+                what: "bent normal image",
+                problem: format!(
+                    "it is {:?} {}x{}; give R8G8B8A8_UNORM at the depth's size",
+                    bd.format, bd.extent.width, bd.extent.height
+                ),
+            });
+        }
+        let (w, h) = (checked.width, checked.height);
+        let mips = graph.create_image(
+            "gtao depth pyramid",
+            ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT)
+                .with_mips(GTAO_MIPS.min(32 - w.max(h).leading_zeros())),
+        );
+        let mips = self.add_prefilter(graph, inputs, mips, settings)?;
+        let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
+        let (raw, bent) = self.add_main_with(graph, inputs, settings, mips, raw, Some(bent))?;
+        let out = self.add_denoise(graph, inputs, settings, raw, checked.output_module, (w, h))?;
+        Ok((out, bent.unwrap_or(raw)))
     }
 }
 
