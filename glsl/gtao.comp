@@ -34,6 +34,12 @@ layout(set = 0, binding = 3, rg8) uniform writeonly image2D ao_out;
 layout(set = 0, binding = 3, rg8) uniform writeonly image2D ao_out;
 #endif
 layout(set = 0, binding = 4) uniform sampler2D noise_tex;
+#ifdef ADAPTIVE
+// Adaptive GTAO: slices per pixel from the importance map (4×4 blocks of a
+// one-slice base pass), scaled by the load counter like CACAO's budget.
+layout(set = 0, binding = 7) uniform sampler2D importance_tex;
+layout(set = 0, binding = 8) readonly buffer LoadCounter { uint load_sum; };
+#endif
 #ifdef BENT_NORMALS
 // The visibility-weighted mean unoccluded direction (view space) · 0.5 + 0.5,
 // visibility in alpha.
@@ -131,12 +137,22 @@ void main() {
 
     float visibility = 0.0;
     float weight_sum = 0.0;
+#ifdef ADAPTIVE
+    ivec2 isize = textureSize(importance_tex, 0);
+    float average = float(load_sum) / (255.0 * float(isize.x * isize.y));
+    float effective = clamp(texelFetch(importance_tex, p >> 2, 0).r * min(1.0, pc.misc.w / max(average, 1e-4)), 0.0, 1.0);
+    int slice_count = 1 + int(round(effective * float(SLICES - 1)));
+    for (int slice = 0; slice < slice_count; ++slice) {
+        float phi = (float(slice) + noise.x) / float(slice_count) * PI;
+#else
+    int slice_count = SLICES;
 #ifdef BENT_NORMALS
     vec3 bent = vec3(0.0);
 #endif
     [[unroll]] for (int slice = 0; slice < SLICES; ++slice) {
         // Temporal mode walks the full-directional slice set one per frame.
         float phi = (float(slice) + noise.x + pc.misc.x) / (float(SLICES) * pc.misc.w) * PI;
+#endif
         vec2 omega = vec2(cos(phi), -sin(phi));
         // The view-space direction of the screen direction omega: the signs of
         // P00 and P11 say which way view x and y run on screen.

@@ -633,3 +633,93 @@ fn multi_bounce_brightens_as_the_fit_says_and_bent_normals_lean_away_from_occlud
     );
     assert_clean(&gpu);
 }
+
+#[test]
+fn the_adaptive_preset_runs_clean_and_lands_between_low_and_ultra() {
+    let gpu = gpu();
+    let gtao = Gtao::new(&gpu).unwrap();
+    let cacao = Cacao::new(&gpu).unwrap();
+    let (w, h) = (128u32, 80u32);
+    let camera = test_camera(w, h);
+    let (hw, _) = TestScene::new(33).render(&camera, w, h);
+    let ultra = run(
+        &gpu,
+        &gtao,
+        &hw,
+        camera,
+        w,
+        h,
+        &GtaoSettings::preset(GtaoQuality::Ultra),
+        LaneMode::Single,
+    )
+    .out;
+    let low = run(
+        &gpu,
+        &gtao,
+        &hw,
+        camera,
+        w,
+        h,
+        &GtaoSettings::preset(GtaoQuality::Low),
+        LaneMode::Single,
+    )
+    .out;
+    let depth = d32_depth(&gpu, &hw, w, h);
+    let out = Image::new(
+        &gpu,
+        "ao",
+        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
+        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap();
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
+    let mut g = FrameGraph::new();
+    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
+    let o = g.import_image("ao", out.import(Access::Nothing));
+    let inputs = AoInputs {
+        depth: d,
+        normals: None,
+        camera,
+        output: o,
+        frame: 0,
+        queue: QueueClass::AsyncCompute,
+    };
+    let o = gtao
+        .add_adaptive(
+            &mut g,
+            &inputs,
+            &GtaoSettings::preset(GtaoQuality::Ultra),
+            &cacao,
+        )
+        .unwrap();
+    g.export_image(
+        o,
+        ExportState {
+            access: Access::TransferSrc,
+            queue_family: None,
+        },
+    );
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    drop(ex);
+    let adaptive: Vec<f32> = out
+        .download(Access::TransferSrc)
+        .unwrap()
+        .iter()
+        .map(|&b| b as f32 / 255.0)
+        .collect();
+    let (e_adaptive, e_low) = (
+        mae(adaptive.iter().copied(), ultra.iter().copied()),
+        mae(low.iter().copied(), ultra.iter().copied()),
+    );
+    eprintln!(
+        "against ultra: adaptive {:.2}/255, low {:.2}/255",
+        e_adaptive * 255.0,
+        e_low * 255.0
+    );
+    assert!(
+        e_adaptive < e_low,
+        "adaptive ({e_adaptive}) must be closer to ultra than its one-slice base ({e_low})"
+    );
+    assert_clean(&gpu);
+}

@@ -63,10 +63,10 @@ fn quality_scores_every_technique_against_ground_truth_and_scores_outside_images
     let baseline = number(&json, "baseline_psnr_db");
     assert_eq!(
         psnr.len(),
-        14,
-        "3 SSAO + 2 HBAO + 4 GTAO + 5 CACAO presets: {json}"
+        15,
+        "3 SSAO + 2 HBAO + 5 GTAO (with adaptive) + 5 CACAO presets: {json}"
     );
-    assert_eq!(baseline.len(), 14);
+    assert_eq!(baseline.len(), 15);
     assert!(
         psnr.iter()
             .chain(&baseline)
@@ -120,7 +120,7 @@ fn bench_reports_ratios_to_the_floor_and_stays_within_8_bytes_per_pixel() {
     );
     assert!(number(&json, "floor_ms")[0] > 0.0, "{json}");
     let ratios = number(&json, "ratio_to_floor");
-    assert_eq!(ratios.len(), 15, "{json}");
+    assert_eq!(ratios.len(), 16, "{json}");
     assert!(
         ratios.iter().all(|r| *r > 1.0),
         "every technique costs more than the floor: {ratios:?}"

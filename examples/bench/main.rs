@@ -264,6 +264,17 @@ fn run(args: Args) -> vkao::Result<()> {
             })?;
             rows.push(rows_from("gtao", q.name(), &stats, bytes, pixels));
         }
+        let (stats, bytes) = measure(&mut executor, args.frames, |g| {
+            let i = inputs(g);
+            gtao.add_adaptive(
+                g,
+                &AoInputs { normals: None, ..i },
+                &GtaoSettings::preset(GtaoQuality::Ultra),
+                &cacao,
+            )
+            .map(|_| ())
+        })?;
+        rows.push(rows_from("gtao", "adaptive", &stats, bytes, pixels));
     }
     if args.technique == "all" || args.technique == "cacao" {
         for q in CacaoQuality::ALL {

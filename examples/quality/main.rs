@@ -308,6 +308,8 @@ fn run(args: Args) -> vkao::Result<()> {
         .map(|q| ("ssao", q.name()))
         .chain([("hbao", "4dir"), ("hbao", "8dir")])
         .chain(GtaoQuality::ALL.iter().map(|q| ("gtao", q.name())))
+        // The adaptive experiment: up to ultra's 9 slices where importance asks.
+        .chain([("gtao", "adaptive")])
         .chain(CacaoQuality::ALL.iter().map(|q| ("cacao", q.name())))
         .collect();
     for (technique, quality) in configs {
@@ -347,6 +349,18 @@ fn run(args: Args) -> vkao::Result<()> {
                         radius: args.radius,
                         ..HbaoSettings::preset(if quality == "4dir" { 4 } else { 8 })
                     },
+                )?,
+                "gtao" if quality == "adaptive" => gtao.add_adaptive(
+                    &mut g,
+                    &AoInputs {
+                        normals: None,
+                        ..inputs
+                    },
+                    &GtaoSettings {
+                        radius: args.radius,
+                        ..GtaoSettings::preset(GtaoQuality::Ultra)
+                    },
+                    &cacao,
                 )?,
                 "gtao" => gtao.add(
                     &mut g,

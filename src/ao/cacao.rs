@@ -615,7 +615,26 @@ impl Cacao {
         full: (u32, u32),
         queue: QueueClass,
     ) -> Result<(ImageHandle, crate::graph::BufferHandle)> {
-        let (iw, ih) = (full.0.div_ceil(8), full.1.div_ceil(8));
+        self.add_importance_sized(
+            graph,
+            ao,
+            layer_step,
+            (full.0.div_ceil(8), full.1.div_ceil(8)),
+            queue,
+        )
+    }
+
+    /// The importance nodes for a map of `(iw, ih)` texels, each covering
+    /// 4×4 texels of every computed layer of `ao` (a one-layer image works:
+    /// GTAO's adaptive preset uses 4×4 pixel blocks of its base pass).
+    pub fn add_importance_sized(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        ao: ImageHandle,
+        layer_step: u32,
+        (iw, ih): (u32, u32),
+        queue: QueueClass,
+    ) -> Result<(ImageHandle, crate::graph::BufferHandle)> {
         let map = self.pipelines.get(
             "cacao_importance",
             &SpecConstants::new().i32(0, layer_step as i32),
