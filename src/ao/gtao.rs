@@ -231,11 +231,7 @@ impl Gtao {
         let (w, h) = (checked.width, checked.height);
         let (slices, steps) = settings.quality.slices_steps();
         let queue = inputs.queue;
-        let mips = graph.create_image(
-            "gtao depth pyramid",
-            ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT)
-                .with_mips(GTAO_MIPS.min(32 - w.max(h).leading_zeros())),
-        );
+        let mips = pyramid(graph, w, h);
         let mips = self.add_prefilter(graph, inputs, mips, settings)?;
 
         // This frame's slice.
@@ -248,18 +244,7 @@ impl Gtao {
         } else {
             "gtao_temporal"
         };
-        let spec = SpecConstants::new()
-            .i32(0, 1)
-            .i32(1, steps as i32)
-            .i32(2, normal_mode)
-            .bool(
-                3,
-                inputs
-                    .normals
-                    .is_some_and(|n| n.space == NormalSpace::World),
-            )
-            .bool(4, inputs.camera.is_orthographic())
-            .bool(5, settings.noise == NoiseKind::Blue);
+        let spec = main_spec(inputs, settings, 1, steps, normal_mode);
         let pipe = self.pipelines.get(module, &spec)?;
         let push = main_push(inputs, settings, w, h, inputs.frame % slices, slices);
         let noise = graph.import_image(
@@ -468,11 +453,7 @@ impl Gtao {
         settings.validate()?;
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
-        let mips = graph.create_image(
-            "gtao depth pyramid",
-            ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT)
-                .with_mips(GTAO_MIPS.min(32 - w.max(h).leading_zeros())),
-        );
+        let mips = pyramid(graph, w, h);
         let mips = self.add_prefilter(graph, inputs, mips, settings)?;
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
         let raw = self.add_main(graph, inputs, settings, mips, raw)?;
@@ -590,18 +571,7 @@ impl Gtao {
             (false, true) => "gtao_bent",
             (true, true) => "gtao_bent_normals",
         };
-        let spec = SpecConstants::new()
-            .i32(0, slices as i32)
-            .i32(1, steps as i32)
-            .i32(2, normal_mode)
-            .bool(
-                3,
-                inputs
-                    .normals
-                    .is_some_and(|n| n.space == NormalSpace::World),
-            )
-            .bool(4, inputs.camera.is_orthographic())
-            .bool(5, settings.noise == NoiseKind::Blue);
+        let spec = main_spec(inputs, settings, slices as i32, steps, normal_mode);
         let pipe = self.pipelines.get(module, &spec)?;
         let push = main_push(inputs, settings, w, h, 0, 1);
         let noise = graph.import_image(
@@ -650,11 +620,7 @@ impl Gtao {
         settings.validate()?;
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
-        let mips = graph.create_image(
-            "gtao depth pyramid",
-            ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT)
-                .with_mips(GTAO_MIPS.min(32 - w.max(h).leading_zeros())),
-        );
+        let mips = pyramid(graph, w, h);
         let mips = self.add_prefilter(graph, inputs, mips, settings)?;
         let base_settings = GtaoSettings {
             quality: GtaoQuality::Low,
@@ -749,11 +715,7 @@ impl Gtao {
             });
         }
         let (w, h) = (checked.width, checked.height);
-        let mips = graph.create_image(
-            "gtao depth pyramid",
-            ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT)
-                .with_mips(GTAO_MIPS.min(32 - w.max(h).leading_zeros())),
-        );
+        let mips = pyramid(graph, w, h);
         let mips = self.add_prefilter(graph, inputs, mips, settings)?;
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
         let (raw, bent) = self.add_main_with(graph, inputs, settings, mips, raw, Some(bent))?;
@@ -770,6 +732,37 @@ fn unreachable_output() -> Result<ImageHandle> {
 }
 
 /// Push constants of glsl/gtao.comp.
+/// Specialization of glsl/gtao.comp.
+fn main_spec(
+    inputs: &AoInputs,
+    settings: &GtaoSettings,
+    slices: i32,
+    steps: u32,
+    normal_mode: i32,
+) -> SpecConstants {
+    SpecConstants::new()
+        .i32(0, slices)
+        .i32(1, steps as i32)
+        .i32(2, normal_mode)
+        .bool(
+            3,
+            inputs
+                .normals
+                .is_some_and(|n| n.space == NormalSpace::World),
+        )
+        .bool(4, inputs.camera.is_orthographic())
+        .bool(5, settings.noise == NoiseKind::Blue)
+}
+
+/// The depth pyramid image: five levels, fewer for tiny images.
+fn pyramid(graph: &mut FrameGraph<'_>, w: u32, h: u32) -> ImageHandle {
+    graph.create_image(
+        "gtao depth pyramid",
+        ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT)
+            .with_mips(GTAO_MIPS.min(32 - w.max(h).leading_zeros())),
+    )
+}
+
 /// `slice_index` / `cycle`: the temporal mode's slice of this frame and the
 /// number of slices it cycles through (0 / 1 for full-directional).
 pub(crate) fn main_push(
