@@ -30,7 +30,7 @@ void main() {
     ivec2 ao_size = (size + pc.stride - 1) / pc.stride;
     ivec2 p = min(cacao_full_pixel(q, layer, ao_size) * pc.stride, size - 1);
     float d = texelFetch(depth_in, p, 0).r;
-    bool sky = isnan(d) || (pc.sky_depth > 0.5 ? d >= 1.0 : d <= 0.0);
+    bool sky = vkao_depth_is_sky(d, pc.sky_depth);
     float z = VKAO_SKY;
     if (!sky) {
         vec4 ndc = vec4(vkao_pixel_ndc(p, pc.inv_size), d, 1.0);

@@ -40,7 +40,7 @@ void main() {
     }
     ivec2 hsize = textureSize(half_vis, 0);
     float d = texelFetch(depth_tex, p, 0).r;
-    bool sky = isnan(d) || (pc.sky_depth > 0.5 ? d >= 1.0 : d <= 0.0);
+    bool sky = vkao_depth_is_sky(d, pc.sky_depth);
     VkaoCamera cam = VkaoCamera(vec4(0.0), vec4(0.0), pc.pzw);
     float z = sky ? VKAO_SKY : pc.forward * vkao_view_z(cam, d);
     // Position of this pixel's centre in half-resolution texel space.

@@ -29,7 +29,7 @@ void main() {
     }
     if (FIRST_LEVEL) {
         float d = texelFetch(src, q, 0).r;
-        bool sky = isnan(d) || (pc.sky_depth > 0.5 ? d >= 1.0 : d <= 0.0);
+        bool sky = vkao_depth_is_sky(d, pc.sky_depth);
         float z = VKAO_SKY;
         if (!sky) {
             vec4 ndc = vec4(vkao_pixel_ndc(q, pc.inv_size), d, 1.0);

@@ -31,7 +31,7 @@ layout(push_constant) uniform Params {
 
 float distance_at(ivec2 q) {
     float d = texelFetch(depth_tex, q, 0).r;
-    bool sky = isnan(d) || (pc.sky_depth > 0.5 ? d >= 1.0 : d <= 0.0);
+    bool sky = vkao_depth_is_sky(d, pc.sky_depth);
     return sky ? VKAO_SKY : pc.forward * vkao_view_z(VkaoCamera(vec4(0.0), vec4(0.0), pc.pzw), d);
 }
 

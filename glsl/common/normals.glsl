@@ -7,7 +7,7 @@
 #define VKAO_NORMALS_GLSL
 
 bool vkao_is_sky(float d) {
-    return isnan(d) || (vkao_sky_depth > 0.5 ? d >= 1.0 : d <= 0.0);
+    return vkao_depth_is_sky(d, vkao_sky_depth);
 }
 
 // View-space position of pixel q (clamped to the image); w = 0 marks sky.

@@ -29,4 +29,16 @@ vec3 vkao_unpack_normal(vec4 t) {
     return t.gba * 2.0 - 1.0;
 }
 
+// Whether hardware depth d is sky: the cleared value (`sky_depth` 1 for
+// standard depth, 0 for reversed-Z) or anything no depth test can leave
+// (NaN, infinities, values outside [0, 1]), so hostile input reads as
+// empty space instead of poisoning the neighbours' sums. Rust twin:
+// vkao::ao::Camera::is_sky.
+bool vkao_depth_is_sky(float d, float sky_depth) {
+    if (isnan(d) || isinf(d) || d < 0.0 || d > 1.0) {
+        return true;
+    }
+    return sky_depth > 0.5 ? d >= 1.0 : d <= 0.0;
+}
+
 #endif

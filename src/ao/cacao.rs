@@ -305,7 +305,7 @@ impl Cacao {
             "cacao layers",
             ImageDesc::new_2d(hw, hh, vk::Format::R16_SFLOAT)
                 .with_layers(4)
-                .with_mips(shape.mips),
+                .with_mips_up_to(shape.mips),
         );
         let layers =
             self.add_prepare_strided(graph, inputs, layers, shape.layer_step, stride, queue)?;
@@ -468,7 +468,7 @@ impl Cacao {
             what: "layers",
             problem: "not an image of this graph".into(),
         })?;
-        for m in 1..shape.mips {
+        for m in 1..desc.mip_levels {
             let pipe = self.pipelines.get("cacao_mip", &SpecConstants::new())?;
             let e = desc.mip_extent(m);
             let push = (shape.layer_step as i32).to_le_bytes().to_vec();

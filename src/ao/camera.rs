@@ -164,9 +164,10 @@ impl Camera {
             DepthConvention::ReversedZ => 0.0,
         }
     }
-    /// Whether hardware depth `d` is sky (cleared, or not a number).
+    /// Whether hardware depth `d` is sky: the cleared value, or anything a
+    /// depth test cannot leave (NaN, infinities, values outside [0, 1]).
     pub fn is_sky(&self, d: f32) -> bool {
-        d.is_nan()
+        !(0.0..=1.0).contains(&d)
             || match self.convention {
                 DepthConvention::Standard => d >= 1.0,
                 DepthConvention::ReversedZ => d <= 0.0,

@@ -758,8 +758,7 @@ fn main_spec(
 fn pyramid(graph: &mut FrameGraph<'_>, w: u32, h: u32) -> ImageHandle {
     graph.create_image(
         "gtao depth pyramid",
-        ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT)
-            .with_mips(GTAO_MIPS.min(32 - w.max(h).leading_zeros())),
+        ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT).with_mips_up_to(GTAO_MIPS),
     )
 }
 

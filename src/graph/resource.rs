@@ -79,6 +79,14 @@ impl ImageDesc {
         self
     }
 
+    /// The same image with `mip_levels` mips, or the full chain where the
+    /// image is too small for that many (a 1x1 image has one mip).
+    pub fn with_mips_up_to(self, mip_levels: u32) -> Self {
+        let e = self.extent;
+        let full_chain = 32 - e.width.max(e.height).max(e.depth).max(1).leading_zeros();
+        self.with_mips(mip_levels.min(full_chain))
+    }
+
     /// The same image with `array_layers` layers.
     pub fn with_layers(mut self, array_layers: u32) -> Self {
         self.array_layers = array_layers;
