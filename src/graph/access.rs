@@ -44,7 +44,9 @@ pub enum Access {
     HostRead,
     /// Host wrote before the GPU reads (upload buffers).
     HostWrite,
-    /// Handed to the presentation engine.
+    /// Handed to the presentation engine. Its stage is ALL_COMMANDS (with
+    /// no memory access) so the transition out of it chains with whatever
+    /// stage the acquire semaphore's wait names.
     Present,
     /// Any stage may read or write; GENERAL layout. For imports whose last use
     /// is unknown: correct but synchronises everything.
@@ -127,7 +129,7 @@ impl Access {
                 Access::TransferDst => (S::COPY | S::BLIT | S::CLEAR, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL, U::TRANSFER_DST, B::TRANSFER_DST, true, false, true, true),
                 Access::HostRead => (S::HOST, A::HOST_READ, L::GENERAL, U::empty(), B::empty(), false, true, true, true),
                 Access::HostWrite => (S::HOST, A::HOST_WRITE, L::GENERAL, U::empty(), B::empty(), true, false, true, true),
-                Access::Present => (S::NONE, A::NONE, L::PRESENT_SRC_KHR, U::empty(), B::empty(), false, true, true, false),
+                Access::Present => (S::ALL_COMMANDS, A::NONE, L::PRESENT_SRC_KHR, U::empty(), B::empty(), false, true, true, false),
                 Access::General => (S::ALL_COMMANDS, A::MEMORY_READ | A::MEMORY_WRITE, L::GENERAL, U::empty(), B::empty(), true, true, true, true),
             };
         AccessInfo {

@@ -440,13 +440,23 @@ impl<'g, 'a> Compiler<'g, 'a> {
             }
         }
         for r in &self.graph.resources {
-            if r.export.is_some() && !r.is_imported() {
-                return Err(GraphError::BadAccess {
-                    pass: "export".into(),
-                    resource: r.name.clone(),
-                    access: r.export.map(|e| e.access).unwrap_or(Access::Nothing),
-                    problem: "only imported resources can be exported; import an image of your own to receive the result",
-                });
+            let Some(export) = r.export else { continue };
+            let bad = |problem| GraphError::BadAccess {
+                pass: "export".into(),
+                resource: r.name.clone(),
+                access: export.access,
+                problem,
+            };
+            if !r.is_imported() {
+                return Err(bad("only imported resources can be exported; import an image of your own to receive the result"));
+            }
+            if export.access == Access::Nothing {
+                return Err(bad("Nothing is no state to leave an image in (its layout would be UNDEFINED); export to the access its next user makes, or do not export it"));
+            }
+            if let Origin::ImportedImage(i) = &r.origin {
+                if !i.usage.contains(export.access.info().image_usage) {
+                    return Err(bad("the imported image lacks the usage flag its export state's layout needs; create it with that usage or export to another access"));
+                }
             }
         }
         let order = self.order()?;
