@@ -264,7 +264,9 @@ fn expected(a: Access) -> Row {
         Access::TransferDst => row(S::COPY | S::BLIT | S::CLEAR, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL, U::TRANSFER_DST, B::TRANSFER_DST, t, f, t, t, f),
         Access::HostRead => row(S::HOST, A::HOST_READ, L::GENERAL, U::empty(), B::empty(), f, t, t, t, f),
         Access::HostWrite => row(S::HOST, A::HOST_WRITE, L::GENERAL, U::empty(), B::empty(), t, f, t, t, f),
-        Access::Present => row(S::NONE, A::NONE, L::PRESENT_SRC_KHR, U::empty(), B::empty(), f, t, t, f, f),
+        // All stages, so the first barrier after an acquire chains with
+        // the acquire semaphore's wait whatever stage it names.
+        Access::Present => row(S::ALL_COMMANDS, A::NONE, L::PRESENT_SRC_KHR, U::empty(), B::empty(), f, t, t, f, f),
         Access::General => row(S::ALL_COMMANDS, A::MEMORY_READ | A::MEMORY_WRITE, L::GENERAL, U::empty(), B::empty(), t, t, t, t, f),
     }
 }
@@ -1432,6 +1434,30 @@ fn misdeclared_accesses_are_errors() {
         g.compile(&ONE_FAMILY, LaneMode::Split),
         Err(vkao::Error::Graph(GraphError::BadAccess { .. }))
     ));
+    // Exporting to Nothing (UNDEFINED), or to a layout the usage forbids.
+    for (usage, access, says) in [
+        (every_usage(), Access::Nothing, "Nothing is no state"),
+        (
+            U::STORAGE,
+            Access::ComputeSampledRead,
+            "lacks the usage flag",
+        ),
+    ] {
+        let mut g = FrameGraph::new();
+        let i = g.import_image("i", imported(desc(1), usage, Access::ComputeStorageRead, 0));
+        g.export_image(
+            i,
+            ExportState {
+                access,
+                queue_family: None,
+            },
+        );
+        let e = graph_error(&g);
+        assert!(
+            matches!(e, GraphError::BadAccess { .. }) && e.to_string().contains(says),
+            "{e}"
+        );
+    }
     // Exporting a transient.
     let mut g = FrameGraph::new();
     let t = g.create_image("t", desc(1));
@@ -2082,4 +2108,333 @@ fn plans_print_every_pass_under_its_lane() {
     for name in ["g1", "c1", "g2", "c2"] {
         assert!(text.contains(&format!("pass '{name}'")), "{text}");
     }
+}
+
+/// Every access a pass can declare, the attachment and host ones included,
+/// so declarations that do not fit the resource are exercised too.
+const ANY_ACCESS: [Access; 12] = [
+    Access::Nothing,
+    Access::ComputeSampledRead,
+    Access::ComputeStorageRead,
+    Access::ComputeStorageWrite,
+    Access::ComputeStorageReadWrite,
+    Access::FragmentSampledRead,
+    Access::ColorAttachmentWrite,
+    Access::DepthAttachmentWrite,
+    Access::TransferSrc,
+    Access::TransferDst,
+    Access::General,
+    Access::Present,
+];
+
+/// One use in a pass: handle pick, access index, write, (base mip, mip
+/// count, base layer, layer count).
+type HostileUse = (usize, usize, bool, (u32, u32, u32, u32));
+
+/// One step of a hostile declaration sequence. Handle picks index a pool
+/// that holds every version ever returned plus handles of another graph,
+/// so stale and foreign handles come up often.
+#[derive(Debug, Clone)]
+enum HostileOp {
+    Create {
+        extent: (u32, u32),
+        mips: u32,
+        layers: u32,
+        format: usize,
+    },
+    Import {
+        usage: u32,
+        current: usize,
+        family: u32,
+    },
+    Pass {
+        async_lane: bool,
+        uses: Vec<HostileUse>,
+        after: Option<usize>,
+    },
+    Export {
+        pick: usize,
+        access: usize,
+        family: Option<u32>,
+    },
+    Share(usize),
+}
+
+fn hostile_ops() -> impl Strategy<Value = Vec<HostileOp>> {
+    // Mostly plausible values, so that many graphs compile and reach the
+    // checker, with zero extents, missing mips and odd ranges mixed in.
+    let count = prop_oneof![4 => Just(u32::MAX), 1 => 0u32..4];
+    let base = prop_oneof![4 => Just(0u32), 1 => 0u32..5];
+    let range = (base.clone(), count.clone(), base, count);
+    let size = prop_oneof![40 => 1u32..3, 1 => Just(0u32)];
+    let family = prop_oneof![20 => Just(0u32), 1 => Just(1), 1 => Just(9), 1 => Just(IGNORED)];
+    let create = (
+        (size.clone(), size),
+        prop_oneof![20 => 1u32..3, 1 => 0u32..7],
+        prop_oneof![20 => Just(1u32), 1 => 0u32..3],
+        prop_oneof![6 => Just(0usize), 1 => 0usize..3],
+    )
+        .prop_map(|(extent, mips, layers, format)| HostileOp::Create {
+            extent,
+            mips,
+            layers,
+            format,
+        });
+    let import = (
+        prop_oneof![3 => Just(u32::MAX), 1 => any::<u32>()],
+        prop_oneof![3 => 0usize..3, 1 => 0..ANY_ACCESS.len()],
+        family,
+    )
+        .prop_map(|(usage, current, family)| HostileOp::Import {
+            usage,
+            current,
+            family,
+        });
+    let access = prop_oneof![6 => 1usize..5, 1 => 0..ANY_ACCESS.len()];
+    let pass = (
+        any::<bool>(),
+        proptest::collection::vec((0usize..64, access, any::<bool>(), range), 0..5),
+        proptest::option::of(0usize..16),
+    )
+        .prop_map(|(async_lane, uses, after)| HostileOp::Pass {
+            async_lane,
+            uses,
+            after,
+        });
+    let export = (
+        0usize..64,
+        0..ANY_ACCESS.len(),
+        proptest::option::of(prop_oneof![Just(0u32), Just(1), Just(IGNORED)]),
+    )
+        .prop_map(|(pick, access, family)| HostileOp::Export {
+            pick,
+            access,
+            family,
+        });
+    let first = create.clone();
+    let op = prop_oneof![
+        3 => create,
+        3 => import,
+        4 => pass,
+        1 => export,
+        1 => (0usize..64).prop_map(HostileOp::Share),
+    ];
+    // A graph that starts with a resource of its own, so that not every
+    // sequence fails on its first use.
+    (first, proptest::collection::vec(op, 0..13)).prop_map(|(first, mut rest)| {
+        rest.insert(0, first);
+        rest
+    })
+}
+
+/// `hostile` false tames every choice into a valid declaration (the
+/// checker then sees many real plans); true keeps each as generated.
+fn hostile_graph(hostile: bool, ops: &[HostileOp]) -> FrameGraph<'static> {
+    const FORMATS: [vk::Format; 3] = [COLOR, vk::Format::D32_SFLOAT, vk::Format::R8G8B8A8_UNORM];
+    let mut other = FrameGraph::new();
+    let mut pool = vec![
+        other.create_image("foreign", ImageDesc::new_2d(4, 4, COLOR)),
+        other.import_image(
+            "foreign import",
+            imported(
+                ImageDesc::new_2d(4, 4, COLOR),
+                every_usage(),
+                Access::Nothing,
+                0,
+            ),
+        ),
+    ];
+    let mut g = FrameGraph::new();
+    let mut passes = Vec::new();
+    // The newest version of each local resource, by resource index.
+    let mut newest: Vec<ImageHandle> = Vec::new();
+    // Resources whose contents are defined (imported, or written by a pass).
+    let mut defined = std::collections::HashSet::new();
+    for (n, op) in ops.iter().enumerate() {
+        let pick = |pool: &Vec<ImageHandle>, newest: &Vec<ImageHandle>, i: usize| {
+            if (!hostile || i % 16 != 0) && !newest.is_empty() {
+                newest[i % newest.len()]
+            } else {
+                pool[i % pool.len()]
+            }
+        };
+        match op {
+            HostileOp::Create {
+                extent,
+                mips,
+                layers,
+                format,
+            } => {
+                let (extent, mips, layers, format) = if hostile {
+                    (*extent, *mips, *layers, *format)
+                } else {
+                    (
+                        (extent.0.max(1), extent.1.max(1)),
+                        (*mips).clamp(1, 2),
+                        1,
+                        0,
+                    )
+                };
+                let d = ImageDesc::new_2d(extent.0 * 4, extent.1 * 4, FORMATS[format])
+                    .with_mips(mips)
+                    .with_layers(layers);
+                let h = g.create_image(&format!("t{n}"), d);
+                pool.push(h);
+                newest.push(h);
+            }
+            HostileOp::Import {
+                usage,
+                current,
+                family,
+            } => {
+                let d = ImageDesc::new_2d(8, 8, COLOR).with_mips(2);
+                let i = if hostile {
+                    imported(d, U::from_raw(*usage), ANY_ACCESS[*current], *family)
+                } else {
+                    imported(d, every_usage(), ANY_ACCESS[*current % 3], 0)
+                };
+                let h = g.import_image(&format!("i{n}"), i);
+                defined.insert(h.index());
+                pool.push(h);
+                newest.push(h);
+            }
+            HostileOp::Pass {
+                async_lane,
+                uses,
+                after,
+            } => {
+                let mut p = g.add_pass(&format!("p{n}"), if *async_lane { ASYNC } else { GFX });
+                if let Some(a) = after {
+                    // Itself, or an earlier pass.
+                    if passes.is_empty() || (hostile && *a == 0) {
+                        if hostile {
+                            let id = p.id();
+                            p.after(id);
+                        }
+                    } else {
+                        p.after(passes[*a % passes.len()]);
+                    }
+                }
+                passes.push(p.id());
+                let mut used = std::collections::HashSet::new();
+                for &(h, access, write, (base_mip, mip_count, base_layer, layer_count)) in uses {
+                    let h = pick(&pool, &newest, h);
+                    if !hostile && !used.insert(h.index()) {
+                        continue;
+                    }
+                    let undefined = !hostile && !defined.contains(&h.index());
+                    let write = write || undefined;
+                    // Most uses take an access of the right kind for the call;
+                    // the first use of a transient writes without reading.
+                    let tamed = match (hostile, undefined) {
+                        (true, _) => access,
+                        (false, true) => 1,
+                        (false, false) => 1 + access % 4,
+                    };
+                    let access = match (tamed, write) {
+                        (1..=4, true) => [3, 4, 6, 9][tamed - 1],
+                        (1..=4, false) => [1, 2, 5, 8][tamed - 1],
+                        _ => tamed,
+                    };
+                    let range = if hostile {
+                        Subresources {
+                            base_mip,
+                            mip_count,
+                            base_layer,
+                            layer_count,
+                        }
+                    } else {
+                        Subresources::ALL
+                    };
+                    if write {
+                        let v = p.write_range(h, ANY_ACCESS[access], range);
+                        defined.insert(v.index());
+                        pool.push(v);
+                        if let Some(slot) = newest.iter_mut().find(|o| o.index() == v.index()) {
+                            *slot = v;
+                        }
+                    } else {
+                        p.read_range(h, ANY_ACCESS[access], range);
+                    }
+                }
+            }
+            HostileOp::Export {
+                pick: i,
+                access,
+                family,
+            } => {
+                let h = pick(&pool, &newest, *i);
+                let imported = g
+                    .resource_name(h.index())
+                    .is_some_and(|n| n.starts_with('i'));
+                if hostile {
+                    let state = ExportState {
+                        access: ANY_ACCESS[*access],
+                        queue_family: *family,
+                    };
+                    g.export_image(h, state);
+                } else if imported {
+                    let state = ExportState {
+                        access: EXPORT_STATES[*access % EXPORT_STATES.len()],
+                        queue_family: family.map(|_| 0),
+                    };
+                    g.export_image(h, state);
+                }
+            }
+            HostileOp::Share(i) => {
+                if hostile {
+                    let h = pick(&pool, &newest, *i);
+                    g.share_concurrently(h);
+                }
+            }
+        }
+    }
+    g
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// Whatever is declared, compile answers Ok or a GraphError (a panic
+    /// fails the case), and every plan it accepts passes the replay checker.
+    #[test]
+    fn hostile_declarations_never_panic_and_accepted_plans_are_sound(hostile in any::<bool>(), ops in hostile_ops()) {
+        let graph = hostile_graph(hostile, &ops);
+        for (queues, mode, _) in SETUPS {
+            if let Ok(plan) = graph.compile(&queues, mode) {
+                let problems = check_plan(&graph, &plan);
+                prop_assert!(problems.is_empty(), "{:?}:\n{}\n{}", mode, problems.join("\n"), plan);
+            }
+        }
+    }
+}
+
+/// The hostile sequences must reach the checker often, or the property
+/// above would hold vacuously. Runs after it in the same binary only by
+/// chance, so it runs its own sample.
+#[test]
+fn hostile_declarations_often_compile() {
+    use proptest::strategy::ValueTree;
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
+    let strategy = hostile_ops();
+    let (mut tame_with_passes, mut hostile_refused) = (0, 0);
+    for _ in 0..500 {
+        let ops = strategy.new_tree(&mut runner).unwrap().current();
+        let has_pass = ops
+            .iter()
+            .any(|o| matches!(o, HostileOp::Pass { uses, .. } if !uses.is_empty()));
+        let tame = hostile_graph(false, &ops).compile(&ONE_FAMILY, LaneMode::Single);
+        if has_pass && tame.as_ref().is_ok_and(|p| !p.passes.is_empty()) {
+            tame_with_passes += 1;
+        }
+        hostile_refused += usize::from(
+            hostile_graph(true, &ops)
+                .compile(&ONE_FAMILY, LaneMode::Single)
+                .is_err(),
+        );
+    }
+    assert!(
+        tame_with_passes >= 200 && hostile_refused >= 200,
+        "of 500: {tame_with_passes} tame plans with passes, {hostile_refused} hostile graphs refused"
+    );
 }
