@@ -61,19 +61,39 @@ fn r16f_output(gpu: &vkao::Gpu, w: u32, h: u32) -> Image {
 /// normals into an R16F image, so NaN or out-of-range values would survive
 /// to the readback instead of being clamped by a UNORM store.
 fn run(gpu: &vkao::Gpu, t: &Techniques, name: &str, hw: &[f32], (w, h): (u32, u32)) -> Vec<f32> {
+    run_with(
+        gpu,
+        hw,
+        (w, h),
+        test_camera(w, h),
+        LaneMode::Split,
+        &|g, inputs| t.add(name, g, inputs),
+    )
+}
+
+type AddTechnique<'t> = dyn Fn(&mut FrameGraph<'_>, &AoInputs) -> vkao::Result<ImageHandle> + 't;
+
+fn run_with(
+    gpu: &vkao::Gpu,
+    hw: &[f32],
+    (w, h): (u32, u32),
+    camera: Camera,
+    lanes: LaneMode,
+    add: &AddTechnique<'_>,
+) -> Vec<f32> {
     let depth = d32_depth(gpu, hw, w, h);
     let out = r16f_output(gpu, w, h);
-    let mut ex = GraphExecutor::new(gpu, LaneMode::Split).unwrap();
+    let mut ex = GraphExecutor::new(gpu, lanes).unwrap();
     let mut g = FrameGraph::new();
     let inputs = AoInputs {
         depth: g.import_image("depth", depth.import(Access::ComputeSampledRead)),
         normals: None,
-        camera: test_camera(w, h),
+        camera,
         output: g.import_image("ao", out.import(Access::Nothing)),
         frame: 3,
         queue: QueueClass::AsyncCompute,
     };
-    let o = t.add(name, &mut g, &inputs).unwrap();
+    let o = add(&mut g, &inputs).unwrap();
     g.export_image(
         o,
         ExportState {
@@ -414,4 +434,131 @@ fn bad_images_are_refused_before_anything_is_recorded() {
         );
     }
     assert_clean(&gpu);
+}
+
+/// The camera conventions an engine may hand vkao, all y-flipped for Vulkan.
+fn conventions(aspect: f32) -> Vec<(&'static str, glam::Mat4)> {
+    use glam::Mat4;
+    let flip = |mut p: Mat4| {
+        p.y_axis.y = -p.y_axis.y;
+        p
+    };
+    let (hw, hh) = (3.0, 3.0 / aspect);
+    vec![
+        (
+            "standard",
+            flip(Mat4::perspective_rh(1.0, aspect, 0.1, 60.0)),
+        ),
+        (
+            "reversed-z",
+            flip(Mat4::perspective_rh(1.0, aspect, 60.0, 0.1)),
+        ),
+        (
+            "infinite far",
+            flip(Mat4::perspective_infinite_rh(1.0, aspect, 0.1)),
+        ),
+        (
+            "reversed infinite",
+            flip(Mat4::perspective_infinite_reverse_rh(1.0, aspect, 0.1)),
+        ),
+        (
+            "orthographic",
+            flip(Mat4::orthographic_rh(-hw, hw, -hh, hh, 0.1, 60.0)),
+        ),
+        (
+            "reversed orthographic",
+            flip(Mat4::orthographic_rh(-hw, hw, -hh, hh, 60.0, 0.1)),
+        ),
+    ]
+}
+
+#[test]
+fn every_technique_preset_blur_lane_mode_and_camera_runs_clean_and_lanes_agree() {
+    let gpu = gpu();
+    let t = Techniques::new(&gpu);
+    let (w, h) = (48, 32);
+    let view = test_camera(w, h).view();
+    let mut configs: Vec<(String, Box<AddTechnique<'_>>)> = Vec::new();
+    for q in [SsaoQuality::Low, SsaoQuality::Medium, SsaoQuality::High] {
+        for blur in [Blur::None, Blur::Bilateral, Blur::Gaussian, Blur::Kawase] {
+            let s = SsaoSettings {
+                blur,
+                ..SsaoSettings::preset(q)
+            };
+            let ssao = &t.ssao;
+            configs.push((
+                format!("ssao {q:?} {blur:?}"),
+                Box::new(move |g, i| ssao.add(g, i, &s)),
+            ));
+        }
+    }
+    for dirs in [4, 8] {
+        let s = HbaoSettings::preset(dirs);
+        let (hbao, cacao) = (&t.hbao, &t.cacao);
+        configs.push((
+            format!("hbao {dirs}"),
+            Box::new(move |g, i| hbao.add(g, i, &s)),
+        ));
+        configs.push((
+            format!("hbao {dirs} de-interleaved"),
+            Box::new(move |g, i| hbao.add_deinterleaved(g, i, &s, cacao)),
+        ));
+    }
+    for q in [
+        GtaoQuality::Low,
+        GtaoQuality::Medium,
+        GtaoQuality::High,
+        GtaoQuality::Ultra,
+    ] {
+        let s = GtaoSettings::preset(q);
+        let gtao = &t.gtao;
+        configs.push((
+            format!("gtao {q:?}"),
+            Box::new(move |g, i| gtao.add(g, i, &s)),
+        ));
+    }
+    for q in [
+        CacaoQuality::Lowest,
+        CacaoQuality::Low,
+        CacaoQuality::Medium,
+        CacaoQuality::High,
+        CacaoQuality::Highest,
+    ] {
+        let s = CacaoSettings::preset(q);
+        let cacao = &t.cacao;
+        configs.push((
+            format!("cacao {q:?}"),
+            Box::new(move |g, i| cacao.add(g, i, &s)),
+        ));
+    }
+    let scene = TestScene::new(5);
+    let mut runs = 0;
+    for (cam_name, proj) in conventions(w as f32 / h as f32) {
+        let camera = Camera::from_projection(proj)
+            .unwrap()
+            .with_view(view)
+            .unwrap();
+        let (hw, _) = scene.render(&camera, w, h);
+        for (name, add) in &configs {
+            let mut by_lanes = Vec::new();
+            for lanes in [LaneMode::Single, LaneMode::Auto, LaneMode::Split] {
+                let got = run_with(&gpu, &hw, (w, h), camera, lanes, add.as_ref());
+                assert_visibility(&got, &format!("{name}, {cam_name}, {lanes:?}"));
+                by_lanes.push(got);
+                runs += 1;
+            }
+            let min = by_lanes[0].iter().copied().fold(1.0, f32::min);
+            assert!(
+                min < 0.999,
+                "{name}, {cam_name}: no occlusion (min visibility {min})"
+            );
+            // Lanes change where passes run, never what they compute.
+            assert!(
+                by_lanes.windows(2).all(|p| p[0] == p[1]),
+                "{name}, {cam_name}: lane modes disagree"
+            );
+        }
+        assert_clean(&gpu);
+    }
+    assert_eq!(runs, configs.len() * 6 * 3);
 }
