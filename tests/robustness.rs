@@ -11,52 +11,6 @@ use vkao::ao::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 
-/// The four techniques at their default presets, behind one call.
-struct Techniques {
-    ssao: Ssao,
-    hbao: Hbao,
-    gtao: Gtao,
-    cacao: Cacao,
-}
-
-const NAMES: [&str; 4] = ["ssao", "hbao", "gtao", "cacao"];
-
-impl Techniques {
-    fn new(gpu: &vkao::Gpu) -> Self {
-        Techniques {
-            ssao: Ssao::new(gpu).unwrap(),
-            hbao: Hbao::new(gpu).unwrap(),
-            gtao: Gtao::new(gpu).unwrap(),
-            cacao: Cacao::new(gpu).unwrap(),
-        }
-    }
-
-    fn add(
-        &self,
-        name: &str,
-        g: &mut FrameGraph<'_>,
-        inputs: &AoInputs,
-    ) -> vkao::Result<ImageHandle> {
-        match name {
-            "ssao" => self.ssao.add(g, inputs, &SsaoSettings::default()),
-            "hbao" => self.hbao.add(g, inputs, &HbaoSettings::default()),
-            "gtao" => self.gtao.add(g, inputs, &GtaoSettings::default()),
-            "cacao" => self.cacao.add(g, inputs, &CacaoSettings::default()),
-            other => unreachable!("no technique {other}"),
-        }
-    }
-}
-
-fn r16f_output(gpu: &vkao::Gpu, w: u32, h: u32) -> Image {
-    Image::new(
-        gpu,
-        "ao",
-        ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap()
-}
-
 /// Runs one technique on `hw` (hardware depth, row-major) with depth-rebuilt
 /// normals into an R16F image, so NaN or out-of-range values would survive
 /// to the readback instead of being clamped by a UNORM store.

@@ -318,3 +318,53 @@ pub fn raster_by_tracing(
         })
         .collect()
 }
+
+/// The four techniques at their default presets, behind one call.
+pub struct Techniques {
+    pub ssao: vkao::ao::Ssao,
+    pub hbao: vkao::ao::Hbao,
+    pub gtao: vkao::ao::Gtao,
+    pub cacao: vkao::ao::Cacao,
+}
+
+pub const NAMES: [&str; 4] = ["ssao", "hbao", "gtao", "cacao"];
+
+impl Techniques {
+    pub fn new(gpu: &vkao::Gpu) -> Self {
+        Techniques {
+            ssao: vkao::ao::Ssao::new(gpu).unwrap(),
+            hbao: vkao::ao::Hbao::new(gpu).unwrap(),
+            gtao: vkao::ao::Gtao::new(gpu).unwrap(),
+            cacao: vkao::ao::Cacao::new(gpu).unwrap(),
+        }
+    }
+
+    pub fn add(
+        &self,
+        name: &str,
+        g: &mut vkao::graph::FrameGraph<'_>,
+        inputs: &vkao::ao::AoInputs,
+    ) -> vkao::Result<vkao::graph::ImageHandle> {
+        match name {
+            "ssao" => self.ssao.add(g, inputs, &vkao::ao::SsaoSettings::default()),
+            "hbao" => self.hbao.add(g, inputs, &vkao::ao::HbaoSettings::default()),
+            "gtao" => self.gtao.add(g, inputs, &vkao::ao::GtaoSettings::default()),
+            "cacao" => self
+                .cacao
+                .add(g, inputs, &vkao::ao::CacaoSettings::default()),
+            other => unreachable!("no technique {other}"),
+        }
+    }
+}
+
+/// An R16F storage image for AO, so NaN or out-of-range values survive to
+/// the readback instead of being clamped by a UNORM store.
+pub fn r16f_output(gpu: &vkao::Gpu, w: u32, h: u32) -> Image {
+    Image::new(
+        gpu,
+        "ao",
+        ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT),
+        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap()
+}
