@@ -516,3 +516,40 @@ fn every_technique_preset_blur_lane_mode_and_camera_runs_clean_and_lanes_agree()
     }
     assert_eq!(runs, configs.len() * 6 * 3);
 }
+
+/// vkao cannot read an image's layout back, so a wrong `current` claim is
+/// not an `Error`; the README says the validation layer reports it. This
+/// keeps that sentence true: the layer must name the layout mismatch.
+#[test]
+fn a_wrong_import_layout_is_reported_by_the_validation_layer() {
+    let gpu = gpu();
+    let t = Techniques::new(&gpu);
+    let (w, h) = (16, 8);
+    // Uploaded and left in SHADER_READ_ONLY_OPTIMAL ...
+    let depth = d32_depth(&gpu, &vec![0.5; (w * h) as usize], w, h);
+    let out = r16f_output(&gpu, w, h);
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
+    let mut g = FrameGraph::new();
+    let inputs = AoInputs {
+        // ... but declared as last written by a transfer (TRANSFER_DST_OPTIMAL).
+        depth: g.import_image("depth", depth.import(Access::TransferDst)),
+        normals: None,
+        camera: test_camera(w, h),
+        output: g.import_image("ao", out.import(Access::Nothing)),
+        frame: 0,
+        queue: QueueClass::AsyncCompute,
+    };
+    t.add("ssao", &mut g, &inputs).unwrap();
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    let report = gpu.validation_log().report();
+    assert!(
+        report.errors > 0
+            && report
+                .messages
+                .iter()
+                .any(|m| m.contains("TRANSFER_DST_OPTIMAL")
+                    && m.contains("SHADER_READ_ONLY_OPTIMAL")),
+        "expected a layout mismatch, got:\n{report}"
+    );
+}
