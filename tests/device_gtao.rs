@@ -12,7 +12,7 @@ use vkao::ao::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::gtao as rg;
-use vkao::reference::raytrace::{visibility, Bvh, TraceSettings};
+use vkao::reference::raytrace::Bvh;
 
 struct Run {
     raw: Vec<[f32; 2]>,
@@ -264,28 +264,9 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
             LaneMode::Single,
         );
         let out = r.out;
-        // The pixel that sees the probe point.
-        let v = camera.view().transform_point3(probe);
-        let (nx, ny) = camera.project(v);
-        let (x, y) = (
-            ((nx * 0.5 + 0.5) * w as f32) as u32,
-            ((ny * 0.5 + 0.5) * h as f32) as u32,
-        );
-        let got = out[(y * w + x) as usize];
+        let got = value_seeing(&out, &camera, probe, w, h);
         // The tracer with the same radius: occluders fade towards it in both.
-        let truth = visibility(
-            &bvh,
-            probe,
-            Vec3::Y,
-            &TraceSettings {
-                samples: 20_000,
-                radius: s.radius,
-                seed: 9,
-                threads: 1,
-                progress: false,
-            },
-            1,
-        );
+        let truth = traced_probe(&bvh, probe, s.radius);
         eprintln!("{name}: GTAO ultra {got:.3}, ray traced {truth:.3}");
         // Screen-space horizons from three steps per side miss much of a large
         // occluder far up the wall: measured 0.19 lighter at the groove. The

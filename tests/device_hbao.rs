@@ -11,7 +11,7 @@ use vkao::ao::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::normals::DepthView;
-use vkao::reference::raytrace::{visibility, Bvh, TraceSettings};
+use vkao::reference::raytrace::Bvh;
 
 #[allow(clippy::too_many_arguments)] // a test helper; each case varies a different one
 fn run(
@@ -232,25 +232,8 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
             &s,
             LaneMode::Single,
         );
-        let (nx, ny) = camera.project(camera.view().transform_point3(probe));
-        let (x, y) = (
-            ((nx * 0.5 + 0.5) * w as f32) as u32,
-            ((ny * 0.5 + 0.5) * h as f32) as u32,
-        );
-        let got = out[(y * w + x) as usize];
-        let truth = visibility(
-            &bvh,
-            probe,
-            Vec3::Y,
-            &TraceSettings {
-                samples: 20_000,
-                radius: s.radius,
-                seed: 9,
-                threads: 1,
-                progress: false,
-            },
-            1,
-        );
+        let got = value_seeing(&out, &camera, probe, w, h);
+        let truth = traced_probe(&bvh, probe, s.radius);
         eprintln!("{name}: HBAO 8 directions {got:.3}, ray traced {truth:.3}");
         // Measured: 0.561 vs 0.562 at the wall's foot, 0.318 vs 0.317 in the corner.
         assert!(

@@ -368,3 +368,31 @@ pub fn r16f_output(gpu: &vkao::Gpu, w: u32, h: u32) -> Image {
     )
     .unwrap()
 }
+
+/// The value of a `w`-wide image at the pixel that sees world point `p`.
+pub fn value_seeing(out: &[f32], camera: &vkao::ao::Camera, p: glam::Vec3, w: u32, h: u32) -> f32 {
+    let (nx, ny) = camera.project(camera.view().transform_point3(p));
+    let (x, y) = (
+        ((nx * 0.5 + 0.5) * w as f32) as u32,
+        ((ny * 0.5 + 0.5) * h as f32) as u32,
+    );
+    out[(y * w + x) as usize]
+}
+
+/// Ray-traced visibility of an upward-facing probe point within `radius`
+/// (20 000 samples, fixed seed), the ground truth of the probe tests.
+pub fn traced_probe(bvh: &vkao::reference::raytrace::Bvh, probe: glam::Vec3, radius: f32) -> f32 {
+    vkao::reference::raytrace::visibility(
+        bvh,
+        probe,
+        glam::Vec3::Y,
+        &vkao::reference::raytrace::TraceSettings {
+            samples: 20_000,
+            radius,
+            seed: 9,
+            threads: 1,
+            progress: false,
+        },
+        1,
+    )
+}
