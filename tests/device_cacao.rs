@@ -238,16 +238,7 @@ fn run_chain(
     );
     let mut ex = GraphExecutor::new(gpu, mode).unwrap();
     let mut g = FrameGraph::new();
-    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
-    let o = g.import_image("ao", out.import(Access::Nothing));
-    let inputs = AoInputs {
-        depth: d,
-        normals: None,
-        camera,
-        output: o,
-        frame: 0,
-        queue: QueueClass::AsyncCompute,
-    };
+    let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
     let shape = settings.quality.shape();
     let mut got_base = false;
     let o = if inspect {
@@ -326,7 +317,7 @@ fn run_chain(
             .add_apply(
                 &mut g,
                 ao,
-                o,
+                inputs.output,
                 "cacao_apply_r8",
                 shape.layer_step,
                 (w, h),

@@ -47,16 +47,7 @@ fn run(
     .unwrap();
     let mut ex = GraphExecutor::new(gpu, mode).unwrap();
     let mut g = FrameGraph::new();
-    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
-    let o = g.import_image("ao", out.import(Access::Nothing));
-    let inputs = AoInputs {
-        depth: d,
-        normals: None,
-        camera,
-        output: o,
-        frame: 0,
-        queue: QueueClass::AsyncCompute,
-    };
+    let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
     let mips = g.create_image(
         "pyramid",
         ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT).with_mips(GTAO_MIPS),
@@ -68,16 +59,7 @@ fn run(
     ex.execute(g).unwrap();
     // The plain chain too, for its output.
     let mut g = FrameGraph::new();
-    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
-    let o = g.import_image("ao", out.import(Access::Nothing));
-    let inputs = AoInputs {
-        depth: d,
-        normals: None,
-        camera,
-        output: o,
-        frame: 0,
-        queue: QueueClass::AsyncCompute,
-    };
+    let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
     let o = gtao.add(&mut g, &inputs, s).unwrap();
     g.export_image(
         o,
@@ -529,17 +511,8 @@ fn multi_bounce_brightens_as_the_fit_says_and_bent_normals_lean_away_from_occlud
     .unwrap();
     let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
     let mut g = FrameGraph::new();
-    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
-    let o = g.import_image("ao", out.import(Access::Nothing));
+    let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
     let b = g.import_image("bent", bent.import(Access::Nothing));
-    let inputs = AoInputs {
-        depth: d,
-        normals: None,
-        camera,
-        output: o,
-        frame: 0,
-        queue: QueueClass::AsyncCompute,
-    };
     let bounce = GtaoSettings {
         multi_bounce_albedo: Some(0.8),
         ..s
@@ -655,16 +628,7 @@ fn the_adaptive_preset_runs_clean_and_lands_between_low_and_ultra() {
     .unwrap();
     let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
     let mut g = FrameGraph::new();
-    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
-    let o = g.import_image("ao", out.import(Access::Nothing));
-    let inputs = AoInputs {
-        depth: d,
-        normals: None,
-        camera,
-        output: o,
-        frame: 0,
-        queue: QueueClass::AsyncCompute,
-    };
+    let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
     let o = gtao
         .add_adaptive(
             &mut g,

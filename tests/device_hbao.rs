@@ -41,31 +41,13 @@ fn run(
     .unwrap();
     let mut ex = GraphExecutor::new(gpu, mode).unwrap();
     let mut g = FrameGraph::new();
-    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
-    let o = g.import_image("ao", out.import(Access::Nothing));
-    let inputs = AoInputs {
-        depth: d,
-        normals: None,
-        camera,
-        output: o,
-        frame: 0,
-        queue: QueueClass::AsyncCompute,
-    };
+    let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
     let raw = g.create_image("raw", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
     let raw = hbao.add_main(&mut g, &inputs, s, raw).unwrap();
     copy_out(&mut g, raw, &raw_rb);
     ex.execute(g).unwrap();
     let mut g = FrameGraph::new();
-    let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
-    let o = g.import_image("ao", out.import(Access::Nothing));
-    let inputs = AoInputs {
-        depth: d,
-        normals: None,
-        camera,
-        output: o,
-        frame: 0,
-        queue: QueueClass::AsyncCompute,
-    };
+    let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
     let o = hbao.add(&mut g, &inputs, s).unwrap();
     g.export_image(
         o,
@@ -268,16 +250,7 @@ fn the_cache_aware_deinterleaved_variant_agrees_with_the_plain_one() {
     for mode in [LaneMode::Single, LaneMode::Split] {
         let mut ex = GraphExecutor::new(&gpu, mode).unwrap();
         let mut g = FrameGraph::new();
-        let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
-        let o = g.import_image("ao", out.import(Access::Nothing));
-        let inputs = AoInputs {
-            depth: d,
-            normals: None,
-            camera,
-            output: o,
-            frame: 0,
-            queue: QueueClass::AsyncCompute,
-        };
+        let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
         let o = hbao.add_deinterleaved(&mut g, &inputs, &s, &cacao).unwrap();
         g.export_image(
             o,

@@ -61,14 +61,7 @@ fn a_thousand_frames_with_resizes_and_switches_hold_memory_steady_and_leak_nothi
             let (depth, out, camera) = engine_images.as_ref().unwrap();
             let name = NAMES[(frame / 10) as usize % NAMES.len()];
             let mut g = FrameGraph::new();
-            let inputs = AoInputs {
-                depth: g.import_image("depth", depth.import(Access::ComputeSampledRead)),
-                normals: None,
-                camera: *camera,
-                output: g.import_image("ao", out.import(Access::Nothing)),
-                frame,
-                queue: QueueClass::AsyncCompute,
-            };
+            let inputs = depth_only_inputs(&mut g, depth, out, *camera, frame);
             let o = t.add(name, &mut g, &inputs).unwrap();
             g.export_image(
                 o,

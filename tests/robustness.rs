@@ -39,14 +39,7 @@ fn run_with(
     let out = r16f_output(gpu, w, h);
     let mut ex = GraphExecutor::new(gpu, lanes).unwrap();
     let mut g = FrameGraph::new();
-    let inputs = AoInputs {
-        depth: g.import_image("depth", depth.import(Access::ComputeSampledRead)),
-        normals: None,
-        camera,
-        output: g.import_image("ao", out.import(Access::Nothing)),
-        frame: 3,
-        queue: QueueClass::AsyncCompute,
-    };
+    let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 3);
     let o = add(&mut g, &inputs).unwrap();
     g.export_image(
         o,

@@ -396,3 +396,23 @@ pub fn traced_probe(bvh: &vkao::reference::raytrace::Bvh, probe: glam::Vec3, rad
         1,
     )
 }
+
+/// Imports the engine's `depth` (sampled) and `out` (contents discarded)
+/// into `g` and names them as the inputs of an AO chain that rebuilds its
+/// normals from depth, on the async-compute lane.
+pub fn depth_only_inputs(
+    g: &mut vkao::graph::FrameGraph<'_>,
+    depth: &Image,
+    out: &Image,
+    camera: vkao::ao::Camera,
+    frame: u32,
+) -> vkao::ao::AoInputs {
+    vkao::ao::AoInputs {
+        depth: g.import_image("depth", depth.import(Access::ComputeSampledRead)),
+        normals: None,
+        camera,
+        output: g.import_image("ao", out.import(Access::Nothing)),
+        frame,
+        queue: vkao::graph::QueueClass::AsyncCompute,
+    }
+}
