@@ -25,16 +25,7 @@ pub enum Blur {
 impl std::str::FromStr for Blur {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "none" => Ok(Blur::None),
-            "bilateral" => Ok(Blur::Bilateral),
-            "gaussian" => Ok(Blur::Gaussian),
-            "kawase" => Ok(Blur::Kawase),
-            other => Err(Error::InvalidInput {
-                what: "blur",
-                problem: format!("'{other}' is not one of none, bilateral, gaussian, kawase"),
-            }),
-        }
+        super::parse_named(s, &Blur::ALL, Blur::name, "blur")
     }
 }
 

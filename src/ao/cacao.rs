@@ -51,13 +51,7 @@ impl CacaoQuality {
 impl std::str::FromStr for CacaoQuality {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        CacaoQuality::ALL
-            .into_iter()
-            .find(|q| q.name() == s)
-            .ok_or_else(|| Error::InvalidInput {
-                what: "CACAO quality",
-                problem: format!("'{s}' is not one of lowest, low, medium, high, highest"),
-            })
+        super::parse_named(s, &CacaoQuality::ALL, CacaoQuality::name, "CACAO quality")
     }
 }
 

@@ -54,13 +54,7 @@ impl GtaoQuality {
 impl std::str::FromStr for GtaoQuality {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        GtaoQuality::ALL
-            .into_iter()
-            .find(|q| q.name() == s)
-            .ok_or_else(|| Error::InvalidInput {
-                what: "GTAO quality",
-                problem: format!("'{s}' is not one of low, medium, high, ultra"),
-            })
+        super::parse_named(s, &GtaoQuality::ALL, GtaoQuality::name, "GTAO quality")
     }
 }
 

@@ -22,3 +22,23 @@ pub use linearize::{Linearize, DEPTH_INPUT_FORMATS};
 pub use noise::*;
 pub use noise_texture::{noise_offset, NOISE_SIZE};
 pub use ssao::{NoiseKind, Ssao, SsaoQuality, SsaoSettings};
+
+/// The entry of `all` whose name is `s`. The error lists the names from the
+/// same table the lookup uses, so the message cannot fall out of step.
+pub(crate) fn parse_named<T: Copy>(
+    s: &str,
+    all: &[T],
+    name: fn(T) -> &'static str,
+    what: &'static str,
+) -> crate::Result<T> {
+    all.iter()
+        .copied()
+        .find(|&v| name(v) == s)
+        .ok_or_else(|| crate::Error::InvalidInput {
+            what,
+            problem: format!(
+                "'{s}' is not one of {}",
+                all.iter().map(|&v| name(v)).collect::<Vec<_>>().join(", ")
+            ),
+        })
+}

@@ -35,15 +35,7 @@ pub enum SsaoQuality {
 impl std::str::FromStr for SsaoQuality {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "low" => Ok(SsaoQuality::Low),
-            "medium" => Ok(SsaoQuality::Medium),
-            "high" => Ok(SsaoQuality::High),
-            other => Err(Error::InvalidInput {
-                what: "SSAO quality",
-                problem: format!("'{other}' is not one of low, medium, high"),
-            }),
-        }
+        super::parse_named(s, &SsaoQuality::ALL, SsaoQuality::name, "SSAO quality")
     }
 }
 
