@@ -85,24 +85,12 @@ fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
             let l = cacao
                 .add_prepare(&mut g, &inputs, l, step, QueueClass::AsyncCompute)
                 .unwrap();
-            g.export_image(
-                l,
-                ExportState {
-                    access: Access::TransferSrc,
-                    queue_family: None,
-                },
-            );
+            export_for_readback(&mut g, l);
             if step == 1 {
                 let b = cacao
                     .add_interleave(&mut g, l, dummy, QueueClass::AsyncCompute)
                     .unwrap();
-                g.export_image(
-                    b,
-                    ExportState {
-                        access: Access::TransferSrc,
-                        queue_family: None,
-                    },
-                );
+                export_for_readback(&mut g, b);
                 let lin = g.import_image("linear", linear.import(Access::Nothing));
                 let mut lp_graph_lin = linearize
                     .add(
@@ -150,13 +138,7 @@ fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
                     });
                     lin
                 };
-                g.export_image(
-                    lp_graph_lin,
-                    ExportState {
-                        access: Access::TransferSrc,
-                        queue_family: None,
-                    },
-                );
+                export_for_readback(&mut g, lp_graph_lin);
             }
             ex.execute(g).unwrap();
             ex.wait_idle().unwrap();

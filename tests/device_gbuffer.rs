@@ -115,20 +115,8 @@ fn gbuffer_normals_agree_with_its_depth_for_every_format() {
         let d = g.import_image("depth", depth.import(Access::Nothing));
         let n = g.import_image("normals", normals.import(Access::Nothing));
         let (d, n) = pass.add(&mut g, &buffers, &camera, d, n, space).unwrap();
-        g.export_image(
-            d,
-            ExportState {
-                access: Access::TransferSrc,
-                queue_family: None,
-            },
-        );
-        g.export_image(
-            n,
-            ExportState {
-                access: Access::TransferSrc,
-                queue_family: None,
-            },
-        );
+        export_for_readback(&mut g, d);
+        export_for_readback(&mut g, n);
         ex.execute(g).unwrap();
         ex.wait_idle().unwrap();
         drop(ex);

@@ -118,13 +118,7 @@ fn build<'a>(
             pipe.groups_for(W, H, 1),
         )
     });
-    g.export_image(
-        o,
-        ExportState {
-            access: Access::TransferSrc,
-            queue_family: None,
-        },
-    );
+    export_for_readback(g, o);
     o
 }
 

@@ -520,20 +520,8 @@ fn multi_bounce_brightens_as_the_fit_says_and_bent_normals_lean_away_from_occlud
     let (o, b) = gtao
         .add_with_bent_normals(&mut g, &inputs, &bounce, b)
         .unwrap();
-    g.export_image(
-        o,
-        ExportState {
-            access: Access::TransferSrc,
-            queue_family: None,
-        },
-    );
-    g.export_image(
-        b,
-        ExportState {
-            access: Access::TransferSrc,
-            queue_family: None,
-        },
-    );
+    export_for_readback(&mut g, o);
+    export_for_readback(&mut g, b);
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
     drop(ex);
@@ -637,13 +625,7 @@ fn the_adaptive_preset_runs_clean_and_lands_between_low_and_ultra() {
             &cacao,
         )
         .unwrap();
-    g.export_image(
-        o,
-        ExportState {
-            access: Access::TransferSrc,
-            queue_family: None,
-        },
-    );
+    export_for_readback(&mut g, o);
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
     drop(ex);

@@ -252,13 +252,7 @@ fn the_cache_aware_deinterleaved_variant_agrees_with_the_plain_one() {
         let mut g = FrameGraph::new();
         let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
         let o = hbao.add_deinterleaved(&mut g, &inputs, &s, &cacao).unwrap();
-        g.export_image(
-            o,
-            ExportState {
-                access: Access::TransferSrc,
-                queue_family: None,
-            },
-        );
+        export_for_readback(&mut g, o);
         let plan = ex.compile(&g).unwrap();
         assert!(
             plan.pass("cacao prepare depth").is_some() && plan.pass("cacao interleave").is_some(),

@@ -160,13 +160,7 @@ fn linear_depth_matches_reference_for_every_convention_and_format() {
                     };
                     Ok(())
                 });
-                g.export_image(
-                    o,
-                    ExportState {
-                        access: Access::TransferSrc,
-                        queue_family: None,
-                    },
-                );
+                export_for_readback(&mut g, o);
                 ex.execute(g).unwrap();
                 ex.wait_idle().unwrap();
                 let raw = out.download(Access::TransferSrc).unwrap();

@@ -153,13 +153,7 @@ fn run_case(
         queue: QueueClass::AsyncCompute,
     };
     let o = ssao.add(&mut g, &inputs, &settings).unwrap();
-    g.export_image(
-        o,
-        ExportState {
-            access: Access::TransferSrc,
-            queue_family: None,
-        },
-    );
+    export_for_readback(&mut g, o);
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
     let got: Vec<f32> = out

@@ -63,13 +63,7 @@ fn a_thousand_frames_with_resizes_and_switches_hold_memory_steady_and_leak_nothi
             let mut g = FrameGraph::new();
             let inputs = depth_only_inputs(&mut g, depth, out, *camera, frame);
             let o = t.add(name, &mut g, &inputs).unwrap();
-            g.export_image(
-                o,
-                ExportState {
-                    access: Access::TransferSrc,
-                    queue_family: None,
-                },
-            );
+            export_for_readback(&mut g, o);
             ex.execute(g).unwrap();
         }
         ex.wait_idle().unwrap();

@@ -41,13 +41,7 @@ fn run_with(
     let mut g = FrameGraph::new();
     let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 3);
     let o = add(&mut g, &inputs).unwrap();
-    g.export_image(
-        o,
-        ExportState {
-            access: Access::TransferSrc,
-            queue_family: None,
-        },
-    );
+    export_for_readback(&mut g, o);
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
     out.download(Access::TransferSrc)

@@ -250,14 +250,20 @@ pub fn copy_out(
         };
         Ok(())
     });
+    export_for_readback(g, o);
+    o
+}
+
+/// Leaves `image` in TRANSFER_SRC on the family that last used it, where
+/// `Image::download` reads it.
+pub fn export_for_readback(g: &mut vkao::graph::FrameGraph<'_>, image: vkao::graph::ImageHandle) {
     g.export_image(
-        o,
-        ExportState {
+        image,
+        vkao::graph::ExportState {
             access: Access::TransferSrc,
             queue_family: None,
         },
     );
-    o
 }
 
 /// A D32_SFLOAT depth image holding `hw` (row-major), left in ComputeSampledRead.
