@@ -2250,6 +2250,8 @@ fn hostile_graph(hostile: bool, ops: &[HostileOp]) -> FrameGraph<'static> {
     let mut newest: Vec<ImageHandle> = Vec::new();
     // Resources whose contents are defined (imported, or written by a pass).
     let mut defined = std::collections::HashSet::new();
+    // Resources imported into `g` (the only ones a tame export may name).
+    let mut imports = std::collections::HashSet::new();
     for (n, op) in ops.iter().enumerate() {
         let pick = |pool: &Vec<ImageHandle>, newest: &Vec<ImageHandle>, i: usize| {
             if (!hostile || i % 16 != 0) && !newest.is_empty() {
@@ -2295,6 +2297,7 @@ fn hostile_graph(hostile: bool, ops: &[HostileOp]) -> FrameGraph<'static> {
                 };
                 let h = g.import_image(&format!("i{n}"), i);
                 defined.insert(h.index());
+                imports.insert(h.index());
                 pool.push(h);
                 newest.push(h);
             }
@@ -2364,9 +2367,7 @@ fn hostile_graph(hostile: bool, ops: &[HostileOp]) -> FrameGraph<'static> {
                 family,
             } => {
                 let h = pick(&pool, &newest, *i);
-                let imported = g
-                    .resource_name(h.index())
-                    .is_some_and(|n| n.starts_with('i'));
+                let imported = imports.contains(&h.index());
                 if hostile {
                     let state = ExportState {
                         access: ANY_ACCESS[*access],
