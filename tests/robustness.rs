@@ -540,3 +540,97 @@ fn a_wrong_import_layout_is_reported_by_the_validation_layer() {
         "expected a layout mismatch, got:\n{report}"
     );
 }
+
+/// Runs every technique on images imported with `import` and drops them
+/// right after `execute`, while the frame may still be on the GPU; returns
+/// the allocator's bytes before the images were made and after `wait_idle`.
+fn drop_images_during_frames(gpu: &vkao::Gpu, by_reference: bool) -> (u64, u64) {
+    let t = Techniques::new(gpu);
+    let mut ex = GraphExecutor::new(gpu, LaneMode::Split).unwrap();
+    let allocated = || {
+        gpu.lock_allocator()
+            .unwrap()
+            .generate_report()
+            .total_allocated_bytes
+    };
+    let (w, h) = (64, 48);
+    let camera = test_camera(w, h);
+    let (hw, _) = TestScene::new(3).render(&camera, w, h);
+    // Warm the pool and pipelines first, so only the images differ below.
+    {
+        let depth = d32_depth(gpu, &hw, w, h);
+        let out = r16f_output(gpu, w, h);
+        for name in NAMES {
+            let mut g = FrameGraph::new();
+            let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
+            t.add(name, &mut g, &inputs).unwrap();
+            ex.execute(g).unwrap();
+        }
+        ex.wait_idle().unwrap();
+    }
+    let before = allocated();
+    for name in NAMES {
+        let depth = d32_depth(gpu, &hw, w, h);
+        let out = r16f_output(gpu, w, h);
+        let mut g = FrameGraph::new();
+        let (d, o) = if by_reference {
+            (
+                g.import("depth", &depth, Access::ComputeSampledRead),
+                g.import("ao", &out, Access::Nothing),
+            )
+        } else {
+            (
+                g.import_image("depth", depth.import(Access::ComputeSampledRead)),
+                g.import_image("ao", out.import(Access::Nothing)),
+            )
+        };
+        let inputs = AoInputs {
+            depth: d,
+            normals: None,
+            camera,
+            output: o,
+            frame: 0,
+            queue: QueueClass::AsyncCompute,
+        };
+        t.add(name, &mut g, &inputs).unwrap();
+        ex.execute(g).unwrap();
+        // The frame was submitted, not finished.
+        drop(depth);
+        drop(out);
+    }
+    ex.wait_idle().unwrap();
+    (before, allocated())
+}
+
+/// A frame cannot outlive what it reads: `FrameGraph::import` borrows a
+/// vkao image until the graph is executed (dropping it earlier does not
+/// compile; see its doctest), and the frame holds its memory until the GPU
+/// is done, so dropping the image right after `execute` is safe and frees
+/// the memory once the frame retires.
+#[test]
+fn images_dropped_while_their_frame_runs_stay_alive_until_it_is_done() {
+    let gpu = gpu();
+    let (before, after) = drop_images_during_frames(&gpu, true);
+    assert_clean(&gpu);
+    assert_eq!(
+        before, after,
+        "the dropped images' memory was not freed after the frames retired"
+    );
+}
+
+/// The same with raw-handle imports, which vkao cannot keep alive: the
+/// validation layer must catch the destroyed-while-in-use image, so the
+/// test above would fail without the frame's share of the memory.
+#[test]
+fn raw_imports_dropped_while_their_frame_runs_are_caught_by_the_validation_layer() {
+    let gpu = gpu();
+    drop_images_during_frames(&gpu, false);
+    let report = gpu.validation_log().report();
+    assert!(
+        report
+            .messages
+            .iter()
+            .any(|m| m.contains("vkDestroyImage") && m.contains("in use")),
+        "expected a destroyed-while-in-use report, got:\n{report}"
+    );
+}

@@ -7,6 +7,7 @@ use crate::{Error, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
 
 /// Allocates memory for `requirements` and binds it with `bind`; on failure
 /// the memory is freed again, so the caller only destroys its own object.
@@ -148,12 +149,31 @@ pub(crate) fn create_buffer(
 }
 
 /// A device-local image owned by the caller (through vkao's allocator).
+///
+/// Its memory is shared with the frames that import it through
+/// [`FrameGraph::import`](crate::graph::FrameGraph::import): dropping the
+/// `Image` while such a frame is still on the GPU frees nothing until that
+/// frame is done.
 pub struct Image {
-    gpu: Gpu,
-    image: vk::Image,
+    memory: Arc<ImageMemory>,
     desc: ImageDesc,
     usage: vk::ImageUsageFlags,
+}
+
+/// The Vulkan image and its memory, destroyed when the last user is gone.
+struct ImageMemory {
+    gpu: Gpu,
+    image: vk::Image,
     allocation: Option<Allocation>,
+}
+
+impl Drop for ImageMemory {
+    fn drop(&mut self) {
+        unsafe { self.gpu.device().destroy_image(self.image, None) };
+        if let (Some(a), Ok(mut alloc)) = (self.allocation.take(), self.gpu.lock_allocator()) {
+            let _ = alloc.free(a);
+        }
+    }
 }
 
 impl std::fmt::Debug for Image {
@@ -179,16 +199,18 @@ impl Image {
         }
         let (image, allocation) = create_image(gpu, name, &desc, usage, &[])?;
         Ok(Self {
-            gpu: gpu.clone(),
-            image,
+            memory: Arc::new(ImageMemory {
+                gpu: gpu.clone(),
+                image,
+                allocation: Some(allocation),
+            }),
             desc,
             usage,
-            allocation: Some(allocation),
         })
     }
     /// The Vulkan image.
     pub fn raw(&self) -> vk::Image {
-        self.image
+        self.memory.image
     }
     /// Its shape.
     pub fn desc(&self) -> ImageDesc {
@@ -198,14 +220,19 @@ impl Image {
     pub fn usage(&self) -> vk::ImageUsageFlags {
         self.usage
     }
+    /// A share of the image's memory that keeps it alive (a frame in
+    /// flight holds one).
+    pub(crate) fn keep_alive(&self) -> Arc<dyn std::any::Any + Send + Sync> {
+        self.memory.clone()
+    }
     /// The import record for a frame graph, given its current state.
     pub fn import(&self, current: Access) -> ImportedImage {
         ImportedImage {
-            image: self.image,
+            image: self.memory.image,
             desc: self.desc,
             usage: self.usage,
             current,
-            queue_family: self.gpu.graphics_queue().family,
+            queue_family: self.memory.gpu.graphics_queue().family,
         }
     }
 
@@ -223,21 +250,21 @@ impl Image {
             });
         }
         let mut staging = Buffer::new(
-            &self.gpu,
+            &self.memory.gpu,
             "vkao upload staging",
             region_size,
             vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::CpuToGpu,
         )?;
         staging.write(0, data)?;
-        one_shot(&self.gpu, |cmd| {
+        one_shot(&self.memory.gpu, |cmd| {
             self.transition(cmd, current, Access::TransferDst);
             let region = self.copy_region();
             unsafe {
-                self.gpu.device().cmd_copy_buffer_to_image(
+                self.memory.gpu.device().cmd_copy_buffer_to_image(
                     cmd,
                     staging.raw(),
-                    self.image,
+                    self.memory.image,
                     vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                     &[region],
                 )
@@ -251,19 +278,19 @@ impl Image {
     pub fn download(&self, current: Access) -> Result<Vec<u8>> {
         let size = self.mip0_bytes()?;
         let staging = Buffer::new(
-            &self.gpu,
+            &self.memory.gpu,
             "vkao readback staging",
             size,
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )?;
-        one_shot(&self.gpu, |cmd| {
+        one_shot(&self.memory.gpu, |cmd| {
             self.transition(cmd, current, Access::TransferSrc);
             let region = self.copy_region();
             unsafe {
-                self.gpu.device().cmd_copy_image_to_buffer(
+                self.memory.gpu.device().cmd_copy_image_to_buffer(
                     cmd,
-                    self.image,
+                    self.memory.image,
                     vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                     staging.raw(),
                     &[region],
@@ -281,7 +308,7 @@ impl Image {
                 .size(vk::WHOLE_SIZE);
             let dep =
                 vk::DependencyInfo::default().buffer_memory_barriers(std::slice::from_ref(&b));
-            unsafe { self.gpu.device().cmd_pipeline_barrier2(cmd, &dep) };
+            unsafe { self.memory.gpu.device().cmd_pipeline_barrier2(cmd, &dep) };
             self.transition(cmd, Access::TransferSrc, current);
         })?;
         Ok(staging.read()?.to_vec())
@@ -337,7 +364,7 @@ impl Image {
             .new_layout(b.layout)
             .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .image(self.image)
+            .image(self.memory.image)
             .subresource_range(vk::ImageSubresourceRange {
                 aspect_mask: self.desc.aspect(),
                 base_mip_level: 0,
@@ -347,16 +374,7 @@ impl Image {
             });
         let dep =
             vk::DependencyInfo::default().image_memory_barriers(std::slice::from_ref(&barrier));
-        unsafe { self.gpu.device().cmd_pipeline_barrier2(cmd, &dep) };
-    }
-}
-
-impl Drop for Image {
-    fn drop(&mut self) {
-        unsafe { self.gpu.device().destroy_image(self.image, None) };
-        if let (Some(a), Ok(mut alloc)) = (self.allocation.take(), self.gpu.lock_allocator()) {
-            let _ = alloc.free(a);
-        }
+        unsafe { self.memory.gpu.device().cmd_pipeline_barrier2(cmd, &dep) };
     }
 }
 

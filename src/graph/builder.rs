@@ -46,6 +46,8 @@ pub struct FrameGraph<'a> {
     pub(crate) resources: Vec<ResourceDecl>,
     pub(crate) passes: Vec<PassDecl<'a>>,
     pub(crate) errors: Vec<GraphError>,
+    /// Shares of imported vkao images, handed to the frame that runs the graph.
+    pub(crate) keep_alive: Vec<std::sync::Arc<dyn std::any::Any + Send + Sync>>,
 }
 
 impl Default for FrameGraph<'_> {
@@ -72,6 +74,7 @@ impl<'a> FrameGraph<'a> {
             resources: Vec::new(),
             passes: Vec::new(),
             errors: Vec::new(),
+            keep_alive: Vec::new(),
         }
     }
 
@@ -145,6 +148,34 @@ impl<'a> FrameGraph<'a> {
             index,
             version: 0,
         }
+    }
+
+    /// A vkao [`Image`](crate::gpu::Image), borrowed for as long as the
+    /// graph lives, so it cannot be dropped before the frame is recorded;
+    /// the frame then holds a share of its memory until the GPU is done with
+    /// it, so dropping it after `execute` is safe too. (`import_image` takes
+    /// a raw handle instead, which the caller keeps alive.)
+    ///
+    /// ```compile_fail
+    /// # fn f(gpu: &vkao::Gpu) -> vkao::Result<()> {
+    /// use vkao::graph::*;
+    /// let img = vkao::gpu::Image::new(gpu, "ao", ImageDesc::new_2d(8, 8, ash::vk::Format::R8_UNORM),
+    ///     ash::vk::ImageUsageFlags::STORAGE)?;
+    /// let mut g = FrameGraph::new();
+    /// let h = g.import("ao", &img, Access::Nothing);
+    /// drop(img); // error: `img` is still borrowed by the graph
+    /// let mut ex = GraphExecutor::new(gpu, LaneMode::Auto)?;
+    /// ex.execute(g)?;
+    /// # Ok(()) }
+    /// ```
+    pub fn import(
+        &mut self,
+        name: &str,
+        image: &'a crate::gpu::Image,
+        current: super::Access,
+    ) -> ImageHandle {
+        self.keep_alive.push(image.keep_alive());
+        self.import_image(name, image.import(current))
     }
 
     /// A buffer the caller owns.

@@ -614,6 +614,7 @@ impl GraphExecutor {
         let si = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
         self.retire_slot(si)?;
         self.retire_unused();
+        self.slots[si].keep_alive.append(&mut graph.keep_alive);
 
         // Bind every resource index to a Vulkan object.
         let mut physical: Vec<Option<Physical>> = vec![None; graph.resources.len()];
@@ -1306,6 +1307,8 @@ impl PassContext<'_> {
             }
             device.cmd_dispatch(self.cmd, groups[0], groups[1], groups[2]);
         }
+        self.gpu
+            .count_shader_use(pipeline.name(), pipeline.specialization());
         self.keep_alive.push(pipeline.clone());
         Ok(())
     }
