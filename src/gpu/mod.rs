@@ -105,6 +105,18 @@ pub struct ExternalDevice {
     pub debug_utils: bool,
 }
 
+/// How often one module with one specialization was recorded, as
+/// [`Gpu::shader_uses`] lists it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ShaderUse {
+    /// The module (a file stem in spirv/, or a caller's own name).
+    pub module: String,
+    /// Its specialization constants as `id=value` pairs, empty if none.
+    pub specialization: String,
+    /// Dispatches or draws recorded so far.
+    pub count: u64,
+}
+
 struct Shared {
     entry: ash::Entry,
     instance: ash::Instance,
@@ -123,6 +135,7 @@ struct Shared {
     pipeline_cache: vk::PipelineCache,
     pipeline_cache_path: Option<PathBuf>,
     queue_lock: Mutex<()>,
+    shader_uses: Mutex<std::collections::BTreeMap<(String, String), u64>>,
 }
 
 /// The Vulkan context. Cheap to clone; the device lives until the last clone
@@ -321,6 +334,7 @@ impl Gpu {
                     pipeline_cache: vk::PipelineCache::null(),
                     pipeline_cache_path: cache_path,
                     queue_lock: Mutex::new(()),
+                    shader_uses: Mutex::new(Default::default()),
                 })
             }
             Err(e) => {
@@ -377,6 +391,7 @@ impl Gpu {
             pipeline_cache: vk::PipelineCache::null(),
             pipeline_cache_path: None,
             queue_lock: Mutex::new(()),
+            shader_uses: Mutex::new(Default::default()),
         })
     }
 
@@ -547,6 +562,32 @@ impl Gpu {
     /// The message log (keep a clone to read it after the `Gpu` is gone).
     pub fn validation_log(&self) -> ValidationLog {
         self.0.log.clone()
+    }
+    /// Every module vkao has recorded a dispatch or draw of on this device,
+    /// with how often: which SPIR-V, with which specialization, a workload
+    /// really ran (the conformance suite attributes its comparisons with it).
+    /// One entry per module and specialization, so it stays small however
+    /// many frames run.
+    pub fn shader_uses(&self) -> Vec<ShaderUse> {
+        self.0
+            .shader_uses
+            .lock()
+            .map(|u| {
+                u.iter()
+                    .map(|((module, specialization), &count)| ShaderUse {
+                        module: module.clone(),
+                        specialization: specialization.clone(),
+                        count,
+                    })
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+    pub(crate) fn count_shader_use(&self, module: &str, specialization: &str) {
+        if let Ok(mut u) = self.0.shader_uses.lock() {
+            *u.entry((module.to_owned(), specialization.to_owned()))
+                .or_default() += 1;
+        }
     }
     /// The debug-utils device functions, when the instance has the extension.
     pub fn debug_utils(&self) -> Option<&ash::ext::debug_utils::Device> {

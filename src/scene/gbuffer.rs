@@ -410,6 +410,8 @@ impl GBufferPass {
                 d.cmd_draw_indexed(cmd, index_count, 1, 0, 0, 0);
                 d.cmd_end_rendering(cmd);
             }
+            ctx.gpu().count_shader_use("gbuffer_vert", "");
+            ctx.gpu().count_shader_use("gbuffer_frag", "");
             ctx.keep_alive(pipeline.clone());
             Ok(())
         });

@@ -42,6 +42,19 @@ impl SpecConstants {
     pub fn values(&self) -> impl Iterator<Item = (u32, SpecValue)> + '_ {
         self.0.iter().map(|(k, v)| (*k, *v))
     }
+
+    /// `id=value` pairs, comma-separated, in id order.
+    pub fn describe(&self) -> String {
+        self.values()
+            .map(|(id, v)| match v {
+                SpecValue::Bool(b) => format!("{id}={b}"),
+                SpecValue::U32(u) => format!("{id}={u}"),
+                SpecValue::I32(i) => format!("{id}={i}"),
+                SpecValue::F32(f) => format!("{id}={f}"),
+            })
+            .collect::<Vec<_>>()
+            .join(",")
+    }
 }
 
 fn spec_bytes(v: SpecValue) -> [u8; 4] {
@@ -70,6 +83,7 @@ pub struct ComputePipeline {
     set_layouts: Vec<vk::DescriptorSetLayout>,
     reflection: Reflection,
     local_size: [u32; 3],
+    specialization: String,
 }
 
 impl std::fmt::Debug for ComputePipeline {
@@ -232,12 +246,18 @@ impl ComputePipeline {
             set_layouts,
             reflection,
             local_size,
+            specialization: spec.describe(),
         }))
     }
 
     /// Module name.
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// Its specialization constants as `id=value` pairs, empty if none.
+    pub fn specialization(&self) -> &str {
+        &self.specialization
     }
     /// The pipeline.
     pub fn raw(&self) -> vk::Pipeline {
