@@ -38,6 +38,7 @@ fn allocate_bound(
         }
         return Err(e);
     }
+    gpu.name_memory(unsafe { allocation.memory() });
     Ok(allocation)
 }
 
@@ -308,7 +309,7 @@ impl Image {
                 .size(vk::WHOLE_SIZE);
             let dep =
                 vk::DependencyInfo::default().buffer_memory_barriers(std::slice::from_ref(&b));
-            unsafe { self.memory.gpu.device().cmd_pipeline_barrier2(cmd, &dep) };
+            unsafe { self.memory.gpu.cmd_pipeline_barrier2(cmd, &dep) };
             self.transition(cmd, Access::TransferSrc, current);
         })?;
         Ok(staging.read()?.to_vec())
@@ -374,7 +375,7 @@ impl Image {
             });
         let dep =
             vk::DependencyInfo::default().image_memory_barriers(std::slice::from_ref(&barrier));
-        unsafe { self.memory.gpu.device().cmd_pipeline_barrier2(cmd, &dep) };
+        unsafe { self.memory.gpu.cmd_pipeline_barrier2(cmd, &dep) };
     }
 }
 
@@ -499,6 +500,7 @@ pub fn one_shot(gpu: &Gpu, f: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
             result,
         }
     })?;
+    gpu.set_name(pool, "vkao one-shot command pool");
     let result = (|| {
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(pool)
@@ -509,6 +511,7 @@ pub fn one_shot(gpu: &Gpu, f: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
                 call: "vkAllocateCommandBuffers",
                 result,
             })?[0];
+        gpu.set_name(cmd, "vkao one-shot command buffer");
         let begin = vk::CommandBufferBeginInfo::default()
             .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
         unsafe { device.begin_command_buffer(cmd, &begin) }.map_err(|result| Error::Vulkan {
@@ -526,6 +529,7 @@ pub fn one_shot(gpu: &Gpu, f: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
                 result,
             },
         )?;
+        gpu.set_name(fence, "vkao one-shot fence");
         let cmd_info = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmd_info)];
         let r = gpu.submit(q.queue, &submit, fence).and_then(|_| {

@@ -135,6 +135,7 @@ struct Shared {
     pipeline_cache: vk::PipelineCache,
     pipeline_cache_path: Option<PathBuf>,
     queue_lock: Mutex<()>,
+    sync2: Sync2Commands,
     shader_uses: Mutex<std::collections::BTreeMap<(String, String), u64>>,
 }
 
@@ -175,24 +176,85 @@ fn c_name(raw: &[std::ffi::c_char]) -> String {
     String::from_utf8_lossy(&bytes).into_owned()
 }
 
+/// Whether a device's version has synchronization2 and dynamic rendering in
+/// core (1.3); a 1.2 device offers them as VK_KHR_synchronization2 and
+/// VK_KHR_dynamic_rendering (RenderDoc 1.24 presents every device so).
+fn is_core_1_3(api_version: u32) -> bool {
+    vk::api_version_major(api_version) > 1
+        || (vk::api_version_major(api_version) == 1 && vk::api_version_minor(api_version) >= 3)
+}
+
+/// The device extensions a 1.2 device needs for what 1.3 has in core.
+const KHR_FOR_1_2: [&std::ffi::CStr; 2] = [
+    ash::khr::synchronization2::NAME,
+    ash::khr::dynamic_rendering::NAME,
+];
+
 /// Core features plus the 1.2/1.3 features vkao requires: synchronization2,
 /// timeline semaphores and dynamic rendering (for the G-buffer pass).
 fn query_features(
     instance: &ash::Instance,
     pd: vk::PhysicalDevice,
 ) -> (vk::PhysicalDeviceFeatures, bool, bool) {
+    let api = unsafe { instance.get_physical_device_properties(pd) }.api_version;
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
     let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
-    let mut f2 = vk::PhysicalDeviceFeatures2::default()
-        .push_next(&mut f12)
-        .push_next(&mut f13);
+    let mut s2 = vk::PhysicalDeviceSynchronization2Features::default();
+    let mut dr = vk::PhysicalDeviceDynamicRenderingFeatures::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f12);
+    f2 = if is_core_1_3(api) {
+        f2.push_next(&mut f13)
+    } else {
+        f2.push_next(&mut s2).push_next(&mut dr)
+    };
     unsafe { instance.get_physical_device_features2(pd, &mut f2) };
     let core = f2.features;
+    let sync2_and_rendering = if is_core_1_3(api) {
+        f13.synchronization2 == vk::TRUE && f13.dynamic_rendering == vk::TRUE
+    } else {
+        s2.synchronization2 == vk::TRUE && dr.dynamic_rendering == vk::TRUE
+    };
     (
         core,
-        f13.synchronization2 == vk::TRUE && f13.dynamic_rendering == vk::TRUE,
+        sync2_and_rendering,
         f12.timeline_semaphore == vk::TRUE,
     )
+}
+
+/// The synchronization2 and dynamic-rendering commands vkao records: from
+/// the core on a 1.3 device, from the KHR extensions on a 1.2 one.
+#[derive(Clone, Copy)]
+pub(crate) struct Sync2Commands {
+    pipeline_barrier2: vk::PFN_vkCmdPipelineBarrier2,
+    write_timestamp2: vk::PFN_vkCmdWriteTimestamp2,
+    queue_submit2: vk::PFN_vkQueueSubmit2,
+    begin_rendering: vk::PFN_vkCmdBeginRendering,
+    end_rendering: vk::PFN_vkCmdEndRendering,
+}
+
+impl Sync2Commands {
+    fn load(instance: &ash::Instance, device: &ash::Device, api_version: u32) -> Self {
+        if is_core_1_3(api_version) {
+            let f = device.fp_v1_3();
+            Self {
+                pipeline_barrier2: f.cmd_pipeline_barrier2,
+                write_timestamp2: f.cmd_write_timestamp2,
+                queue_submit2: f.queue_submit2,
+                begin_rendering: f.cmd_begin_rendering,
+                end_rendering: f.cmd_end_rendering,
+            }
+        } else {
+            let s = ash::khr::synchronization2::Device::new(instance, device);
+            let d = ash::khr::dynamic_rendering::Device::new(instance, device);
+            Self {
+                pipeline_barrier2: s.fp().cmd_pipeline_barrier2_khr,
+                write_timestamp2: s.fp().cmd_write_timestamp2_khr,
+                queue_submit2: s.fp().queue_submit2_khr,
+                begin_rendering: d.fp().cmd_begin_rendering_khr,
+                end_rendering: d.fp().cmd_end_rendering_khr,
+            }
+        }
+    }
 }
 
 impl Gpu {
@@ -316,6 +378,11 @@ impl Gpu {
                 };
                 let debug_device =
                     has_debug_utils.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
+                let sync2 = Sync2Commands::load(
+                    &instance,
+                    &device,
+                    unsafe { instance.get_physical_device_properties(physical) }.api_version,
+                );
                 Self::finish(Shared {
                     info: device_info(&instance, physical, graphics, compute),
                     entry,
@@ -334,6 +401,7 @@ impl Gpu {
                     pipeline_cache: vk::PipelineCache::null(),
                     pipeline_cache_path: cache_path,
                     queue_lock: Mutex::new(()),
+                    sync2,
                     shader_uses: Mutex::new(Default::default()),
                 })
             }
@@ -368,6 +436,15 @@ impl Gpu {
         let debug_device = ext
             .debug_utils
             .then(|| ash::ext::debug_utils::Device::new(&ext.instance, &ext.device));
+        let sync2 = Sync2Commands::load(
+            &ext.instance,
+            &ext.device,
+            unsafe {
+                ext.instance
+                    .get_physical_device_properties(ext.physical_device)
+            }
+            .api_version,
+        );
         Self::finish(Shared {
             info: device_info(
                 &ext.instance,
@@ -391,6 +468,7 @@ impl Gpu {
             pipeline_cache: vk::PipelineCache::null(),
             pipeline_cache_path: None,
             queue_lock: Mutex::new(()),
+            sync2,
             shader_uses: Mutex::new(Default::default()),
         })
     }
@@ -408,6 +486,15 @@ impl Gpu {
             .map_err(vkr("vkCreatePipelineCache"))?;
         let gpu = Gpu(Arc::new(shared));
         gpu.set_name(gpu.0.pipeline_cache, "vkao pipeline cache");
+        // An engine names its own device objects; vkao names the ones it made,
+        // so a capture of a vkao-owned device reads without numbers.
+        if gpu.0.owned {
+            gpu.set_name(gpu.0.device.handle(), "vkao device");
+            gpu.set_name(gpu.0.graphics.queue, "vkao graphics queue");
+            if let Some(c) = gpu.0.compute.filter(|c| c.queue != gpu.0.graphics.queue) {
+                gpu.set_name(c.queue, "vkao compute queue");
+            }
+        }
         Ok(gpu)
     }
 
@@ -489,18 +576,29 @@ impl Gpu {
                 supported.shader_storage_image_write_without_format == vk::TRUE,
             )
             .fragment_stores_and_atomics(supported.fragment_stores_and_atomics == vk::TRUE);
+        let core_1_3 =
+            is_core_1_3(unsafe { instance.get_physical_device_properties(pd) }.api_version);
         let mut e12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
         let mut e13 = vk::PhysicalDeviceVulkan13Features::default()
             .synchronization2(true)
             .dynamic_rendering(true);
-        let ext_ptrs: Vec<*const std::ffi::c_char> =
+        let mut s2 = vk::PhysicalDeviceSynchronization2Features::default().synchronization2(true);
+        let mut dr = vk::PhysicalDeviceDynamicRenderingFeatures::default().dynamic_rendering(true);
+        let mut ext_ptrs: Vec<*const std::ffi::c_char> =
             extra_extensions.iter().map(|e| e.as_ptr()).collect();
-        let info = vk::DeviceCreateInfo::default()
+        if !core_1_3 {
+            ext_ptrs.extend(KHR_FOR_1_2.iter().map(|e| e.as_ptr()));
+        }
+        let mut info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_infos)
             .enabled_features(&base)
             .enabled_extension_names(&ext_ptrs)
-            .push_next(&mut e12)
-            .push_next(&mut e13);
+            .push_next(&mut e12);
+        info = if core_1_3 {
+            info.push_next(&mut e13)
+        } else {
+            info.push_next(&mut s2).push_next(&mut dr)
+        };
         let device =
             unsafe { instance.create_device(pd, &info, None) }.map_err(vkr("vkCreateDevice"))?;
         let graphics = Queue {
@@ -514,6 +612,41 @@ impl Gpu {
             queue: unsafe { device.get_device_queue(family, index) },
         });
         Ok((pd, device, graphics, compute))
+    }
+
+    /// vkCmdPipelineBarrier2 (or its KHR twin on a 1.2 device).
+    ///
+    /// # Safety
+    /// As the Vulkan command: `cmd` is recording and `dep` is valid.
+    pub unsafe fn cmd_pipeline_barrier2(&self, cmd: vk::CommandBuffer, dep: &vk::DependencyInfo) {
+        (self.0.sync2.pipeline_barrier2)(cmd, dep)
+    }
+    /// vkCmdWriteTimestamp2 (or its KHR twin).
+    ///
+    /// # Safety
+    /// As the Vulkan command.
+    pub unsafe fn cmd_write_timestamp2(
+        &self,
+        cmd: vk::CommandBuffer,
+        stage: vk::PipelineStageFlags2,
+        pool: vk::QueryPool,
+        query: u32,
+    ) {
+        (self.0.sync2.write_timestamp2)(cmd, stage, pool, query)
+    }
+    /// vkCmdBeginRendering (or its KHR twin).
+    ///
+    /// # Safety
+    /// As the Vulkan command.
+    pub unsafe fn cmd_begin_rendering(&self, cmd: vk::CommandBuffer, info: &vk::RenderingInfo) {
+        (self.0.sync2.begin_rendering)(cmd, info)
+    }
+    /// vkCmdEndRendering (or its KHR twin).
+    ///
+    /// # Safety
+    /// As the Vulkan command.
+    pub unsafe fn cmd_end_rendering(&self, cmd: vk::CommandBuffer) {
+        (self.0.sync2.end_rendering)(cmd)
     }
 
     /// The loader entry.
@@ -621,6 +754,14 @@ impl Gpu {
         let _ = unsafe { d.set_debug_utils_object_name(&info) };
     }
 
+    /// Names a device-memory block of the allocator, when vkao owns the
+    /// allocator (an engine's blocks are the engine's to name).
+    pub(crate) fn name_memory(&self, memory: vk::DeviceMemory) {
+        if self.0.owned {
+            self.set_name(memory, "vkao memory block (gpu-allocator)");
+        }
+    }
+
     /// Submits to `queue` under vkao's queue lock (Vulkan requires external
     /// synchronisation of queue access).
     pub fn submit(
@@ -634,7 +775,11 @@ impl Gpu {
             .queue_lock
             .lock()
             .map_err(|_| Error::Poisoned("queue"))?;
-        unsafe { self.0.device.queue_submit2(queue, submits, fence) }.map_err(vkr("vkQueueSubmit2"))
+        unsafe {
+            (self.0.sync2.queue_submit2)(queue, submits.len() as u32, submits.as_ptr(), fence)
+        }
+        .result()
+        .map_err(vkr("vkQueueSubmit2"))
     }
 
     /// Waits until the device is idle.
@@ -702,15 +847,21 @@ fn unusable_reason(
     props: &vk::PhysicalDeviceProperties,
     extra: &[CString],
 ) -> Option<String> {
-    if vk::api_version_major(props.api_version) < 1
-        || (vk::api_version_major(props.api_version) == 1
-            && vk::api_version_minor(props.api_version) < 3)
-    {
-        return Some(format!(
-            "supports only Vulkan {}.{}",
-            vk::api_version_major(props.api_version),
-            vk::api_version_minor(props.api_version)
-        ));
+    let version = (
+        vk::api_version_major(props.api_version),
+        vk::api_version_minor(props.api_version),
+    );
+    if version < (1, 2) {
+        return Some(format!("supports only Vulkan {}.{}", version.0, version.1));
+    }
+    let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
+    if !is_core_1_3(props.api_version) {
+        for e in KHR_FOR_1_2 {
+            let want = e.to_string_lossy();
+            if !exts.iter().any(|x| c_name(&x.extension_name) == want) {
+                return Some(format!("is Vulkan 1.2 without {want}"));
+            }
+        }
     }
     let (_, sync2, timeline) = query_features(instance, pd);
     if !sync2 {
@@ -719,7 +870,6 @@ fn unusable_reason(
     if !timeline {
         return Some("lacks timeline semaphores".into());
     }
-    let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
     for e in extra {
         let want = e.to_string_lossy();
         if !exts.iter().any(|x| c_name(&x.extension_name) == want) {

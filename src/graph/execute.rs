@@ -570,6 +570,7 @@ impl GraphExecutor {
                 .command_buffer_count(1);
             let cb = unsafe { self.gpu.device().allocate_command_buffers(&info) }
                 .map_err(vkr("vkAllocateCommandBuffers"))?[0];
+
             slot.command_buffers[lane].push(cb);
         }
         slot.used_buffers[lane] += 1;
@@ -680,6 +681,7 @@ impl GraphExecutor {
             }
             let cmd = self.command_buffer(si, sub.lane)?;
             let device = self.gpu.device().clone();
+            let gpu = self.gpu.clone();
             unsafe {
                 device.begin_command_buffer(
                     cmd,
@@ -688,6 +690,17 @@ impl GraphExecutor {
                 )
             }
             .map_err(vkr("vkBeginCommandBuffer"))?;
+            // Named at each begin: capture tools forget what a command
+            // buffer held, name included, when it is begun again.
+            gpu.set_name(
+                cmd,
+                &format!(
+                    "vkao frame {} lane {} submission {}",
+                    self.frame,
+                    sub.lane,
+                    recorded.len()
+                ),
+            );
             for &pi in &sub.passes {
                 let pp = &plan.passes[pi];
                 self.begin_label(cmd, &pp.name);
@@ -696,7 +709,7 @@ impl GraphExecutor {
                 if timestamps_valid[pi] {
                     unsafe {
                         device.cmd_reset_query_pool(cmd, query_pool, q, 2);
-                        device.cmd_write_timestamp2(
+                        gpu.cmd_write_timestamp2(
                             cmd,
                             vk::PipelineStageFlags2::TOP_OF_PIPE,
                             query_pool,
@@ -704,7 +717,7 @@ impl GraphExecutor {
                         );
                     }
                 }
-                record_barriers(&device, cmd, &pp.barriers, &physical);
+                record_barriers(&gpu, cmd, &pp.barriers, &physical);
                 let accesses = graph.passes[pp.decl].accesses.clone();
                 if let Some(f) = graph.passes[pp.decl].record.take() {
                     let slot = &mut self.slots[si];
@@ -728,7 +741,7 @@ impl GraphExecutor {
                 }
                 if timestamps_valid[pi] {
                     unsafe {
-                        device.cmd_write_timestamp2(
+                        gpu.cmd_write_timestamp2(
                             cmd,
                             vk::PipelineStageFlags2::BOTTOM_OF_PIPE,
                             query_pool,
@@ -738,7 +751,7 @@ impl GraphExecutor {
                 }
                 self.end_label(cmd);
             }
-            record_barriers(&device, cmd, &sub.end_barriers, &physical);
+            record_barriers(&gpu, cmd, &sub.end_barriers, &physical);
             unsafe { device.end_command_buffer(cmd) }.map_err(vkr("vkEndCommandBuffer"))?;
             recorded.push(Some(cmd));
         }
@@ -866,7 +879,7 @@ impl Drop for GraphExecutor {
 }
 
 fn record_barriers(
-    device: &ash::Device,
+    gpu: &Gpu,
     cmd: vk::CommandBuffer,
     barriers: &[super::Barrier],
     physical: &[Option<Physical>],
@@ -928,7 +941,7 @@ fn record_barriers(
     let dep = vk::DependencyInfo::default()
         .image_memory_barriers(&images)
         .buffer_memory_barriers(&buffers);
-    unsafe { device.cmd_pipeline_barrier2(cmd, &dep) };
+    unsafe { gpu.cmd_pipeline_barrier2(cmd, &dep) };
 }
 
 /// What a pass's record function gets: the command buffer and the Vulkan
@@ -1063,6 +1076,10 @@ impl PassContext<'_> {
             });
         let v = unsafe { self.gpu.device().create_image_view(&info, None) }
             .map_err(vkr("vkCreateImageView"))?;
+        self.gpu.set_name(
+            v,
+            &format!("{} view (mips {m0}..{m1}, layers {l0}..{l1})", self.pass),
+        );
         self.views.insert(key, v);
         Ok(v)
     }
@@ -1110,7 +1127,11 @@ impl PassContext<'_> {
                 .descriptor_pool(pool)
                 .set_layouts(&layouts);
             match unsafe { self.gpu.device().allocate_descriptor_sets(&info) } {
-                Ok(s) => return Ok(s[0]),
+                Ok(s) => {
+                    self.gpu
+                        .set_name(s[0], &format!("{} descriptors", self.pass));
+                    return Ok(s[0]);
+                }
                 Err(vk::Result::ERROR_OUT_OF_POOL_MEMORY | vk::Result::ERROR_FRAGMENTED_POOL) => {
                     *self.descriptor_pool_in_use += 1
                 }

@@ -383,7 +383,7 @@ impl GBufferPass {
                 info = info.stencil_attachment(&depth_att);
             }
             unsafe {
-                d.cmd_begin_rendering(cmd, &info);
+                ctx.gpu().cmd_begin_rendering(cmd, &info);
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.pipeline);
                 d.cmd_set_viewport(
                     cmd,
@@ -408,7 +408,7 @@ impl GBufferPass {
                 d.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
                 d.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
                 d.cmd_draw_indexed(cmd, index_count, 1, 0, 0, 0);
-                d.cmd_end_rendering(cmd);
+                ctx.gpu().cmd_end_rendering(cmd);
             }
             ctx.gpu().count_shader_use("gbuffer_vert", "");
             ctx.gpu().count_shader_use("gbuffer_frag", "");
