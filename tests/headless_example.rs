@@ -2,27 +2,17 @@
 //! (synchronization validation on) in single and split lane modes, and its
 //! one-line errors on bad input.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
-/// The example binary, built now so the test never runs a stale one (a
-/// plain `cargo test --test headless_example` does not rebuild examples).
+/// The example binary, built once per test binary.
 fn headless() -> PathBuf {
-    static BUILT: std::sync::Once = std::sync::Once::new();
-    BUILT.call_once(|| {
-        let status = Command::new(env!("CARGO"))
-            .args(["build", "--example", "headless"])
-            .arg("--manifest-path")
-            .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml"))
-            .status()
-            .unwrap();
-        assert!(status.success(), "building the headless example failed");
-    });
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().unwrap().parent().unwrap();
-    let path = dir.join("examples").join("headless");
-    assert!(path.exists(), "{} is missing", path.display());
-    path
+    static BUILT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    BUILT
+        .get_or_init(|| common::example_binary("headless"))
+        .clone()
 }
 
 fn out_dir(name: &str) -> PathBuf {

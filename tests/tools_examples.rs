@@ -3,24 +3,13 @@
 //! image scored on equal terms, the floor ratio, and every technique within
 //! the 8 bytes per pixel transient budget.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
 fn example(name: &str) -> PathBuf {
-    let status = Command::new(env!("CARGO"))
-        .args(["build", "--example", name])
-        .arg("--manifest-path")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml"))
-        .status()
-        .unwrap();
-    assert!(status.success(), "building the {name} example failed");
-    let exe = std::env::current_exe().unwrap();
-    exe.parent()
-        .unwrap()
-        .parent()
-        .unwrap()
-        .join("examples")
-        .join(name)
+    common::example_binary(name)
 }
 
 fn number(json: &str, key: &str) -> Vec<f64> {

@@ -201,6 +201,7 @@ impl ComputePipeline {
             call: "vkCreateShaderModule",
             result,
         })?;
+        gpu.set_name(created.module, name);
         let entry = CString::new(reflection.entry_point.clone())
             .map_err(|_| shader_err("entry point name contains NUL".into()))?;
         let mut data = Vec::new();

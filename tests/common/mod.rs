@@ -422,3 +422,25 @@ pub fn depth_only_inputs(
         queue: vkao::graph::QueueClass::AsyncCompute,
     }
 }
+
+/// The binary of example `name`, built now so a test never runs a stale one
+/// (a plain `cargo test --test X` does not rebuild examples).
+pub fn example_binary(name: &str) -> std::path::PathBuf {
+    let status = std::process::Command::new(env!("CARGO"))
+        .args(["build", "--example", name])
+        .arg("--manifest-path")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml"))
+        .status()
+        .unwrap();
+    assert!(status.success(), "building the {name} example failed");
+    let exe = std::env::current_exe().unwrap();
+    let path = exe
+        .parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("examples")
+        .join(name);
+    assert!(path.exists(), "{} is missing", path.display());
+    path
+}

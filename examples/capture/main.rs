@@ -1,0 +1,213 @@
+//! Captures exactly one AO frame in RenderDoc through its in-application API.
+//!
+//! Start it under RenderDoc:
+//!
+//! ```text
+//! renderdoccmd capture -w -c /tmp/vkao cargo run --release --example capture -- --technique gtao
+//! ```
+//!
+//! It renders the scene's G-buffer and one warm-up frame outside the capture,
+//! then brackets one AO frame with StartFrameCapture / EndFrameCapture on the
+//! instance's dispatch pointer, and prints where RenderDoc wrote the file. In
+//! the capture every pass is a debug-label region named as in the plan, and
+//! every image, pipeline and command buffer vkao made carries its name. The
+//! pass names, in plan order, are also written beside the capture
+//! (`<capture>.passes.txt`) so a script can check the action tree against them.
+
+#[path = "../common/setup.rs"]
+#[allow(dead_code)] // shared with examples that read the depth back
+mod setup;
+
+use ash::vk::Handle;
+use std::process::ExitCode;
+use vkao::ao::*;
+use vkao::graph::*;
+
+const USAGE: &str =
+    "usage: capture [--technique ssao|hbao|gtao|cacao] [--quality NAME] [--scene NAME] [--size WxH]
+  run it under RenderDoc: renderdoccmd capture -w -c /tmp/vkao <this program> [options]";
+
+struct Args {
+    technique: String,
+    quality: Option<String>,
+    scene: String,
+    size: (u32, u32),
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut a = Args {
+        technique: "gtao".into(),
+        quality: None,
+        scene: "room".into(),
+        size: (640, 360),
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or(format!("{flag} needs a value\n{USAGE}"));
+        match flag.as_str() {
+            "--technique" => a.technique = value()?,
+            "--quality" => a.quality = Some(value()?),
+            "--scene" => a.scene = value()?,
+            "--size" => {
+                let v = value()?;
+                a.size = v
+                    .split_once('x')
+                    .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
+                    .filter(|&(w, h): &(u32, u32)| w > 0 && h > 0)
+                    .ok_or(format!("--size {v}: expected WIDTHxHEIGHT, e.g. 640x360"))?;
+            }
+            "-h" | "--help" => return Err(USAGE.into()),
+            other => return Err(format!("unknown option {other}\n{USAGE}")),
+        }
+    }
+    Ok(a)
+}
+
+/// The chosen technique at the chosen (or default) preset, added to `g`.
+fn add_technique(gpu: &vkao::Gpu, a: &Args) -> Result<Box<Technique>, String> {
+    let q = a.quality.as_deref();
+    let e = |e: vkao::Error| e.to_string();
+    Ok(match a.technique.as_str() {
+        "ssao" => {
+            let s = SsaoSettings::preset(q.unwrap_or("medium").parse().map_err(e)?);
+            let t = Ssao::new(gpu).map_err(e)?;
+            Box::new(move |g, i| t.add(g, i, &s))
+        }
+        "hbao" => {
+            let dirs = match q.unwrap_or("4") {
+                "4" => 4,
+                "8" => 8,
+                other => return Err(format!("--quality {other}: HBAO takes 4 or 8 (directions)")),
+            };
+            let s = HbaoSettings::preset(dirs);
+            let t = Hbao::new(gpu).map_err(e)?;
+            Box::new(move |g, i| t.add(g, i, &s))
+        }
+        "gtao" => {
+            let s = GtaoSettings::preset(q.unwrap_or("high").parse().map_err(e)?);
+            let t = Gtao::new(gpu).map_err(e)?;
+            Box::new(move |g, i| t.add(g, i, &s))
+        }
+        "cacao" => {
+            let s = CacaoSettings::preset(q.unwrap_or("high").parse().map_err(e)?);
+            let t = Cacao::new(gpu).map_err(e)?;
+            Box::new(move |g, i| t.add(g, i, &s))
+        }
+        other => {
+            return Err(format!(
+                "--technique {other}: expected ssao, hbao, gtao or cacao"
+            ))
+        }
+    })
+}
+
+type Technique = dyn Fn(&mut FrameGraph<'_>, &AoInputs) -> vkao::Result<ImageHandle>;
+
+/// One AO frame on the G-buffer into `out`, left readable by shaders.
+fn ao_frame<'a>(
+    g: &mut FrameGraph<'a>,
+    gbuffer: &'a setup::GBuffer,
+    out: &'a vkao::gpu::Image,
+    camera: Camera,
+    technique: &Technique,
+) -> vkao::Result<()> {
+    let inputs = AoInputs {
+        depth: g.import("scene depth", &gbuffer.depth, Access::ComputeSampledRead),
+        normals: Some(NormalInput {
+            image: g.import(
+                "scene normals",
+                &gbuffer.normals,
+                Access::ComputeSampledRead,
+            ),
+            space: NormalSpace::View,
+        }),
+        camera,
+        output: g.import("ao", out, Access::Nothing),
+        frame: 0,
+        queue: QueueClass::AsyncCompute,
+    };
+    let o = technique(g, &inputs)?;
+    g.export_image(
+        o,
+        ExportState {
+            access: Access::ComputeSampledRead,
+            queue_family: None,
+        },
+    );
+    Ok(())
+}
+
+fn run(a: &Args) -> Result<(), String> {
+    let e = |e: vkao::Error| e.to_string();
+    // Attach before any Vulkan call, so a missing RenderDoc costs nothing.
+    let mut rd: renderdoc::RenderDoc<renderdoc::V141> = renderdoc::RenderDoc::new().map_err(|err| {
+        format!("RenderDoc is not attached ({err}); start this program under it: renderdoccmd capture -w -c /tmp/vkao <program> [options]")
+    })?;
+    let gpu = vkao::Gpu::new(&vkao::GpuConfig::default()).map_err(e)?;
+    let (w, h) = a.size;
+    let scene = vkao::scene::builtin(&a.scene).map_err(e)?;
+    let (camera, ..) = setup::engine_camera(&scene, None, None, None, w, h).map_err(e)?;
+    let gbuffer = setup::GBuffer::render(&gpu, &scene, &camera, w, h).map_err(e)?;
+    let out = vkao::gpu::Image::new(
+        &gpu,
+        "ao",
+        ImageDesc::new_2d(w, h, ash::vk::Format::R8_UNORM),
+        ash::vk::ImageUsageFlags::STORAGE | ash::vk::ImageUsageFlags::SAMPLED,
+    )
+    .map_err(e)?;
+    let technique = add_technique(&gpu, a)?;
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Auto).map_err(e)?;
+    // Warm-up, one frame per frame slot: pipelines, transients, command
+    // buffers and descriptor pools exist before the captured frame, so the
+    // capture holds only the AO passes.
+    for _ in 0..2 {
+        let mut g = FrameGraph::new();
+        ao_frame(&mut g, &gbuffer, &out, camera, &*technique).map_err(e)?;
+        ex.execute(g).map_err(e)?;
+    }
+    ex.wait_idle().map_err(e)?;
+
+    let mut g = FrameGraph::new();
+    ao_frame(&mut g, &gbuffer, &out, camera, &*technique).map_err(e)?;
+    let plan = ex.compile(&g).map_err(e)?;
+    let order: Vec<&str> = plan
+        .submissions
+        .iter()
+        .flat_map(|s| s.passes.iter().map(|&p| plan.passes[p].name.as_str()))
+        .collect();
+    // RenderDoc's device pointer for Vulkan is the instance's dispatch table.
+    let instance = gpu.instance().handle().as_raw() as *const *const std::ffi::c_void;
+    let device_pointer = unsafe { *instance };
+    let captures_before = rd.get_num_captures();
+    rd.start_frame_capture(device_pointer, std::ptr::null());
+    let result = ex.execute(g).and_then(|_| ex.wait_idle().map(|_| ()));
+    rd.end_frame_capture(device_pointer, std::ptr::null());
+    result.map_err(e)?;
+    let (path, _) = (rd.get_num_captures() > captures_before)
+        .then(|| rd.get_capture(rd.get_num_captures() - 1))
+        .flatten()
+        .ok_or("RenderDoc wrote no capture (is another capture in progress?)")?;
+    let passes = path.with_extension("passes.txt");
+    std::fs::write(&passes, order.join("\n") + "\n")
+        .map_err(|err| format!("writing {}: {err}", passes.display()))?;
+    println!(
+        "captured one {} frame ({} passes: {}) to {}",
+        a.technique,
+        order.len(),
+        order.join(", "),
+        path.display()
+    );
+    println!("pass order written to {}", passes.display());
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let result = parse_args().and_then(|a| run(&a));
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            eprintln!("capture: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
