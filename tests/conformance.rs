@@ -184,6 +184,10 @@ const CASES: &[Case] = &[
         run: kernels,
     },
     Case {
+        name: "engine lighting (the embedding example's)",
+        run: engine_lighting,
+    },
+    Case {
         name: "gbuffer raster",
         run: gbuffer,
     },
@@ -578,6 +582,63 @@ fn kernels(gpu: &Gpu) -> Vec<Comparison> {
         Bound::Max(UNIT),
     ));
     rows
+}
+
+fn engine_lighting(gpu: &Gpu) -> Vec<Comparison> {
+    let inp = input(gpu, 5);
+    let normals = Normals::new(gpu, &inp);
+    let ao_values: Vec<u8> = random_f32(6, (W * H) as usize, 0.0, 1.0)
+        .iter()
+        .map(|v| (v * 255.0).round() as u8)
+        .collect();
+    let ao = Image::new(
+        gpu,
+        "ao",
+        ImageDesc::new_2d(W, H, vk::Format::R8_UNORM),
+        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+    )
+    .unwrap();
+    ao.upload(&ao_values, Access::Nothing, Access::ComputeSampledRead)
+        .unwrap();
+    let (to_light, albedo, ambient, sky) = (
+        Vec3::new(0.3, 0.8, 0.5),
+        Vec3::new(0.9, 0.7, 0.5),
+        0.6,
+        Vec3::new(0.2, 0.3, 0.4),
+    );
+    let push = floats(&[
+        to_light.x, to_light.y, to_light.z, 0.0, albedo.x, albedo.y, albedo.z, ambient, sky.x,
+        sky.y, sky.z, 0.0,
+    ]);
+    let got = one_pass(
+        gpu,
+        "engine_lighting",
+        &SpecConstants::new(),
+        &[&normals.image, &ao],
+        vk::Format::R8G8B8A8_UNORM,
+        push,
+    );
+    let want: Vec<f32> = normals
+        .texels
+        .iter()
+        .zip(&ao_values)
+        .map(|(t, &a)| {
+            let n = Vec3::new(t[0], t[1], t[2]);
+            if n.length_squared() < 1e-6 {
+                return unorm8(sky.x);
+            }
+            let direct = n.normalize().dot(to_light.normalize()).max(0.0);
+            let a = a as f32 / 255.0;
+            unorm8(albedo.x * (ambient * a + (1.0 - ambient) * direct))
+        })
+        .collect();
+    vec![Comparison::abs(
+        "lit red channel",
+        &got,
+        &want,
+        0.1 * UNIT,
+        Bound::Max(UNIT),
+    )]
 }
 
 fn gbuffer(gpu: &Gpu) -> Vec<Comparison> {

@@ -208,3 +208,36 @@ fn vkao_runs_on_an_engines_device_and_owns_none_of_it() {
     }
     assert!(log.report().is_clean(), "{}", log.report());
 }
+
+/// The embedding example as a user runs it: an engine with its own device,
+/// G-buffer and lighting passes, vkao in between on the engine's
+/// semaphores, for every technique; it exits non-zero on any validation
+/// message (synchronization validation on) and must say it checked.
+#[test]
+fn the_embedding_example_runs_every_technique_clean() {
+    let exe = example_binary("embed");
+    for technique in NAMES {
+        let out =
+            std::env::temp_dir().join(format!("vkao-embed-{technique}-{}.png", std::process::id()));
+        let o = std::process::Command::new(&exe)
+            .args(["--technique", technique, "--frames", "3", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success() && stdout.contains("validation: clean"),
+            "{technique}:\n{stdout}\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        // The engine's lit picture shows the AO: not one flat colour.
+        let img = image::open(&out).unwrap().to_rgba8();
+        let reds: Vec<u8> = img.pixels().map(|p| p[0]).collect();
+        let (lo, hi) = (*reds.iter().min().unwrap(), *reds.iter().max().unwrap());
+        assert!(
+            hi - lo > 40,
+            "{technique}: lit picture is flat ({lo}..{hi})"
+        );
+        let _ = std::fs::remove_file(&out);
+    }
+}
