@@ -3,7 +3,7 @@
 
 use super::Camera;
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass};
-use crate::shader::{ComputePipeline, SpecConstants};
+use crate::shader::{PipelineSet, SpecConstants};
 use crate::{Error, Gpu, Result};
 use ash::vk;
 use std::sync::Arc;
@@ -16,11 +16,11 @@ pub const DEPTH_INPUT_FORMATS: [vk::Format; 4] = [
     vk::Format::R32_SFLOAT,
 ];
 
-/// Pipelines of the linearize node, built once and shared by every frame.
+/// Pipelines of the linearize node, shared by every frame (and rebuilt
+/// when a module is replaced on the device, as hot reload does).
 #[derive(Debug, Clone)]
 pub struct Linearize {
-    r32: Arc<ComputePipeline>,
-    r16: Arc<ComputePipeline>,
+    pipelines: Arc<PipelineSet>,
 }
 
 /// Push constants of glsl/linearize.comp.
@@ -53,9 +53,12 @@ impl Params {
 impl Linearize {
     /// Builds the R32F and R16F variants.
     pub fn new(gpu: &Gpu) -> Result<Self> {
+        let pipelines = PipelineSet::new(gpu);
+        for module in ["linearize_r32f", "linearize_r16f"] {
+            pipelines.get(module, &SpecConstants::new())?;
+        }
         Ok(Self {
-            r32: ComputePipeline::new(gpu, "linearize_r32f", &SpecConstants::new())?,
-            r16: ComputePipeline::new(gpu, "linearize_r16f", &SpecConstants::new())?,
+            pipelines: Arc::new(pipelines),
         })
     }
 
@@ -70,8 +73,12 @@ impl Linearize {
         queue: QueueClass,
     ) -> Result<ImageHandle> {
         let pipeline = match format {
-            vk::Format::R32_SFLOAT => self.r32.clone(),
-            vk::Format::R16_SFLOAT => self.r16.clone(),
+            vk::Format::R32_SFLOAT => self
+                .pipelines
+                .get("linearize_r32f", &SpecConstants::new())?,
+            vk::Format::R16_SFLOAT => self
+                .pipelines
+                .get("linearize_r16f", &SpecConstants::new())?,
             other => {
                 return Err(Error::InvalidInput {
                     what: "linear depth format",

@@ -15,6 +15,7 @@ use crate::graph::QueueSetup;
 use crate::{Error, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use std::collections::HashMap;
 use std::ffi::{CStr, CString};
 use std::mem::ManuallyDrop;
 use std::path::PathBuf;
@@ -105,6 +106,25 @@ pub struct ExternalDevice {
     pub debug_utils: bool,
 }
 
+/// A module's SPIR-V: the embedded bytes or a replacement.
+#[derive(Debug, Clone)]
+pub enum ModuleBytes {
+    /// Compiled into the library from spirv/.
+    Embedded(&'static [u8]),
+    /// Given to [`Gpu::replace_module`].
+    Replaced(Arc<Vec<u8>>),
+}
+
+impl std::ops::Deref for ModuleBytes {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        match self {
+            ModuleBytes::Embedded(b) => b,
+            ModuleBytes::Replaced(b) => b,
+        }
+    }
+}
+
 /// How often one module with one specialization was recorded, as
 /// [`Gpu::shader_uses`] lists it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -137,6 +157,9 @@ struct Shared {
     queue_lock: Mutex<()>,
     sync2: Sync2Commands,
     shader_uses: Mutex<std::collections::BTreeMap<(String, String), u64>>,
+    /// SPIR-V that replaces an embedded module (hot reload), with the
+    /// generation it was given, so pipeline caches can tell it is new.
+    replaced: Mutex<HashMap<String, (u64, Arc<Vec<u8>>)>>,
 }
 
 /// The Vulkan context. Cheap to clone; the device lives until the last clone
@@ -403,6 +426,7 @@ impl Gpu {
                     queue_lock: Mutex::new(()),
                     sync2,
                     shader_uses: Mutex::new(Default::default()),
+                    replaced: Mutex::new(HashMap::new()),
                 })
             }
             Err(e) => {
@@ -470,6 +494,7 @@ impl Gpu {
             queue_lock: Mutex::new(()),
             sync2,
             shader_uses: Mutex::new(Default::default()),
+            replaced: Mutex::new(HashMap::new()),
         })
     }
 
@@ -722,6 +747,59 @@ impl Gpu {
                 .or_default() += 1;
         }
     }
+    /// Replaces embedded module `name` with `spirv` on this device: every
+    /// pipeline built from the module afterwards uses it, and the techniques'
+    /// pipeline sets rebuild theirs on their next frame (frames in flight
+    /// keep the old pipelines until they retire). The SPIR-V must reflect
+    /// like a module (a compute module must still be a compute module);
+    /// its interface is checked at each dispatch as always. This is what hot
+    /// reload (`shader::HotReload`, feature `shaderc`) calls; callers with
+    /// their own compiler can call it too.
+    pub fn replace_module(&self, name: &str, spirv: Vec<u8>) -> Result<()> {
+        let embedded = crate::shader::module(name)?;
+        let problem = |p: String| Error::Shader {
+            module: name.to_owned(),
+            problem: format!("replacement rejected: {p}"),
+        };
+        crate::shader::reflect::words(&spirv).map_err(|e| problem(e.to_string()))?;
+        if crate::shader::reflect::reflect(embedded).is_ok() {
+            crate::shader::reflect::reflect(&spirv).map_err(|e| problem(e.to_string()))?;
+        }
+        let mut r = self
+            .0
+            .replaced
+            .lock()
+            .map_err(|_| Error::Poisoned("replaced modules"))?;
+        let generation = r.get(name).map(|(g, _)| g + 1).unwrap_or(1);
+        r.insert(name.to_owned(), (generation, Arc::new(spirv)));
+        Ok(())
+    }
+
+    /// The SPIR-V of module `name` on this device (a replacement if one was
+    /// made, else the embedded bytes) and its generation (0 = embedded).
+    pub fn module_spirv(&self, name: &str) -> Result<(u64, ModuleBytes)> {
+        if let Some((g, b)) = self
+            .0
+            .replaced
+            .lock()
+            .ok()
+            .and_then(|r| r.get(name).cloned())
+        {
+            return Ok((g, ModuleBytes::Replaced(b)));
+        }
+        Ok((0, ModuleBytes::Embedded(crate::shader::module(name)?)))
+    }
+
+    /// The generation of module `name` (0 = embedded, unchanged).
+    pub fn module_generation(&self, name: &str) -> u64 {
+        self.0
+            .replaced
+            .lock()
+            .ok()
+            .and_then(|r| r.get(name).map(|(g, _)| *g))
+            .unwrap_or(0)
+    }
+
     /// The debug-utils device functions, when the instance has the extension.
     pub fn debug_utils(&self) -> Option<&ash::ext::debug_utils::Device> {
         self.0.debug_device.as_ref()

@@ -70,7 +70,8 @@ impl Drop for PipelineHandle {
 }
 
 fn shader_module(gpu: &Gpu, name: &str) -> Result<vk::ShaderModule> {
-    let words = reflect::words(crate::shader::module(name)?).map_err(|e| Error::Shader {
+    let (_, bytes) = gpu.module_spirv(name)?;
+    let words = reflect::words(&bytes).map_err(|e| Error::Shader {
         module: name.to_owned(),
         problem: e.to_string(),
     })?;

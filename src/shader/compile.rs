@@ -98,3 +98,107 @@ pub fn crate_dirs() -> (PathBuf, PathBuf) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     (root.join("glsl"), root.join("spirv"))
 }
+
+/// Hot reload: watches a glsl/ folder and, on `poll`, recompiles the
+/// modules whose sources changed and replaces them on the device
+/// ([`Gpu::replace_module`](crate::Gpu::replace_module)); the techniques pick
+/// up the new pipelines on their next frame. A change to a file that is not
+/// a module's own source (an include, modules.txt) recompiles every module.
+/// A module that fails to compile keeps its previous SPIR-V; its event
+/// carries the compiler's message.
+#[derive(Debug)]
+pub struct HotReload {
+    glsl_dir: PathBuf,
+    seen: std::collections::HashMap<PathBuf, u64>,
+}
+
+/// One module recompiled by [`HotReload::poll`].
+#[derive(Debug)]
+pub struct Reloaded {
+    /// The module (file stem in spirv/).
+    pub module: String,
+    /// `Ok` once the device uses the new SPIR-V; the compiler's (or the
+    /// device's) complaint otherwise, the previous pipeline staying.
+    pub result: Result<()>,
+}
+
+impl HotReload {
+    /// Starts watching `glsl_dir` (its current contents count as seen).
+    pub fn new(glsl_dir: impl Into<PathBuf>) -> Result<Self> {
+        let glsl_dir = glsl_dir.into();
+        let seen = fingerprints(&glsl_dir)?;
+        if !seen.contains_key(&glsl_dir.join("modules.txt")) {
+            return Err(Error::InvalidInput {
+                what: "hot-reload folder",
+                problem: format!(
+                    "{} has no modules.txt; point it at a copy of vkao's glsl/",
+                    glsl_dir.display()
+                ),
+            });
+        }
+        Ok(Self { glsl_dir, seen })
+    }
+
+    /// The watched folder.
+    pub fn glsl_dir(&self) -> &Path {
+        &self.glsl_dir
+    }
+
+    /// Recompiles what changed since the last poll; empty when nothing did.
+    pub fn poll(&mut self, gpu: &crate::Gpu) -> Result<Vec<Reloaded>> {
+        let now = fingerprints(&self.glsl_dir)?;
+        let changed: Vec<PathBuf> = now
+            .iter()
+            .filter(|(p, h)| self.seen.get(*p) != Some(h))
+            .map(|(p, _)| p.clone())
+            .chain(self.seen.keys().filter(|p| !now.contains_key(*p)).cloned())
+            .collect();
+        self.seen = now;
+        if changed.is_empty() {
+            return Ok(Vec::new());
+        }
+        let path = self.glsl_dir.join("modules.txt");
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::Io {
+            what: "reading the shader manifest",
+            path,
+            source: e,
+        })?;
+        let entries = manifest(&text);
+        let is_source = |p: &PathBuf| entries.iter().any(|e| self.glsl_dir.join(&e.source) == *p);
+        let everything = changed.iter().any(|p| !is_source(p));
+        Ok(entries
+            .iter()
+            .filter(|e| everything || changed.contains(&self.glsl_dir.join(&e.source)))
+            .map(|e| Reloaded {
+                module: e.name.clone(),
+                result: compile_file(&self.glsl_dir, &e.source, &e.defines)
+                    .and_then(|bytes| gpu.replace_module(&e.name, bytes)),
+            })
+            .collect())
+    }
+}
+
+/// A content hash of every file under `dir` (recursively).
+fn fingerprints(dir: &Path) -> Result<std::collections::HashMap<PathBuf, u64>> {
+    use std::hash::{Hash, Hasher};
+    let mut out = std::collections::HashMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let entries = std::fs::read_dir(&d).map_err(|e| Error::Io {
+            what: "listing the shader folder",
+            path: d.clone(),
+            source: e,
+        })?;
+        for entry in entries.flatten() {
+            let p = entry.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if let Ok(bytes) = std::fs::read(&p) {
+                let mut h = std::collections::hash_map::DefaultHasher::new();
+                bytes.hash(&mut h);
+                out.insert(p, h.finish());
+            }
+        }
+    }
+    Ok(out)
+}

@@ -8,6 +8,8 @@ mod manifest;
 mod pipeline;
 pub mod reflect;
 
+#[cfg(feature = "shaderc")]
+pub use compile::{HotReload, Reloaded};
 pub use manifest::{manifest, ManifestEntry, MANIFEST};
 pub use pipeline::{ComputePipeline, PipelineSet, SpecConstants};
 

@@ -98,7 +98,8 @@ impl std::fmt::Debug for ComputePipeline {
 impl ComputePipeline {
     /// A pipeline from an embedded module of spirv/.
     pub fn new(gpu: &Gpu, module: &str, spec: &SpecConstants) -> Result<Arc<Self>> {
-        Self::from_spirv(gpu, module, super::module(module)?, spec)
+        let (_, bytes) = gpu.module_spirv(module)?;
+        Self::from_spirv(gpu, module, &bytes, spec)
     }
 
     /// A pipeline from SPIR-V bytes (hot reload, tests, callers' own shaders).
@@ -338,7 +339,7 @@ impl Drop for ComputePipeline {
 }
 
 /// A module name and its specialization as raw bits.
-type VariantKey = (String, Vec<(u32, u32)>);
+type VariantKey = (String, u64, Vec<(u32, u32)>);
 
 /// Pipelines built on first use and shared afterwards, keyed by module and
 /// specialization, so nodes can ask for any variant per frame cheaply.
@@ -365,9 +366,11 @@ impl PipelineSet {
     /// The pipeline of embedded `module` with `spec`, built if needed.
     /// Constants the module's variant does not declare (its code was
     /// compiled out) are dropped, so one spec can serve every variant.
+    /// A module replaced on the device (hot reload) gets a new pipeline;
+    /// the old one lives on in the frames that still hold it.
     pub fn get(&self, module: &str, spec: &SpecConstants) -> Result<Arc<ComputePipeline>> {
-        let bytes = super::module(module)?;
-        let declared = reflect::reflect(bytes)
+        let (generation, bytes) = self.gpu.module_spirv(module)?;
+        let declared = reflect::reflect(&bytes)
             .map_err(|e| Error::Shader {
                 module: module.to_owned(),
                 problem: e.to_string(),
@@ -382,6 +385,7 @@ impl PipelineSet {
         );
         let key = (
             module.to_owned(),
+            generation,
             spec.values()
                 .map(|(id, v)| (id, u32::from_le_bytes(spec_bytes(v))))
                 .collect::<Vec<_>>(),
@@ -393,7 +397,9 @@ impl PipelineSet {
         if let Some(p) = built.get(&key) {
             return Ok(p.clone());
         }
-        let p = ComputePipeline::new(&self.gpu, module, spec)?;
+        // Older generations of this module are no longer asked for.
+        built.retain(|(m, g, _), _| m != module || *g == generation);
+        let p = ComputePipeline::from_spirv(&self.gpu, module, &bytes, spec)?;
         built.insert(key, p.clone());
         Ok(p)
     }

@@ -1,0 +1,189 @@
+//! Hot reload (feature `shaderc`): a changed shader in a copy of glsl/ is
+//! recompiled and the technique's pipeline rebuilt between frames; a broken
+//! one is reported with the compiler's message and rendering goes on with
+//! the previous pipeline, all under validation.
+#![cfg(feature = "shaderc")]
+
+mod common;
+
+use ash::vk;
+use common::*;
+use std::path::Path;
+use vkao::ao::Linearize;
+use vkao::graph::*;
+use vkao::shader::HotReload;
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(e.file_name()));
+        } else {
+            std::fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+/// Linear depth of `depth` through the linearize node, read back.
+fn linearize(
+    gpu: &vkao::Gpu,
+    lin: &Linearize,
+    depth: &vkao::gpu::Image,
+    camera: &vkao::ao::Camera,
+) -> Vec<f32> {
+    let (w, h) = (depth.desc().extent.width, depth.desc().extent.height);
+    let out = vkao::gpu::Image::new(
+        gpu,
+        "linear",
+        ImageDesc::new_2d(w, h, vk::Format::R32_SFLOAT),
+        vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap();
+    let mut ex = GraphExecutor::new(gpu, LaneMode::Auto).unwrap();
+    let mut g = FrameGraph::new();
+    let d = g.import("depth", depth, Access::ComputeSampledRead);
+    let l = lin
+        .add(
+            &mut g,
+            camera,
+            d,
+            vk::Format::R32_SFLOAT,
+            QueueClass::Graphics,
+        )
+        .unwrap();
+    copy_out(&mut g, l, &out);
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    bytes_f32(&out.download(Access::TransferSrc).unwrap())
+}
+
+#[test]
+fn a_changed_shader_is_rebuilt_and_a_broken_one_keeps_the_old_pipeline() {
+    let dir = std::env::temp_dir().join(format!("vkao-hot-reload-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    copy_dir(&vkao::shader::compile::crate_dirs().0, &dir);
+    let gpu = gpu();
+    let mut reload = HotReload::new(&dir).unwrap();
+    let lin = Linearize::new(&gpu).unwrap();
+    let (w, h) = (24, 16);
+    let camera = test_camera(w, h);
+    let (hw, _) = TestScene::new(2).render(&camera, w, h);
+    let depth = d32_depth(&gpu, &hw, w, h);
+    let before = linearize(&gpu, &lin, &depth, &camera);
+    assert!(reload.poll(&gpu).unwrap().is_empty(), "nothing changed yet");
+
+    // Twice the distance: the store line of the shader, edited on disk.
+    let src = dir.join("linearize.comp");
+    let text = std::fs::read_to_string(&src).unwrap();
+    let store = "imageStore(linear_out, p, vec4(linear_depth));";
+    assert!(
+        text.contains(store),
+        "linearize.comp changed shape; update this test"
+    );
+    std::fs::write(
+        &src,
+        text.replace(
+            store,
+            "imageStore(linear_out, p, vec4(2.0 * linear_depth));",
+        ),
+    )
+    .unwrap();
+    let events = reload.poll(&gpu).unwrap();
+    let mut names: Vec<&str> = events.iter().map(|e| e.module.as_str()).collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["linearize_r16f", "linearize_r32f"],
+        "only the edited source's modules recompile"
+    );
+    assert!(events.iter().all(|e| e.result.is_ok()), "{events:?}");
+    let doubled = linearize(&gpu, &lin, &depth, &camera);
+    for (a, b) in before.iter().zip(&doubled) {
+        assert!(
+            a.is_infinite() && b.is_infinite() || (2.0 * a - b).abs() <= 1e-5 * b.abs(),
+            "{a} → {b}: the new shader did not run"
+        );
+    }
+
+    // Broken: the compiler's message comes back, the doubled pipeline stays.
+    std::fs::write(
+        &src,
+        text.replace(
+            store,
+            "imageStore(linear_out, p, vec4(linear_depth)) this is not glsl;",
+        ),
+    )
+    .unwrap();
+    let events = reload.poll(&gpu).unwrap();
+    assert_eq!(events.len(), 2);
+    for e in &events {
+        let msg = e.result.as_ref().unwrap_err().to_string();
+        assert!(
+            msg.contains("linearize.comp") && msg.contains("error"),
+            "{msg}"
+        );
+    }
+    assert_eq!(
+        linearize(&gpu, &lin, &depth, &camera),
+        doubled,
+        "rendering must go on with the last good pipeline"
+    );
+
+    // An include changes: every module recompiles.
+    let common = dir.join("common").join("vkao.glsl");
+    let inc = std::fs::read_to_string(&common).unwrap();
+    std::fs::write(&common, format!("{inc}\n// touched\n")).unwrap();
+    std::fs::write(&src, &text).unwrap();
+    let events = reload.poll(&gpu).unwrap();
+    assert_eq!(
+        events.len(),
+        vkao::shader::module_names().count(),
+        "an include change recompiles everything"
+    );
+    assert!(
+        events.iter().all(|e| e.result.is_ok()),
+        "{:?}",
+        events
+            .iter()
+            .filter(|e| e.result.is_err())
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(
+        linearize(&gpu, &lin, &depth, &camera),
+        before,
+        "the restored source runs again"
+    );
+    assert_clean(&gpu);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_replacement_for_an_unknown_module_or_with_bad_spirv_is_refused() {
+    let gpu = gpu();
+    let e = gpu
+        .replace_module("no_such_module", vec![0; 20])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no_such_module") && e.contains("embedded modules are"),
+        "{e}"
+    );
+    let e = gpu
+        .replace_module("ssao", vec![1, 2, 3])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("ssao") && e.contains("replacement rejected"),
+        "{e}"
+    );
+    assert_eq!(
+        gpu.module_generation("ssao"),
+        0,
+        "a refused replacement changes nothing"
+    );
+    let e = HotReload::new(std::env::temp_dir())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("modules.txt"), "{e}");
+}
