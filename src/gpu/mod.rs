@@ -137,6 +137,9 @@ pub struct ShaderUse {
     pub count: u64,
 }
 
+/// A module's replacement SPIR-V and its generation (1, 2, …).
+type Replacement = (u64, Arc<Vec<u8>>);
+
 struct Shared {
     entry: ash::Entry,
     instance: ash::Instance,
@@ -159,7 +162,7 @@ struct Shared {
     shader_uses: Mutex<std::collections::BTreeMap<(String, String), u64>>,
     /// SPIR-V that replaces an embedded module (hot reload), with the
     /// generation it was given, so pipeline caches can tell it is new.
-    replaced: Mutex<HashMap<String, (u64, Arc<Vec<u8>>)>>,
+    replaced: Mutex<HashMap<String, Replacement>>,
 }
 
 /// The Vulkan context. Cheap to clone; the device lives until the last clone
