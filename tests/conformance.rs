@@ -184,7 +184,7 @@ const CASES: &[Case] = &[
         run: kernels,
     },
     Case {
-        name: "engine lighting (the embedding example's)",
+        name: "engine lighting (the examples')",
         run: engine_lighting,
     },
     Case {
@@ -606,8 +606,10 @@ fn engine_lighting(gpu: &Gpu) -> Vec<Comparison> {
         0.6,
         Vec3::new(0.2, 0.3, 0.4),
     );
+    // The left third shows the AO alone.
+    let split = (W / 3) as f32;
     let push = floats(&[
-        to_light.x, to_light.y, to_light.z, 0.0, albedo.x, albedo.y, albedo.z, ambient, sky.x,
+        to_light.x, to_light.y, to_light.z, split, albedo.x, albedo.y, albedo.z, ambient, sky.x,
         sky.y, sky.z, 0.0,
     ]);
     let got = one_pass(
@@ -622,18 +624,22 @@ fn engine_lighting(gpu: &Gpu) -> Vec<Comparison> {
         .texels
         .iter()
         .zip(&ao_values)
-        .map(|(t, &a)| {
+        .enumerate()
+        .map(|(i, (t, &a))| {
             let n = Vec3::new(t[0], t[1], t[2]);
             if n.length_squared() < 1e-6 {
                 return unorm8(sky.x);
             }
-            let direct = n.normalize().dot(to_light.normalize()).max(0.0);
             let a = a as f32 / 255.0;
+            if ((i as u32 % W) as f32) < split {
+                return unorm8(a);
+            }
+            let direct = n.normalize().dot(to_light.normalize()).max(0.0);
             unorm8(albedo.x * (ambient * a + (1.0 - ambient) * direct))
         })
         .collect();
     vec![Comparison::abs(
-        "lit red channel",
+        "lit red channel, AO alone left of the split",
         &got,
         &want,
         0.1 * UNIT,

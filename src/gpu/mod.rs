@@ -843,6 +843,16 @@ impl Gpu {
         }
     }
 
+    /// Holds vkao's queue lock: for the caller's own queue calls on queues
+    /// it shares with vkao (vkQueuePresentKHR, say), which Vulkan requires
+    /// to be externally synchronised with vkao's submissions.
+    pub fn lock_queues(&self) -> Result<MutexGuard<'_, ()>> {
+        self.0
+            .queue_lock
+            .lock()
+            .map_err(|_| Error::Poisoned("queue"))
+    }
+
     /// Submits to `queue` under vkao's queue lock (Vulkan requires external
     /// synchronisation of queue access).
     pub fn submit(

@@ -1,0 +1,965 @@
+//! A window to watch the AO move: `cargo run --release --example viewer`.
+//!
+//! Renders a scene's G-buffer, one AO technique and a lighting pass into a
+//! window (winit + ash-window, a swapchain, present), all as one vkao frame
+//! graph per frame: the swapchain image is imported after the acquire and
+//! exported for present, the acquire and render-done semaphores are the
+//! frame's external wait and signal.
+//!
+//! Mouse: drag to orbit, wheel to zoom. Keys: T technique, P preset,
+//! B blur / denoise passes, M view (AO, composite, split), L lane mode,
+//! Esc quit. The title shows the per-pass GPU times. With the `shaderc`
+//! feature, edits to glsl/ are recompiled and swapped in between frames; a
+//! compile error keeps the old pipeline and goes to the title and stderr.
+//!
+//! `--frames N --screenshot FILE.png` renders N frames, saves the last one
+//! and exits (CI runs it under Xvfb); `--resize-at K:WxH` asks the window
+//! for a new size at frame K; `--keys tpml` presses one key per frame.
+
+#[path = "../common/setup.rs"]
+#[allow(dead_code)] // shared with examples that read the depth back
+mod setup;
+
+use ash::vk;
+use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
+use std::sync::Arc;
+use vkao::ao::*;
+use vkao::gpu::Image;
+use vkao::graph::*;
+use vkao::shader::{PipelineSet, SpecConstants};
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+type Res<T> = Result<T, String>;
+
+fn err(e: impl std::fmt::Display) -> String {
+    e.to_string()
+}
+
+const USAGE: &str =
+    "usage: viewer [--scene NAME|PATH.obj] [--size WxH] [--technique ssao|hbao|gtao|cacao]
+              [--frames N --screenshot FILE.png] [--resize-at FRAME:WxH] [--keys tpbml...]";
+
+struct Args {
+    scene: String,
+    size: (u32, u32),
+    technique: usize,
+    frames: Option<u64>,
+    screenshot: Option<std::path::PathBuf>,
+    resize_at: Option<(u64, (u32, u32))>,
+    /// Keys pressed by script, one per frame (tests drive the switches so).
+    keys: Vec<char>,
+}
+
+fn size_arg(v: &str) -> Res<(u32, u32)> {
+    v.split_once('x')
+        .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
+        .filter(|&(w, h): &(u32, u32)| w > 0 && h > 0)
+        .ok_or(format!("{v}: expected WIDTHxHEIGHT, e.g. 960x540"))
+}
+
+fn parse_args() -> Res<Args> {
+    let mut a = Args {
+        scene: "room".into(),
+        size: (960, 540),
+        technique: 2,
+        frames: None,
+        screenshot: None,
+        resize_at: None,
+        keys: Vec::new(),
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or(format!("{flag} needs a value\n{USAGE}"));
+        match flag.as_str() {
+            "--scene" => a.scene = value()?,
+            "--size" => a.size = size_arg(&value()?)?,
+            "--technique" => {
+                let v = value()?;
+                a.technique = TECHNIQUES.iter().position(|t| *t == v).ok_or(format!(
+                    "--technique {v}: expected ssao, hbao, gtao or cacao"
+                ))?
+            }
+            "--frames" => {
+                a.frames = Some(
+                    value()?
+                        .parse()
+                        .ok()
+                        .filter(|&n| n > 0)
+                        .ok_or("--frames takes a positive count")?,
+                )
+            }
+            "--screenshot" => a.screenshot = Some(value()?.into()),
+            "--resize-at" => {
+                let v = value()?;
+                let (k, s) = v
+                    .split_once(':')
+                    .ok_or(format!("--resize-at {v}: expected FRAME:WxH"))?;
+                a.resize_at = Some((
+                    k.parse()
+                        .map_err(|_| format!("--resize-at {v}: bad frame"))?,
+                    size_arg(s)?,
+                ));
+            }
+            "--keys" => a.keys = value()?.chars().collect(),
+            "-h" | "--help" => return Err(USAGE.into()),
+            other => return Err(format!("unknown option {other}\n{USAGE}")),
+        }
+    }
+    if a.screenshot.is_some() && a.frames.is_none() {
+        return Err("--screenshot needs --frames N".into());
+    }
+    Ok(a)
+}
+
+const TECHNIQUES: [&str; 4] = ["ssao", "hbao", "gtao", "cacao"];
+const VIEWS: [&str; 3] = ["composite", "ao", "split"];
+const LANES: [LaneMode; 3] = [LaneMode::Auto, LaneMode::Single, LaneMode::Split];
+
+/// What the keys choose.
+struct Choice {
+    technique: usize,
+    preset: [usize; 4],
+    blur: [usize; 4],
+    view: usize,
+    lanes: usize,
+}
+
+impl Choice {
+    fn presets(t: usize) -> Vec<&'static str> {
+        match t {
+            0 => SsaoQuality::ALL.iter().map(|q| q.name()).collect(),
+            1 => vec!["4 directions", "8 directions"],
+            2 => GtaoQuality::ALL.iter().map(|q| q.name()).collect(),
+            _ => CacaoQuality::ALL.iter().map(|q| q.name()).collect(),
+        }
+    }
+    /// Blur choices per technique: SSAO's blurs, GTAO's denoise passes,
+    /// CACAO's blur passes; HBAO has one fixed blur.
+    fn blurs(t: usize) -> usize {
+        match t {
+            0 => Blur::ALL.len(),
+            1 => 1,
+            2 => 4,
+            _ => 5,
+        }
+    }
+    fn blur_name(&self) -> String {
+        let (t, b) = (self.technique, self.blur[self.technique]);
+        match t {
+            0 => format!("blur {}", Blur::ALL[b].name()),
+            1 => "blur bilateral".into(),
+            2 => format!("{b} denoise passes"),
+            _ => format!("{b} blur passes"),
+        }
+    }
+}
+
+/// The viewer's own images, sized to the window.
+struct Targets {
+    depth: Image,
+    normals: Image,
+    ao: Image,
+    display: Image,
+}
+
+impl Targets {
+    fn new(gpu: &vkao::Gpu, (w, h): (u32, u32)) -> vkao::Result<Self> {
+        let sampled = vk::ImageUsageFlags::SAMPLED;
+        Ok(Targets {
+            depth: Image::new(
+                gpu,
+                "viewer depth",
+                ImageDesc::new_2d(w, h, vk::Format::D32_SFLOAT),
+                sampled | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            )?,
+            normals: Image::new(
+                gpu,
+                "viewer normals",
+                ImageDesc::new_2d(w, h, vk::Format::R16G16B16A16_SFLOAT),
+                sampled | vk::ImageUsageFlags::COLOR_ATTACHMENT,
+            )?,
+            ao: Image::new(
+                gpu,
+                "viewer ao",
+                ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
+                sampled | vk::ImageUsageFlags::STORAGE,
+            )?,
+            display: Image::new(
+                gpu,
+                "viewer display",
+                ImageDesc::new_2d(w, h, vk::Format::R8G8B8A8_UNORM),
+                vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+            )?,
+        })
+    }
+}
+
+struct Swapchain {
+    handle: vk::SwapchainKHR,
+    images: Vec<vk::Image>,
+    format: vk::Format,
+    extent: (u32, u32),
+    /// Signalled by the frame that draws into image i, waited on by its present.
+    render_done: Vec<vk::Semaphore>,
+}
+
+/// Orbit camera around the scene's target.
+struct Orbit {
+    target: glam::Vec3,
+    yaw: f32,
+    pitch: f32,
+    distance: f32,
+}
+
+struct Viewer {
+    window: Arc<Window>,
+    args: Args,
+    gpu: vkao::Gpu,
+    surface_fn: ash::khr::surface::Instance,
+    swapchain_fn: ash::khr::swapchain::Device,
+    surface: vk::SurfaceKHR,
+    swapchain: Option<Swapchain>,
+    /// Three, so an acquire never reuses a semaphore a frame in flight still
+    /// waits on (the executor keeps two frames in flight).
+    acquire: [vk::Semaphore; 3],
+    executor: Option<GraphExecutor>,
+    scene: vkao::scene::Scene,
+    gbuffer: vkao::scene::gbuffer::GBufferPass,
+    buffers: vkao::scene::gbuffer::SceneBuffers,
+    ssao: Ssao,
+    hbao: Hbao,
+    gtao: Gtao,
+    cacao: Cacao,
+    lighting: PipelineSet,
+    targets: Option<Targets>,
+    choice: Choice,
+    orbit: Orbit,
+    drag: Option<(f64, f64)>,
+    cursor: (f64, f64),
+    frame: u64,
+    resize_pending: bool,
+    status: String,
+    #[cfg(feature = "shaderc")]
+    reload: Option<vkao::shader::HotReload>,
+}
+
+impl Viewer {
+    fn new(window: Arc<Window>, args: Args) -> Res<Self> {
+        let display = window.display_handle().map_err(err)?.as_raw();
+        let instance_extensions = ash_window::enumerate_required_extensions(display)
+            .map_err(err)?
+            .iter()
+            .map(|&p| unsafe { std::ffi::CStr::from_ptr(p) }.to_owned())
+            .collect();
+        let gpu = vkao::Gpu::new(&vkao::GpuConfig {
+            instance_extensions,
+            device_extensions: vec![ash::khr::swapchain::NAME.to_owned()],
+            ..Default::default()
+        })
+        .map_err(err)?;
+        let surface = unsafe {
+            ash_window::create_surface(
+                gpu.entry(),
+                gpu.instance(),
+                display,
+                window.window_handle().map_err(err)?.as_raw(),
+                None,
+            )
+        }
+        .map_err(err)?;
+        let surface_fn = ash::khr::surface::Instance::new(gpu.entry(), gpu.instance());
+        let family = gpu.graphics_queue().family;
+        let presentable = unsafe {
+            surface_fn.get_physical_device_surface_support(gpu.physical_device(), family, surface)
+        }
+        .map_err(err)?;
+        if !presentable {
+            return Err(format!(
+                "{}'s graphics queue family cannot present to this window",
+                gpu.info().name
+            ));
+        }
+        let swapchain_fn = ash::khr::swapchain::Device::new(gpu.instance(), gpu.device());
+        let mut acquire = [vk::Semaphore::null(); 3];
+        for (i, s) in acquire.iter_mut().enumerate() {
+            *s = unsafe {
+                gpu.device()
+                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+            }
+            .map_err(err)?;
+            gpu.set_name(*s, &format!("viewer acquire {i}"));
+        }
+        let scene = if args.scene.ends_with(".obj") {
+            vkao::scene::load_obj(
+                std::path::Path::new(&args.scene),
+                vkao::scene::ObjOptions::default(),
+            )
+        } else {
+            vkao::scene::builtin(&args.scene)
+        }
+        .map_err(err)?;
+        let gbuffer = vkao::scene::gbuffer::GBufferPass::new(&gpu).map_err(err)?;
+        let buffers = gbuffer.upload(&scene.mesh).map_err(err)?;
+        let offset = scene.camera.eye - scene.camera.target;
+        let orbit = Orbit {
+            target: scene.camera.target,
+            yaw: offset.x.atan2(offset.z),
+            pitch: (offset.y / offset.length()).asin(),
+            distance: offset.length(),
+        };
+        let technique = args.technique;
+        Ok(Viewer {
+            ssao: Ssao::new(&gpu).map_err(err)?,
+            hbao: Hbao::new(&gpu).map_err(err)?,
+            gtao: Gtao::new(&gpu).map_err(err)?,
+            cacao: Cacao::new(&gpu).map_err(err)?,
+            lighting: PipelineSet::new(&gpu),
+            executor: Some(GraphExecutor::new(&gpu, LaneMode::Auto).map_err(err)?),
+            #[cfg(feature = "shaderc")]
+            reload: vkao::shader::HotReload::new(vkao::shader::compile::crate_dirs().0).ok(),
+            window,
+            args,
+            gpu,
+            surface_fn,
+            swapchain_fn,
+            surface,
+            swapchain: None,
+            acquire,
+            scene,
+            gbuffer,
+            buffers,
+            targets: None,
+            choice: Choice {
+                technique,
+                preset: [1, 0, 2, 3],
+                blur: [1, 0, 1, 2],
+                view: 0,
+                lanes: 0,
+            },
+            orbit,
+            drag: None,
+            cursor: (0.0, 0.0),
+            frame: 0,
+            resize_pending: true,
+            status: String::new(),
+        })
+    }
+
+    /// (Re)creates the swapchain and the images sized to it. Waits for the
+    /// frames in flight first, so nothing still uses what is replaced.
+    fn recreate(&mut self) -> Res<bool> {
+        if let Some(ex) = self.executor.as_mut() {
+            ex.wait_idle().map_err(err)?;
+        }
+        let size = self.window.inner_size();
+        if size.width == 0 || size.height == 0 {
+            return Ok(false); // minimised
+        }
+        let pd = self.gpu.physical_device();
+        let caps = unsafe {
+            self.surface_fn
+                .get_physical_device_surface_capabilities(pd, self.surface)
+        }
+        .map_err(err)?;
+        let formats = unsafe {
+            self.surface_fn
+                .get_physical_device_surface_formats(pd, self.surface)
+        }
+        .map_err(err)?;
+        let format = formats
+            .iter()
+            .find(|f| f.format == vk::Format::B8G8R8A8_UNORM)
+            .or(formats.first())
+            .copied()
+            .ok_or("the surface offers no format")?;
+        let extent = if caps.current_extent.width != u32::MAX {
+            caps.current_extent
+        } else {
+            vk::Extent2D {
+                width: size
+                    .width
+                    .clamp(caps.min_image_extent.width, caps.max_image_extent.width),
+                height: size
+                    .height
+                    .clamp(caps.min_image_extent.height, caps.max_image_extent.height),
+            }
+        };
+        if !caps
+            .supported_usage_flags
+            .contains(vk::ImageUsageFlags::TRANSFER_DST)
+        {
+            return Err("the surface's images cannot be blit targets".into());
+        }
+        let mut count = caps.min_image_count + 1;
+        if caps.max_image_count > 0 {
+            count = count.min(caps.max_image_count);
+        }
+        let old = self.swapchain.take();
+        let info = vk::SwapchainCreateInfoKHR::default()
+            .surface(self.surface)
+            .min_image_count(count)
+            .image_format(format.format)
+            .image_color_space(format.color_space)
+            .image_extent(extent)
+            .image_array_layers(1)
+            .image_usage(vk::ImageUsageFlags::TRANSFER_DST)
+            .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .pre_transform(caps.current_transform)
+            .composite_alpha(vk::CompositeAlphaFlagsKHR::OPAQUE)
+            .present_mode(vk::PresentModeKHR::FIFO)
+            .clipped(true)
+            .old_swapchain(old.as_ref().map(|s| s.handle).unwrap_or_default());
+        let handle = unsafe { self.swapchain_fn.create_swapchain(&info, None) }.map_err(err)?;
+        if let Some(old) = old {
+            self.destroy_swapchain(old);
+        }
+        let images = unsafe { self.swapchain_fn.get_swapchain_images(handle) }.map_err(err)?;
+        let mut render_done = Vec::new();
+        for i in 0..images.len() {
+            let s = unsafe {
+                self.gpu
+                    .device()
+                    .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+            }
+            .map_err(err)?;
+            self.gpu.set_name(s, &format!("viewer render done {i}"));
+            render_done.push(s);
+        }
+        let extent = (extent.width, extent.height);
+        self.swapchain = Some(Swapchain {
+            handle,
+            images,
+            format: format.format,
+            extent,
+            render_done,
+        });
+        // The graph's transients follow the new size on their own; the
+        // viewer's own images are replaced here.
+        self.targets = Some(Targets::new(&self.gpu, extent).map_err(err)?);
+        if self.frame > 0 {
+            println!("resized to {}x{}", extent.0, extent.1);
+        }
+        Ok(true)
+    }
+
+    fn destroy_swapchain(&self, s: Swapchain) {
+        unsafe {
+            for sem in s.render_done {
+                self.gpu.device().destroy_semaphore(sem, None);
+            }
+            self.swapchain_fn.destroy_swapchain(s.handle, None);
+        }
+    }
+
+    fn camera(&self, (w, h): (u32, u32)) -> Res<Camera> {
+        let o = &self.orbit;
+        let eye = o.target
+            + o.distance
+                * glam::Vec3::new(
+                    o.pitch.cos() * o.yaw.sin(),
+                    o.pitch.sin(),
+                    o.pitch.cos() * o.yaw.cos(),
+                );
+        setup::engine_camera(&self.scene, Some(eye), Some(o.target), None, w, h)
+            .map(|(c, ..)| c)
+            .map_err(err)
+    }
+
+    fn add_technique(
+        &self,
+        g: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+    ) -> vkao::Result<ImageHandle> {
+        let c = &self.choice;
+        let (p, b) = (c.preset[c.technique], c.blur[c.technique]);
+        match c.technique {
+            0 => self.ssao.add(
+                g,
+                inputs,
+                &SsaoSettings {
+                    blur: Blur::ALL[b],
+                    ..SsaoSettings::preset(SsaoQuality::ALL[p])
+                },
+            ),
+            1 => self
+                .hbao
+                .add(g, inputs, &HbaoSettings::preset(if p == 0 { 4 } else { 8 })),
+            2 => self.gtao.add(
+                g,
+                inputs,
+                &GtaoSettings {
+                    denoise_passes: b as u32,
+                    ..GtaoSettings::preset(GtaoQuality::ALL[p])
+                },
+            ),
+            _ => self.cacao.add(
+                g,
+                inputs,
+                &CacaoSettings {
+                    blur_pass_count: b as u32,
+                    ..CacaoSettings::preset(CacaoQuality::ALL[p])
+                },
+            ),
+        }
+    }
+
+    /// Draws one frame; returns true when the run is over (--frames).
+    fn draw(&mut self) -> Res<bool> {
+        #[cfg(feature = "shaderc")]
+        self.hot_reload();
+        if let Some(&c) = self.args.keys.get(self.frame as usize) {
+            self.key(&Key::Character(c.to_string().into()));
+        }
+        if let Some((k, (w, h))) = self.args.resize_at {
+            if self.frame == k {
+                let _ = self.window.request_inner_size(PhysicalSize::new(w, h));
+            }
+        }
+        if self.resize_pending || self.swapchain.is_none() {
+            if !self.recreate()? {
+                return Ok(false);
+            }
+            self.resize_pending = false;
+        }
+        let sem = self.acquire[(self.frame % 3) as usize];
+        let sc = self.swapchain.as_ref().ok_or("no swapchain")?;
+        let index = match unsafe {
+            self.swapchain_fn
+                .acquire_next_image(sc.handle, u64::MAX, sem, vk::Fence::null())
+        } {
+            Ok((i, _suboptimal)) => i,
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
+                self.resize_pending = true;
+                return Ok(false);
+            }
+            Err(e) => return Err(format!("vkAcquireNextImageKHR: {e}")),
+        };
+        let (w, h) = sc.extent;
+        let camera = self.camera((w, h))?;
+        let targets = self.targets.as_ref().ok_or("no targets")?;
+        let family = self.gpu.graphics_queue().family;
+        let mut g = FrameGraph::new();
+        let d = g.import("depth", &targets.depth, Access::Nothing);
+        let n = g.import("normals", &targets.normals, Access::Nothing);
+        let (d, n) = self
+            .gbuffer
+            .add(&mut g, &self.buffers, &camera, d, n, NormalSpace::View)
+            .map_err(err)?;
+        let inputs = AoInputs {
+            depth: d,
+            normals: Some(NormalInput {
+                image: n,
+                space: NormalSpace::View,
+            }),
+            camera,
+            output: g.import("ao", &targets.ao, Access::Nothing),
+            frame: self.frame as u32,
+            queue: QueueClass::AsyncCompute,
+        };
+        let ao = self.add_technique(&mut g, &inputs).map_err(err)?;
+
+        // Lighting into the display image.
+        let lighting = self
+            .lighting
+            .get("engine_lighting", &SpecConstants::new())
+            .map_err(err)?;
+        let split = match VIEWS[self.choice.view] {
+            "ao" => w as f32,
+            "split" => (w / 2) as f32,
+            _ => 0.0,
+        };
+        let to_light = camera
+            .view()
+            .transform_vector3(glam::Vec3::new(0.4, 1.0, 0.3))
+            .normalize();
+        let push: Vec<u8> = [
+            to_light.x, to_light.y, to_light.z, split, 0.9, 0.85, 0.8, 0.7, 0.55, 0.65, 0.8, 0.0,
+        ]
+        .iter()
+        .flat_map(|f| f.to_le_bytes())
+        .collect();
+        let display = g.import("display", &targets.display, Access::Nothing);
+        let mut p = g.add_pass("viewer lighting", QueueClass::Graphics);
+        p.read(n, Access::ComputeSampledRead)
+            .read(ao, Access::ComputeSampledRead);
+        let display = p.write(display, Access::ComputeStorageWrite);
+        p.record(move |ctx| {
+            ctx.dispatch(
+                &lighting,
+                &[
+                    Binding::sampled(0, n),
+                    Binding::sampled(1, ao),
+                    Binding::storage(2, display),
+                ],
+                &push,
+                lighting.groups_for(w, h, 1),
+            )
+        });
+
+        // Blit to the swapchain image, then present.
+        let target = g.import_image(
+            "swapchain image",
+            ImportedImage {
+                image: sc.images[index as usize],
+                desc: ImageDesc::new_2d(w, h, sc.format),
+                usage: vk::ImageUsageFlags::TRANSFER_DST,
+                current: Access::Nothing,
+                queue_family: family,
+            },
+        );
+        let mut p = g.add_pass("viewer blit to swapchain", QueueClass::Graphics);
+        p.read(display, Access::TransferSrc);
+        let target = p.write(target, Access::TransferDst);
+        p.record(move |ctx| {
+            let (s, t) = (ctx.image(display)?, ctx.image(target)?);
+            let layers = vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            };
+            let corner = vk::Offset3D {
+                x: w as i32,
+                y: h as i32,
+                z: 1,
+            };
+            let region = vk::ImageBlit {
+                src_subresource: layers,
+                src_offsets: [vk::Offset3D::default(), corner],
+                dst_subresource: layers,
+                dst_offsets: [vk::Offset3D::default(), corner],
+            };
+            unsafe {
+                ctx.device().cmd_blit_image(
+                    ctx.command_buffer(),
+                    s,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    t,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &[region],
+                    vk::Filter::NEAREST,
+                )
+            };
+            Ok(())
+        });
+        g.export_image(
+            target,
+            ExportState {
+                access: Access::Present,
+                queue_family: Some(family),
+            },
+        );
+        g.export_image(
+            display,
+            ExportState {
+                access: Access::TransferSrc,
+                queue_family: Some(family),
+            },
+        );
+        let render_done = sc.render_done[index as usize];
+        let ex = self.executor.as_mut().ok_or("no executor")?;
+        ex.execute_with(
+            g,
+            &[ExternalWait {
+                semaphore: sem,
+                value: 0,
+                stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+            }],
+            &[ExternalSignal {
+                semaphore: render_done,
+                value: 0,
+                stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+            }],
+        )
+        .map_err(err)?;
+        let waits = [render_done];
+        let swapchains = [sc.handle];
+        let indices = [index];
+        let present = vk::PresentInfoKHR::default()
+            .wait_semaphores(&waits)
+            .swapchains(&swapchains)
+            .image_indices(&indices);
+        let presented = {
+            let _queues = self.gpu.lock_queues().map_err(err)?;
+            unsafe {
+                self.swapchain_fn
+                    .queue_present(self.gpu.graphics_queue().queue, &present)
+            }
+        };
+        match presented {
+            Ok(false) => {}
+            Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.resize_pending = true,
+            Err(e) => return Err(format!("vkQueuePresentKHR: {e}")),
+        }
+        self.frame += 1;
+        if self.frame % 4 == 0 || self.frame == 1 {
+            self.update_title();
+        }
+        if self.args.frames.is_some_and(|n| self.frame >= n) {
+            self.finish()?;
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    fn update_title(&self) {
+        self.window.set_title(&self.title());
+    }
+
+    fn title(&self) -> String {
+        let c = &self.choice;
+        let t = c.technique;
+        let times = self
+            .executor
+            .as_ref()
+            .and_then(|e| e.latest_stats())
+            .map(|s| {
+                let passes: Vec<String> = s
+                    .passes
+                    .iter()
+                    .filter(|p| !p.name.starts_with("viewer") && !p.name.starts_with("gbuffer"))
+                    .filter_map(|p| p.gpu_ms.map(|ms| format!("{} {ms:.1}", p.name)))
+                    .collect();
+                format!("{} | total {:.1} ms", passes.join(", "), s.total_gpu_ms())
+            })
+            .unwrap_or_default();
+        format!(
+            "vkao viewer — {} {} ({}) · {} · lanes {:?} · {}{}",
+            TECHNIQUES[t],
+            Choice::presets(t)[c.preset[t]],
+            c.blur_name(),
+            VIEWS[c.view],
+            LANES[c.lanes],
+            times,
+            if self.status.is_empty() {
+                String::new()
+            } else {
+                format!(" · {}", self.status)
+            }
+        )
+    }
+
+    #[cfg(feature = "shaderc")]
+    fn hot_reload(&mut self) {
+        if self.frame % 15 != 0 {
+            return;
+        }
+        let Some(r) = self.reload.as_mut() else {
+            return;
+        };
+        match r.poll(&self.gpu) {
+            Ok(events) => {
+                for e in events {
+                    match e.result {
+                        Ok(()) => {
+                            println!("reloaded {}", e.module);
+                            self.status.clear();
+                        }
+                        Err(msg) => {
+                            eprintln!("{msg}");
+                            self.status =
+                                format!("{} failed to compile, kept the old one", e.module);
+                        }
+                    }
+                }
+            }
+            Err(e) => eprintln!("hot reload: {e}"),
+        }
+    }
+
+    /// Waits for the GPU and saves the last frame, if asked to.
+    fn finish(&mut self) -> Res<()> {
+        let ex = self.executor.as_mut().ok_or("no executor")?;
+        ex.wait_idle().map_err(err)?;
+        println!("title: {}", self.title());
+        if let (Some(path), Some(t)) = (&self.args.screenshot, &self.targets) {
+            let d = t.display.desc();
+            let rgba = t.display.download(Access::TransferSrc).map_err(err)?;
+            image::RgbaImage::from_raw(d.extent.width, d.extent.height, rgba)
+                .ok_or("screenshot size")?
+                .save(path)
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            println!(
+                "saved frame {} ({}x{}) to {}",
+                self.frame,
+                d.extent.width,
+                d.extent.height,
+                path.display()
+            );
+        }
+        Ok(())
+    }
+
+    fn key(&mut self, key: &Key) -> bool {
+        let c = &mut self.choice;
+        let t = c.technique;
+        match key {
+            Key::Named(NamedKey::Escape) => return true,
+            Key::Character(s) => match s.to_lowercase().as_str() {
+                "t" => c.technique = (t + 1) % TECHNIQUES.len(),
+                "p" => c.preset[t] = (c.preset[t] + 1) % Choice::presets(t).len(),
+                "b" => c.blur[t] = (c.blur[t] + 1) % Choice::blurs(t),
+                "m" => c.view = (c.view + 1) % VIEWS.len(),
+                "l" => {
+                    c.lanes = (c.lanes + 1) % LANES.len();
+                    if let Some(ex) = self.executor.as_mut() {
+                        let _ = ex.wait_idle();
+                        ex.set_mode(LANES[self.choice.lanes]);
+                    }
+                }
+                _ => return false,
+            },
+            _ => return false,
+        }
+        self.update_title();
+        false
+    }
+
+    fn teardown(mut self) -> vkao::gpu::ValidationLog {
+        if let Some(mut ex) = self.executor.take() {
+            let _ = ex.wait_idle();
+        }
+        if let Some(s) = self.swapchain.take() {
+            self.destroy_swapchain(s);
+        }
+        unsafe {
+            for s in self.acquire {
+                self.gpu.device().destroy_semaphore(s, None);
+            }
+            self.surface_fn.destroy_surface(self.surface, None);
+        }
+        let log = self.gpu.validation_log();
+        drop(self);
+        log
+    }
+}
+
+struct App {
+    args: Option<Args>,
+    viewer: Option<Viewer>,
+    error: Option<String>,
+    log: Option<vkao::gpu::ValidationLog>,
+    validation: bool,
+}
+
+impl App {
+    fn stop(&mut self, el: &ActiveEventLoop, error: Option<String>) {
+        if error.is_some() {
+            self.error = error;
+        }
+        if let Some(v) = self.viewer.take() {
+            self.validation = v.gpu.validation_enabled();
+            self.log = Some(v.teardown());
+        }
+        el.exit();
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, el: &ActiveEventLoop) {
+        let Some(args) = self.args.take() else {
+            return;
+        };
+        let attrs = Window::default_attributes()
+            .with_title("vkao viewer")
+            .with_inner_size(PhysicalSize::new(args.size.0, args.size.1));
+        let made = el
+            .create_window(attrs)
+            .map_err(err)
+            .and_then(|w| Viewer::new(Arc::new(w), args));
+        match made {
+            Ok(v) => {
+                v.window.request_redraw();
+                self.viewer = Some(v);
+            }
+            Err(e) => self.stop(el, Some(e)),
+        }
+    }
+
+    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(v) = self.viewer.as_mut() else {
+            return;
+        };
+        match event {
+            WindowEvent::CloseRequested => self.stop(el, None),
+            WindowEvent::Resized(_) => v.resize_pending = true,
+            WindowEvent::RedrawRequested => match v.draw() {
+                Ok(true) => self.stop(el, None),
+                Ok(false) => v.window.request_redraw(),
+                Err(e) => self.stop(el, Some(e)),
+            },
+            WindowEvent::KeyboardInput { event, .. }
+                if event.state == ElementState::Pressed && v.key(&event.logical_key) =>
+            {
+                self.stop(el, None)
+            }
+            WindowEvent::MouseInput {
+                state,
+                button: MouseButton::Left,
+                ..
+            } => {
+                v.drag = (state == ElementState::Pressed).then_some(v.cursor);
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                v.cursor = (position.x, position.y);
+                if let Some((x, y)) = v.drag {
+                    v.orbit.yaw -= ((position.x - x) * 0.01) as f32;
+                    v.orbit.pitch =
+                        (v.orbit.pitch + ((position.y - y) * 0.01) as f32).clamp(-1.4, 1.4);
+                    v.drag = Some((position.x, position.y));
+                }
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let lines = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
+                };
+                v.orbit.distance = (v.orbit.distance * 0.9f32.powf(lines)).max(0.05);
+            }
+            _ => {}
+        }
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    let args = match parse_args() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("viewer: {e}");
+            return std::process::ExitCode::FAILURE;
+        }
+    };
+    let mut app = App {
+        args: Some(args),
+        viewer: None,
+        error: None,
+        log: None,
+        validation: false,
+    };
+    let run = EventLoop::new()
+        .map_err(|e| format!("no window system ({e}); on a headless machine run it under xvfb-run"))
+        .and_then(|el| el.run_app(&mut app).map_err(err));
+    if let Err(e) = run {
+        app.error.get_or_insert(e);
+    }
+    if let Some(e) = app.error {
+        eprintln!("viewer: {e}");
+        return std::process::ExitCode::FAILURE;
+    }
+    if let Some(log) = app.log {
+        let report = log.report();
+        if app.validation {
+            if !report.is_clean() {
+                eprintln!("viewer: validation messages:\n{report}");
+                return std::process::ExitCode::FAILURE;
+            }
+            println!("validation: clean (synchronization validation on)");
+        }
+    }
+    std::process::ExitCode::SUCCESS
+}
