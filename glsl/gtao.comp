@@ -77,6 +77,15 @@ vec3 position_at(vec2 pixel_centre, float dist) {
     return vkao_view_from_ndc(vkao_cam, pixel_centre * vkao_inv_size * 2.0 - 1.0, vkao_forward * dist);
 }
 
+// position_at for the taps, with the two divisions turned into products by
+// reciprocals computed once per pixel (llvmpipe keeps IEEE divisions).
+vec3 tap_position(vec2 pixel_centre, float dist, vec2 inv_p) {
+    float z = vkao_forward * dist;
+    vec2 ndc = pixel_centre * vkao_inv_size * 2.0 - 1.0;
+    float w = pc.pzw.z * z + pc.pzw.w;
+    return vec3((ndc.x * w - pc.px.y * z - pc.px.z) * inv_p.x, (ndc.y * w - pc.py.y * z - pc.py.z) * inv_p.y, z);
+}
+
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(p, vkao_size))) {
@@ -137,6 +146,13 @@ void main() {
 
     float visibility = 0.0;
     float weight_sum = 0.0;
+    vec2 inv_p = vec2(1.0 / pc.px.x, 1.0 / pc.py.x);
+    int top_mip = textureQueryLevels(depth_mips) - 1;
+    // The step distances do not depend on the slice.
+    float step_s[STEPS];
+    [[unroll]] for (int step = 0; step < STEPS; ++step) {
+        step_s[step] = pow((float(step) + noise.y) / float(STEPS), pc.normal_z.w) + min_s;
+    }
 #ifdef ADAPTIVE
     ivec2 isize = textureSize(importance_tex, 0);
     float average = float(load_sum) / (255.0 * float(isize.x * isize.y));
@@ -167,28 +183,33 @@ void main() {
         float sign_n = sign(dot(ortho_dir, proj_n));
         float cos_n = clamp(dot(proj_n, v) / proj_len, -1.0, 1.0);
         float n_angle = sign_n * acos(cos_n);
-        float low0 = cos(n_angle + HALF_PI);
-        float low1 = cos(n_angle - HALF_PI);
+        float sin_n = sin(n_angle);
+        // cos(n ± π/2) = ∓sin(n)
+        float low0 = -sin_n;
+        float low1 = sin_n;
         float hc0 = low0;
         float hc1 = low1;
         [[unroll]] for (int step = 0; step < STEPS; ++step) {
-            float s = (float(step) + noise.y) / float(STEPS);
-            s = pow(s, pc.normal_z.w) + min_s;
-            vec2 offset = round(s * omega * r_px);
+            vec2 offset = round(step_s[step] * omega * r_px);
             float len_px = length(offset);
-            int mip = clamp(int(log2(max(len_px, 1.0)) - pc.shape.z), 0, textureQueryLevels(depth_mips) - 1);
+            int mip = clamp(int(log2(max(len_px, 1.0)) - pc.shape.z), 0, top_mip);
+            ivec2 mip_lim = max((vkao_size >> mip) - 1, ivec2(0));
             for (int side = 0; side < 2; ++side) {
                 vec2 sp = vec2(p) + (side == 0 ? offset : -offset);
                 ivec2 sq = clamp(ivec2(sp), ivec2(0), lim);
-                ivec2 mq = min(sq >> mip, max((vkao_size >> mip) - 1, ivec2(0)));
+                // Clamped onto the centre itself at an image edge: no horizon
+                // there (and a zero delta has no direction).
+                if (sq == p) {
+                    continue;
+                }
+                ivec2 mq = min(sq >> mip, mip_lim);
                 float sz = texelFetch(depth_mips, mq, mip).r;
                 if (isinf(sz)) {
                     continue;
                 }
-                vec3 delta = position_at(vec2(sq) + 0.5, sz) - c;
-                float d_len = length(delta);
+                vec3 delta = tap_position(vec2(sq) + 0.5, sz, inv_p) - c;
                 float fall_len = length(vec3(delta.xy, delta.z * (1.0 + pc.shape.x)));
-                float hor = dot(delta / d_len, v);
+                float hor = dot(delta, v) * inversesqrt(dot(delta, delta));
                 float wgt = clamp(fall_len * falloff_mul + falloff_add, 0.0, 1.0);
                 if (side == 0) {
                     hc0 = max(hc0, mix(low0, hor, wgt));
@@ -201,7 +222,6 @@ void main() {
         float h1 = acos(clamp(hc0, -1.0, 1.0));
         h0 = n_angle + clamp(h0 - n_angle, -HALF_PI, HALF_PI);
         h1 = n_angle + clamp(h1 - n_angle, -HALF_PI, HALF_PI);
-        float sin_n = sin(n_angle);
         float arc0 = (cos_n + 2.0 * h0 * sin_n - cos(2.0 * h0 - n_angle)) * 0.25;
         float arc1 = (cos_n + 2.0 * h1 * sin_n - cos(2.0 * h1 - n_angle)) * 0.25;
         visibility += proj_len * (arc0 + arc1);

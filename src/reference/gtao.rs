@@ -205,7 +205,9 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
                 let sign_n = ortho.dot(proj_n).signum();
                 let cos_n = (proj_n.dot(v) / proj_len).clamp(-1.0, 1.0);
                 let n_angle = sign_n * cos_n.acos();
-                let (low0, low1) = ((n_angle + FRAC_PI_2).cos(), (n_angle - FRAC_PI_2).cos());
+                // cos(n ± π/2) = ∓sin(n), as the shader computes them.
+                let sin_n = n_angle.sin();
+                let (low0, low1) = (-sin_n, sin_n);
                 let (mut hc0, mut hc1) = (low0, low1);
                 for step in 0..steps {
                     let t = (step as f32 + noise.y) / steps as f32;
@@ -222,6 +224,9 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
                             (sp.x as i32).clamp(0, w as i32 - 1),
                             (sp.y as i32).clamp(0, h as i32 - 1),
                         );
+                        if sq == (x, y) {
+                            continue;
+                        }
                         let (mw, mh) = pyr.size(mip);
                         let mq = (
                             (sq.0 >> mip).min(mw as i32 - 1),
@@ -253,7 +258,6 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
                     + (-(hc1.clamp(-1.0, 1.0).acos()) - n_angle).clamp(-FRAC_PI_2, FRAC_PI_2);
                 let h1 =
                     n_angle + (hc0.clamp(-1.0, 1.0).acos() - n_angle).clamp(-FRAC_PI_2, FRAC_PI_2);
-                let sin_n = n_angle.sin();
                 let arc0 = (cos_n + 2.0 * h0 * sin_n - (2.0 * h0 - n_angle).cos()) * 0.25;
                 let arc1 = (cos_n + 2.0 * h1 * sin_n - (2.0 * h1 - n_angle).cos()) * 0.25;
                 vis += proj_len * (arc0 + arc1);
