@@ -634,3 +634,87 @@ fn raw_imports_dropped_while_their_frame_runs_are_caught_by_the_validation_layer
         "expected a destroyed-while-in-use report, got:\n{report}"
     );
 }
+
+/// The G-buffer pass and every technique on `gpu`, into R16F images.
+fn gbuffer_and_techniques(gpu: &vkao::Gpu) -> Vec<Vec<u8>> {
+    use vkao::scene::gbuffer::GBufferPass;
+    let (w, h) = (64, 40);
+    let scene = vkao::scene::builtin("room").unwrap();
+    let pass = GBufferPass::new(gpu).unwrap();
+    let buffers = pass.upload(&scene.mesh).unwrap();
+    let camera = test_camera(w, h);
+    let depth = Image::new(
+        gpu,
+        "depth",
+        ImageDesc::new_2d(w, h, vk::Format::D32_SFLOAT),
+        vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+    )
+    .unwrap();
+    let normals = Image::new(
+        gpu,
+        "normals",
+        ImageDesc::new_2d(w, h, vk::Format::R16G16B16A16_SFLOAT),
+        vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+    )
+    .unwrap();
+    let t = Techniques::new(gpu);
+    let mut ex = GraphExecutor::new(gpu, LaneMode::Split).unwrap();
+    let outs: Vec<Image> = NAMES.iter().map(|_| r16f_output(gpu, w, h)).collect();
+    let mut g = FrameGraph::new();
+    let d = g.import("depth", &depth, Access::Nothing);
+    let n = g.import("normals", &normals, Access::Nothing);
+    let (d, _) = pass
+        .add(&mut g, &buffers, &camera, d, n, vkao::ao::NormalSpace::View)
+        .unwrap();
+    for (name, out) in NAMES.iter().zip(&outs) {
+        let inputs = AoInputs {
+            depth: d,
+            normals: None,
+            camera,
+            output: g.import("ao", out, Access::Nothing),
+            frame: 0,
+            queue: QueueClass::AsyncCompute,
+        };
+        let o = t.add(name, &mut g, &inputs).unwrap();
+        export_for_readback(&mut g, o);
+    }
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    outs.iter()
+        .map(|o| o.download(Access::TransferSrc).unwrap())
+        .collect()
+}
+
+/// RenderDoc 1.24 presents devices as Vulkan 1.2, where vkao records
+/// synchronization2 and dynamic rendering through their KHR extensions.
+/// Forced onto lavapipe with `api_version_limit`, that path must run clean
+/// under validation and give the very images the 1.3 path gives.
+#[test]
+fn the_vulkan_1_2_khr_path_runs_clean_and_matches_the_core_path() {
+    let core = gpu();
+    assert!(!core.uses_khr_sync2(), "lavapipe is a 1.3 device");
+    let core_images = gbuffer_and_techniques(&core);
+    assert_clean(&core);
+    let khr = vkao::Gpu::new(&vkao::GpuConfig {
+        api_version_limit: Some(vk::API_VERSION_1_2),
+        ..vkao::GpuConfig::validated()
+    })
+    .unwrap();
+    assert!(
+        khr.uses_khr_sync2(),
+        "the limit did not select the KHR path"
+    );
+    let khr_images = gbuffer_and_techniques(&khr);
+    assert_clean(&khr);
+    for ((name, a), b) in NAMES.iter().zip(&core_images).zip(&khr_images) {
+        assert_eq!(a, b, "{name}: the KHR path gives another image");
+    }
+    // With the limit below 1.2 no device qualifies, and the error says why.
+    let e = vkao::Gpu::new(&vkao::GpuConfig {
+        api_version_limit: Some(vk::API_VERSION_1_1),
+        ..vkao::GpuConfig::validated()
+    })
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("supports only Vulkan 1.1"), "{e}");
+}

@@ -39,6 +39,12 @@ pub struct GpuConfig {
     pub instance_extensions: Vec<CString>,
     /// Extra device extensions (e.g. VK_KHR_swapchain).
     pub device_extensions: Vec<CString>,
+    /// The highest Vulkan version vkao uses of the device, `None` for all it
+    /// has. `Some(vk::API_VERSION_1_2)` records synchronization2 and dynamic
+    /// rendering through VK_KHR_synchronization2 / VK_KHR_dynamic_rendering
+    /// even on a 1.3 device: the path RenderDoc 1.24's devices take, so tests
+    /// can run it under validation.
+    pub api_version_limit: Option<u32>,
 }
 
 impl GpuConfig {
@@ -205,6 +211,10 @@ fn c_name(raw: &[std::ffi::c_char]) -> String {
 /// Whether a device's version has synchronization2 and dynamic rendering in
 /// core (1.3); a 1.2 device offers them as VK_KHR_synchronization2 and
 /// VK_KHR_dynamic_rendering (RenderDoc 1.24 presents every device so).
+fn effective_api(api_version: u32, limit: Option<u32>) -> u32 {
+    limit.map_or(api_version, |l| api_version.min(l))
+}
+
 fn is_core_1_3(api_version: u32) -> bool {
     vk::api_version_major(api_version) > 1
         || (vk::api_version_major(api_version) == 1 && vk::api_version_minor(api_version) >= 3)
@@ -221,8 +231,8 @@ const KHR_FOR_1_2: [&std::ffi::CStr; 2] = [
 fn query_features(
     instance: &ash::Instance,
     pd: vk::PhysicalDevice,
+    api: u32,
 ) -> (vk::PhysicalDeviceFeatures, bool, bool) {
-    let api = unsafe { instance.get_physical_device_properties(pd) }.api_version;
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
     let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
     let mut s2 = vk::PhysicalDeviceSynchronization2Features::default();
@@ -256,6 +266,7 @@ pub(crate) struct Sync2Commands {
     queue_submit2: vk::PFN_vkQueueSubmit2,
     begin_rendering: vk::PFN_vkCmdBeginRendering,
     end_rendering: vk::PFN_vkCmdEndRendering,
+    khr: bool,
 }
 
 impl Sync2Commands {
@@ -268,6 +279,7 @@ impl Sync2Commands {
                 queue_submit2: f.queue_submit2,
                 begin_rendering: f.cmd_begin_rendering,
                 end_rendering: f.cmd_end_rendering,
+                khr: false,
             }
         } else {
             let s = ash::khr::synchronization2::Device::new(instance, device);
@@ -278,6 +290,7 @@ impl Sync2Commands {
                 queue_submit2: s.fp().queue_submit2_khr,
                 begin_rendering: d.fp().cmd_begin_rendering_khr,
                 end_rendering: d.fp().cmd_end_rendering_khr,
+                khr: true,
             }
         }
     }
@@ -381,6 +394,7 @@ impl Gpu {
             &instance,
             filter.as_deref(),
             &config.device_extensions,
+            config.api_version_limit,
         ) {
             Ok((physical, device, graphics, compute)) => {
                 let allocator = Allocator::new(&AllocatorCreateDesc {
@@ -407,7 +421,10 @@ impl Gpu {
                 let sync2 = Sync2Commands::load(
                     &instance,
                     &device,
-                    unsafe { instance.get_physical_device_properties(physical) }.api_version,
+                    effective_api(
+                        unsafe { instance.get_physical_device_properties(physical) }.api_version,
+                        config.api_version_limit,
+                    ),
                 );
                 Self::finish(Shared {
                     info: device_info(&instance, physical, graphics, compute),
@@ -532,6 +549,7 @@ impl Gpu {
         instance: &ash::Instance,
         filter: Option<&str>,
         extra_extensions: &[CString],
+        api_limit: Option<u32>,
     ) -> Result<(vk::PhysicalDevice, ash::Device, Queue, Option<Queue>)> {
         let _ = entry;
         let physicals = unsafe { instance.enumerate_physical_devices() }
@@ -542,7 +560,7 @@ impl Gpu {
             candidates.push(Candidate {
                 name: c_name(&props.device_name),
                 device_type: props.device_type,
-                unusable: unusable_reason(instance, pd, &props, extra_extensions),
+                unusable: unusable_reason(instance, pd, &props, extra_extensions, api_limit),
             });
         }
         let seen = candidates
@@ -595,7 +613,11 @@ impl Gpu {
             );
         }
 
-        let (supported, _, _) = query_features(instance, pd);
+        let api = effective_api(
+            unsafe { instance.get_physical_device_properties(pd) }.api_version,
+            api_limit,
+        );
+        let (supported, _, _) = query_features(instance, pd, api);
         let base = vk::PhysicalDeviceFeatures::default()
             .shader_storage_image_extended_formats(
                 supported.shader_storage_image_extended_formats == vk::TRUE,
@@ -604,8 +626,7 @@ impl Gpu {
                 supported.shader_storage_image_write_without_format == vk::TRUE,
             )
             .fragment_stores_and_atomics(supported.fragment_stores_and_atomics == vk::TRUE);
-        let core_1_3 =
-            is_core_1_3(unsafe { instance.get_physical_device_properties(pd) }.api_version);
+        let core_1_3 = is_core_1_3(api);
         let mut e12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
         let mut e13 = vk::PhysicalDeviceVulkan13Features::default()
             .synchronization2(true)
@@ -640,6 +661,13 @@ impl Gpu {
             queue: unsafe { device.get_device_queue(family, index) },
         });
         Ok((pd, device, graphics, compute))
+    }
+
+    /// Whether synchronization2 and dynamic rendering are recorded through
+    /// their KHR extensions (a Vulkan 1.2 device, or `api_version_limit`)
+    /// rather than the 1.3 core.
+    pub fn uses_khr_sync2(&self) -> bool {
+        self.0.sync2.khr
     }
 
     /// vkCmdPipelineBarrier2 (or its KHR twin on a 1.2 device).
@@ -937,16 +965,15 @@ fn unusable_reason(
     pd: vk::PhysicalDevice,
     props: &vk::PhysicalDeviceProperties,
     extra: &[CString],
+    api_limit: Option<u32>,
 ) -> Option<String> {
-    let version = (
-        vk::api_version_major(props.api_version),
-        vk::api_version_minor(props.api_version),
-    );
+    let api = effective_api(props.api_version, api_limit);
+    let version = (vk::api_version_major(api), vk::api_version_minor(api));
     if version < (1, 2) {
         return Some(format!("supports only Vulkan {}.{}", version.0, version.1));
     }
     let exts = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
-    if !is_core_1_3(props.api_version) {
+    if !is_core_1_3(api) {
         for e in KHR_FOR_1_2 {
             let want = e.to_string_lossy();
             if !exts.iter().any(|x| c_name(&x.extension_name) == want) {
@@ -954,7 +981,7 @@ fn unusable_reason(
             }
         }
     }
-    let (_, sync2, timeline) = query_features(instance, pd);
+    let (_, sync2, timeline) = query_features(instance, pd, api);
     if !sync2 {
         return Some("lacks synchronization2 or dynamic rendering".into());
     }
