@@ -3,6 +3,7 @@
 // weights also fall with the view-distance difference to the centre,
 // exp(−(Δz · sharpness / z)²), so AO does not bleed across depth edges.
 // Intermediate passes write occlusion; the last writes visibility.
+#extension GL_EXT_control_flow_attributes : require
 #include "common/vkao.glsl"
 #include "common/camera.glsl"
 
@@ -42,12 +43,14 @@ void main() {
         return;
     }
     float z0 = distance_at(p);
+    // One division per pixel instead of one per tap (lavapipe keeps them).
+    float sharpness_over_z0 = pc.sharpness / z0;
     float sum = 0.0;
     float wsum = 0.0;
-    for (int i = -4; i <= 4; ++i) {
+    [[unroll]] for (int i = -4; i <= 4; ++i) {
         ivec2 q = clamp(p + (AXIS == 0 ? ivec2(i, 0) : ivec2(0, i)), ivec2(0), size - 1);
         float z = distance_at(q);
-        float dz = isinf(z0) || isinf(z) ? (isinf(z0) == isinf(z) ? 0.0 : 1e30) : (z - z0) * pc.sharpness / z0;
+        float dz = isinf(z0) || isinf(z) ? (isinf(z0) == isinf(z) ? 0.0 : 1e30) : (z - z0) * sharpness_over_z0;
         float w = exp(-float(i * i) / (2.0 * 2.0 * 2.0) - dz * dz);
         sum += w * texelFetch(ao_in, q, 0).r;
         wsum += w;
