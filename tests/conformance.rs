@@ -6,9 +6,13 @@
 //! `conformance/report.json` and `conformance/junit.xml` under cargo's
 //! `CARGO_TARGET_TMPDIR` (or the directory `VKAO_CONFORMANCE_DIR` names).
 //!
-//! Which modules a case ran is not declared by hand: it is read from the
-//! device's log of pipelines built during the case, and every embedded
-//! module must appear in some case's log, so a module cannot be left out.
+//! Which modules a comparison covers is not declared by hand: it is read
+//! from the device's dispatch counts (`Gpu::shader_uses`) over the run that
+//! produced the compared image, and every embedded module must be
+//! dispatched by some case, so a module cannot be left out. A comparison is
+//! credited to every module its run dispatched, upstream nodes included.
+//! Every case also appears in the report on its own, so a failing case that
+//! no module row shows is still visible.
 //!
 //! Run it: `cargo test --all-features --test conformance`.
 
@@ -708,8 +712,14 @@ fn gbuffer(gpu: &Gpu) -> Vec<Comparison> {
                     got_z.push(z);
                     // dir_view has unit view-axis length, so the hit's view depth is t / |dir_view|.
                     want_z.push(t / dir_view.length());
+                    // The pass turns normals towards the camera; so does this.
+                    let toward_eye = if normal.dot(dir) > 0.0 {
+                        -normal
+                    } else {
+                        normal
+                    };
                     let n = decode_normal(NormalEncoding::Raw, texels[i]);
-                    normal_err.push(1.0 - n.dot(normal).abs());
+                    normal_err.push(1.0 - n.dot(toward_eye));
                 }
                 None => {
                     got_z.push(if camera.is_sky(hw[i]) { 0.0 } else { 1.0 });
@@ -730,7 +740,7 @@ fn gbuffer(gpu: &Gpu) -> Vec<Comparison> {
             Bound::MeanOnly,
         ),
         Comparison::new(
-            "world normal vs primary-ray hit normal, 1 − |cos|",
+            "world normal vs the primary-ray hit normal facing the eye, 1 − cos",
             &normal_err,
             &zeros,
             abs_err,
@@ -1530,7 +1540,9 @@ impl CaseResult {
 fn run_case(gpu: &Gpu, case: &Case) -> CaseResult {
     LAST_RUN.with(|r| r.borrow_mut().clear());
     let before = gpu.shader_uses();
-    let before_messages = gpu.validation_log().report().messages.len();
+    // Counts, not the kept messages: the log keeps only the first few hundred.
+    let loud = |r: &vkao::gpu::ValidationReport| r.errors + r.warnings;
+    let start = gpu.validation_log().report();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| (case.run)(gpu)));
     end_run(gpu, &before);
     let mut problems = Vec::new();
@@ -1542,10 +1554,15 @@ fn run_case(gpu: &Gpu, case: &Case) -> CaseResult {
         }
     };
     let report = gpu.validation_log().report();
-    if report.messages.len() > before_messages {
+    if loud(&report) > loud(&start) {
         problems.push(format!(
-            "validation messages:\n{}",
-            report.messages[before_messages..].join("\n")
+            "{} validation errors or warnings:\n{}",
+            loud(&report) - loud(&start),
+            report
+                .messages
+                .get(start.messages.len()..)
+                .unwrap_or_default()
+                .join("\n")
         ));
     }
     CaseResult {
@@ -1680,8 +1697,23 @@ fn comparison_json(case: &str, k: &Comparison) -> String {
     )
 }
 
-fn report_json(gpu: &Gpu, rows: &[ModuleRow]) -> String {
+fn report_json(gpu: &Gpu, results: &[CaseResult], rows: &[ModuleRow]) -> String {
     let info = gpu.info();
+    let cases: Vec<String> = results
+        .iter()
+        .map(|r| {
+            let mut modules: Vec<&str> = r.used.iter().map(|u| u.module.as_str()).collect();
+            modules.dedup();
+            format!(
+                "    {{\"case\": {}, \"pass\": {}, \"problem\": {}, \"comparisons\": {}, \"modules\": [{}]}}",
+                json_str(r.name),
+                r.pass(),
+                r.problem.as_deref().map(json_str).unwrap_or("null".into()),
+                r.comparisons.len(),
+                modules.iter().map(|m| json_str(m)).collect::<Vec<_>>().join(", ")
+            )
+        })
+        .collect();
     let modules: Vec<String> = rows
         .iter()
         .map(|m| {
@@ -1709,23 +1741,24 @@ fn report_json(gpu: &Gpu, rows: &[ModuleRow]) -> String {
         })
         .collect();
     format!(
-        "{{\n  \"device\": {},\n  \"api_version\": \"{}.{}.{}\",\n  \"modules_total\": {},\n  \"modules_passed\": {},\n  \"modules\": [\n{}\n  ]\n}}\n",
+        "{{\n  \"device\": {},\n  \"api_version\": \"{}.{}.{}\",\n  \"modules_total\": {},\n  \"modules_passed\": {},\n  \"cases\": [\n{}\n  ],\n  \"modules\": [\n{}\n  ]\n}}\n",
         json_str(&info.name),
         vk::api_version_major(info.api_version),
         vk::api_version_minor(info.api_version),
         vk::api_version_patch(info.api_version),
         rows.len(),
         rows.iter().filter(|m| m.pass()).count(),
+        cases.join(",\n"),
         modules.join(",\n")
     )
 }
 
-fn report_junit(gpu: &Gpu, rows: &[ModuleRow]) -> String {
+fn report_junit(gpu: &Gpu, results: &[CaseResult], rows: &[ModuleRow]) -> String {
     let mut junit = format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"vkao SPIR-V conformance on {}\" tests=\"{}\" failures=\"{}\">\n",
         xml(&gpu.info().name),
-        rows.len(),
-        rows.iter().filter(|m| !m.pass()).count()
+        rows.len() + results.iter().filter(|r| !r.pass()).count(),
+        rows.iter().filter(|m| !m.pass()).count() + results.iter().filter(|r| !r.pass()).count()
     );
     for m in rows {
         let _ = writeln!(
@@ -1775,6 +1808,15 @@ fn report_junit(gpu: &Gpu, rows: &[ModuleRow]) -> String {
             xml(&out.join("\n"))
         );
     }
+    // A failing case shows as its own test case too, attributed or not.
+    for r in results.iter().filter(|r| !r.pass()) {
+        let _ = writeln!(
+            junit,
+            "  <testcase classname=\"case\" name=\"{}\">\n    <failure message=\"{}\"/>\n  </testcase>",
+            xml(r.name),
+            xml(r.problem.as_deref().unwrap_or("a comparison is over its bound, or it compared nothing"))
+        );
+    }
     junit.push_str("</testsuite>\n");
     junit
 }
@@ -1810,8 +1852,10 @@ fn main() {
         .map(std::path::PathBuf::from)
         .unwrap_or_else(|| std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("conformance"));
     std::fs::create_dir_all(&dir).expect("create the report directory");
-    std::fs::write(dir.join("report.json"), report_json(&gpu, &rows)).expect("write report.json");
-    std::fs::write(dir.join("junit.xml"), report_junit(&gpu, &rows)).expect("write junit.xml");
+    std::fs::write(dir.join("report.json"), report_json(&gpu, &results, &rows))
+        .expect("write report.json");
+    std::fs::write(dir.join("junit.xml"), report_junit(&gpu, &results, &rows))
+        .expect("write junit.xml");
     let passed = rows.iter().filter(|m| m.pass()).count();
     println!(
         "\n{passed}/{} modules pass on {}; reports: {} and junit.xml",

@@ -187,3 +187,84 @@ fn a_replacement_for_an_unknown_module_or_with_bad_spirv_is_refused() {
         .to_string();
     assert!(e.contains("modules.txt"), "{e}");
 }
+
+/// The G-buffer pass's normals (RGBA16F, raw) of the room, as f32.
+fn gbuffer_normals(gpu: &vkao::Gpu, pass: &vkao::scene::gbuffer::GBufferPass) -> Vec<f32> {
+    let (w, h) = (32, 24);
+    let scene = vkao::scene::builtin("room").unwrap();
+    let buffers = pass.upload(&scene.mesh).unwrap();
+    let depth = vkao::gpu::Image::new(
+        gpu,
+        "depth",
+        ImageDesc::new_2d(w, h, vk::Format::D32_SFLOAT),
+        vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+    )
+    .unwrap();
+    let normals = vkao::gpu::Image::new(
+        gpu,
+        "normals",
+        ImageDesc::new_2d(w, h, vk::Format::R16G16B16A16_SFLOAT),
+        vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .unwrap();
+    let mut ex = GraphExecutor::new(gpu, LaneMode::Single).unwrap();
+    let mut g = FrameGraph::new();
+    let d = g.import("depth", &depth, Access::Nothing);
+    let n = g.import("normals", &normals, Access::Nothing);
+    let (_, n) = pass
+        .add(
+            &mut g,
+            &buffers,
+            &test_camera(w, h),
+            d,
+            n,
+            vkao::ao::NormalSpace::View,
+        )
+        .unwrap();
+    export_for_readback(&mut g, n);
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    normals
+        .download(Access::TransferSrc)
+        .unwrap()
+        .chunks_exact(2)
+        .map(|c| f16_to_f32(u16::from_le_bytes([c[0], c[1]])))
+        .collect()
+}
+
+#[test]
+fn the_gbuffer_pass_picks_up_a_reloaded_fragment_shader() {
+    let dir = std::env::temp_dir().join(format!("vkao-hot-reload-gb-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    copy_dir(&vkao::shader::compile::crate_dirs().0, &dir);
+    let gpu = gpu();
+    let mut reload = HotReload::new(&dir).unwrap();
+    let pass = vkao::scene::gbuffer::GBufferPass::new(&gpu).unwrap();
+    let before = gbuffer_normals(&gpu, &pass);
+    assert!(before.iter().any(|&v| v.abs() > 0.5), "no normals drawn");
+    let src = dir.join("gbuffer.frag");
+    let text = std::fs::read_to_string(&src).unwrap();
+    let raw = "out_normal = vec4(n, 0.0);";
+    assert!(
+        text.contains(raw),
+        "gbuffer.frag changed shape; update this test"
+    );
+    std::fs::write(&src, text.replace(raw, "out_normal = vec4(-n, 0.0);")).unwrap();
+    let events = reload.poll(&gpu).unwrap();
+    assert_eq!(events.len(), 1, "{events:?}");
+    assert!(
+        events[0].module == "gbuffer_frag" && events[0].result.is_ok(),
+        "{events:?}"
+    );
+    let after = gbuffer_normals(&gpu, &pass);
+    for (i, (a, b)) in before.iter().zip(&after).enumerate() {
+        if i % 4 < 3 {
+            assert_eq!(
+                *a, -*b,
+                "texel component {i}: the reloaded shader did not run"
+            );
+        }
+    }
+    assert_clean(&gpu);
+    let _ = std::fs::remove_dir_all(&dir);
+}

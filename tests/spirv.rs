@@ -16,7 +16,7 @@ fn every_module_passes_spirv_val() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "spv") {
             let out = Command::new("spirv-val")
-                .args(["--target-env", "vulkan1.3"])
+                .args(["--target-env", "vulkan1.2"])
                 .arg(&path)
                 .output()
                 .expect("spirv-val must be installed (Debian package spirv-tools)");

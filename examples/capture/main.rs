@@ -3,10 +3,11 @@
 //! Start it under RenderDoc:
 //!
 //! ```text
-//! renderdoccmd capture -w -c /tmp/vkao cargo run --release --example capture -- --technique gtao
+//! cargo build --release --example capture
+//! renderdoccmd capture -w -c /tmp/vkao target/release/examples/capture --technique gtao
 //! ```
 //!
-//! It renders the scene's G-buffer and one warm-up frame outside the capture,
+//! It renders the scene's G-buffer and two warm-up frames outside the capture,
 //! then brackets one AO frame with StartFrameCapture / EndFrameCapture on the
 //! instance's dispatch pointer, and prints where RenderDoc wrote the file. In
 //! the capture every pass is a debug-label region named as in the plan, and

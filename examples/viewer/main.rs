@@ -243,6 +243,7 @@ struct Viewer {
     cursor: (f64, f64),
     frame: u64,
     resize_pending: bool,
+    scripted_up_to: Option<u64>,
     status: String,
     #[cfg(feature = "shaderc")]
     reload: Option<vkao::shader::HotReload>,
@@ -346,6 +347,7 @@ impl Viewer {
             cursor: (0.0, 0.0),
             frame: 0,
             resize_pending: true,
+            scripted_up_to: None,
             status: String::new(),
         })
     }
@@ -356,6 +358,8 @@ impl Viewer {
         if let Some(ex) = self.executor.as_mut() {
             ex.wait_idle().map_err(err)?;
         }
+        // Presents may still wait on the render-done semaphores replaced below.
+        self.gpu.wait_idle().map_err(err)?;
         let size = self.window.inner_size();
         if size.width == 0 || size.height == 0 {
             return Ok(false); // minimised
@@ -512,12 +516,17 @@ impl Viewer {
     fn draw(&mut self) -> Res<bool> {
         #[cfg(feature = "shaderc")]
         self.hot_reload();
-        if let Some(&c) = self.args.keys.get(self.frame as usize) {
-            self.key(&Key::Character(c.to_string().into()));
-        }
-        if let Some((k, (w, h))) = self.args.resize_at {
-            if self.frame == k {
-                let _ = self.window.request_inner_size(PhysicalSize::new(w, h));
+        // Scripted input, once per frame number (a frame that has to retry
+        // after an out-of-date swapchain does not press its key twice).
+        if self.scripted_up_to != Some(self.frame) {
+            self.scripted_up_to = Some(self.frame);
+            if let Some(&c) = self.args.keys.get(self.frame as usize) {
+                self.key(&Key::Character(c.to_string().into()));
+            }
+            if let Some((k, (w, h))) = self.args.resize_at {
+                if self.frame == k {
+                    let _ = self.window.request_inner_size(PhysicalSize::new(w, h));
+                }
             }
         }
         if self.resize_pending || self.swapchain.is_none() {
@@ -824,6 +833,7 @@ impl Viewer {
         if let Some(mut ex) = self.executor.take() {
             let _ = ex.wait_idle();
         }
+        let _ = self.gpu.wait_idle();
         if let Some(s) = self.swapchain.take() {
             self.destroy_swapchain(s);
         }

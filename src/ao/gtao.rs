@@ -241,9 +241,10 @@ impl Gtao {
         let spec = main_spec(inputs, settings, 1, steps, normal_mode);
         let pipe = self.pipelines.get(module, &spec)?;
         let push = main_push(inputs, settings, w, h, inputs.frame % slices, slices);
-        let noise = graph.import_image(
+        let noise = graph.import_shared(
             "gtao blue noise",
-            self.noise.image.import(Access::ComputeSampledRead),
+            &self.noise.image,
+            Access::ComputeSampledRead,
         );
         let current = graph.create_image(
             "gtao slice",
@@ -285,11 +286,8 @@ impl Gtao {
                     vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED,
                 )
             };
-            // Frames in flight may still read the old history: wait for them
-            // before it is destroyed (a resize, not a per-frame cost).
-            if guard.is_some() {
-                self.gpu.wait_idle()?;
-            }
+            // Frames in flight that still read the old history hold shares
+            // of its memory (import_shared), so replacing it needs no wait.
             *guard = Some(History {
                 size: (w, h),
                 images: [make(0)?, make(1)?],
@@ -301,18 +299,16 @@ impl Gtao {
         let hist = guard.as_mut().ok_or(Error::Poisoned("GTAO history"))?;
         let (read_i, write_i) = (hist.written, 1 - hist.written);
         let reset = hist.frames == 0;
-        let prev = graph.import_image(
+        let prev = graph.import_shared(
             "gtao history (previous)",
-            hist.images[read_i].import(if reset {
+            &hist.images[read_i],
+            if reset {
                 Access::Nothing
             } else {
                 hist.last[read_i]
-            }),
+            },
         );
-        let next = graph.import_image(
-            "gtao history",
-            hist.images[write_i].import(hist.last[write_i]),
-        );
+        let next = graph.import_shared("gtao history", &hist.images[write_i], hist.last[write_i]);
         let read_last = if reset {
             hist.last[read_i]
         } else {
@@ -568,9 +564,10 @@ impl Gtao {
         let spec = main_spec(inputs, settings, slices as i32, steps, normal_mode);
         let pipe = self.pipelines.get(module, &spec)?;
         let push = main_push(inputs, settings, w, h, 0, 1);
-        let noise = graph.import_image(
+        let noise = graph.import_shared(
             "gtao blue noise",
-            self.noise.image.import(Access::ComputeSampledRead),
+            &self.noise.image,
+            Access::ComputeSampledRead,
         );
         let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
         let mut p = graph.add_pass("gtao", inputs.queue);
@@ -651,9 +648,10 @@ impl Gtao {
         let mut push = main_push(inputs, settings, w, h, 0, 1);
         // misc.w carries the adaptive limit in this variant (CACAO's default).
         push[124..128].copy_from_slice(&0.45f32.to_le_bytes());
-        let noise = graph.import_image(
+        let noise = graph.import_shared(
             "gtao blue noise",
-            self.noise.image.import(Access::ComputeSampledRead),
+            &self.noise.image,
+            Access::ComputeSampledRead,
         );
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
         let depth = inputs.depth;

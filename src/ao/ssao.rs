@@ -224,9 +224,10 @@ impl Ssao {
         .concat();
         let push: Vec<u8> = push.iter().flat_map(|f| f.to_le_bytes()).collect();
 
-        let noise = graph.import_image(
+        let noise = graph.import_shared(
             "ssao blue noise",
-            self.noise.image.import(Access::ComputeSampledRead),
+            &self.noise.image,
+            Access::ComputeSampledRead,
         );
         let raw = graph.create_image(
             "ssao raw",

@@ -99,7 +99,10 @@ pub struct ExternalDevice {
     pub instance: ash::Instance,
     /// The physical device.
     pub physical_device: vk::PhysicalDevice,
-    /// The device; it must have synchronization2 and timeline semaphores on.
+    /// The device; it must have synchronization2, dynamic rendering and
+    /// timeline semaphores on (as Vulkan 1.3 features, or on a 1.2 device
+    /// or instance through VK_KHR_synchronization2 and
+    /// VK_KHR_dynamic_rendering).
     pub device: ash::Device,
     /// The graphics queue vkao submits graphics-lane work to.
     pub graphics: Queue,
@@ -271,7 +274,13 @@ pub(crate) struct Sync2Commands {
 
 impl Sync2Commands {
     fn load(instance: &ash::Instance, device: &ash::Device, api_version: u32) -> Self {
-        if is_core_1_3(api_version) {
+        // An engine's 1.3 device under an instance that asked for 1.2 has no
+        // core entry points: the loader returns none, so ask it.
+        let core_loaded = unsafe {
+            instance.get_device_proc_addr(device.handle(), c"vkCmdPipelineBarrier2".as_ptr())
+        }
+        .is_some();
+        if is_core_1_3(api_version) && core_loaded {
             let f = device.fp_v1_3();
             Self {
                 pipeline_barrier2: f.cmd_pipeline_barrier2,
@@ -345,7 +354,9 @@ impl Gpu {
         let app = vk::ApplicationInfo::default()
             .application_name(c"vkao")
             .engine_name(c"vkao")
-            .api_version(vk::API_VERSION_1_3);
+            // With a limit, the instance asks for that version too, so the
+            // validation layer holds the device to that version's rules.
+            .api_version(effective_api(vk::API_VERSION_1_3, config.api_version_limit));
         let log = ValidationLog::default();
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
             .message_severity(validation::severities())
@@ -782,8 +793,8 @@ impl Gpu {
     /// pipeline built from the module afterwards uses it, and the techniques'
     /// pipeline sets rebuild theirs on their next frame (frames in flight
     /// keep the old pipelines until they retire). The SPIR-V must reflect
-    /// like a module (a compute module must still be a compute module);
-    /// its interface is checked at each dispatch as always. This is what hot
+    /// like a module (a compute module must still be a compute module, with
+    /// the same bindings, push-constant size and workgroup size). This is what hot
     /// reload (`shader::HotReload`, feature `shaderc`) calls; callers with
     /// their own compiler can call it too.
     pub fn replace_module(&self, name: &str, spirv: Vec<u8>) -> Result<()> {
@@ -793,8 +804,25 @@ impl Gpu {
             problem: format!("replacement rejected: {p}"),
         };
         crate::shader::reflect::words(&spirv).map_err(|e| problem(e.to_string()))?;
-        if crate::shader::reflect::reflect(embedded).is_ok() {
-            crate::shader::reflect::reflect(&spirv).map_err(|e| problem(e.to_string()))?;
+        if let Ok(before) = crate::shader::reflect::reflect(embedded) {
+            let after =
+                crate::shader::reflect::reflect(&spirv).map_err(|e| problem(e.to_string()))?;
+            // The nodes bind and push what the embedded module declares; a
+            // replacement that changes that would fail at every dispatch.
+            if after.bindings != before.bindings
+                || after.push_constant_size != before.push_constant_size
+                || after.local_size != before.local_size
+            {
+                return Err(problem(format!(
+                    "its interface changed (bindings {:?}, {} push-constant bytes, workgroup {:?}; the nodes use {:?}, {} bytes, {:?}); keep the module's bindings, push constants and workgroup size",
+                    after.bindings.iter().map(|b| b.binding).collect::<Vec<_>>(),
+                    after.push_constant_size,
+                    after.local_size,
+                    before.bindings.iter().map(|b| b.binding).collect::<Vec<_>>(),
+                    before.push_constant_size,
+                    before.local_size
+                )));
+            }
         }
         let mut r = self
             .0

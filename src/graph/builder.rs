@@ -178,6 +178,20 @@ impl<'a> FrameGraph<'a> {
         self.import_image(name, image.import(current))
     }
 
+    /// A vkao image the graph does not borrow (the nodes' own noise and
+    /// history images, which outlive any one graph): the frame still holds
+    /// a share of its memory, so dropping the node mid-frame frees nothing
+    /// the GPU uses.
+    pub(crate) fn import_shared(
+        &mut self,
+        name: &str,
+        image: &crate::gpu::Image,
+        current: super::Access,
+    ) -> ImageHandle {
+        self.keep_alive.push(image.keep_alive());
+        self.import_image(name, image.import(current))
+    }
+
     /// A buffer the caller owns.
     pub fn import_buffer(&mut self, name: &str, buffer: ImportedBuffer) -> BufferHandle {
         let index = self.push_resource(

@@ -813,8 +813,17 @@ impl GraphExecutor {
                 (1, Some(q)) if !plan.lanes[1].same_queue_as_graphics => q.queue,
                 _ => self.gpu.graphics_queue().queue,
             };
-            self.gpu
-                .submit(queue, std::slice::from_ref(&submit), vk::Fence::null())?;
+            if let Err(e) = self
+                .gpu
+                .submit(queue, std::slice::from_ref(&submit), vk::Fence::null())
+            {
+                // What was submitted before may still run, on either lane:
+                // wait for all of it before the slot's pools and memory
+                // shares can be reused (a failure path, not a frame cost).
+                let _ = self.gpu.wait_idle();
+                self.slots[si].done = None;
+                return Err(e);
+            }
         }
 
         let exit = assigned.last().copied();

@@ -46,9 +46,9 @@ struct Variant {
 pub struct GBufferPass {
     gpu: Gpu,
     layout: vk::PipelineLayout,
-    vert: vk::ShaderModule,
-    frag: vk::ShaderModule,
-    pipelines: Mutex<HashMap<Variant, Arc<PipelineHandle>>>,
+    /// Keyed by the variant and the generations of the two modules, so a
+    /// module replaced on the device (hot reload) gets new pipelines.
+    pipelines: Mutex<HashMap<(Variant, u64, u64), Arc<PipelineHandle>>>,
 }
 
 impl std::fmt::Debug for GBufferPass {
@@ -61,6 +61,8 @@ impl std::fmt::Debug for GBufferPass {
 struct PipelineHandle {
     gpu: Gpu,
     pipeline: vk::Pipeline,
+    /// The fragment module's specialization, for `Gpu::shader_uses`.
+    specialization: String,
 }
 
 impl Drop for PipelineHandle {
@@ -111,15 +113,14 @@ impl GBufferPass {
         }
         .map_err(vkr("vkCreatePipelineLayout"))?;
         gpu.set_name(layout, "gbuffer layout");
-        let mut pass = Self {
+        let pass = Self {
             gpu: gpu.clone(),
             layout,
-            vert: vk::ShaderModule::null(),
-            frag: vk::ShaderModule::null(),
             pipelines: Mutex::new(HashMap::new()),
         };
-        pass.vert = shader_module(gpu, "gbuffer_vert")?;
-        pass.frag = shader_module(gpu, "gbuffer_frag")?;
+        // Both modules must be there; they are loaded when a pipeline is built.
+        gpu.module_spirv("gbuffer_vert")?;
+        gpu.module_spirv("gbuffer_frag")?;
         Ok(pass)
     }
 
@@ -161,9 +162,53 @@ impl GBufferPass {
             .pipelines
             .lock()
             .map_err(|_| Error::Poisoned("gbuffer pipelines"))?;
-        if let Some(p) = map.get(&v) {
+        let key = (
+            v,
+            self.gpu.module_generation("gbuffer_vert"),
+            self.gpu.module_generation("gbuffer_frag"),
+        );
+        if let Some(p) = map.get(&key) {
             return Ok(p.clone());
         }
+        match self.build(v) {
+            Ok(handle) => {
+                map.retain(|k, _| k.0 != v || (k.1, k.2) == (key.1, key.2));
+                map.insert(key, handle.clone());
+                Ok(handle)
+            }
+            // A replacement the device will not build: the last good
+            // pipeline of this variant goes on, if there is one.
+            Err(e) => map
+                .iter()
+                .find(|(k, _)| k.0 == v)
+                .map(|(_, p)| p.clone())
+                .ok_or(e),
+        }
+    }
+
+    fn build(&self, v: Variant) -> Result<Arc<PipelineHandle>> {
+        let vert = shader_module(&self.gpu, "gbuffer_vert")?;
+        let frag = match shader_module(&self.gpu, "gbuffer_frag") {
+            Ok(f) => f,
+            Err(e) => {
+                unsafe { self.gpu.device().destroy_shader_module(vert, None) };
+                return Err(e);
+            }
+        };
+        let built = self.build_with(v, vert, frag);
+        unsafe {
+            self.gpu.device().destroy_shader_module(vert, None);
+            self.gpu.device().destroy_shader_module(frag, None);
+        }
+        built
+    }
+
+    fn build_with(
+        &self,
+        v: Variant,
+        vert: vk::ShaderModule,
+        frag: vk::ShaderModule,
+    ) -> Result<Arc<PipelineHandle>> {
         let encoding = normal_encoding(v.normals)
             .map(|e| e.shader_mode())
             .unwrap_or(0);
@@ -185,11 +230,11 @@ impl GBufferPass {
         let stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
-                .module(self.vert)
+                .module(vert)
                 .name(c"main"),
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
-                .module(self.frag)
+                .module(frag)
                 .name(c"main")
                 .specialization_info(&spec),
         ];
@@ -271,12 +316,16 @@ impl GBufferPass {
             result: r,
         })?[0];
         self.gpu.set_name(pipeline, "gbuffer");
-        let handle = Arc::new(PipelineHandle {
+        Ok(Arc::new(PipelineHandle {
             gpu: self.gpu.clone(),
             pipeline,
-        });
-        map.insert(v, handle.clone());
-        Ok(handle)
+            specialization: format!(
+                "0={encoding},1={},2={},3={}",
+                v.world,
+                v.ortho,
+                if v.forward_negative { -1.0 } else { 1.0 }
+            ),
+        }))
     }
 
     /// Adds the pass: clears and draws `buffers` into `depth` (a depth
@@ -412,7 +461,8 @@ impl GBufferPass {
                 ctx.gpu().cmd_end_rendering(cmd);
             }
             ctx.gpu().count_shader_use("gbuffer_vert", "");
-            ctx.gpu().count_shader_use("gbuffer_frag", "");
+            ctx.gpu()
+                .count_shader_use("gbuffer_frag", &pipeline.specialization);
             ctx.keep_alive(pipeline.clone());
             Ok(())
         });
@@ -427,14 +477,6 @@ fn variant_has_stencil(depth: vk::Format) -> bool {
 impl Drop for GBufferPass {
     fn drop(&mut self) {
         let d = self.gpu.device();
-        unsafe {
-            if self.vert != vk::ShaderModule::null() {
-                d.destroy_shader_module(self.vert, None);
-            }
-            if self.frag != vk::ShaderModule::null() {
-                d.destroy_shader_module(self.frag, None);
-            }
-            d.destroy_pipeline_layout(self.layout, None);
-        }
+        unsafe { d.destroy_pipeline_layout(self.layout, None) };
     }
 }

@@ -33,9 +33,11 @@ pub fn compile_file(
     let compiler = shaderc::Compiler::new().map_err(|e| shader_err(source, e.to_string()))?;
     let mut options =
         shaderc::CompileOptions::new().map_err(|e| shader_err(source, e.to_string()))?;
+    // Vulkan 1.2 (SPIR-V 1.5): the modules must also load on 1.2 devices,
+    // which is what RenderDoc 1.24 presents; nothing here needs SPIR-V 1.6.
     options.set_target_env(
         shaderc::TargetEnv::Vulkan,
-        shaderc::EnvVersion::Vulkan1_3 as u32,
+        shaderc::EnvVersion::Vulkan1_2 as u32,
     );
     options.set_optimization_level(shaderc::OptimizationLevel::Performance);
     for (k, v) in defines {
@@ -126,8 +128,7 @@ impl HotReload {
     /// Starts watching `glsl_dir` (its current contents count as seen).
     pub fn new(glsl_dir: impl Into<PathBuf>) -> Result<Self> {
         let glsl_dir = glsl_dir.into();
-        let seen = fingerprints(&glsl_dir)?;
-        if !seen.contains_key(&glsl_dir.join("modules.txt")) {
+        if !glsl_dir.join("modules.txt").is_file() {
             return Err(Error::InvalidInput {
                 what: "hot-reload folder",
                 problem: format!(
@@ -136,6 +137,7 @@ impl HotReload {
                 ),
             });
         }
+        let seen = fingerprints(&glsl_dir)?;
         Ok(Self { glsl_dir, seen })
     }
 
@@ -178,7 +180,8 @@ impl HotReload {
     }
 }
 
-/// A content hash of every file under `dir` (recursively).
+/// A content hash of every file under `dir` (recursively, links not followed
+/// into folders).
 fn fingerprints(dir: &Path) -> Result<std::collections::HashMap<PathBuf, u64>> {
     use std::hash::{Hash, Hasher};
     let mut out = std::collections::HashMap::new();
@@ -191,7 +194,9 @@ fn fingerprints(dir: &Path) -> Result<std::collections::HashMap<PathBuf, u64>> {
         })?;
         for entry in entries.flatten() {
             let p = entry.path();
-            if p.is_dir() {
+            // Not following links: a link cycle would walk forever.
+            let is_dir = std::fs::symlink_metadata(&p).is_ok_and(|m| m.file_type().is_dir());
+            if is_dir {
                 stack.push(p);
             } else if let Ok(bytes) = std::fs::read(&p) {
                 let mut h = std::collections::hash_map::DefaultHasher::new();

@@ -397,9 +397,20 @@ impl PipelineSet {
         if let Some(p) = built.get(&key) {
             return Ok(p.clone());
         }
-        // Older generations of this module are no longer asked for.
+        let p = match ComputePipeline::from_spirv(&self.gpu, module, &bytes, spec) {
+            Ok(p) => p,
+            Err(e) => {
+                // A replacement the device will not build: the last good
+                // pipeline of this variant goes on, if there is one.
+                return built
+                    .iter()
+                    .find(|((m, _, s), _)| m == module && *s == key.2)
+                    .map(|(_, p)| p.clone())
+                    .ok_or(e);
+            }
+        };
+        // Built: older generations of this module are no longer asked for.
         built.retain(|(m, g, _), _| m != module || *g == generation);
-        let p = ComputePipeline::from_spirv(&self.gpu, module, &bytes, spec)?;
         built.insert(key, p.clone());
         Ok(p)
     }

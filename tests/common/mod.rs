@@ -424,16 +424,26 @@ pub fn depth_only_inputs(
 }
 
 /// The binary of example `name`, built now so a test never runs a stale one
-/// (a plain `cargo test --test X` does not rebuild examples).
+/// (a plain `cargo test --test X` does not rebuild examples), with the
+/// profile and features this test binary was built with.
 pub fn example_binary(name: &str) -> std::path::PathBuf {
-    let status = std::process::Command::new(env!("CARGO"))
-        .args(["build", "--example", name])
-        .arg("--manifest-path")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml"))
-        .status()
-        .unwrap();
-    assert!(status.success(), "building the {name} example failed");
     let exe = std::env::current_exe().unwrap();
+    let release = exe
+        .parent()
+        .and_then(|deps| deps.parent())
+        .is_some_and(|profile| profile.ends_with("release"));
+    let mut cmd = std::process::Command::new(env!("CARGO"));
+    cmd.args(["build", "--example", name])
+        .arg("--manifest-path")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml"));
+    if release {
+        cmd.arg("--release");
+    }
+    if cfg!(feature = "shaderc") {
+        cmd.args(["--features", "shaderc"]);
+    }
+    let status = cmd.status().unwrap();
+    assert!(status.success(), "building the {name} example failed");
     let path = exe
         .parent()
         .unwrap()
