@@ -1757,7 +1757,7 @@ fn report_junit(gpu: &Gpu, results: &[CaseResult], rows: &[ModuleRow]) -> String
     let mut junit = format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuite name=\"vkao SPIR-V conformance on {}\" tests=\"{}\" failures=\"{}\">\n",
         xml(&gpu.info().name),
-        rows.len() + results.iter().filter(|r| !r.pass()).count(),
+        rows.len() + results.len(),
         rows.iter().filter(|m| !m.pass()).count() + results.iter().filter(|r| !r.pass()).count()
     );
     for m in rows {
@@ -1808,14 +1808,25 @@ fn report_junit(gpu: &Gpu, results: &[CaseResult], rows: &[ModuleRow]) -> String
             xml(&out.join("\n"))
         );
     }
-    // A failing case shows as its own test case too, attributed or not.
-    for r in results.iter().filter(|r| !r.pass()) {
+    // Every case is a test case too, so a failure no module row shows is
+    // still in the report.
+    for r in results {
         let _ = writeln!(
             junit,
-            "  <testcase classname=\"case\" name=\"{}\">\n    <failure message=\"{}\"/>\n  </testcase>",
-            xml(r.name),
-            xml(r.problem.as_deref().unwrap_or("a comparison is over its bound, or it compared nothing"))
+            "  <testcase classname=\"case\" name=\"{}\">",
+            xml(r.name)
         );
+        if !r.pass() {
+            let _ = writeln!(
+                junit,
+                "    <failure message=\"{}\"/>",
+                xml(r
+                    .problem
+                    .as_deref()
+                    .unwrap_or("a comparison is over its bound, or it compared nothing"))
+            );
+        }
+        let _ = writeln!(junit, "  </testcase>");
     }
     junit.push_str("</testsuite>\n");
     junit

@@ -43,12 +43,18 @@ struct Engine {
 }
 
 fn engine() -> Engine {
+    engine_at(vk::API_VERSION_1_3, true)
+}
+
+/// An engine whose instance asks for `api`; on 1.2, `khr` enables
+/// VK_KHR_synchronization2 and VK_KHR_dynamic_rendering with their features.
+fn engine_at(api: u32, khr: bool) -> Engine {
     let entry = unsafe { ash::Entry::load() }.unwrap();
     let layers = [c"VK_LAYER_KHRONOS_validation".as_ptr()];
     let exts = [ash::ext::debug_utils::NAME.as_ptr()];
     let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
     let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
-    let app = vk::ApplicationInfo::default().api_version(vk::API_VERSION_1_3);
+    let app = vk::ApplicationInfo::default().api_version(api);
     let info = vk::InstanceCreateInfo::default()
         .application_info(&app)
         .enabled_layer_names(&layers)
@@ -68,11 +74,27 @@ fn engine() -> Engine {
         .queue_family_index(family)
         .queue_priorities(&prio)];
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
-    let mut f13 = vk::PhysicalDeviceVulkan13Features::default().synchronization2(true);
-    let info = vk::DeviceCreateInfo::default()
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+        .synchronization2(true)
+        .dynamic_rendering(true);
+    let mut s2 = vk::PhysicalDeviceSynchronization2Features::default().synchronization2(true);
+    let mut dr = vk::PhysicalDeviceDynamicRenderingFeatures::default().dynamic_rendering(true);
+    let khr_exts = [
+        ash::khr::synchronization2::NAME.as_ptr(),
+        ash::khr::dynamic_rendering::NAME.as_ptr(),
+    ];
+    let mut info = vk::DeviceCreateInfo::default()
         .queue_create_infos(&queues)
-        .push_next(&mut f12)
-        .push_next(&mut f13);
+        .push_next(&mut f12);
+    info = if api >= vk::API_VERSION_1_3 {
+        info.push_next(&mut f13)
+    } else if khr {
+        info.enabled_extension_names(&khr_exts)
+            .push_next(&mut s2)
+            .push_next(&mut dr)
+    } else {
+        info
+    };
     let device = unsafe { instance.create_device(physical, &info, None) }.unwrap();
     let allocator =
         gpu_allocator::vulkan::Allocator::new(&gpu_allocator::vulkan::AllocatorCreateDesc {
@@ -240,4 +262,76 @@ fn the_embedding_example_runs_every_technique_clean() {
         );
         let _ = std::fs::remove_file(&out);
     }
+}
+
+fn wrap(e: &Engine) -> vkao::Result<vkao::Gpu> {
+    vkao::Gpu::from_external(ExternalDevice {
+        entry: e.entry.clone(),
+        instance: e.instance.clone(),
+        physical_device: e.physical,
+        device: e.device.clone(),
+        graphics: Queue {
+            family: e.family,
+            index: 0,
+            queue: unsafe { e.device.get_device_queue(e.family, 0) },
+        },
+        compute: None,
+        allocator: e.allocator.clone(),
+        debug_utils: true,
+    })
+}
+
+fn destroy(e: Engine) {
+    unsafe { e.device.device_wait_idle() }.unwrap();
+    let Ok(allocator) = Arc::try_unwrap(e.allocator) else {
+        panic!("vkao must not keep the engine's allocator")
+    };
+    drop(allocator);
+    unsafe {
+        e.device.destroy_device(None);
+        e.instance.destroy_instance(None);
+    }
+}
+
+/// An engine whose instance asks for Vulkan 1.2 (on a 1.3 GPU) gets the
+/// KHR commands it enabled, whatever the loader does with core 1.3 names;
+/// without those extensions vkao refuses the device with the fix named.
+#[test]
+fn an_engines_vulkan_1_2_instance_gets_the_khr_commands_or_a_clear_refusal() {
+    let e = engine_at(vk::API_VERSION_1_2, true);
+    {
+        let gpu = wrap(&e).unwrap();
+        assert!(
+            gpu.uses_khr_sync2(),
+            "a 1.2 instance must not get core 1.3 commands"
+        );
+        let (w, h) = (32, 24);
+        let camera = test_camera(w, h);
+        let (hw, _) = TestScene::new(4).render(&camera, w, h);
+        let depth = d32_depth(&gpu, &hw, w, h);
+        let out = r16f_output(&gpu, w, h);
+        let t = Techniques::new(&gpu);
+        let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
+        for name in NAMES {
+            let mut g = FrameGraph::new();
+            let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
+            let o = t.add(name, &mut g, &inputs).unwrap();
+            export_for_readback(&mut g, o);
+            ex.execute(g).unwrap();
+        }
+        ex.wait_idle().unwrap();
+        drop((ex, t, depth, out));
+        let log = gpu.validation_log();
+        drop(gpu);
+        assert!(log.report().is_clean(), "{}", log.report());
+    }
+    destroy(e);
+
+    let e = engine_at(vk::API_VERSION_1_2, false);
+    let err = wrap(&e).unwrap_err().to_string();
+    assert!(
+        err.contains("VK_KHR_synchronization2") && err.contains("enable both"),
+        "{err}"
+    );
+    destroy(e);
 }

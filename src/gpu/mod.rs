@@ -273,35 +273,46 @@ pub(crate) struct Sync2Commands {
 }
 
 impl Sync2Commands {
-    fn load(instance: &ash::Instance, device: &ash::Device, api_version: u32) -> Self {
-        // An engine's 1.3 device under an instance that asked for 1.2 has no
-        // core entry points: the loader returns none, so ask it.
-        let core_loaded = unsafe {
-            instance.get_device_proc_addr(device.handle(), c"vkCmdPipelineBarrier2".as_ptr())
-        }
-        .is_some();
-        if is_core_1_3(api_version) && core_loaded {
-            let f = device.fp_v1_3();
-            Self {
-                pipeline_barrier2: f.cmd_pipeline_barrier2,
-                write_timestamp2: f.cmd_write_timestamp2,
-                queue_submit2: f.queue_submit2,
-                begin_rendering: f.cmd_begin_rendering,
-                end_rendering: f.cmd_end_rendering,
-                khr: false,
-            }
-        } else {
+    /// The KHR commands when the device has both extensions enabled (the
+    /// loader returns no entry point for an extension that is not), else the
+    /// core ones on a 1.3 device whose loader hands them out.
+    fn load(instance: &ash::Instance, device: &ash::Device, api_version: u32) -> Result<Self> {
+        let has = |name: &std::ffi::CStr| {
+            unsafe { instance.get_device_proc_addr(device.handle(), name.as_ptr()) }.is_some()
+        };
+        if has(c"vkCmdPipelineBarrier2KHR") && has(c"vkCmdBeginRenderingKHR") {
             let s = ash::khr::synchronization2::Device::new(instance, device);
             let d = ash::khr::dynamic_rendering::Device::new(instance, device);
-            Self {
+            return Ok(Self {
                 pipeline_barrier2: s.fp().cmd_pipeline_barrier2_khr,
                 write_timestamp2: s.fp().cmd_write_timestamp2_khr,
                 queue_submit2: s.fp().queue_submit2_khr,
                 begin_rendering: d.fp().cmd_begin_rendering_khr,
                 end_rendering: d.fp().cmd_end_rendering_khr,
                 khr: true,
-            }
+            });
         }
+        // A 1.3 GPU under a 1.2 instance has no core 1.3 commands either
+        // (loaders return none there, or may): then the KHR extensions are
+        // the only way.
+        if !is_core_1_3(api_version)
+            || !has(c"vkCmdPipelineBarrier2")
+            || !has(c"vkCmdBeginRendering")
+        {
+            return Err(Error::NoDevice {
+                reason: "the device (or its instance) is Vulkan 1.2 without VK_KHR_synchronization2 and VK_KHR_dynamic_rendering enabled; enable both extensions (and their features) on it, or ask for Vulkan 1.3".into(),
+                seen: String::new(),
+            });
+        }
+        let f = device.fp_v1_3();
+        Ok(Self {
+            pipeline_barrier2: f.cmd_pipeline_barrier2,
+            write_timestamp2: f.cmd_write_timestamp2,
+            queue_submit2: f.queue_submit2,
+            begin_rendering: f.cmd_begin_rendering,
+            end_rendering: f.cmd_end_rendering,
+            khr: false,
+        })
     }
 }
 
@@ -408,6 +419,21 @@ impl Gpu {
             config.api_version_limit,
         ) {
             Ok((physical, device, graphics, compute)) => {
+                let sync2 = match Sync2Commands::load(
+                    &instance,
+                    &device,
+                    effective_api(
+                        unsafe { instance.get_physical_device_properties(physical) }.api_version,
+                        config.api_version_limit,
+                    ),
+                ) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        unsafe { device.destroy_device(None) };
+                        destroy_instance(&instance);
+                        return Err(e);
+                    }
+                };
                 let allocator = Allocator::new(&AllocatorCreateDesc {
                     instance: instance.clone(),
                     device: device.clone(),
@@ -429,14 +455,6 @@ impl Gpu {
                 };
                 let debug_device =
                     has_debug_utils.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
-                let sync2 = Sync2Commands::load(
-                    &instance,
-                    &device,
-                    effective_api(
-                        unsafe { instance.get_physical_device_properties(physical) }.api_version,
-                        config.api_version_limit,
-                    ),
-                );
                 Self::finish(Shared {
                     info: device_info(&instance, physical, graphics, compute),
                     entry,
@@ -472,6 +490,17 @@ impl Gpu {
     /// its own pipeline cache. Drop every vkao object before destroying the
     /// device or instance.
     pub fn from_external(ext: ExternalDevice) -> Result<Self> {
+        // Before anything is made on the engine's instance, so a refusal
+        // leaves nothing behind.
+        let sync2 = Sync2Commands::load(
+            &ext.instance,
+            &ext.device,
+            unsafe {
+                ext.instance
+                    .get_physical_device_properties(ext.physical_device)
+            }
+            .api_version,
+        )?;
         let log = ValidationLog::default();
         let debug_instance = ext
             .debug_utils
@@ -491,15 +520,6 @@ impl Gpu {
         let debug_device = ext
             .debug_utils
             .then(|| ash::ext::debug_utils::Device::new(&ext.instance, &ext.device));
-        let sync2 = Sync2Commands::load(
-            &ext.instance,
-            &ext.device,
-            unsafe {
-                ext.instance
-                    .get_physical_device_properties(ext.physical_device)
-            }
-            .api_version,
-        );
         Self::finish(Shared {
             info: device_info(
                 &ext.instance,
@@ -809,7 +829,23 @@ impl Gpu {
                 crate::shader::reflect::reflect(&spirv).map_err(|e| problem(e.to_string()))?;
             // The nodes bind and push what the embedded module declares; a
             // replacement that changes that would fail at every dispatch.
-            if after.bindings != before.bindings
+            let interface = |r: &crate::shader::reflect::Reflection| {
+                r.bindings
+                    .iter()
+                    .map(|b| {
+                        (
+                            b.set,
+                            b.binding,
+                            b.kind,
+                            b.count,
+                            b.storage_format,
+                            b.dim,
+                            b.arrayed,
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            };
+            if interface(&after) != interface(&before)
                 || after.push_constant_size != before.push_constant_size
                 || after.local_size != before.local_size
             {

@@ -49,6 +49,8 @@ pub struct GBufferPass {
     /// Keyed by the variant and the generations of the two modules, so a
     /// module replaced on the device (hot reload) gets new pipelines.
     pipelines: Mutex<HashMap<(Variant, u64, u64), Arc<PipelineHandle>>>,
+    /// Keys the device would not build, with why: tried once, not every frame.
+    failed: Mutex<HashMap<(Variant, u64, u64), String>>,
 }
 
 impl std::fmt::Debug for GBufferPass {
@@ -117,6 +119,7 @@ impl GBufferPass {
             gpu: gpu.clone(),
             layout,
             pipelines: Mutex::new(HashMap::new()),
+            failed: Mutex::new(HashMap::new()),
         };
         // Both modules must be there; they are loaded when a pipeline is built.
         gpu.module_spirv("gbuffer_vert")?;
@@ -170,19 +173,31 @@ impl GBufferPass {
         if let Some(p) = map.get(&key) {
             return Ok(p.clone());
         }
+        // A replacement the device will not build: the last good pipeline of
+        // this variant goes on, if there is one.
+        let last_good = |map: &HashMap<(Variant, u64, u64), Arc<PipelineHandle>>| {
+            map.iter().find(|(k, _)| k.0 == v).map(|(_, p)| p.clone())
+        };
+        let mut failed = self
+            .failed
+            .lock()
+            .map_err(|_| Error::Poisoned("gbuffer pipelines"))?;
+        if let Some(why) = failed.get(&key) {
+            return last_good(&map).ok_or_else(|| Error::Shader {
+                module: "gbuffer_vert/gbuffer_frag".into(),
+                problem: why.clone(),
+            });
+        }
         match self.build(v) {
             Ok(handle) => {
                 map.retain(|k, _| k.0 != v || (k.1, k.2) == (key.1, key.2));
                 map.insert(key, handle.clone());
                 Ok(handle)
             }
-            // A replacement the device will not build: the last good
-            // pipeline of this variant goes on, if there is one.
-            Err(e) => map
-                .iter()
-                .find(|(k, _)| k.0 == v)
-                .map(|(_, p)| p.clone())
-                .ok_or(e),
+            Err(e) => {
+                failed.insert(key, e.to_string());
+                last_good(&map).ok_or(e)
+            }
         }
     }
 

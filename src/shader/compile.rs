@@ -180,13 +180,18 @@ impl HotReload {
     }
 }
 
-/// A content hash of every file under `dir` (recursively, links not followed
-/// into folders).
+/// A content hash of every file under `dir` (recursively).
 fn fingerprints(dir: &Path) -> Result<std::collections::HashMap<PathBuf, u64>> {
     use std::hash::{Hash, Hasher};
     let mut out = std::collections::HashMap::new();
     let mut stack = vec![dir.to_path_buf()];
+    // Linked folders are followed (a linked common/ is watched too), each
+    // real folder once, so a link cycle ends.
+    let mut visited = std::collections::HashSet::new();
     while let Some(d) = stack.pop() {
+        if !visited.insert(std::fs::canonicalize(&d).unwrap_or_else(|_| d.clone())) {
+            continue;
+        }
         let entries = std::fs::read_dir(&d).map_err(|e| Error::Io {
             what: "listing the shader folder",
             path: d.clone(),
@@ -194,9 +199,7 @@ fn fingerprints(dir: &Path) -> Result<std::collections::HashMap<PathBuf, u64>> {
         })?;
         for entry in entries.flatten() {
             let p = entry.path();
-            // Not following links: a link cycle would walk forever.
-            let is_dir = std::fs::symlink_metadata(&p).is_ok_and(|m| m.file_type().is_dir());
-            if is_dir {
+            if p.is_dir() {
                 stack.push(p);
             } else if let Ok(bytes) = std::fs::read(&p) {
                 let mut h = std::collections::hash_map::DefaultHasher::new();

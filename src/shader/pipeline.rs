@@ -346,6 +346,8 @@ type VariantKey = (String, u64, Vec<(u32, u32)>);
 pub struct PipelineSet {
     gpu: Gpu,
     built: std::sync::Mutex<std::collections::HashMap<VariantKey, Arc<ComputePipeline>>>,
+    /// Variants the device would not build, with why: tried once, not every frame.
+    failed: std::sync::Mutex<std::collections::HashMap<VariantKey, String>>,
 }
 
 impl std::fmt::Debug for PipelineSet {
@@ -360,6 +362,7 @@ impl PipelineSet {
         Self {
             gpu: gpu.clone(),
             built: Default::default(),
+            failed: Default::default(),
         }
     }
 
@@ -397,20 +400,33 @@ impl PipelineSet {
         if let Some(p) = built.get(&key) {
             return Ok(p.clone());
         }
+        // A replacement the device will not build: the last good pipeline of
+        // this variant goes on, if there is one.
+        let last_good = |built: &std::collections::HashMap<VariantKey, Arc<ComputePipeline>>| {
+            built
+                .iter()
+                .find(|((m, _, s), _)| m == module && *s == key.2)
+                .map(|(_, p)| p.clone())
+        };
+        let mut failed = self
+            .failed
+            .lock()
+            .map_err(|_| Error::Poisoned("pipeline set"))?;
+        if let Some(why) = failed.get(&key) {
+            return last_good(&built).ok_or_else(|| Error::Shader {
+                module: module.to_owned(),
+                problem: why.clone(),
+            });
+        }
         let p = match ComputePipeline::from_spirv(&self.gpu, module, &bytes, spec) {
             Ok(p) => p,
             Err(e) => {
-                // A replacement the device will not build: the last good
-                // pipeline of this variant goes on, if there is one.
-                return built
-                    .iter()
-                    .find(|((m, _, s), _)| m == module && *s == key.2)
-                    .map(|(_, p)| p.clone())
-                    .ok_or(e);
+                failed.insert(key.clone(), e.to_string());
+                return last_good(&built).ok_or(e);
             }
         };
-        // Built: older generations of this module are no longer asked for.
-        built.retain(|(m, g, _), _| m != module || *g == generation);
+        // Built: this variant's older generations are no longer asked for.
+        built.retain(|(m, g, s), _| m != module || *g == generation || *s != key.2);
         built.insert(key, p.clone());
         Ok(p)
     }
