@@ -270,6 +270,39 @@ fn input(gpu: &Gpu, seed: u64) -> Input {
     }
 }
 
+impl Input {
+    fn view(&self) -> DepthView<'_> {
+        DepthView {
+            camera: &self.camera,
+            depth: &self.hw,
+            width: W,
+            height: H,
+        }
+    }
+}
+
+/// HBAO's CPU horizon pass as the GPU stores it (R8 occlusion).
+fn hbao_raw(inp: &Input, normals: Option<&Normals>, s: &HbaoSettings) -> Vec<f32> {
+    let nb = normals.map(|n| n.buffer());
+    vkao::reference::hbao::hbao(&inp.view(), nb.as_ref(), s)
+        .iter()
+        .map(|&v| unorm8(v))
+        .collect()
+}
+
+/// HBAO's CPU blur (x into R8, then y) of `raw`, visibility as `format` stores it.
+fn hbao_blurred(inp: &Input, raw: &[f32], s: &HbaoSettings, format: vk::Format) -> Vec<f32> {
+    let view = inp.view();
+    let bx: Vec<f32> = vkao::reference::hbao::blur(&view, raw, 0, s.blur_sharpness)
+        .iter()
+        .map(|&v| unorm8(v))
+        .collect();
+    vkao::reference::hbao::blur(&view, &bx, 1, s.blur_sharpness)
+        .iter()
+        .map(|&v| stored(format, 1.0 - v))
+        .collect()
+}
+
 /// Engine normals as RGBA16F view-space texels: the image and what the
 /// shader reads back from it.
 struct Normals {
@@ -779,12 +812,7 @@ fn ssao(gpu: &Gpu) -> Vec<Comparison> {
 
             let noise = ssao.noise_texture();
             let reference = vkao::reference::ssao::SsaoInputs {
-                view: DepthView {
-                    camera: &inp.camera,
-                    depth: &inp.hw,
-                    width: W,
-                    height: H,
-                },
+                view: inp.view(),
                 normals: normals.as_ref().map(|n| n.buffer()),
                 noise: &noise,
                 noise_offset: Ssao::noise_offset(frame),
@@ -841,17 +869,7 @@ fn hbao(gpu: &Gpu) -> Vec<Comparison> {
             vk::Format::R8_UNORM,
             0,
         );
-        let view = DepthView {
-            camera: &inp.camera,
-            depth: &inp.hw,
-            width: W,
-            height: H,
-        };
-        let nb = normals.as_ref().map(|n| n.buffer());
-        let want_raw: Vec<f32> = vkao::reference::hbao::hbao(&view, nb.as_ref(), &s)
-            .iter()
-            .map(|&v| unorm8(v))
-            .collect();
+        let want_raw = hbao_raw(&inp, normals.as_ref(), &s);
         let what = format!("{dirs} directions, {}", normals_name(given));
         rows.push(Comparison::abs(
             format!("occlusion before the blur, {what}"),
@@ -861,14 +879,7 @@ fn hbao(gpu: &Gpu) -> Vec<Comparison> {
             Bound::Max(12.0 * UNIT),
         ));
         // The blur fed the GPU's own raw occlusion isolates the blur nodes.
-        let bx: Vec<f32> = vkao::reference::hbao::blur(&view, &raw, 0, s.blur_sharpness)
-            .iter()
-            .map(|&v| unorm8(v))
-            .collect();
-        let want: Vec<f32> = vkao::reference::hbao::blur(&view, &bx, 1, s.blur_sharpness)
-            .iter()
-            .map(|&v| stored(format, 1.0 - v))
-            .collect();
+        let want = hbao_blurred(&inp, &raw, &s, format);
         rows.push(Comparison::abs(
             format!("blurred visibility, {what}, {}", format_name(format)),
             &visibility(&out),
@@ -895,25 +906,8 @@ fn hbao_deinterleaved(gpu: &Gpu) -> Vec<Comparison> {
             let o = hbao.add_deinterleaved(&mut g, &inputs, &s, &cacao).unwrap();
             export_for_readback(&mut g, o);
             execute(gpu, g);
-            let view = DepthView {
-                camera: &inp.camera,
-                depth: &inp.hw,
-                width: W,
-                height: H,
-            };
-            let nb = normals.as_ref().map(|n| n.buffer());
-            let raw: Vec<f32> = vkao::reference::hbao::hbao(&view, nb.as_ref(), &s)
-                .iter()
-                .map(|&v| unorm8(v))
-                .collect();
-            let bx: Vec<f32> = vkao::reference::hbao::blur(&view, &raw, 0, s.blur_sharpness)
-                .iter()
-                .map(|&v| unorm8(v))
-                .collect();
-            let want: Vec<f32> = vkao::reference::hbao::blur(&view, &bx, 1, s.blur_sharpness)
-                .iter()
-                .map(|&v| unorm8(1.0 - v))
-                .collect();
+            let raw = hbao_raw(&inp, normals.as_ref(), &s);
+            let want = hbao_blurred(&inp, &raw, &s, vk::Format::R8_UNORM);
             // Each layer marches a 2×-coarser grid, so it is close to the
             // full-resolution reference, not equal to it.
             Comparison::abs(
