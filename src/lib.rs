@@ -10,6 +10,7 @@
 //! * [`shader`]: the embedded SPIR-V, its reflection, compute pipelines.
 //! * [`ao`]: the AO nodes and their inputs.
 //! * [`reference`]: CPU versions of the same math, for tests and tools.
+//! * [`fs`]: file writes that either complete or leave the old file.
 //!
 //! ```no_run
 //! use vkao::{ao, graph::*, gpu::*};
@@ -31,6 +32,7 @@
 
 pub mod ao;
 mod error;
+pub mod fs;
 pub mod gpu;
 pub mod graph;
 pub mod reference;
