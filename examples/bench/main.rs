@@ -3,9 +3,12 @@
 //! R32F fetch, one R8 store per pixel) measured in the same run, each
 //! technique's ratio to it, and transient bytes per output pixel.
 //!
-//! cargo run --release --example bench -- [--size WxH] [--frames N] [--lanes auto|single|split]
+//! cargo run --release --example bench -- [--size WxH] [--frames N (1 to 10000)] [--lanes auto|single|split]
 //!     [--scene NAME|PATH.obj] [--technique NAME|all] [--json]
 
+#[path = "../common/cli.rs"]
+#[macro_use]
+mod cli;
 #[path = "../common/setup.rs"]
 mod setup;
 
@@ -22,6 +25,8 @@ use vkao::graph::*;
 use vkao::shader::{ComputePipeline, SpecConstants};
 
 const WARM_UP: u32 = 2;
+/// Hours of lavapipe time at 1080p; far from wrapping `WARM_UP + frames`.
+const MAX_FRAMES: u32 = 10_000;
 
 struct Args {
     width: u32,
@@ -43,20 +48,12 @@ fn parse() -> Result<Args, String> {
         technique: "all".into(),
         json: false,
     };
-    let mut it = std::env::args().skip(1);
+    let mut it = cli::args()?.into_iter();
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
         match flag.as_str() {
-            "--size" => {
-                let v = value()?;
-                let (w, h) = v.split_once('x').ok_or_else(|| format!("--size '{v}': expected WxH"))?;
-                a.width = w.parse().map_err(|_| format!("--size '{v}': width is not a number"))?;
-                a.height = h.parse().map_err(|_| format!("--size '{v}': height is not a number"))?;
-                if a.width == 0 || a.height == 0 || a.width > 16384 || a.height > 16384 {
-                    return Err(format!("--size '{v}': each side must be 1 to 16384"));
-                }
-            }
-            "--frames" => a.frames = value()?.parse().ok().filter(|&n| n >= 1).ok_or("--frames needs a whole number of at least 1")?,
+            "--size" => (a.width, a.height) = cli::size("--size", &value()?, 1..=16384)?,
+            "--frames" => a.frames = cli::whole("--frames", &value()?, 1..=MAX_FRAMES)?,
             "--lanes" => a.lanes = value()?.parse().map_err(|e: vkao::Error| e.to_string())?,
             "--scene" => a.scene = value()?,
             "--technique" => {
@@ -66,7 +63,7 @@ fn parse() -> Result<Args, String> {
                 }
             }
             "--json" => a.json = true,
-            "--help" | "-h" => return Err("usage: bench [--size WxH] [--frames N] [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique ssao|cacao|all] [--json]".into()),
+            "--help" | "-h" => return Err("usage: bench [--size WxH] [--frames N (1 to 10000)] [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique ssao|cacao|all] [--json]".into()),
             other => return Err(format!("unknown flag '{other}'; see --help")),
         }
     }
@@ -305,24 +302,31 @@ fn run(args: Args) -> vkao::Result<()> {
             report.errors,
             report.warnings
         );
-        println!("{s}");
+        outln!("{s}")?;
     } else {
-        println!(
+        outln!(
             "device: {}   size: {w}x{h}   lanes: {:?}   frames: {} (+{WARM_UP} warm-up)",
             gpu.info().name,
             args.lanes,
             args.frames
-        );
-        println!(
+        )?;
+        outln!(
             "floor pass: median {:.3} ms (min {:.3}, max {:.3})",
-            floor_ms.0, floor_ms.1, floor_ms.2
-        );
-        println!(
+            floor_ms.0,
+            floor_ms.1,
+            floor_ms.2
+        )?;
+        outln!(
             "{:<8} {:<8} {:>10} {:>18} {:>9} {:>8}",
-            "tech", "quality", "median ms", "min..max ms", "× floor", "B/pixel"
-        );
+            "tech",
+            "quality",
+            "median ms",
+            "min..max ms",
+            "× floor",
+            "B/pixel"
+        )?;
         for r in &rows {
-            println!(
+            outln!(
                 "{:<8} {:<8} {:>10.3} {:>18} {:>9.1} {:>8.2}",
                 r.technique,
                 r.quality,
@@ -330,14 +334,14 @@ fn run(args: Args) -> vkao::Result<()> {
                 format!("{:.2}..{:.2}", r.total.1, r.total.2),
                 r.total.0 / floor_ms.0,
                 r.bytes_per_pixel
-            );
+            )?;
             for (n, ms) in &r.passes {
-                println!("{:<8} {:<8}   {:<28} {:>8.3} ms", "", "", n, ms);
+                outln!("{:<8} {:<8}   {:<28} {:>8.3} ms", "", "", n, ms)?;
             }
         }
     }
     if !report.is_clean() {
-        eprint!("{report}");
+        cli::complain("bench", format_args!("validation messages:\n{report}"));
         return Err(vkao::Error::InvalidInput {
             what: "run",
             problem: "the validation layer reported problems".into(),
@@ -347,18 +351,8 @@ fn run(args: Args) -> vkao::Result<()> {
 }
 
 fn main() -> ExitCode {
-    let args = match parse() {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("bench: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match run(args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("bench: {e}");
-            ExitCode::FAILURE
-        }
+    match parse() {
+        Ok(args) => cli::exit("bench", run(args)),
+        Err(e) => cli::usage_error("bench", e),
     }
 }

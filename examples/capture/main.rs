@@ -15,6 +15,9 @@
 //! pass names, in plan order, are also written beside the capture
 //! (`<capture>.passes.txt`) so a script can check the action tree against them.
 
+#[path = "../common/cli.rs"]
+#[macro_use]
+mod cli;
 #[path = "../common/setup.rs"]
 #[allow(dead_code)] // shared with examples that read the depth back
 mod setup;
@@ -42,21 +45,14 @@ fn parse_args() -> Result<Args, String> {
         scene: "room".into(),
         size: (640, 360),
     };
-    let mut it = std::env::args().skip(1);
+    let mut it = cli::args()?.into_iter();
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value\n{USAGE}"));
         match flag.as_str() {
             "--technique" => a.technique = value()?,
             "--quality" => a.quality = Some(value()?),
             "--scene" => a.scene = value()?,
-            "--size" => {
-                let v = value()?;
-                a.size = v
-                    .split_once('x')
-                    .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
-                    .filter(|&(w, h): &(u32, u32)| w > 0 && h > 0)
-                    .ok_or(format!("--size {v}: expected WIDTHxHEIGHT, e.g. 640x360"))?;
-            }
+            "--size" => a.size = cli::size("--size", &value()?, 1..=16384)?,
             "-h" | "--help" => return Err(USAGE.into()),
             other => return Err(format!("unknown option {other}\n{USAGE}")),
         }
@@ -189,26 +185,21 @@ fn run(a: &Args) -> Result<(), String> {
         .flatten()
         .ok_or("RenderDoc wrote no capture (is another capture in progress?)")?;
     let passes = path.with_extension("passes.txt");
-    std::fs::write(&passes, order.join("\n") + "\n")
-        .map_err(|err| format!("writing {}: {err}", passes.display()))?;
-    println!(
+    vkao::fs::write_bytes_atomically(&passes, (order.join("\n") + "\n").as_bytes()).map_err(e)?;
+    outln!(
         "captured one {} frame ({} passes: {}) to {}",
         a.technique,
         order.len(),
         order.join(", "),
         path.display()
-    );
-    println!("pass order written to {}", passes.display());
-    Ok(())
+    )
+    .map_err(e)?;
+    outln!("pass order written to {}", passes.display()).map_err(e)
 }
 
 fn main() -> ExitCode {
-    let result = parse_args().and_then(|a| run(&a));
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(msg) => {
-            eprintln!("capture: {msg}");
-            ExitCode::FAILURE
-        }
+    match parse_args() {
+        Ok(args) => cli::exit("capture", run(&args)),
+        Err(e) => cli::usage_error("capture", e),
     }
 }

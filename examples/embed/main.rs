@@ -14,6 +14,10 @@
 //!
 //! `cargo run --release --example embed -- [--technique gtao] [--frames 3] [--out lit.png]`
 
+#[path = "../common/cli.rs"]
+#[macro_use]
+mod cli;
+
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme, Allocator};
 use gpu_allocator::MemoryLocation;
@@ -46,7 +50,8 @@ unsafe extern "system" fn engine_messenger(
         ENGINE_MESSAGES.fetch_add(1, Ordering::SeqCst);
         if let Some(d) = unsafe { data.as_ref() }.filter(|d| !d.p_message.is_null()) {
             let msg = unsafe { std::ffi::CStr::from_ptr(d.p_message) };
-            eprintln!("engine validation: {}", msg.to_string_lossy());
+            // A panic here would unwind into the Vulkan loader.
+            cli::complain("engine validation", msg.to_string_lossy());
         }
     }
     vk::FALSE
@@ -650,22 +655,17 @@ fn parse_args() -> Res<Args> {
         frames: 3,
         out: None,
     };
-    let mut it = std::env::args().skip(1);
+    let mut it = cli::args()?.into_iter();
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value"));
         match flag.as_str() {
             "--technique" => a.technique = value()?,
-            "--frames" => {
-                a.frames = value()?
-                    .parse()
-                    .ok()
-                    .filter(|&f| f > 0)
-                    .ok_or("--frames takes a positive count")?
-            }
+            // An engine demo, not a benchmark: a few frames show the hand-over.
+            "--frames" => a.frames = cli::whole("--frames", &value()?, 1..=10_000)?,
             "--out" => a.out = Some(value()?.into()),
             other => {
                 return Err(format!(
-                    "unknown option {other}; usage: embed [--technique ssao|hbao|gtao|cacao] [--frames N] [--out FILE.png]"
+                    "unknown option {other}; usage: embed [--technique ssao|hbao|gtao|cacao] [--frames N (1 to 10000)] [--out FILE.png]"
                 ))
             }
         }
@@ -674,12 +674,9 @@ fn parse_args() -> Res<Args> {
 }
 
 fn main() -> std::process::ExitCode {
-    match parse_args().and_then(|a| run(&a)) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("embed: {e}");
-            std::process::ExitCode::FAILURE
-        }
+    match parse_args() {
+        Ok(args) => cli::exit("embed", run(&args)),
+        Err(e) => cli::usage_error("embed", e),
     }
 }
 
@@ -706,15 +703,15 @@ fn run(args: &Args) -> Res<()> {
     if messages > 0 {
         return Err(format!("{messages} validation messages (see above)"));
     }
-    println!(
+    outln!(
         "validation: {}",
         if e.debug.is_some() {
             "clean (engine messenger, synchronization validation on)"
         } else {
             "layer not installed, not checked"
         }
-    );
-    Ok(())
+    )
+    .map_err(|e| e.to_string())
 }
 
 fn frames(e: &Engine, args: &Args) -> Res<()> {
@@ -1097,20 +1094,19 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
             .ok_or("readback buffer is not host-visible")?
             .to_vec();
         let mean = rgba.chunks_exact(4).map(|p| p[0] as f64).sum::<f64>() / (W * H) as f64;
-        println!(
+        outln!(
             "engine frame: G-buffer (engine) → {} (vkao, {} passes) → lighting (engine); {} frames; mean lit red {:.1}/255; vkao saw {} messages",
             args.technique,
             stats.map(|s| s.passes.len()).unwrap_or(0),
             args.frames,
             mean,
             log.report().messages.len()
-        );
+        )
+        .map_err(|e| e.to_string())?;
         if let Some(path) = &args.out {
-            image::RgbaImage::from_raw(W, H, rgba)
-                .ok_or("readback size")?
-                .save(path)
-                .map_err(|e| format!("{}: {e}", path.display()))?;
-            println!("wrote {}", path.display());
+            let picture = image::RgbaImage::from_raw(W, H, rgba).ok_or("readback size")?;
+            cli::save_image(path, picture).map_err(|e| e.to_string())?;
+            outln!("wrote {}", path.display()).map_err(|e| e.to_string())?;
         }
         Ok(())
     })();

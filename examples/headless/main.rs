@@ -4,6 +4,9 @@
 //!
 //! cargo run --release --example headless -- --help
 
+#[path = "../common/cli.rs"]
+#[macro_use]
+mod cli;
 #[path = "../common/font.rs"]
 mod font;
 #[path = "../common/setup.rs"]
@@ -24,8 +27,11 @@ use vkao::scene::{ObjOptions, Scene};
 const USAGE: &str = "usage: headless [--technique NAME|all] [--quality NAME|all] [--blur none|bilateral|gaussian|kawase]
                 [--size WxH] [--scene room|spheres|PATH.obj] [--mesh-as-is] [--out DIR]
                 [--lanes auto|single|split] [--eye x,y,z] [--target x,y,z] [--fov-y DEG]
-                [--dump-gbuffer DIR] [--frames N] [--gtao-mode full|temporal] [--json]
+                [--dump-gbuffer DIR] [--frames N (1 to 10000)] [--gtao-mode full|temporal] [--json]
 techniques: ssao (qualities low, medium, high), hbao (4dir, 8dir), gtao (low, medium, high, ultra), cacao (lowest, low, medium, high, highest)";
+
+/// Far more than any measurement needs, and far from wrapping a u32.
+const MAX_FRAMES: u32 = 10_000;
 
 const TECHNIQUES: [&str; 4] = ["ssao", "hbao", "gtao", "cacao"];
 
@@ -89,7 +95,7 @@ fn parse() -> Result<Args, String> {
         json: false,
         gtao_temporal: false,
     };
-    let mut it = std::env::args().skip(1);
+    let mut it = cli::args()?.into_iter();
     while let Some(flag) = it.next() {
         let mut value = || {
             it.next()
@@ -111,21 +117,7 @@ fn parse() -> Result<Args, String> {
             }
             "--quality" => a.quality = Some(value()?),
             "--blur" => a.blur = Some(value()?.parse().map_err(|e: vkao::Error| e.to_string())?),
-            "--size" => {
-                let v = value()?;
-                let (w, h) = v
-                    .split_once('x')
-                    .ok_or_else(|| format!("--size '{v}': expected WxH, e.g. 1280x720"))?;
-                a.width = w
-                    .parse()
-                    .map_err(|_| format!("--size '{v}': width is not a number"))?;
-                a.height = h
-                    .parse()
-                    .map_err(|_| format!("--size '{v}': height is not a number"))?;
-                if a.width == 0 || a.height == 0 || a.width > 16384 || a.height > 16384 {
-                    return Err(format!("--size '{v}': each side must be 1 to 16384"));
-                }
-            }
+            "--size" => (a.width, a.height) = cli::size("--size", &value()?, 1..=16384)?,
             "--scene" => a.scene = value()?,
             "--mesh-as-is" => a.as_is = true,
             "--out" => a.out = value()?.into(),
@@ -143,13 +135,7 @@ fn parse() -> Result<Args, String> {
                 a.fov_y = Some(f);
             }
             "--dump-gbuffer" => a.dump = Some(value()?.into()),
-            "--frames" => {
-                a.frames = value()?
-                    .parse()
-                    .ok()
-                    .filter(|&n| n >= 1)
-                    .ok_or("--frames needs a whole number of at least 1")?
-            }
+            "--frames" => a.frames = cli::whole("--frames", &value()?, 1..=MAX_FRAMES)?,
             "--json" => a.json = true,
             "--gtao-mode" => {
                 a.gtao_temporal = match value()?.as_str() {
@@ -209,15 +195,7 @@ fn save_gray(path: &Path, w: u32, h: u32, values: &[f32]) -> vkao::Result<()> {
         what: "picture",
         problem: "size mismatch".into(),
     })?;
-    img.save(path).map_err(|e| io_err("writing", path, e))
-}
-
-fn io_err(what: &'static str, path: &Path, e: impl std::fmt::Display) -> vkao::Error {
-    vkao::Error::Io {
-        what,
-        path: path.to_owned(),
-        source: std::io::Error::other(e.to_string()),
-    }
+    cli::save_image(path, img)
 }
 
 fn srgb(v: f32) -> u8 {
@@ -322,7 +300,7 @@ fn contact_sheet(
             font::label(&mut sheet, x + 4, y + 4, scale, name);
         }
     }
-    sheet.save(path).map_err(|e| io_err("writing", path, e))
+    cli::save_image(path, sheet)
 }
 
 #[allow(clippy::too_many_arguments)] // one call site; a struct would only rename the list
@@ -348,9 +326,7 @@ fn dump_gbuffer(
             what: "EXR",
             problem: "size mismatch".into(),
         })?;
-        image::DynamicImage::ImageRgb32F(img)
-            .save(&path)
-            .map_err(|e| io_err("writing", &path, e))
+        cli::save_image(&path, img)
     };
     exr("depth.exr", depth.iter().flat_map(|&d| [d, d, d]).collect())?;
     let linear = vkao::reference::linearize_depth(camera, depth, w, h);
@@ -384,12 +360,7 @@ fn dump_gbuffer(
         },
         eye.x, eye.y, eye.z, target.x, target.y, target.z
     );
-    let path = dir.join("camera.json");
-    std::fs::write(&path, json).map_err(|source| vkao::Error::Io {
-        what: "writing",
-        path,
-        source,
-    })
+    vkao::fs::write_bytes_atomically(&dir.join("camera.json"), json.as_bytes())
 }
 
 fn run(args: Args) -> vkao::Result<()> {
@@ -594,9 +565,9 @@ fn run(args: Args) -> vkao::Result<()> {
         gbuffer_stats.as_ref(),
         &sheet,
         &report,
-    );
+    )?;
     if !report.is_clean() {
-        eprint!("{report}");
+        cli::complain("headless", format_args!("validation messages:\n{report}"));
         return Err(vkao::Error::InvalidInput {
             what: "run",
             problem: format!(
@@ -621,7 +592,7 @@ fn print_results(
     gbuffer: Option<&PassTiming>,
     sheet: &Path,
     report: &vkao::gpu::ValidationReport,
-) {
+) -> vkao::Result<()> {
     let (w, h) = (args.width, args.height);
     if args.json {
         let mut s = format!("{{\"device\": {:?}, \"size\": [{w}, {h}], \"lanes\": \"{}\", \"scene\": {:?}, \"gbuffer_ms\": {}, \"techniques\": [", gpu.info().name, format!("{:?}", args.lanes).to_lowercase(), scene.name, ms(gbuffer.and_then(|g| g.gpu_ms)));
@@ -646,35 +617,38 @@ fn print_results(
             let _ = write!(s, "{}{{\"name\": {:?}, \"quality\": {:?}, \"gpu_ms\": {:.4}, \"passes\": [{}], \"transient_bytes\": {}, \"image\": {:?}}}", if i > 0 { ", " } else { "" }, r.technique, r.quality, r.stats.total_gpu_ms(), passes.join(", "), r.stats.transient_bytes, r.image.display().to_string());
         }
         let _ = write!(s, "], \"contact_sheet\": {:?}, \"validation\": {{\"enabled\": {}, \"errors\": {}, \"warnings\": {}}}}}", sheet.display().to_string(), gpu.validation_enabled(), report.errors, report.warnings);
-        println!("{s}");
-        return;
+        return outln!("{s}");
     }
-    println!(
+    outln!(
         "device: {}   scene: {}   size: {w}x{h}   lanes: {:?}   frames: {}",
         gpu.info().name,
         scene.name,
         args.lanes,
         args.frames
-    );
+    )?;
     if let Some(g) = gbuffer {
-        println!("gbuffer (graphics): {} ms", ms(g.gpu_ms));
+        outln!("gbuffer (graphics): {} ms", ms(g.gpu_ms))?;
     }
-    println!(
+    outln!(
         "{:<10} {:<8} {:<24} {:<14} {:>9}",
-        "technique", "quality", "pass", "queue", "GPU ms"
-    );
+        "technique",
+        "quality",
+        "pass",
+        "queue",
+        "GPU ms"
+    )?;
     for r in runs {
         for p in &r.stats.passes {
-            println!(
+            outln!(
                 "{:<10} {:<8} {:<24} {:<14} {:>9}",
                 r.technique,
                 r.quality,
                 p.name,
                 format!("{:?}", p.queue),
                 ms(p.gpu_ms)
-            );
+            )?;
         }
-        println!(
+        outln!(
             "{:<10} {:<8} {:<24} {:<14} {:>9.4}   transient {:.2} B/pixel -> {}",
             r.technique,
             r.quality,
@@ -683,32 +657,23 @@ fn print_results(
             r.stats.total_gpu_ms(),
             r.stats.transient_bytes as f64 / (w as f64 * h as f64),
             r.image.display()
-        );
+        )?;
     }
-    println!("contact sheet: {}", sheet.display());
+    outln!("contact sheet: {}", sheet.display())?;
     if gpu.validation_enabled() {
-        println!(
+        outln!(
             "validation: {} error(s), {} warning(s)",
-            report.errors, report.warnings
-        );
+            report.errors,
+            report.warnings
+        )
     } else {
-        println!("validation: off (set VKAO_VALIDATION=1 to count messages)");
+        outln!("validation: off (set VKAO_VALIDATION=1 to count messages)")
     }
 }
 
 fn main() -> ExitCode {
-    let args = match parse() {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("headless: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match run(args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("headless: {e}");
-            ExitCode::FAILURE
-        }
+    match parse() {
+        Ok(args) => cli::exit("headless", run(args)),
+        Err(e) => cli::usage_error("headless", e),
     }
 }

@@ -16,6 +16,9 @@
 //! and exits (CI runs it under Xvfb); `--resize-at K:WxH` asks the window
 //! for a new size at frame K; `--keys tpml` presses one key per frame.
 
+#[path = "../common/cli.rs"]
+#[macro_use]
+mod cli;
 #[path = "../common/setup.rs"]
 #[allow(dead_code)] // shared with examples that read the depth back
 mod setup;
@@ -42,7 +45,8 @@ fn err(e: impl std::fmt::Display) -> String {
 
 const USAGE: &str =
     "usage: viewer [--scene NAME|PATH.obj] [--size WxH] [--technique ssao|hbao|gtao|cacao]
-              [--frames N --screenshot FILE.png] [--resize-at FRAME:WxH] [--keys tpbml...]";
+              [--frames N --screenshot FILE.png] [--resize-at FRAME:WxH] [--keys tpbml...]
+  N: 1 to 1000000, FRAME: 0 to 1000000";
 
 struct Args {
     scene: String,
@@ -55,11 +59,11 @@ struct Args {
     keys: Vec<char>,
 }
 
-fn size_arg(v: &str) -> Res<(u32, u32)> {
-    v.split_once('x')
-        .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
-        .filter(|&(w, h): &(u32, u32)| w > 0 && h > 0)
-        .ok_or(format!("{v}: expected WIDTHxHEIGHT, e.g. 960x540"))
+/// About nine hours at 30 frames per second: any scripted run fits.
+const MAX_FRAMES: u32 = 1_000_000;
+
+fn size_arg(flag: &str, v: &str) -> Res<(u32, u32)> {
+    cli::size(flag, v, 1..=16384)
 }
 
 fn parse_args() -> Res<Args> {
@@ -72,12 +76,12 @@ fn parse_args() -> Res<Args> {
         resize_at: None,
         keys: Vec::new(),
     };
-    let mut it = std::env::args().skip(1);
+    let mut it = cli::args()?.into_iter();
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or(format!("{flag} needs a value\n{USAGE}"));
         match flag.as_str() {
             "--scene" => a.scene = value()?,
-            "--size" => a.size = size_arg(&value()?)?,
+            "--size" => a.size = size_arg("--size", &value()?)?,
             "--technique" => {
                 let v = value()?;
                 a.technique = TECHNIQUES.iter().position(|t| *t == v).ok_or(format!(
@@ -85,13 +89,7 @@ fn parse_args() -> Res<Args> {
                 ))?
             }
             "--frames" => {
-                a.frames = Some(
-                    value()?
-                        .parse()
-                        .ok()
-                        .filter(|&n| n > 0)
-                        .ok_or("--frames takes a positive count")?,
-                )
+                a.frames = Some(cli::whole("--frames", &value()?, 1..=MAX_FRAMES)?.into())
             }
             "--screenshot" => a.screenshot = Some(value()?.into()),
             "--resize-at" => {
@@ -100,9 +98,8 @@ fn parse_args() -> Res<Args> {
                     .split_once(':')
                     .ok_or(format!("--resize-at {v}: expected FRAME:WxH"))?;
                 a.resize_at = Some((
-                    k.parse()
-                        .map_err(|_| format!("--resize-at {v}: bad frame"))?,
-                    size_arg(s)?,
+                    cli::whole("--resize-at FRAME", k, 0..=MAX_FRAMES)?.into(),
+                    size_arg("--resize-at", s)?,
                 ));
             }
             "--keys" => a.keys = value()?.chars().collect(),
@@ -446,7 +443,7 @@ impl Viewer {
         // viewer's own images are replaced here.
         self.targets = Some(Targets::new(&self.gpu, extent).map_err(err)?);
         if self.frame > 0 {
-            println!("resized to {}x{}", extent.0, extent.1);
+            outln!("resized to {}x{}", extent.0, extent.1).map_err(err)?;
         }
         Ok(true)
     }
@@ -515,7 +512,7 @@ impl Viewer {
     /// Draws one frame; returns true when the run is over (--frames).
     fn draw(&mut self) -> Res<bool> {
         #[cfg(feature = "shaderc")]
-        self.hot_reload();
+        self.hot_reload()?;
         // Scripted input, once per frame number (a frame that has to retry
         // after an out-of-date swapchain does not press its key twice).
         if self.scripted_up_to != Some(self.frame) {
@@ -754,52 +751,53 @@ impl Viewer {
     }
 
     #[cfg(feature = "shaderc")]
-    fn hot_reload(&mut self) {
+    fn hot_reload(&mut self) -> Res<()> {
         if self.frame % 15 != 0 {
-            return;
+            return Ok(());
         }
         let Some(r) = self.reload.as_mut() else {
-            return;
+            return Ok(());
         };
         match r.poll(&self.gpu) {
             Ok(events) => {
                 for e in events {
                     match e.result {
                         Ok(()) => {
-                            println!("reloaded {}", e.module);
+                            outln!("reloaded {}", e.module).map_err(err)?;
                             self.status.clear();
                         }
                         Err(msg) => {
-                            eprintln!("{msg}");
+                            cli::complain("viewer", msg);
                             self.status =
                                 format!("{} failed to compile, kept the old one", e.module);
                         }
                     }
                 }
             }
-            Err(e) => eprintln!("hot reload: {e}"),
+            Err(e) => cli::complain("viewer", format_args!("hot reload: {e}")),
         }
+        Ok(())
     }
 
     /// Waits for the GPU and saves the last frame, if asked to.
     fn finish(&mut self) -> Res<()> {
         let ex = self.executor.as_mut().ok_or("no executor")?;
         ex.wait_idle().map_err(err)?;
-        println!("title: {}", self.title());
+        outln!("title: {}", self.title()).map_err(err)?;
         if let (Some(path), Some(t)) = (&self.args.screenshot, &self.targets) {
             let d = t.display.desc();
             let rgba = t.display.download(Access::TransferSrc).map_err(err)?;
-            image::RgbaImage::from_raw(d.extent.width, d.extent.height, rgba)
-                .ok_or("screenshot size")?
-                .save(path)
-                .map_err(|e| format!("{}: {e}", path.display()))?;
-            println!(
+            let shot = image::RgbaImage::from_raw(d.extent.width, d.extent.height, rgba)
+                .ok_or("screenshot size")?;
+            cli::save_image(path, shot).map_err(err)?;
+            outln!(
                 "saved frame {} ({}x{}) to {}",
                 self.frame,
                 d.extent.width,
                 d.extent.height,
                 path.display()
-            );
+            )
+            .map_err(err)?;
         }
         Ok(())
     }
@@ -939,10 +937,7 @@ impl ApplicationHandler for App {
 fn main() -> std::process::ExitCode {
     let args = match parse_args() {
         Ok(a) => a,
-        Err(e) => {
-            eprintln!("viewer: {e}");
-            return std::process::ExitCode::FAILURE;
-        }
+        Err(e) => return cli::usage_error("viewer", e),
     };
     let mut app = App {
         args: Some(args),
@@ -957,19 +952,17 @@ fn main() -> std::process::ExitCode {
     if let Err(e) = run {
         app.error.get_or_insert(e);
     }
-    if let Some(e) = app.error {
-        eprintln!("viewer: {e}");
-        return std::process::ExitCode::FAILURE;
-    }
-    if let Some(log) = app.log {
-        let report = log.report();
-        if app.validation {
-            if !report.is_clean() {
-                eprintln!("viewer: validation messages:\n{report}");
-                return std::process::ExitCode::FAILURE;
+    let result = match (app.error, app.log) {
+        (Some(e), _) => Err(e),
+        (None, Some(log)) if app.validation => {
+            let report = log.report();
+            if report.is_clean() {
+                outln!("validation: clean (synchronization validation on)").map_err(err)
+            } else {
+                Err(format!("validation messages:\n{report}"))
             }
-            println!("validation: clean (synchronization validation on)");
         }
-    }
-    std::process::ExitCode::SUCCESS
+        (None, _) => Ok(()),
+    };
+    cli::exit("viewer", result)
 }

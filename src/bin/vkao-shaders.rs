@@ -1,23 +1,53 @@
 //! Regenerates spirv/ from glsl/ (the list in glsl/modules.txt).
 //!
 //! `cargo run --features shaderc --bin vkao-shaders` — writes every module,
-//! removes .spv files no longer listed, and prints what changed.
+//! removes .spv files no longer listed, and prints what changed. Each module
+//! is written whole or not at all, so a failed run never leaves a truncated
+//! .spv for `build.rs` to embed. A stdout closed by its reader ends the run
+//! quietly with status 0, like the examples.
 
+use std::io::Write;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let (glsl, spirv) = vkao::shader::compile::crate_dirs();
-    let modules = match vkao::shader::compile::compile_manifest(&glsl) {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!("vkao-shaders: {e}");
-            return ExitCode::FAILURE;
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::StdoutClosed) => ExitCode::SUCCESS,
+        Err(Failure::Message(e)) => {
+            // Nowhere left to report a failure to write to stderr.
+            let _ = writeln!(std::io::stderr(), "vkao-shaders: {e}");
+            ExitCode::FAILURE
         }
-    };
-    if let Err(e) = std::fs::create_dir_all(&spirv) {
-        eprintln!("vkao-shaders: cannot create {}: {e}", spirv.display());
-        return ExitCode::FAILURE;
     }
+}
+
+enum Failure {
+    StdoutClosed,
+    Message(String),
+}
+
+impl<E: std::fmt::Display> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure::Message(e.to_string())
+    }
+}
+
+/// One line to stdout; `println!` would panic on a full or closed stdout.
+fn say(text: std::fmt::Arguments) -> Result<(), Failure> {
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{text}")
+        .and_then(|()| out.flush())
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::BrokenPipe => Failure::StdoutClosed,
+            _ => Failure::Message(format!("writing standard output: {e}")),
+        })
+}
+
+fn run() -> Result<(), Failure> {
+    let (glsl, spirv) = vkao::shader::compile::crate_dirs();
+    let modules = vkao::shader::compile::compile_manifest(&glsl)?;
+    std::fs::create_dir_all(&spirv)
+        .map_err(|e| format!("cannot create {}: {e}", spirv.display()))?;
     let mut wanted = std::collections::BTreeSet::new();
     for (entry, bytes) in &modules {
         let path = spirv.join(format!("{}.spv", entry.name));
@@ -26,32 +56,26 @@ fn main() -> ExitCode {
         if old.as_deref() == Some(bytes.as_slice()) {
             continue;
         }
-        if let Err(e) = std::fs::write(&path, bytes) {
-            eprintln!("vkao-shaders: cannot write {}: {e}", path.display());
-            return ExitCode::FAILURE;
-        }
-        println!(
+        vkao::fs::write_bytes_atomically(&path, bytes)?;
+        say(format_args!(
             "{} {}",
             if old.is_some() { "updated" } else { "created" },
             path.display()
-        );
+        ))?;
     }
     if let Ok(rd) = std::fs::read_dir(&spirv) {
         for e in rd.flatten() {
             let p = e.path();
             if p.extension().is_some_and(|x| x == "spv") && !wanted.contains(&p) {
-                if let Err(err) = std::fs::remove_file(&p) {
-                    eprintln!("vkao-shaders: cannot remove {}: {err}", p.display());
-                    return ExitCode::FAILURE;
-                }
-                println!("removed {}", p.display());
+                std::fs::remove_file(&p)
+                    .map_err(|err| format!("cannot remove {}: {err}", p.display()))?;
+                say(format_args!("removed {}", p.display()))?;
             }
         }
     }
-    println!(
+    say(format_args!(
         "{} module(s) up to date in {}",
         modules.len(),
         spirv.display()
-    );
-    ExitCode::SUCCESS
+    ))
 }

@@ -1,0 +1,135 @@
+//! Command-line plumbing shared by the examples, so that no user input and
+//! no state of stdout makes one panic or report a result it did not deliver:
+//! arguments that are not UTF-8, a stdout that is closed or full, counts
+//! that would wrap, and image files that must be written whole or not at all.
+//!
+//! Exit statuses: 0 success, 1 the run failed, 2 the command line is wrong.
+//! A stdout closed by its reader (`headless | head -1`) ends the run quietly
+//! with 0, as ripgrep and most Rust tools do: the reader chose to stop
+//! reading, and every file the run writes is already written by then. Rust
+//! ignores SIGPIPE, so the closed pipe arrives as an EPIPE write error.
+
+// Each example uses a different part of this file.
+#![allow(dead_code, unused_macros)]
+
+use std::io::Write;
+use std::ops::RangeInclusive;
+use std::path::Path;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set when a write to stdout found the reader gone.
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+
+/// The arguments after the program name. `std::env::args` panics on one
+/// that is not UTF-8; this names it instead.
+pub fn args() -> Result<Vec<String>, String> {
+    std::env::args_os()
+        .skip(1)
+        .enumerate()
+        .map(|(i, a)| {
+            a.into_string().map_err(|a| {
+                format!(
+                    "argument {} ({a:?}) is not valid UTF-8; flags and paths must be UTF-8 text (rename the file or pass a UTF-8 path to it)",
+                    i + 1
+                )
+            })
+        })
+        .collect()
+}
+
+/// One line to stdout. `println!` panics when stdout is full or closed;
+/// this returns the error, so the run can stop and say so.
+pub fn line(text: std::fmt::Arguments) -> vkao::Result<()> {
+    let mut out = std::io::stdout().lock();
+    // Flushing each line puts a full disk's error on the line that hit it,
+    // not on the exit-time flush, whose error Rust drops.
+    let result = writeln!(out, "{text}").and_then(|()| out.flush());
+    result.map_err(|source| {
+        if source.kind() == std::io::ErrorKind::BrokenPipe {
+            STDOUT_CLOSED.store(true, Ordering::Relaxed);
+        }
+        vkao::Error::Io {
+            what: "writing",
+            path: "standard output".into(),
+            source,
+        }
+    })
+}
+
+/// `println!` that returns `vkao::Result<()>` instead of panicking.
+macro_rules! outln {
+    ($($t:tt)*) => {
+        $crate::cli::line(format_args!($($t)*))
+    };
+}
+
+/// Writes to stderr without panicking: there is nowhere left to report a
+/// failure to write the report.
+pub fn complain(tool: &str, message: impl std::fmt::Display) {
+    let _ = writeln!(std::io::stderr(), "{tool}: {message}");
+}
+
+/// The exit status for a command line that was refused.
+pub fn usage_error(tool: &str, message: impl std::fmt::Display) -> ExitCode {
+    complain(tool, message);
+    ExitCode::from(2)
+}
+
+/// The exit status for a run's result, reporting its error.
+pub fn exit(tool: &str, result: Result<(), impl std::fmt::Display>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(_) if STDOUT_CLOSED.load(Ordering::Relaxed) => ExitCode::SUCCESS,
+        Err(e) => {
+            complain(tool, e);
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// A whole number within `range`, with the range in the message: parsing
+/// alone accepts 4294967295, which later arithmetic wraps.
+pub fn whole(flag: &str, value: &str, range: RangeInclusive<u32>) -> Result<u32, String> {
+    value
+        .trim()
+        .parse::<u32>()
+        .ok()
+        .filter(|n| range.contains(n))
+        .ok_or_else(|| {
+            format!(
+                "{flag} '{value}': needs a whole number from {} to {}",
+                range.start(),
+                range.end()
+            )
+        })
+}
+
+/// `WxH` with each side within `side`.
+pub fn size(flag: &str, value: &str, side: RangeInclusive<u32>) -> Result<(u32, u32), String> {
+    let problem = || {
+        format!(
+            "{flag} '{value}': expected WxH, e.g. 1280x720, each side a whole number from {} to {}",
+            side.start(),
+            side.end()
+        )
+    };
+    let (w, h) = value.split_once('x').ok_or_else(problem)?;
+    let side = |s: &str| whole(flag, s, side.clone()).map_err(|_| problem());
+    Ok((side(w)?, side(h)?))
+}
+
+/// Encodes `image` in the format its extension names and writes it through
+/// [`vkao::fs::write_atomically`], so a failed write leaves no file behind.
+pub fn save_image(path: &Path, image: impl Into<image::DynamicImage>) -> vkao::Result<()> {
+    let failed = |e: image::ImageError| vkao::Error::Io {
+        what: "writing",
+        path: path.to_owned(),
+        source: std::io::Error::other(e),
+    };
+    let format = image::ImageFormat::from_path(path).map_err(failed)?;
+    // The EXR encoder seeks, so the file is encoded in memory first.
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.into().write_to(&mut bytes, format).map_err(failed)?;
+    vkao::fs::write_bytes_atomically(path, bytes.get_ref())
+}
