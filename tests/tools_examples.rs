@@ -124,3 +124,200 @@ fn bench_reports_ratios_to_the_floor_and_stays_within_8_bytes_per_pixel() {
         "{json}"
     );
 }
+
+/// A pyramid on the loader's ground plane, its apex at `apex`: moving the
+/// apex inside the base keeps the triangle count and the bounds.
+fn pyramid_obj(path: &std::path::Path, apex: [f32; 3]) {
+    let [x, y, z] = apex;
+    std::fs::write(
+        path,
+        format!(
+            "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nv {x} {y} {z}\nf 1 2 5\nf 2 3 5\nf 3 4 5\nf 4 1 5\n"
+        ),
+    )
+    .unwrap();
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vkao-tools-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn quality_json(scene: &std::path::Path, out: &std::path::Path) -> String {
+    let o = Command::new(example("quality"))
+        .args(["--size", "48x32", "--spp", "8", "--json", "--scene"])
+        .arg(scene)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn quality_traces_again_when_the_mesh_changes_inside_the_same_bounds() {
+    let dir = scratch("stale");
+    let obj = dir.join("pyramid.obj");
+    let out = dir.join("out");
+    pyramid_obj(&obj, [0.0, 1.0, 0.0]);
+    let first = quality_json(&obj, &out);
+    assert!(first.contains("\"traced\": true"), "{first}");
+    let again = quality_json(&obj, &out);
+    assert!(
+        again.contains("\"traced\": false"),
+        "the same mesh reuses its ground truth: {again}"
+    );
+    // The file edited in place: same path, triangle count and bounds.
+    pyramid_obj(&obj, [0.6, 1.0, 0.5]);
+    let edited = quality_json(&obj, &out);
+    assert!(
+        edited.contains("\"traced\": true"),
+        "an edited mesh must be traced again: {edited}"
+    );
+    // And the ground truth it scored against is the edited mesh's own.
+    let fresh = dir.join("fresh");
+    quality_json(&obj, &fresh);
+    let gt = |d: &std::path::Path| image::open(d.join("ground_truth.png")).unwrap().to_luma8();
+    assert!(
+        gt(&out) == gt(&fresh),
+        "the ground truth after the edit differs from a fresh trace of the edited mesh"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn quality_refuses_to_score_when_no_pixel_can_be_scored() {
+    let dir = scratch("sky");
+    let obj = dir.join("pyramid.obj");
+    pyramid_obj(&obj, [0.0, 1.0, 0.0]);
+    // Looking straight up from above the scene: every pixel is sky.
+    let o = Command::new(example("quality"))
+        .args(["--size", "32x24", "--spp", "4", "--json", "--scene"])
+        .arg(&obj)
+        .args(["--eye", "0,3,0", "--target", "0,10,0", "--out"])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("no pixel could be scored")
+            && stderr.contains("sky")
+            && stderr.contains("--eye/--target"),
+        "{stderr}"
+    );
+    assert!(
+        !stdout.contains("psnr_db"),
+        "no scores may be printed: {stdout}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn counts_outside_their_range_are_usage_errors_naming_the_range() {
+    let cases: [(&str, &[&str], &str); 7] = [
+        ("bench", &["--frames", "4294967295"], "1 to 10000"),
+        ("bench", &["--frames", "99999999999"], "1 to 10000"),
+        ("bench", &["--size", "4294967296x10"], "1 to 16384"),
+        ("headless", &["--frames", "4294967295"], "1 to 10000"),
+        ("headless", &["--size", "99999999999x10"], "1 to 16384"),
+        ("quality", &["--spp", "4294967295"], "1 to 65536"),
+        ("quality", &["--size", "99999999999x10"], "8 to 8192"),
+    ];
+    for (tool, args, range) in cases {
+        let o = Command::new(example(tool)).args(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{tool} {args:?}: {stderr}");
+        assert!(
+            stderr.contains(args[0]) && stderr.contains(range),
+            "{tool} {args:?}: {stderr}"
+        );
+        assert!(o.stdout.is_empty(), "{tool} {args:?} printed results");
+    }
+}
+
+#[test]
+fn a_non_utf8_argument_is_a_usage_error_naming_it() {
+    use std::os::unix::ffi::OsStrExt;
+    let bad = std::ffi::OsStr::from_bytes(b"ro\xffom.obj");
+    for tool in ["headless", "quality", "bench"] {
+        let o = Command::new(example(tool))
+            .arg("--scene")
+            .arg(bad)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{tool}: {stderr}");
+        assert!(
+            stderr.contains("argument 2") && stderr.contains("ro\\xFFom.obj"),
+            "{tool}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{tool}: {stderr}");
+    }
+}
+
+/// Small, quick runs of each tool that print results, writing under `dir`.
+fn quick_runs(dir: &std::path::Path) -> Vec<(&'static str, Command)> {
+    let mut headless = Command::new(example("headless"));
+    headless
+        .args(["--size", "32x24", "--technique", "ssao", "--quality", "low"])
+        .args(["--frames", "1", "--out"])
+        .arg(dir.join("headless"));
+    let mut bench = Command::new(example("bench"));
+    bench.args(["--size", "32x24", "--technique", "ssao", "--frames", "1"]);
+    let mut quality = Command::new(example("quality"));
+    quality
+        .args(["--size", "16x16", "--spp", "1", "--out"])
+        .arg(dir.join("quality"));
+    vec![
+        ("headless", headless),
+        ("bench", bench),
+        ("quality", quality),
+    ]
+}
+
+#[test]
+fn a_full_stdout_is_an_error_not_a_panic() {
+    let dir = scratch("full");
+    for (tool, mut cmd) in quick_runs(&dir) {
+        let o = cmd
+            .stdout(std::fs::File::create("/dev/full").unwrap())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{tool}: {stderr}");
+        assert!(
+            stderr.contains("standard output") && stderr.contains("No space left"),
+            "{tool}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{tool}: {stderr}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_stdout_closed_by_its_reader_ends_the_run_quietly() {
+    // `tool | head -1`: the reader leaves; by then every file is written, so
+    // the tools exit 0 like most Rust command-line tools (see common/cli.rs).
+    let dir = scratch("closed");
+    for (tool, mut cmd) in quick_runs(&dir) {
+        let mut child = cmd
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Closed before the tool's first line: it renders first.
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{tool}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{tool}: {stderr}");
+        assert!(!stderr.contains("Broken pipe"), "{tool}: {stderr}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -7,6 +7,9 @@
 //!     [--radius R] [--eye x,y,z] [--target x,y,z] [--fov-y DEG] [--mesh-as-is]
 //!     [--score FILE.png|FILE.exr] [--out DIR] [--json]
 
+#[path = "../common/cli.rs"]
+#[macro_use]
+mod cli;
 #[path = "../common/setup.rs"]
 mod setup;
 
@@ -73,21 +76,14 @@ fn parse() -> Result<Args, String> {
         cacao_multiplier: None,
         cacao_power: None,
     };
-    let mut it = std::env::args().skip(1);
+    let mut it = cli::args()?.into_iter();
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
         match flag.as_str() {
             "--scene" => a.scene = value()?,
-            "--size" => {
-                let v = value()?;
-                let (w, h) = v.split_once('x').ok_or_else(|| format!("--size '{v}': expected WxH"))?;
-                a.width = w.parse().map_err(|_| format!("--size '{v}': width is not a number"))?;
-                a.height = h.parse().map_err(|_| format!("--size '{v}': height is not a number"))?;
-                if a.width < 8 || a.height < 8 || a.width > 8192 || a.height > 8192 {
-                    return Err(format!("--size '{v}': each side must be 8 to 8192"));
-                }
-            }
-            "--spp" => a.spp = value()?.parse().ok().filter(|&n| (1..=65536).contains(&n)).ok_or("--spp needs a whole number from 1 to 65536")?,
+            // At least one 8x8 SSIM window; at most 64 Mpixels of tracing.
+            "--size" => (a.width, a.height) = cli::size("--size", &value()?, 8..=8192)?,
+            "--spp" => a.spp = cli::whole("--spp", &value()?, 1..=65536)?,
             "--radius" => a.radius = value()?.parse().ok().filter(|r: &f32| r.is_finite() && *r > 0.0).ok_or("--radius needs a positive number")?,
             "--eye" => a.eye = Some(vec3("--eye", &value()?)?),
             "--target" => a.target = Some(vec3("--target", &value()?)?),
@@ -112,29 +108,80 @@ fn parse() -> Result<Args, String> {
     Ok(a)
 }
 
-/// FNV-1a, for the ground-truth cache key.
-fn fnv(text: &str) -> u64 {
-    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+/// Bump when `trace_image` changes what it computes, so ground truth cached
+/// by an older tracer is traced again rather than scored against.
+const TRACER_VERSION: u32 = 1;
+
+/// FNV-1a 64, for the ground-truth cache key: written out because std's
+/// hashers may change between Rust releases, which would orphan the cache.
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+    fn bytes(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    fn u32(&mut self, v: u32) {
+        self.bytes(&v.to_le_bytes());
+    }
+    fn f32s(&mut self, v: &[f32]) {
+        for f in v {
+            self.u32(f.to_bits());
+        }
+    }
 }
 
+/// Everything the traced ground truth depends on: the triangles themselves
+/// (every corner's position, as bits, so an edited OBJ with the same count
+/// and bounds is traced again), the camera, the size and the tracer's
+/// settings and version. Not the scene's path: a moved file is still valid.
+fn cache_key(
+    mesh: &vkao::scene::Mesh,
+    camera: &Camera,
+    (w, h): (u32, u32),
+    s: &TraceSettings,
+) -> u64 {
+    let mut f = Fnv::new();
+    f.bytes(b"vkao ground truth");
+    f.u32(TRACER_VERSION);
+    f.u32(mesh.indices.len() as u32);
+    for &i in &mesh.indices {
+        // An index past the end fails validation when the scene loads.
+        f.f32s(mesh.positions.get(i as usize).map_or(&[f32::NAN; 3], |p| p));
+    }
+    f.f32s(&camera.projection().to_cols_array());
+    f.f32s(&camera.view().to_cols_array());
+    for v in [w, h, s.samples] {
+        f.u32(v);
+    }
+    f.bytes(&s.seed.to_le_bytes());
+    f.f32s(&[s.radius]);
+    f.0
+}
+
+/// The ground truth from the cache at `path` if it is there, else traced and
+/// cached; the flag says whether it was traced.
 fn load_or_trace(
     path: &Path,
     trace: impl FnOnce() -> Vec<TracedPixel>,
     count: usize,
-) -> vkao::Result<Vec<TracedPixel>> {
+) -> vkao::Result<(Vec<TracedPixel>, bool)> {
     const MAGIC: &[u8; 8] = b"VKAOGT1\n";
     if let Ok(bytes) = std::fs::read(path) {
         if bytes.len() == 8 + count * 8 && &bytes[..8] == MAGIC {
             let f =
                 |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
-            return Ok((0..count)
+            let px = (0..count)
                 .map(|i| TracedPixel {
                     visibility: f(8 + i * 8),
                     depth: f(12 + i * 8),
                 })
-                .collect());
+                .collect();
+            return Ok((px, false));
         }
     }
     let px = trace();
@@ -150,12 +197,8 @@ fn load_or_trace(
             source,
         })?;
     }
-    std::fs::write(path, bytes).map_err(|source| vkao::Error::Io {
-        what: "writing the ground-truth cache",
-        path: path.to_owned(),
-        source,
-    })?;
-    Ok(px)
+    vkao::fs::write_bytes_atomically(path, &bytes)?;
+    Ok((px, true))
 }
 
 fn heatmap(
@@ -178,11 +221,7 @@ fn heatmap(
         };
         img.put_pixel(i as u32 % w, i as u32 / w, image::Rgb(rgb));
     }
-    img.save(path).map_err(|e| vkao::Error::Io {
-        what: "writing",
-        path: path.to_owned(),
-        source: std::io::Error::other(e.to_string()),
-    })
+    cli::save_image(path, img)
 }
 
 struct Result1 {
@@ -203,7 +242,8 @@ fn run(args: Args) -> vkao::Result<()> {
     )?;
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
     let (w, h) = (args.width, args.height);
-    let (camera, ..) = setup::engine_camera(&scene, args.eye, args.target, args.fov_y, w, h)?;
+    let (camera, eye, target, fov) =
+        setup::engine_camera(&scene, args.eye, args.target, args.fov_y, w, h)?;
     // Read the image to score before writing anything: it may live in --out.
     let external = match &args.score_file {
         None => None,
@@ -228,21 +268,6 @@ fn run(args: Args) -> vkao::Result<()> {
     let gb = setup::GBuffer::render(&gpu, &scene, &camera, w, h)?;
     let depth = gb.depth_values()?;
 
-    let bounds = scene.mesh.bounds().unwrap_or_default();
-    let key = format!(
-        "{}|{}|{:?}|{:?}|{:?}|{w}x{h}|{}|{}",
-        args.scene,
-        scene.mesh.triangle_count(),
-        bounds,
-        camera.projection().to_cols_array(),
-        camera.view().to_cols_array(),
-        args.spp,
-        args.radius
-    );
-    let cache = args
-        .out
-        .join("cache")
-        .join(format!("gt-{:016x}.bin", fnv(&key)));
     let settings = TraceSettings {
         samples: args.spp,
         radius: args.radius,
@@ -250,7 +275,11 @@ fn run(args: Args) -> vkao::Result<()> {
         threads: 0,
         progress: !args.json,
     };
-    let truth = load_or_trace(
+    let cache = args.out.join("cache").join(format!(
+        "gt-{:016x}.bin",
+        cache_key(&scene.mesh, &camera, (w, h), &settings)
+    ));
+    let (truth, traced) = load_or_trace(
         &cache,
         || trace_image(&Bvh::new(&scene.mesh), &camera, w, h, &settings),
         (w * h) as usize,
@@ -267,29 +296,35 @@ fn run(args: Args) -> vkao::Result<()> {
     let gt: Vec<f32> = truth.iter().map(|t| t.visibility).collect();
     let ones = vec![1.0f32; gt.len()];
     let baseline = score(&ones, &gt, &keep, w, h);
+    // With nothing to compare, every score would be a perfect 99 dB.
+    if baseline.pixels == 0 {
+        return Err(vkao::Error::InvalidInput {
+            what: "camera",
+            problem: format!(
+                "no pixel could be scored: all {w}x{h} pixels are sky or masked silhouettes from eye {eye} looking at {target} (fov {fov} degrees); aim --eye/--target at the scene or widen --fov-y"
+            ),
+        });
+    }
     std::fs::create_dir_all(&args.out).map_err(|source| vkao::Error::Io {
         what: "creating the output folder",
         path: args.out.clone(),
         source,
     })?;
     let gt_png = args.out.join("ground_truth.png");
-    image::GrayImage::from_raw(
-        w,
-        h,
-        gt.iter()
-            .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
-            .collect(),
-    )
-    .ok_or(vkao::Error::InvalidInput {
-        what: "image",
-        problem: "size".into(),
-    })?
-    .save(&gt_png)
-    .map_err(|e| vkao::Error::Io {
-        what: "writing",
-        path: gt_png.clone(),
-        source: std::io::Error::other(e.to_string()),
-    })?;
+    cli::save_image(
+        &gt_png,
+        image::GrayImage::from_raw(
+            w,
+            h,
+            gt.iter()
+                .map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+                .collect(),
+        )
+        .ok_or(vkao::Error::InvalidInput {
+            what: "image",
+            problem: "size".into(),
+        })?,
+    )?;
 
     let out = Image::new(
         &gpu,
@@ -424,7 +459,7 @@ fn run(args: Args) -> vkao::Result<()> {
     drop(executor);
 
     if args.json {
-        let mut s = format!("{{\"scene\": {:?}, \"size\": [{w}, {h}], \"spp\": {}, \"radius\": {}, \"masked_pixels\": {masked}, \"results\": [", scene.name, args.spp, args.radius);
+        let mut s = format!("{{\"scene\": {:?}, \"size\": [{w}, {h}], \"spp\": {}, \"radius\": {}, \"masked_pixels\": {masked}, \"ground_truth\": {{\"cache\": {:?}, \"traced\": {traced}}}, \"results\": [", scene.name, args.spp, args.radius, cache.display().to_string());
         for (i, r) in results.iter().enumerate() {
             let _ = write!(
                 s,
@@ -441,19 +476,32 @@ fn run(args: Args) -> vkao::Result<()> {
             );
         }
         s.push_str("]}");
-        println!("{s}");
+        outln!("{s}")?;
     } else {
-        println!("scene: {}   size: {w}x{h}   spp: {}   radius: {}   scored pixels: {} (masked silhouettes/sky: {masked})", scene.name, args.spp, args.radius, baseline.pixels);
-        println!(
+        outln!("scene: {}   size: {w}x{h}   spp: {}   radius: {}   scored pixels: {} (masked silhouettes/sky: {masked})", scene.name, args.spp, args.radius, baseline.pixels)?;
+        outln!(
+            "ground truth: {} {}",
+            if traced { "traced into" } else { "read from" },
+            cache.display()
+        )?;
+        outln!(
             "trivial answer (visibility 1): PSNR {:.2} dB, MAE {:.4}, SSIM {:.3}",
-            baseline.psnr_db, baseline.mae, baseline.ssim
-        );
-        println!(
+            baseline.psnr_db,
+            baseline.mae,
+            baseline.ssim
+        )?;
+        outln!(
             "{:<9} {:<10} {:>9} {:>8} {:>7} {:>10} {:>9}",
-            "technique", "quality", "PSNR dB", "MAE", "SSIM", "gain dB", "GPU ms"
-        );
+            "technique",
+            "quality",
+            "PSNR dB",
+            "MAE",
+            "SSIM",
+            "gain dB",
+            "GPU ms"
+        )?;
         for r in &results {
-            println!(
+            outln!(
                 "{:<9} {:<10} {:>9.2} {:>8.4} {:>7.3} {:>10.2} {:>9}",
                 r.technique,
                 r.quality,
@@ -464,30 +512,20 @@ fn run(args: Args) -> vkao::Result<()> {
                 r.gpu_ms
                     .map(|t| format!("{t:.2}"))
                     .unwrap_or_else(|| "-".into())
-            );
+            )?;
         }
-        println!(
+        outln!(
             "ground truth: {}   heatmaps: {}/error_*.png",
             gt_png.display(),
             args.out.display()
-        );
+        )?;
     }
     Ok(())
 }
 
 fn main() -> ExitCode {
-    let args = match parse() {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("quality: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    match run(args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("quality: {e}");
-            ExitCode::FAILURE
-        }
+    match parse() {
+        Ok(args) => cli::exit("quality", run(args)),
+        Err(e) => cli::usage_error("quality", e),
     }
 }
