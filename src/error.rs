@@ -22,6 +22,13 @@ pub enum Error {
         result: vk::Result,
     },
 
+    /// The Vulkan loader is there but no driver is.
+    #[error("no Vulkan driver was found ({detail}); install one (Debian: apt-get install mesa-vulkan-drivers gives the lavapipe CPU driver) or select an installed one with VK_ICD_FILENAMES=/usr/share/vulkan/icd.d/NAME.json")]
+    NoDriver {
+        /// What the loader answered.
+        detail: String,
+    },
+
     /// Validation was asked for but the layer is not installed.
     #[error("validation was requested but VK_LAYER_KHRONOS_validation is not installed; install vulkan-validationlayers or turn validation off (VKAO_VALIDATION=0)")]
     ValidationLayerMissing,
@@ -42,6 +49,18 @@ pub enum Error {
         device: String,
         /// The feature that is missing.
         feature: &'static str,
+    },
+
+    /// An image description the device cannot make; it was refused before
+    /// any Vulkan object was created.
+    #[error("image '{image}' on '{device}': {problem}")]
+    UnsupportedImage {
+        /// The image's name.
+        image: String,
+        /// The device's name.
+        device: String,
+        /// The field at fault, its value, the device's limit and the fix.
+        problem: Box<crate::graph::ImageProblem>,
     },
 
     /// gpu-allocator could not satisfy an allocation.
@@ -148,6 +167,16 @@ pub enum GraphError {
         /// Depth.
         depth: u32,
     },
+    /// An image description no Vulkan device can make (a mip chain longer
+    /// than the extent allows, a layered 3D image, no format, sizes beyond
+    /// [`UNIVERSAL_IMAGE_BOUNDS`](crate::graph::UNIVERSAL_IMAGE_BOUNDS)).
+    #[error("image '{resource}': {problem}")]
+    ImpossibleImage {
+        /// The resource.
+        resource: String,
+        /// The field at fault, its value, the limit and the fix.
+        problem: Box<crate::graph::ImageProblem>,
+    },
     /// A resource's format cannot serve the declared access.
     #[error("pass '{pass}' uses '{resource}' ({format:?}) as {access:?}, which that format cannot do; {fix}")]
     FormatUsage {
@@ -203,5 +232,15 @@ pub enum GraphError {
         family: u32,
         /// The graphics family.
         graphics: u32,
+    },
+    /// An import claims a graphics-pipeline access on the compute-only family.
+    #[error("an imported resource '{resource}' claims its last use was {access:?} on queue family {family}, which is the compute-only family; name the family that used it (the graphics family) in the import")]
+    GraphicsAccessOnComputeFamily {
+        /// The resource.
+        resource: String,
+        /// The access it claims.
+        access: crate::graph::Access,
+        /// The compute family it names.
+        family: u32,
     },
 }

@@ -1364,6 +1364,171 @@ fn zero_extents_are_errors() {
 }
 
 #[test]
+fn impossible_image_descriptions_are_errors_before_compile_models_them() {
+    // Each would have the compiler keep state for every subresource (the
+    // huge ones panicked with "capacity overflow" or aborted allocating
+    // hundreds of gigabytes), or hand Vulkan an image no device can make.
+    let huge = ImageDesc::new_2d(u32::MAX, u32::MAX, COLOR);
+    let cases: [(&str, ImageDesc, &str, bool); 7] = [
+        ("huge import", huge, "extent.width", true),
+        (
+            "layer import",
+            desc(1).with_layers(u32::MAX),
+            "array_layers",
+            true,
+        ),
+        (
+            "mips and layers",
+            ImageDesc::new_2d(1 << 16, 1 << 16, COLOR)
+                .with_mips(17)
+                .with_layers(1 << 20),
+            "array_layers",
+            true,
+        ),
+        (
+            "long chain",
+            ImageDesc::new_2d(16, 16, COLOR).with_mips(32),
+            "mip_levels",
+            false,
+        ),
+        (
+            "layered 3d",
+            ImageDesc {
+                extent: vk::Extent3D {
+                    width: 8,
+                    height: 8,
+                    depth: 8,
+                },
+                ..desc(1)
+            }
+            .with_layers(2),
+            "array_layers",
+            false,
+        ),
+        (
+            "no format",
+            ImageDesc::new_2d(16, 16, vk::Format::UNDEFINED),
+            "format",
+            false,
+        ),
+        (
+            "deep 3d",
+            ImageDesc {
+                extent: vk::Extent3D {
+                    width: 8,
+                    height: 8,
+                    depth: 1 << 20,
+                },
+                ..desc(1)
+            },
+            "extent.depth",
+            false,
+        ),
+    ];
+    for (name, d, field, import) in cases {
+        let mut g = FrameGraph::new();
+        let h = if import {
+            g.import_image(
+                name,
+                imported(d, every_usage(), Access::ComputeSampledRead, 0),
+            )
+        } else {
+            g.create_image(name, d)
+        };
+        let _ = write_pass(&mut g, "w", GFX, h, Access::ComputeStorageWrite);
+        match graph_error(&g) {
+            GraphError::ImpossibleImage { resource, problem } => {
+                assert_eq!(resource, name);
+                assert_eq!(problem.field, field, "{name}: {problem}");
+                let text = problem.to_string();
+                assert!(
+                    text.contains(&problem.value) && !problem.fix.is_empty(),
+                    "{text}"
+                );
+            }
+            other => panic!("{name}: expected ImpossibleImage, got {other}"),
+        }
+    }
+    // The largest images real devices make still compile.
+    let mut g = FrameGraph::new();
+    let big = ImageDesc::new_2d(32768, 32768, COLOR)
+        .with_mips(16)
+        .with_layers(8192);
+    let i = g.import_image(
+        "big",
+        imported(big, every_usage(), Access::ComputeSampledRead, 0),
+    );
+    let _ = write_pass(&mut g, "w", GFX, i, Access::ComputeStorageWrite);
+    g.compile(&ONE_FAMILY, LaneMode::Single).unwrap();
+}
+
+#[test]
+fn the_checker_notices_a_narrowed_wait_stage() {
+    let (g, _) = ping_pong_graph(false);
+    let plan = compile(&g, ONE_FAMILY, LaneMode::Split);
+    let c1 = submission_of(&plan, "c1");
+    assert!(!plan.submissions[c1].waits.is_empty());
+    let with_wait_stage = |stage: S| {
+        let mut p = plan.clone();
+        for w in &mut p.submissions[c1].waits {
+            w.stage = stage;
+        }
+        check_plan(&g, &p)
+    };
+    // c1 reads g1's write in its compute shader: a wait that holds back
+    // only copies leaves that read racing the write.
+    let problems = with_wait_stage(S::COPY);
+    assert!(
+        problems
+            .iter()
+            .any(|p| p.contains("c1") && p.contains("not ordered")),
+        "{problems:?}"
+    );
+    // The stage the read runs in, or TOP_OF_PIPE (every stage, in a wait's
+    // second scope), is enough.
+    for stage in [S::COMPUTE_SHADER, S::TOP_OF_PIPE, S::ALL_COMMANDS] {
+        let problems = with_wait_stage(stage);
+        assert!(problems.is_empty(), "{stage:?}: {problems:?}");
+    }
+}
+
+#[test]
+fn the_checker_notices_graphics_stages_on_the_compute_family() {
+    let (g, _) = two_family_graph();
+    let plan = compile(&g, TWO_FAMILIES, LaneMode::Auto);
+    let on_compute = |si: usize| plan.lanes[plan.submissions[si].lane].family == 1;
+    let si = (0..plan.submissions.len())
+        .find(|&si| on_compute(si) && !plan.submissions[si].end_barriers.is_empty())
+        .expect("the compute lane releases the AO image at its end");
+    let mut widened = plan.clone();
+    widened.submissions[si].end_barriers[0].dst_stage |= S::FRAGMENT_SHADER;
+    let problems = check_plan(&g, &widened);
+    assert!(
+        problems.iter().any(|p| p.contains("does not support")),
+        "{problems:?}"
+    );
+    // The same widening on the graphics family is legal there.
+    let gi = (0..plan.submissions.len())
+        .find(|&si| !on_compute(si) && !plan.submissions[si].waits.is_empty())
+        .expect("the graphics lane waits for the compute lane");
+    let mut graphics = plan.clone();
+    graphics.submissions[gi].waits[0].stage |= S::FRAGMENT_SHADER;
+    assert!(check_plan(&g, &graphics).is_empty());
+    // A wait on the compute family at a fragment stage is not.
+    if let Some(ci) = (0..plan.submissions.len())
+        .find(|&si| on_compute(si) && !plan.submissions[si].waits.is_empty())
+    {
+        let mut wait = plan.clone();
+        wait.submissions[ci].waits[0].stage = S::FRAGMENT_SHADER;
+        let problems = check_plan(&g, &wait);
+        assert!(
+            problems.iter().any(|p| p.contains("does not support")),
+            "{problems:?}"
+        );
+    }
+}
+
+#[test]
 fn a_stale_handle_is_an_error() {
     let mut g = FrameGraph::new();
     let v0 = g.create_image("t", desc(1));
@@ -1516,6 +1681,36 @@ fn subresources_out_of_range_are_errors() {
             other => panic!("{range:?}: expected SubresourceOutOfRange, got {other:?}"),
         }
     }
+}
+
+#[test]
+fn a_graphics_access_claimed_on_the_compute_family_is_an_error() {
+    // The release vkao would record for it names fragment stages on a
+    // compute-only queue (the plan checker found this on random graphs).
+    let mut g = FrameGraph::new();
+    let i = g.import_image(
+        "lit",
+        imported(desc(1), every_usage(), Access::FragmentSampledRead, 1),
+    );
+    read_pass(&mut g, "r", GFX, i, Access::ComputeSampledRead);
+    match g.compile(&TWO_FAMILIES, LaneMode::Auto) {
+        Err(vkao::Error::Graph(GraphError::GraphicsAccessOnComputeFamily {
+            resource,
+            family,
+            ..
+        })) => {
+            assert_eq!((resource.as_str(), family), ("lit", 1));
+        }
+        other => panic!("expected GraphicsAccessOnComputeFamily, got {other:?}"),
+    }
+    // The same access claimed on the graphics family compiles.
+    let mut g = FrameGraph::new();
+    let i = g.import_image(
+        "lit",
+        imported(desc(1), every_usage(), Access::FragmentSampledRead, 0),
+    );
+    read_pass(&mut g, "r", GFX, i, Access::ComputeSampledRead);
+    compile(&g, TWO_FAMILIES, LaneMode::Auto);
 }
 
 #[test]
@@ -1841,6 +2036,10 @@ fn build(r: &Recipe, two_families: bool) -> Built {
         match &spec.import {
             Some(imp) => {
                 let current = adapt(IMPORT_STATES[imp.current]);
+                // The compute family cannot have run a graphics access
+                // (compile refuses that claim; a test below shows it).
+                let on_compute = family(imp.family) == 1 && current.needs_graphics_queue();
+                let import_family = if on_compute { 0 } else { family(imp.family) };
                 let name = format!("import{i}");
                 let h = if spec.buffer {
                     Handle::Buffer(g.import_buffer(
@@ -1853,14 +2052,13 @@ fn build(r: &Recipe, two_families: bool) -> Built {
                                 | B::TRANSFER_SRC
                                 | B::TRANSFER_DST,
                             current,
-                            queue_family: family(imp.family),
+                            queue_family: import_family,
                         },
                     ))
                 } else {
-                    Handle::Image(g.import_image(
-                        &name,
-                        imported(d, every_usage(), current, family(imp.family)),
-                    ))
+                    Handle::Image(
+                        g.import_image(&name, imported(d, every_usage(), current, import_family)),
+                    )
                 };
                 if let Some((state, fam)) = imp.export {
                     let state = ExportState {

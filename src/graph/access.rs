@@ -172,3 +172,20 @@ impl Access {
         )
     }
 }
+
+/// Stages a compute-only queue family supports in barriers and waits (the
+/// synchronization2 table of supported stages, less those of extensions
+/// vkao does not enable).
+pub const COMPUTE_QUEUE_STAGES: vk::PipelineStageFlags2 = vk::PipelineStageFlags2::from_raw(
+    vk::PipelineStageFlags2::TOP_OF_PIPE.as_raw()
+        | vk::PipelineStageFlags2::BOTTOM_OF_PIPE.as_raw()
+        | vk::PipelineStageFlags2::ALL_COMMANDS.as_raw()
+        | vk::PipelineStageFlags2::DRAW_INDIRECT.as_raw()
+        | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()
+        | vk::PipelineStageFlags2::ALL_TRANSFER.as_raw()
+        | vk::PipelineStageFlags2::COPY.as_raw()
+        | vk::PipelineStageFlags2::BLIT.as_raw()
+        | vk::PipelineStageFlags2::RESOLVE.as_raw()
+        | vk::PipelineStageFlags2::CLEAR.as_raw()
+        | vk::PipelineStageFlags2::HOST.as_raw(),
+);

@@ -93,6 +93,14 @@ impl<'a> FrameGraph<'a> {
                     height: e.height,
                     depth: e.depth.min(d.mip_levels).min(d.array_layers),
                 });
+            } else if let Some(problem) = d.impossibility() {
+                // Refused here, not in compile: the compiler keeps state per
+                // subresource, and a garbage mip x layer count would make it
+                // allocate without bound.
+                self.errors.push(GraphError::ImpossibleImage {
+                    resource: name.to_owned(),
+                    problem: Box::new(problem),
+                });
             }
         }
         if let ResourceKind::Buffer(b) = &kind {

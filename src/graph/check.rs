@@ -8,6 +8,7 @@
 //! accesses are taken to happen together. The compiler and this checker are
 //! written separately so that one can catch the other's mistakes.
 
+use super::access::COMPUTE_QUEUE_STAGES;
 use super::builder::FrameGraph;
 use super::plan::{Barrier, BarrierTarget, Plan, Transient};
 use super::resource::ResourceKind;
@@ -92,6 +93,12 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
         problems.push("plan was compiled from another graph".to_owned());
         return problems;
     }
+    if !graph.errors.is_empty() {
+        // No plan compiles from such a graph, and its declarations may be
+        // too large to model (a garbage mip x layer count).
+        problems.extend(graph.errors.iter().map(|e| e.to_string()));
+        return problems;
+    }
     // Transients are CONCURRENT when the plan creates them so; imports when
     // the caller says so (QUEUE_FAMILY_IGNORED or share_concurrently).
     let sharing: Vec<Sharing> = graph
@@ -158,15 +165,51 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
         })
         .collect();
 
-    // reach[s]: submissions complete before s's commands start. A semaphore
-    // signal covers everything earlier on its lane's queue (signalled[s]),
-    // and a wait holds back everything later on the waiting lane.
-    let mut reach: Vec<BTreeSet<usize>> = Vec::with_capacity(plan.submissions.len());
+    // reach[s]: submissions complete before s's commands start, each with
+    // the stages of s (and of later commands on its lane) that are ordered
+    // after it: a semaphore wait orders only the stages it names, and a
+    // barrier whose first scope meets those stages chains them to its
+    // second. A signal covers everything earlier on its lane's queue
+    // (signalled[s]). Built submission by submission in the loop below,
+    // because barriers extend it.
+    let mut reach: Vec<BTreeMap<usize, S>> = Vec::with_capacity(plan.submissions.len());
     let mut signalled: Vec<BTreeSet<usize>> = Vec::with_capacity(plan.submissions.len());
-    for (si, s) in plan.submissions.iter().enumerate() {
-        let prev = (0..si).rev().find(|&p| plan.submissions[p].lane == s.lane);
-        let mut set = prev.map(|p| reach[p].clone()).unwrap_or_default();
-        for w in &s.waits {
+    let multi = plan.lanes.len() > 1;
+    let ordered = |ev: &Event,
+                   si: usize,
+                   lane: usize,
+                   stage: S,
+                   needs: A,
+                   reach: &BTreeMap<usize, S>|
+     -> bool {
+        match ev.submission {
+            Some(s) if reach.get(&s).is_some_and(|c| c.contains(stage)) => true,
+            None if multi && (reach.contains_key(&0) || si == 0) && ev.lane != lane => true,
+            _ => ev.lane == lane && ev.chain.contains(stage) && ev.visible.contains(needs),
+        }
+    };
+    let graphics_family = plan.lanes.first().map(|l| l.family);
+
+    let mut seen_pass = vec![false; graph.passes.len()];
+    for (si, sub) in plan.submissions.iter().enumerate() {
+        let lane = sub.lane;
+        let family = plan.lanes.get(lane).map(|l| l.family).unwrap_or(0);
+        // A lane on another family than graphics is vkao's compute-only
+        // family: graphics stages in its barriers or waits are invalid there.
+        let supported = if Some(family) == graphics_family {
+            S::from_raw(!0)
+        } else {
+            COMPUTE_QUEUE_STAGES
+        };
+        let prev = (0..si).rev().find(|&p| plan.submissions[p].lane == lane);
+        let mut cover = prev.map(|p| reach[p].clone()).unwrap_or_default();
+        for w in &sub.waits {
+            if !supported.contains(w.stage) {
+                problems.push(format!(
+                    "submission {si} waits at {:?}, which family {family} (compute only) does not support",
+                    w.stage
+                ));
+            }
             if w.submission >= si {
                 problems.push(format!(
                     "submission {si} waits for later submission {}",
@@ -174,37 +217,18 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 ));
                 continue;
             }
-            set.extend(signalled[w.submission].iter().copied());
-        }
-        let mut done = set.clone();
-        done.insert(si);
-        if let Some(p) = prev {
-            done.extend(signalled[p].iter().copied());
-        }
-        reach.push(set);
-        signalled.push(done);
-    }
-    let multi = plan.lanes.len() > 1;
-    let ordered =
-        |ev: &Event, si: usize, lane: usize, stage: S, needs: A, reach: &BTreeSet<usize>| -> bool {
-            match ev.submission {
-                Some(s) if reach.contains(&s) => true,
-                None if multi && (reach.contains(&0) || si == 0) && ev.lane != lane => true,
-                _ => ev.lane == lane && ev.chain.contains(stage) && ev.visible.contains(needs),
+            for &t in &signalled[w.submission] {
+                *cover.entry(t).or_insert(S::NONE) |= wait_scope(w.stage);
             }
-        };
-
-    let mut seen_pass = vec![false; graph.passes.len()];
-    for (si, sub) in plan.submissions.iter().enumerate() {
-        let lane = sub.lane;
-        let family = plan.lanes.get(lane).map(|l| l.family).unwrap_or(0);
-        let cx = BarrierCtx {
-            si,
-            lane,
-            family,
-            multi,
-            reach: &reach[si],
-            sharing: &sharing,
+        }
+        reach.push(cover);
+        let check_stages = |b: &Barrier, problems: &mut Vec<String>| {
+            if !supported.contains(b.src_stage | b.dst_stage) {
+                problems.push(format!(
+                    "barrier on resource {} in submission {si} names stages {:?} -> {:?}, which family {family} (compute only) does not support",
+                    b.resource, b.src_stage, b.dst_stage
+                ));
+            }
         };
         for &pi in &sub.passes {
             let Some(pp) = plan.passes.get(pi) else {
@@ -218,7 +242,17 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 ));
             }
             for b in &pp.barriers {
+                check_stages(b, &mut problems);
+                let cx = BarrierCtx {
+                    si,
+                    lane,
+                    family,
+                    multi,
+                    reach: &reach[si],
+                    sharing: &sharing,
+                };
                 apply_barrier(graph, &mut state, b, &cx, &mut problems);
+                chain_waits(&mut reach[si], b);
             }
             let Some(decl) = graph.passes.get(pp.decl) else {
                 problems.push(format!("pass '{}' has no declaration", pp.name));
@@ -332,8 +366,30 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
             }
         }
         for b in &sub.end_barriers {
+            check_stages(b, &mut problems);
+            let cx = BarrierCtx {
+                si,
+                lane,
+                family,
+                multi,
+                reach: &reach[si],
+                sharing: &sharing,
+            };
             apply_barrier(graph, &mut state, b, &cx, &mut problems);
+            chain_waits(&mut reach[si], b);
         }
+        // The signal (ALL_COMMANDS) follows every command of the lane so
+        // far, and so every submission those commands were ordered after.
+        let mut done: BTreeSet<usize> = reach[si]
+            .iter()
+            .filter(|(_, c)| !c.is_empty())
+            .map(|(&t, _)| t)
+            .collect();
+        done.insert(si);
+        if let Some(p) = prev {
+            done.extend(signalled[p].iter().copied());
+        }
+        signalled.push(done);
     }
     for (i, seen) in seen_pass.iter().enumerate() {
         if !seen {
@@ -391,21 +447,49 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
     problems
 }
 
+/// The stages a semaphore wait orders: TOP_OF_PIPE in a second scope means
+/// every stage (execution only; the semaphore makes memory visible itself).
+fn wait_scope(stage: S) -> S {
+    if stage.intersects(S::TOP_OF_PIPE) {
+        S::from_raw(!0)
+    } else {
+        expand(stage)
+    }
+}
+
+/// A barrier whose first scope meets the stages a wait covers extends the
+/// wait to the barrier's second scope.
+fn chain_waits(cover: &mut BTreeMap<usize, S>, b: &Barrier) {
+    let src = expand(b.src_stage);
+    for c in cover.values_mut() {
+        if c.intersects(src) {
+            *c |= expand(b.dst_stage);
+        }
+    }
+}
+
 struct BarrierCtx<'p> {
     si: usize,
     lane: usize,
     family: u32,
     multi: bool,
-    reach: &'p BTreeSet<usize>,
+    reach: &'p BTreeMap<usize, S>,
     sharing: &'p [Sharing],
 }
 
 impl BarrierCtx<'_> {
-    /// Whether an earlier event completed before this submission began.
-    fn reached(&self, e: &Event) -> bool {
+    /// Whether an earlier event completed before the first scope of a
+    /// barrier at `src` in this submission: through a wait covering one of
+    /// those stages, or (the caller's use before the frame) at all.
+    fn reached(&self, e: &Event, src: S) -> bool {
         match e.submission {
-            Some(s) => self.reach.contains(&s),
-            None => self.multi && e.lane != self.lane && (self.si == 0 || self.reach.contains(&0)),
+            Some(s) => self
+                .reach
+                .get(&s)
+                .is_some_and(|c| c.intersects(expand(src))),
+            None => {
+                self.multi && e.lane != self.lane && (self.si == 0 || self.reach.contains_key(&0))
+            }
         }
     }
 }
@@ -495,7 +579,7 @@ fn apply_barrier(
                 }
                 st.owner = None;
                 let covered = st.write.iter().chain(st.reads.iter()).all(|e| {
-                    cx.reached(e)
+                    cx.reached(e, b.src_stage)
                         || (e.lane == cx.lane && expand(b.src_stage).intersects(e.stage | e.chain))
                 });
                 if !covered {
@@ -506,7 +590,7 @@ fn apply_barrier(
                 st.released = Some((b.src_family, b.dst_family, old, new, cx.si));
             } else if b.dst_family == cx.family {
                 match st.released.take() {
-                    Some((sf, df, o, n, rs)) if sf == b.src_family && df == b.dst_family && o == old && n == new && cx.reach.contains(&rs) => {
+                    Some((sf, df, o, n, rs)) if sf == b.src_family && df == b.dst_family && o == old && n == new && cx.reach.contains_key(&rs) => {
                         st.layout = new;
                         if exclusive && st.defined {
                             st.owner = Some(cx.family);
@@ -541,7 +625,7 @@ fn apply_barrier(
         }
         if old != new {
             let covered = st.write.iter().chain(st.reads.iter()).all(|e| {
-                cx.reached(e)
+                cx.reached(e, b.src_stage)
                     || (e.lane == cx.lane && expand(b.src_stage).intersects(e.stage | e.chain))
             });
             if !covered {
@@ -562,7 +646,7 @@ fn apply_barrier(
             // available to it; UNDEFINED discards them on purpose.
             let visible = match &st.write {
                 _ if old == vk::ImageLayout::UNDEFINED => b.dst_access,
-                Some(w) if cx.reached(w) => b.dst_access,
+                Some(w) if cx.reached(w, b.src_stage) => b.dst_access,
                 Some(w) => w.visible & b.dst_access,
                 None => b.dst_access,
             };

@@ -6,6 +6,7 @@
 //! write) to emit exactly the barriers, semaphore waits and ownership
 //! transfers the accesses need.
 
+use super::access::COMPUTE_QUEUE_STAGES;
 use super::builder::{AccessDecl, FrameGraph, PassId};
 use super::plan::{Barrier, BarrierTarget, Lane, Plan, PlannedPass, Submission, Transient, Wait};
 use super::resource::{is_depth_format, is_storage_format, Origin, ResourceDecl, ResourceKind};
@@ -218,6 +219,22 @@ impl<'a> FrameGraph<'a> {
     }
 }
 
+/// A barrier on the compute-only family whose other side is a graphics
+/// stage (an export for a fragment shader, say) names ALL_COMMANDS there
+/// instead: a superset the queue supports, ordered before the semaphore
+/// that hands the image to the graphics queue.
+fn fit_compute_queue(b: &mut Barrier) {
+    let fit = |s: vk::PipelineStageFlags2| {
+        if COMPUTE_QUEUE_STAGES.contains(s) {
+            s
+        } else {
+            (s & COMPUTE_QUEUE_STAGES) | vk::PipelineStageFlags2::ALL_COMMANDS
+        }
+    };
+    b.src_stage = fit(b.src_stage);
+    b.dst_stage = fit(b.dst_stage);
+}
+
 struct Compiler<'g, 'a> {
     graph: &'g FrameGraph<'a>,
     lanes: Vec<Lane>,
@@ -245,6 +262,16 @@ impl<'g, 'a> Compiler<'g, 'a> {
                         resource: r.name.clone(),
                         family: f,
                         graphics: queues.graphics_family,
+                    });
+                }
+                // vkao's async family is compute-only: a graphics access there
+                // is a wrong claim, and the release barrier built from it
+                // would name stages that family cannot run.
+                if f != IGNORED && f != queues.graphics_family && initial.needs_graphics_queue() {
+                    return Err(GraphError::GraphicsAccessOnComputeFamily {
+                        resource: r.name.clone(),
+                        access: initial,
+                        family: f,
                     });
                 }
             }
@@ -654,6 +681,20 @@ impl<'g, 'a> Compiler<'g, 'a> {
             }
         }
 
+        let graphics_family = self.lanes[0].family;
+        for sub in &subs {
+            if self.lanes[sub.lane].family == graphics_family {
+                continue;
+            }
+            for &pi in &sub.passes {
+                passes[pi].barriers.iter_mut().for_each(fit_compute_queue);
+            }
+        }
+        for sub in subs.iter_mut() {
+            if self.lanes[sub.lane].family != graphics_family {
+                sub.end_barriers.iter_mut().for_each(fit_compute_queue);
+            }
+        }
         let transients = self.transients(&concurrent_users);
         Ok(Plan {
             lanes: self.lanes.clone(),

@@ -22,5 +22,6 @@ pub use execute::{
 pub use plan::{Barrier, BarrierTarget, Lane, Plan, PlannedPass, Submission, Transient, Wait};
 pub use resource::{
     format_aspect, format_texel_size, is_depth_format, is_storage_format, BufferDesc, BufferHandle,
-    ExportState, ImageDesc, ImageHandle, ImportedBuffer, ImportedImage, Subresources,
+    ExportState, ImageBounds, ImageDesc, ImageHandle, ImageProblem, ImportedBuffer, ImportedImage,
+    Subresources, UNIVERSAL_IMAGE_BOUNDS,
 };

@@ -82,9 +82,7 @@ impl ImageDesc {
     /// The same image with `mip_levels` mips, or the full chain where the
     /// image is too small for that many (a 1x1 image has one mip).
     pub fn with_mips_up_to(self, mip_levels: u32) -> Self {
-        let e = self.extent;
-        let full_chain = 32 - e.width.max(e.height).max(e.depth).max(1).leading_zeros();
-        self.with_mips(mip_levels.min(full_chain))
+        self.with_mips(mip_levels.min(self.full_mip_chain()))
     }
 
     /// The same image with `array_layers` layers.
@@ -120,6 +118,151 @@ impl ImageDesc {
     /// Aspect mask covering every aspect of the format, as barriers need it.
     pub fn aspect(&self) -> vk::ImageAspectFlags {
         format_aspect(self.format)
+    }
+
+    /// Mips in the full chain of this extent (a 1x1 image has one).
+    pub fn full_mip_chain(&self) -> u32 {
+        let e = self.extent;
+        32 - e.width.max(e.height).max(e.depth).max(1).leading_zeros()
+    }
+
+    /// What makes this description impossible on every Vulkan device, found
+    /// without one: counts of zero, a mip chain longer than the extent has,
+    /// a layered 3D image, no format, or sizes beyond [`UNIVERSAL_IMAGE_BOUNDS`].
+    /// A description that passes may still exceed one device's limits; the
+    /// device check ([`Gpu::check_image`](crate::Gpu::check_image)) catches those.
+    pub fn impossibility(&self) -> Option<ImageProblem> {
+        let e = self.extent;
+        let b = UNIVERSAL_IMAGE_BOUNDS;
+        let problem = |field, value: String, limit: String, fix: &str| ImageProblem {
+            field,
+            value,
+            limit,
+            fix: fix.to_owned(),
+        };
+        for (field, v) in [
+            ("extent.width", e.width),
+            ("extent.height", e.height),
+            ("extent.depth", e.depth),
+            ("mip_levels", self.mip_levels),
+            ("array_layers", self.array_layers),
+        ] {
+            if v == 0 {
+                return Some(problem(
+                    field,
+                    "0".into(),
+                    "every count must be at least 1".into(),
+                    "give the image a size of at least 1x1x1 with 1 mip and 1 layer",
+                ));
+            }
+        }
+        if self.format == vk::Format::UNDEFINED {
+            return Some(problem(
+                "format",
+                "UNDEFINED".into(),
+                "an image needs a texel format".into(),
+                "name the format the image holds, e.g. R8_UNORM",
+            ));
+        }
+        let limit = if e.depth > 1 {
+            b.dimension_3d
+        } else {
+            b.dimension_2d
+        };
+        for (field, v) in [
+            ("extent.width", e.width),
+            ("extent.height", e.height),
+            ("extent.depth", e.depth),
+        ] {
+            if v > limit {
+                return Some(problem(
+                    field,
+                    v.to_string(),
+                    format!("no Vulkan device makes images larger than {limit} in that dimension"),
+                    "check the size the image was described with (a width or height read from the wrong place?)",
+                ));
+            }
+        }
+        if self.mip_levels > self.full_mip_chain() {
+            return Some(problem(
+                "mip_levels",
+                self.mip_levels.to_string(),
+                format!(
+                    "a {}x{}x{} image has at most {} mips (its full chain)",
+                    e.width,
+                    e.height,
+                    e.depth,
+                    self.full_mip_chain()
+                ),
+                "ask for fewer mips, or use ImageDesc::with_mips_up_to, which stops at the full chain",
+            ));
+        }
+        if e.depth > 1 && self.array_layers > 1 {
+            return Some(problem(
+                "array_layers",
+                self.array_layers.to_string(),
+                format!("a 3D image (depth {}) has exactly 1 layer", e.depth),
+                "use depth 1 for a layered 2D image, or 1 layer for a 3D image",
+            ));
+        }
+        if self.array_layers > b.array_layers {
+            return Some(problem(
+                "array_layers",
+                self.array_layers.to_string(),
+                format!(
+                    "no Vulkan device makes images with more than {} layers",
+                    b.array_layers
+                ),
+                "check the layer count the image was described with",
+            ));
+        }
+        None
+    }
+}
+
+/// Sizes no Vulkan device exceeds, so a description beyond them is refused
+/// before any device is asked. They also bound the per-subresource state the
+/// plan compiler keeps (at most 32 mips x 16384 layers per image).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ImageBounds {
+    /// Largest width or height of a 1D/2D image.
+    pub dimension_2d: u32,
+    /// Largest width, height or depth of a 3D image.
+    pub dimension_3d: u32,
+    /// Most array layers.
+    pub array_layers: u32,
+}
+
+/// Twice the largest limits devices report today (maxImageDimension2D 32768,
+/// maxImageDimension3D 16384, maxImageArrayLayers 8192), so no real image is
+/// refused here while a garbage description is.
+pub const UNIVERSAL_IMAGE_BOUNDS: ImageBounds = ImageBounds {
+    dimension_2d: 65536,
+    dimension_3d: 32768,
+    array_layers: 16384,
+};
+
+/// Why an image description cannot be made: the field, its value, the limit
+/// it broke and what to do instead.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ImageProblem {
+    /// The `ImageDesc` field (or `usage`, `format`) at fault.
+    pub field: &'static str,
+    /// Its value.
+    pub value: String,
+    /// The limit it broke, with whose limit it is.
+    pub limit: String,
+    /// What to do instead.
+    pub fix: String,
+}
+
+impl std::fmt::Display for ImageProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} is {}, but {}; {}",
+            self.field, self.value, self.limit, self.fix
+        )
     }
 }
 
