@@ -399,6 +399,91 @@ fn the_pipeline_cache_is_persisted_and_reloaded() {
 }
 
 #[test]
+fn a_pipeline_cache_path_that_is_not_a_cache_is_neither_read_nor_overwritten() {
+    let dir = std::env::temp_dir().join(format!("vkao-cache-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let open = |path: &std::path::Path| {
+        vkao::Gpu::new(&vkao::GpuConfig {
+            validation: Some(true),
+            pipeline_cache: Some(path.to_owned()),
+            ..Default::default()
+        })
+        .unwrap()
+    };
+    // Each used to cost something: /dev/full was read until the process
+    // was killed for memory, a FIFO hung start-up, a user's file was
+    // replaced by a 32-byte cache, a folder failed silently beside a stray
+    // NAME.tmp.
+    let fifo = dir.join("fifo");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let folder = dir.join("folder");
+    std::fs::create_dir_all(&folder).unwrap();
+    let notes = dir.join("notes.txt");
+    std::fs::write(&notes, b"someone's notes, longer than a cache header is").unwrap();
+    // A real cache of another device: the same header with another UUID.
+    let other = dir.join("other-device.bin");
+    {
+        let path = dir.join("ours.bin");
+        drop(open(&path));
+        let mut data = std::fs::read(&path).unwrap();
+        data[16] ^= 0xff;
+        std::fs::write(&other, &data).unwrap();
+    }
+    let cases: [(&std::path::Path, &str); 5] = [
+        (std::path::Path::new("/dev/full"), "character device"),
+        (&fifo, "FIFO"),
+        (&folder, "folder"),
+        (&notes, "not a Vulkan pipeline cache"),
+        (&other, "not a Vulkan pipeline cache"),
+    ];
+    for (path, why) in cases {
+        // Only regular files are read back here: /dev/full never ends.
+        let contents = |p: &std::path::Path| p.is_file().then(|| std::fs::read(p).unwrap());
+        let before = contents(path);
+        let gpu = open(path);
+        let _k = Kernels::new(&gpu);
+        let problem = gpu.pipeline_cache_problem().unwrap_or_default();
+        assert!(
+            problem.contains(&path.display().to_string()) && problem.contains(why),
+            "{}: {problem}",
+            path.display()
+        );
+        let saved = gpu.save_pipeline_cache().unwrap_err().to_string();
+        assert!(saved.contains(why), "{saved}");
+        assert_clean(&gpu);
+        drop(gpu);
+        assert_eq!(contents(path), before);
+    }
+    use std::os::unix::fs::FileTypeExt;
+    assert!(std::fs::metadata("/dev/full")
+        .unwrap()
+        .file_type()
+        .is_char_device());
+    // Nothing but the files made above is left: no temporary beside any of them.
+    let mut left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(
+        left,
+        [
+            "fifo",
+            "folder",
+            "notes.txt",
+            "other-device.bin",
+            "ours.bin"
+        ]
+    );
+    assert_eq!(std::fs::read_dir(&folder).unwrap().count(), 0);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn vkao_device_picks_by_name_and_explains_a_miss() {
     let config = vkao::GpuConfig {
         validation: Some(false),

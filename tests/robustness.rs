@@ -718,3 +718,227 @@ fn the_vulkan_1_2_khr_path_runs_clean_and_matches_the_core_path() {
     .to_string();
     assert!(e.contains("supports only Vulkan 1.1"), "{e}");
 }
+
+/// The description's outcome: made (its name) or refused (the field the
+/// error names). Validation must stay silent either way.
+fn try_image(gpu: &vkao::Gpu, desc: ImageDesc, usage: vk::ImageUsageFlags) -> Result<(), String> {
+    match Image::new(gpu, "probe", desc, usage) {
+        Ok(_) => Ok(()),
+        Err(vkao::Error::UnsupportedImage {
+            image,
+            device,
+            problem,
+        }) => {
+            assert_eq!(image, "probe");
+            assert_eq!(device, gpu.info().name);
+            assert!(
+                !problem.limit.is_empty() && !problem.fix.is_empty(),
+                "{problem}"
+            );
+            Err(problem.field.to_owned())
+        }
+        Err(other) => panic!("{desc:?} {usage:?}: expected UnsupportedImage, got {other}"),
+    }
+}
+
+#[test]
+fn image_descriptions_beyond_the_device_are_refused_before_vulkan_sees_them() {
+    let gpu = gpu();
+    let limits = gpu.info().image_limits;
+    let r8 = vk::Format::R8_UNORM;
+    let s = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE;
+    let volume = |depth| ImageDesc {
+        extent: vk::Extent3D {
+            width: 8,
+            height: 8,
+            depth,
+        },
+        ..ImageDesc::new_2d(8, 8, r8)
+    };
+    // Each of these reached vkCreateImage: the first corrupted lavapipe's
+    // heap (malloc(): invalid next size), the rest returned Ok and only the
+    // validation layer objected.
+    let cases = [
+        (ImageDesc::new_2d(16, 16, r8).with_mips(32), s, "mip_levels"),
+        (
+            ImageDesc::new_2d(limits.dimension_2d + 1, 16, r8),
+            s,
+            "extent.width",
+        ),
+        (
+            ImageDesc::new_2d(16, 16, r8).with_layers(100_000),
+            s,
+            "array_layers",
+        ),
+        (volume(limits.dimension_3d + 1), s, "extent.depth"),
+        (
+            ImageDesc::new_2d(16, 16, vk::Format::R8G8B8_UNORM),
+            vk::ImageUsageFlags::STORAGE,
+            "usage",
+        ),
+        (
+            ImageDesc::new_2d(16, 16, vk::Format::D32_SFLOAT),
+            vk::ImageUsageFlags::STORAGE,
+            "usage",
+        ),
+        (
+            ImageDesc::new_2d(16, 16, r8),
+            vk::ImageUsageFlags::empty(),
+            "usage",
+        ),
+        (
+            ImageDesc::new_2d(16, 16, vk::Format::UNDEFINED),
+            s,
+            "format",
+        ),
+        (volume(4).with_layers(2), s, "array_layers"),
+    ];
+    for (desc, usage, field) in cases {
+        assert_eq!(
+            try_image(&gpu, desc, usage),
+            Err(field.to_owned()),
+            "{desc:?} {usage:?}"
+        );
+    }
+    // The limits themselves are fine.
+    let edge = ImageDesc::new_2d(limits.dimension_2d, 1, r8).with_mips_up_to(32);
+    assert_eq!(try_image(&gpu, edge, s), Ok(()));
+    assert_eq!(try_image(&gpu, volume(4).with_mips(3), s), Ok(()));
+    assert_clean(&gpu);
+
+    // An import claiming a size no device has never compiles a plan.
+    let out = r16f_output(&gpu, 8, 8);
+    let mut claimed = out.import(Access::Nothing);
+    claimed.desc.extent = vk::Extent3D {
+        width: u32::MAX,
+        height: u32::MAX,
+        depth: 1,
+    };
+    let mut g = FrameGraph::new();
+    let h = g.import_image("claimed", claimed);
+    g.add_pass("w", QueueClass::Graphics)
+        .write(h, Access::ComputeStorageWrite);
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
+    let e = message(ex.execute(g));
+    assert!(e.contains("claimed") && e.contains("extent.width"), "{e}");
+    // One within every device's reach but beyond this one's is refused at
+    // execute, before anything is recorded.
+    let mut claimed = out.import(Access::Nothing);
+    claimed.desc.extent.width = limits.dimension_2d * 2;
+    let mut g = FrameGraph::new();
+    let h = g.import_image("claimed", claimed);
+    g.add_pass("w", QueueClass::Graphics)
+        .write(h, Access::ComputeStorageWrite);
+    let e = message(ex.execute(g));
+    assert!(e.contains("maxImageDimension2D"), "{e}");
+    ex.wait_idle().unwrap();
+    assert_clean(&gpu);
+}
+
+#[test]
+fn random_image_and_transient_descriptions_are_made_clean_or_refused_by_name() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestRunner};
+    let gpu = gpu();
+    let formats = [
+        vk::Format::UNDEFINED,
+        vk::Format::R8_UNORM,
+        vk::Format::R8G8B8_UNORM,
+        vk::Format::R16_SFLOAT,
+        vk::Format::R32_SFLOAT,
+        vk::Format::R8G8B8A8_SRGB,
+        vk::Format::D32_SFLOAT,
+        vk::Format::D24_UNORM_S8_UINT,
+        vk::Format::BC1_RGB_UNORM_BLOCK,
+        vk::Format::R64G64B64A64_SFLOAT,
+    ];
+    let usages = [
+        vk::ImageUsageFlags::SAMPLED,
+        vk::ImageUsageFlags::STORAGE,
+        vk::ImageUsageFlags::COLOR_ATTACHMENT,
+        vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+        vk::ImageUsageFlags::TRANSFER_SRC,
+        vk::ImageUsageFlags::TRANSFER_DST,
+    ];
+    // Sizes cluster around the interesting edges: 0, 1, small, the device's
+    // limits and far beyond them.
+    let dim = prop_oneof![
+        8 => 1u32..40,
+        1 => Just(0u32),
+        1 => Just(4096),
+        1 => Just(4097),
+        1 => Just(16384),
+        1 => Just(16385),
+        1 => Just(u32::MAX),
+    ];
+    let strategy = (
+        0..formats.len(),
+        dim.clone(),
+        dim,
+        prop_oneof![6 => Just(1u32), 1 => 0u32..6, 1 => Just(4097)],
+        prop_oneof![4 => Just(1u32), 2 => 0u32..8, 1 => Just(32), 1 => Just(u32::MAX)],
+        prop_oneof![4 => Just(1u32), 2 => 0u32..4, 1 => Just(2049), 1 => Just(100_000), 1 => Just(u32::MAX)],
+        proptest::collection::vec(proptest::bool::weighted(0.3), usages.len()),
+    );
+    let mut runner = TestRunner::new(Config {
+        cases: 300,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let made = std::cell::Cell::new(0);
+    let refused = std::cell::Cell::new(0);
+    let transients_run = std::cell::Cell::new(0);
+    runner
+        .run(&strategy, |(f, w, h, d, mips, layers, bits)| {
+            let desc = ImageDesc {
+                format: formats[f],
+                extent: vk::Extent3D {
+                    width: w,
+                    height: h,
+                    depth: d,
+                },
+                mip_levels: mips,
+                array_layers: layers,
+            };
+            let usage = usages
+                .iter()
+                .zip(&bits)
+                .filter(|(_, &on)| on)
+                .fold(vk::ImageUsageFlags::empty(), |u, (&b, _)| u | b);
+            match try_image(&gpu, desc, usage) {
+                Ok(()) => made.set(made.get() + 1),
+                Err(_) => refused.set(refused.get() + 1),
+            }
+            // The same description as a transient: its usage comes from the
+            // accesses, so it is a sampled storage image here.
+            let mut g = FrameGraph::new();
+            let t = g.create_image("transient", desc);
+            let t = g
+                .add_pass("w", QueueClass::Graphics)
+                .write(t, Access::ComputeStorageWrite);
+            g.add_pass("r", QueueClass::Graphics)
+                .read(t, Access::ComputeSampledRead);
+            let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
+            match ex.execute(g) {
+                Ok(()) => transients_run.set(transients_run.get() + 1),
+                Err(vkao::Error::Graph(_)) => {}
+                Err(vkao::Error::UnsupportedImage { problem, .. }) => {
+                    prop_assert!(!problem.fix.is_empty());
+                }
+                Err(other) => prop_assert!(false, "{desc:?}: unexpected {other}"),
+            }
+            ex.wait_idle().unwrap();
+            let report = gpu.validation_log().report();
+            prop_assert!(report.is_clean(), "{desc:?} {usage:?}:\n{report}");
+            Ok(())
+        })
+        .unwrap();
+    // Both outcomes were exercised, so the property is not vacuous.
+    let (made, refused) = (made.get(), refused.get());
+    assert!(made > 10 && refused > 10, "made {made}, refused {refused}");
+    assert!(
+        transients_run.get() > 10,
+        "{} transients ran",
+        transients_run.get()
+    );
+}

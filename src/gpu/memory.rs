@@ -50,6 +50,7 @@ pub(crate) fn create_image(
     usage: vk::ImageUsageFlags,
     concurrent_families: &[u32],
 ) -> Result<(vk::Image, Allocation)> {
+    gpu.check_image(name, desc, usage)?;
     let info = vk::ImageCreateInfo::default()
         .image_type(desc.image_type())
         .format(desc.format)
@@ -189,15 +190,6 @@ impl std::fmt::Debug for Image {
 impl Image {
     /// A new image; its contents start undefined.
     pub fn new(gpu: &Gpu, name: &str, desc: ImageDesc, usage: vk::ImageUsageFlags) -> Result<Self> {
-        let e = desc.extent;
-        if e.width == 0
-            || e.height == 0
-            || e.depth == 0
-            || desc.mip_levels == 0
-            || desc.array_layers == 0
-        {
-            return Err(Error::InvalidInput { what: "image extent", problem: format!("'{name}' is {}x{}x{} with {} mips and {} layers; every count must be at least 1", e.width, e.height, e.depth, desc.mip_levels, desc.array_layers) });
-        }
         let (image, allocation) = create_image(gpu, name, &desc, usage, &[])?;
         Ok(Self {
             memory: Arc::new(ImageMemory {

@@ -7,6 +7,8 @@ mod select;
 mod validation;
 
 pub(crate) use memory::{create_buffer as create_buffer_raw, create_image as create_image_raw};
+mod image_check;
+mod pipeline_cache;
 pub use memory::{one_shot, Buffer, Image};
 pub use select::{choose as choose_device, Candidate};
 pub use validation::{ValidationLog, ValidationReport};
@@ -89,6 +91,8 @@ pub struct DeviceInfo {
     pub vendor_id: u32,
     /// Device id.
     pub device_id: u32,
+    /// maxImageDimension2D, maxImageDimension3D and maxImageArrayLayers.
+    pub image_limits: crate::graph::ImageBounds,
 }
 
 /// An engine's own Vulkan objects, for [`Gpu::from_external`].
@@ -166,6 +170,9 @@ struct Shared {
     info: DeviceInfo,
     pipeline_cache: vk::PipelineCache,
     pipeline_cache_path: Option<PathBuf>,
+    /// The first pipeline-cache problem, reported once on stderr and kept
+    /// for `pipeline_cache_problem`.
+    cache_problem: Mutex<Option<String>>,
     queue_lock: Mutex<()>,
     sync2: Sync2Commands,
     shader_uses: Mutex<std::collections::BTreeMap<(String, String), u64>>,
@@ -190,6 +197,22 @@ impl std::fmt::Debug for Gpu {
 
 fn vkr(call: &'static str) -> impl Fn(vk::Result) -> Error {
     move |result| Error::Vulkan { call, result }
+}
+
+/// The loader found no driver: say so, and how to get or pick one, instead
+/// of the bare Vulkan result.
+fn no_driver(detail: &str) -> Error {
+    let chosen = ["VK_DRIVER_FILES", "VK_ICD_FILENAMES"]
+        .iter()
+        .find_map(|v| {
+            std::env::var(v).ok().map(|val| {
+                format!("; {v} is set to '{val}', check that it names an installed driver manifest")
+            })
+        })
+        .unwrap_or_default();
+    Error::NoDriver {
+        detail: format!("{detail}{chosen}"),
+    }
 }
 
 fn env_flag(name: &str) -> Option<bool> {
@@ -388,8 +411,16 @@ impl Gpu {
         if validation {
             info = info.push_next(&mut features);
         }
-        let instance =
-            unsafe { entry.create_instance(&info, None) }.map_err(vkr("vkCreateInstance"))?;
+        let instance = unsafe { entry.create_instance(&info, None) }.map_err(|result| {
+            if result == vk::Result::ERROR_INCOMPATIBLE_DRIVER {
+                no_driver("vkCreateInstance answered ERROR_INCOMPATIBLE_DRIVER")
+            } else {
+                Error::Vulkan {
+                    call: "vkCreateInstance",
+                    result,
+                }
+            }
+        })?;
         let debug_instance =
             has_debug_utils.then(|| ash::ext::debug_utils::Instance::new(&entry, &instance));
         let messenger = match &debug_instance {
@@ -472,6 +503,7 @@ impl Gpu {
                     owned: true,
                     pipeline_cache: vk::PipelineCache::null(),
                     pipeline_cache_path: cache_path,
+                    cache_problem: Mutex::new(None),
                     queue_lock: Mutex::new(()),
                     sync2,
                     shader_uses: Mutex::new(Default::default()),
@@ -542,6 +574,7 @@ impl Gpu {
             owned: false,
             pipeline_cache: vk::PipelineCache::null(),
             pipeline_cache_path: None,
+            cache_problem: Mutex::new(None),
             queue_lock: Mutex::new(()),
             sync2,
             shader_uses: Mutex::new(Default::default()),
@@ -550,12 +583,17 @@ impl Gpu {
     }
 
     fn finish(mut shared: Shared) -> Result<Self> {
-        let initial = shared
+        let found = shared
             .pipeline_cache_path
             .as_ref()
-            .and_then(|p| std::fs::read(p).ok())
-            .filter(|d| cache_header_matches(d, &shared.info))
-            .unwrap_or_default();
+            .map(|p| (p, pipeline_cache::inspect(p, &shared.info)));
+        let initial = match &found {
+            Some((_, file)) => file.initial_data().to_vec(),
+            None => Vec::new(),
+        };
+        if let Some((path, pipeline_cache::CacheFile::Foreign(why))) = &found {
+            report_cache_problem(&shared, &pipeline_cache::refused(path, why));
+        }
         let info = vk::PipelineCacheCreateInfo::default().initial_data(&initial);
         // The Shared drop cleans up whatever was made so far if this fails.
         shared.pipeline_cache = unsafe { shared.device.create_pipeline_cache(&info, None) }
@@ -585,6 +623,9 @@ impl Gpu {
         let _ = entry;
         let physicals = unsafe { instance.enumerate_physical_devices() }
             .map_err(vkr("vkEnumeratePhysicalDevices"))?;
+        if physicals.is_empty() {
+            return Err(no_driver("the loader lists no physical device"));
+        }
         let mut candidates = Vec::new();
         for &pd in &physicals {
             let props = unsafe { instance.get_physical_device_properties(pd) };
@@ -976,9 +1017,17 @@ impl Gpu {
     }
 
     /// Writes the pipeline cache to the configured path now (it is also
-    /// written when the context is dropped).
+    /// written when the context is dropped). Refuses a path where something
+    /// other than one of this device's caches stands.
     pub fn save_pipeline_cache(&self) -> Result<()> {
         save_cache(&self.0)
+    }
+
+    /// The first problem with the pipeline cache file (unusable path, a
+    /// file that is not this device's cache, a failed write), which was also
+    /// printed once as a warning; `None` while the cache works.
+    pub fn pipeline_cache_problem(&self) -> Option<String> {
+        self.0.cache_problem.lock().ok().and_then(|p| p.clone())
     }
 }
 
@@ -988,40 +1037,19 @@ fn save_cache(s: &Shared) -> Result<()> {
     };
     let data = unsafe { s.device.get_pipeline_cache_data(s.pipeline_cache) }
         .map_err(vkr("vkGetPipelineCacheData"))?;
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|source| Error::Io {
-            what: "creating the pipeline cache folder",
-            path: dir.to_owned(),
-            source,
-        })?;
-    }
-    // Write then rename, so a crash never leaves a torn cache behind.
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, &data).map_err(|source| Error::Io {
-        what: "writing the pipeline cache",
-        path: tmp.clone(),
-        source,
-    })?;
-    std::fs::rename(&tmp, path).map_err(|source| Error::Io {
-        what: "replacing the pipeline cache",
-        path: path.clone(),
-        source,
-    })
+    pipeline_cache::save(path, &data, &s.info)
 }
 
-/// Vulkan's pipeline-cache header: length, version, vendor, device, UUID.
-/// Data for another device or driver is dropped rather than handed over.
-fn cache_header_matches(data: &[u8], info: &DeviceInfo) -> bool {
-    let word = |i: usize| {
-        data.get(i * 4..i * 4 + 4)
-            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-    };
-    data.len() >= 32
-        && word(0).is_some_and(|l| l >= 32)
-        && word(1) == Some(vk::PipelineCacheHeaderVersion::ONE.as_raw() as u32)
-        && word(2) == Some(info.vendor_id)
-        && word(3) == Some(info.device_id)
-        && data[16..32] == info.pipeline_cache_uuid
+/// Says the first pipeline-cache problem on stderr, once per context: a
+/// cache that cannot be used costs only start-up time, so it must not fail
+/// the caller, but it must not go unnoticed either.
+fn report_cache_problem(s: &Shared, e: &Error) {
+    if let Ok(mut first) = s.cache_problem.lock() {
+        if first.is_none() {
+            eprintln!("vkao warning: {e}");
+            *first = Some(e.to_string());
+        }
+    }
 }
 
 fn unusable_reason(
@@ -1085,6 +1113,7 @@ fn device_info(
         pipeline_cache_uuid: props.pipeline_cache_uuid,
         vendor_id: props.vendor_id,
         device_id: props.device_id,
+        image_limits: image_check::device_image_bounds(&props.limits),
     }
 }
 
@@ -1093,7 +1122,9 @@ impl Drop for Shared {
         unsafe {
             let _ = self.device.device_wait_idle();
             if self.pipeline_cache != vk::PipelineCache::null() {
-                let _ = save_cache(self);
+                if let Err(e) = save_cache(self) {
+                    report_cache_problem(self, &e);
+                }
                 self.device
                     .destroy_pipeline_cache(self.pipeline_cache, None);
             }

@@ -612,6 +612,14 @@ impl GraphExecutor {
         if plan.graph_id != graph.id {
             return Err(Error::InvalidInput { what: "plan", problem: "it was compiled from another frame graph; compile this graph and execute that plan".into() });
         }
+        // An import describes an image vkao did not make: a size beyond the
+        // device's limits means the description is wrong, and views or
+        // barriers built from it would be too.
+        for r in &graph.resources {
+            if let (Origin::ImportedImage(_), ResourceKind::Image(desc)) = (&r.origin, &r.kind) {
+                self.gpu.check_imported_image(&r.name, desc)?;
+            }
+        }
         let si = (self.frame % FRAMES_IN_FLIGHT as u64) as usize;
         self.retire_slot(si)?;
         self.retire_unused();

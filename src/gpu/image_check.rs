@@ -1,0 +1,297 @@
+//! Image descriptions checked against the device before Vulkan sees them.
+//!
+//! Drivers trust `vkCreateImage`'s caller: lavapipe corrupts its heap on a
+//! 16x16 image with 32 mips, and an unsupported format/usage pair only makes
+//! the validation layer speak. So every image vkao creates, and every image
+//! an engine imports, passes through here first.
+
+use super::Gpu;
+use crate::graph::{ImageBounds, ImageDesc, ImageProblem};
+use crate::{Error, Result};
+use ash::vk;
+
+/// The format feature each usage needs in optimal tiling.
+const USAGE_FEATURES: [(vk::ImageUsageFlags, vk::FormatFeatureFlags, &str); 6] = [
+    (
+        vk::ImageUsageFlags::SAMPLED,
+        vk::FormatFeatureFlags::SAMPLED_IMAGE,
+        "SAMPLED",
+    ),
+    (
+        vk::ImageUsageFlags::STORAGE,
+        vk::FormatFeatureFlags::STORAGE_IMAGE,
+        "STORAGE",
+    ),
+    (
+        vk::ImageUsageFlags::COLOR_ATTACHMENT,
+        vk::FormatFeatureFlags::COLOR_ATTACHMENT,
+        "COLOR_ATTACHMENT",
+    ),
+    (
+        vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+        vk::FormatFeatureFlags::DEPTH_STENCIL_ATTACHMENT,
+        "DEPTH_STENCIL_ATTACHMENT",
+    ),
+    (
+        vk::ImageUsageFlags::TRANSFER_SRC,
+        vk::FormatFeatureFlags::TRANSFER_SRC,
+        "TRANSFER_SRC",
+    ),
+    (
+        vk::ImageUsageFlags::TRANSFER_DST,
+        vk::FormatFeatureFlags::TRANSFER_DST,
+        "TRANSFER_DST",
+    ),
+];
+
+/// The usage bits vkao knows how to check; others (video, fragment density,
+/// …) need extensions vkao does not enable.
+const KNOWN_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
+    vk::ImageUsageFlags::SAMPLED.as_raw()
+        | vk::ImageUsageFlags::STORAGE.as_raw()
+        | vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw()
+        | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT.as_raw()
+        | vk::ImageUsageFlags::TRANSFER_SRC.as_raw()
+        | vk::ImageUsageFlags::TRANSFER_DST.as_raw()
+        | vk::ImageUsageFlags::INPUT_ATTACHMENT.as_raw()
+        | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT.as_raw(),
+);
+
+/// The image limits of a physical device.
+pub(crate) fn device_image_bounds(limits: &vk::PhysicalDeviceLimits) -> ImageBounds {
+    ImageBounds {
+        dimension_2d: limits.max_image_dimension2_d,
+        dimension_3d: limits.max_image_dimension3_d,
+        array_layers: limits.max_image_array_layers,
+    }
+}
+
+fn problem(field: &'static str, value: String, limit: String, fix: &str) -> ImageProblem {
+    ImageProblem {
+        field,
+        value,
+        limit,
+        fix: fix.to_owned(),
+    }
+}
+
+/// Sizes beyond this device's limits (the description itself is sound).
+pub(crate) fn exceeds_bounds(desc: &ImageDesc, device: &ImageBounds) -> Option<ImageProblem> {
+    let e = desc.extent;
+    let (limit, name) = if e.depth > 1 {
+        (device.dimension_3d, "maxImageDimension3D")
+    } else {
+        (device.dimension_2d, "maxImageDimension2D")
+    };
+    for (field, v) in [
+        ("extent.width", e.width),
+        ("extent.height", e.height),
+        ("extent.depth", e.depth),
+    ] {
+        if v > limit {
+            return Some(problem(
+                field,
+                v.to_string(),
+                format!("the device's {name} is {limit}"),
+                "render at a size within the limit (or split the image)",
+            ));
+        }
+    }
+    if desc.array_layers > device.array_layers {
+        return Some(problem(
+            "array_layers",
+            desc.array_layers.to_string(),
+            format!(
+                "the device's maxImageArrayLayers is {}",
+                device.array_layers
+            ),
+            "use fewer layers",
+        ));
+    }
+    None
+}
+
+fn usage_names(usage: vk::ImageUsageFlags) -> String {
+    format!("{usage:?}")
+}
+
+impl Gpu {
+    /// Whether this device can create an image of `desc` with `usage`
+    /// (optimal tiling, one sample, exclusive or concurrent alike). Checks,
+    /// without creating anything: the description's own consistency (mip
+    /// chain, 3D layers, format), the device's maxImageDimension2D/3D and
+    /// maxImageArrayLayers, the format's features for each usage bit, and
+    /// `vkGetPhysicalDeviceImageFormatProperties` for this combination. The
+    /// error names the field, its value, the limit and the fix.
+    pub fn check_image(
+        &self,
+        name: &str,
+        desc: &ImageDesc,
+        usage: vk::ImageUsageFlags,
+    ) -> Result<()> {
+        self.image_problem(desc, usage).map_or(Ok(()), |problem| {
+            Err(Error::UnsupportedImage {
+                image: name.to_owned(),
+                device: self.info().name.clone(),
+                problem: Box::new(problem),
+            })
+        })
+    }
+
+    /// Like [`check_image`](Self::check_image) for an image someone else made
+    /// and describes to vkao (an import): only the sizes, since its format
+    /// and usage were the creator's to check.
+    pub(crate) fn check_imported_image(&self, name: &str, desc: &ImageDesc) -> Result<()> {
+        desc.impossibility()
+            .or_else(|| exceeds_bounds(desc, &self.info().image_limits))
+            .map_or(Ok(()), |problem| {
+                Err(Error::UnsupportedImage {
+                    image: name.to_owned(),
+                    device: self.info().name.clone(),
+                    problem: Box::new(problem),
+                })
+            })
+    }
+
+    fn image_problem(&self, desc: &ImageDesc, usage: vk::ImageUsageFlags) -> Option<ImageProblem> {
+        if let Some(p) = desc.impossibility() {
+            return Some(p);
+        }
+        if usage.is_empty() {
+            return Some(problem(
+                "usage",
+                "empty".into(),
+                "Vulkan images need at least one usage".into(),
+                "give the usages the image serves (e.g. SAMPLED | STORAGE)",
+            ));
+        }
+        if !KNOWN_USAGE.contains(usage) {
+            return Some(problem(
+                "usage",
+                usage_names(usage),
+                "vkao only creates images with sampled, storage, attachment and transfer usages"
+                    .into(),
+                "create images with other usages through your own allocator and import them",
+            ));
+        }
+        if let Some(p) = exceeds_bounds(desc, &self.info().image_limits) {
+            return Some(p);
+        }
+        let instance = self.instance();
+        let pd = self.physical_device();
+        let features = unsafe { instance.get_physical_device_format_properties(pd, desc.format) }
+            .optimal_tiling_features;
+        for (bit, feature, bit_name) in USAGE_FEATURES {
+            if usage.contains(bit) && !features.contains(feature) {
+                return Some(problem(
+                    "usage",
+                    format!("{bit_name} on {:?}", desc.format),
+                    format!(
+                        "the device does not support {feature:?} for {:?} in optimal tiling",
+                        desc.format
+                    ),
+                    "pick a format the device supports for that usage (vkao's storage formats are listed by graph::is_storage_format)",
+                ));
+            }
+        }
+        let props = unsafe {
+            instance.get_physical_device_image_format_properties(
+                pd,
+                desc.format,
+                desc.image_type(),
+                vk::ImageTiling::OPTIMAL,
+                usage,
+                vk::ImageCreateFlags::empty(),
+            )
+        };
+        let props = match props {
+            Ok(p) => p,
+            Err(result) => {
+                return Some(problem(
+                    "format",
+                    format!(
+                        "{:?} as a {:?} image with {}",
+                        desc.format,
+                        desc.image_type(),
+                        usage_names(usage)
+                    ),
+                    format!("vkGetPhysicalDeviceImageFormatProperties answers {result:?}"),
+                    "pick another format, image type or usage",
+                ))
+            }
+        };
+        let e = desc.extent;
+        let m = props.max_extent;
+        for (field, v, max) in [
+            ("extent.width", e.width, m.width),
+            ("extent.height", e.height, m.height),
+            ("extent.depth", e.depth, m.depth),
+        ] {
+            if v > max {
+                return Some(problem(
+                    field,
+                    v.to_string(),
+                    format!(
+                        "{:?} images with this usage reach at most {max}",
+                        desc.format
+                    ),
+                    "use a smaller size or another format",
+                ));
+            }
+        }
+        if desc.mip_levels > props.max_mip_levels {
+            return Some(problem(
+                "mip_levels",
+                desc.mip_levels.to_string(),
+                format!(
+                    "{:?} images with this usage have at most {} mips",
+                    desc.format, props.max_mip_levels
+                ),
+                "ask for fewer mips",
+            ));
+        }
+        if desc.array_layers > props.max_array_layers {
+            return Some(problem(
+                "array_layers",
+                desc.array_layers.to_string(),
+                format!(
+                    "{:?} images with this usage have at most {} layers",
+                    desc.format, props.max_array_layers
+                ),
+                "use fewer layers",
+            ));
+        }
+        if let Some(bytes) = estimated_bytes(desc) {
+            if bytes > props.max_resource_size {
+                return Some(problem(
+                    "extent",
+                    format!(
+                        "{}x{}x{} ({bytes} bytes with its mips and layers)",
+                        e.width, e.height, e.depth
+                    ),
+                    format!(
+                        "the device's largest {:?} image is {} bytes",
+                        desc.format, props.max_resource_size
+                    ),
+                    "use a smaller size, fewer layers or a narrower format",
+                ));
+            }
+        }
+        None
+    }
+}
+
+/// Bytes of every mip and layer, where the format's texel size is known; the
+/// driver's own figure adds alignment, so this is a lower bound.
+fn estimated_bytes(desc: &ImageDesc) -> Option<u64> {
+    let texel = crate::graph::format_texel_size(desc.format)? as u64;
+    let texels: u64 = (0..desc.mip_levels)
+        .map(|l| {
+            let e = desc.mip_extent(l);
+            e.width as u64 * e.height as u64 * e.depth as u64
+        })
+        .sum();
+    texels
+        .checked_mul(texel)?
+        .checked_mul(desc.array_layers as u64)
+}
