@@ -942,3 +942,30 @@ fn random_image_and_transient_descriptions_are_made_clean_or_refused_by_name() {
         transients_run.get()
     );
 }
+
+#[test]
+fn no_vulkan_driver_is_said_as_such_with_how_to_get_one() {
+    // What a machine without mesa-vulkan-drivers (or with a stale
+    // VK_ICD_FILENAMES) looks like to the loader.
+    let out = std::process::Command::new(example_binary("headless"))
+        .args([
+            "--out",
+            &std::env::temp_dir()
+                .join("vkao-no-driver")
+                .display()
+                .to_string(),
+        ])
+        .env("VK_ICD_FILENAMES", "/nonexistent/vkao_icd.json")
+        .env_remove("VK_DRIVER_FILES")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("no Vulkan driver was found")
+            && err.contains("mesa-vulkan-drivers")
+            && err.contains("VK_ICD_FILENAMES is set to '/nonexistent/vkao_icd.json'"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
