@@ -223,3 +223,133 @@ fn every_camera_convention_gives_the_same_depth_and_ao() {
         }
     }
 }
+
+/// The point at view-space `p` through `camera`'s projection: NDC and depth.
+fn to_ndc(camera: &Camera, p: Vec3) -> glam::Vec3 {
+    let c = camera.projection() * p.extend(1.0);
+    c.truncate() / c.w
+}
+
+#[test]
+fn invertibility_does_not_depend_on_scale() {
+    // A shadow-map style box 20000 units wide and deep: its determinant is
+    // about 5e-13, yet it is as well conditioned as a unit box.
+    for (what, p) in [
+        (
+            "ortho",
+            Mat4::orthographic_rh(-1e4, 1e4, -1e4, 1e4, 0.0, 2e4),
+        ),
+        (
+            "reversed ortho",
+            Mat4::orthographic_rh(-1e4, 1e4, -1e4, 1e4, 2e4, 0.0),
+        ),
+        (
+            "perspective in clip units of 1e-12",
+            Mat4::perspective_rh(1.0, 1.5, 0.1, 60.0) * 1e-12,
+        ),
+    ] {
+        let camera = Camera::from_projection(p).unwrap_or_else(|e| panic!("{what}: {e}"));
+        for v in [
+            Vec3::new(9000.0, -7000.0, -15000.0),
+            Vec3::new(-3.0, 2.0, -1.0),
+            Vec3::new(0.0, 0.0, -19999.0),
+        ] {
+            if what.starts_with("perspective") && v.z < -60.0 {
+                continue;
+            }
+            let ndc = to_ndc(&camera, v);
+            let back = camera.view_position(ndc.x, ndc.y, ndc.z);
+            assert!(
+                (back - v).length() <= 1e-4 * v.length(),
+                "{what}: {v} -> {ndc} -> {back}"
+            );
+            let depth = camera.linear_depth(ndc.x, ndc.y, ndc.z);
+            assert!(
+                (depth + v.z).abs() <= 1e-4 * v.z.abs(),
+                "{what}: depth {depth} for {v}"
+            );
+        }
+    }
+    let ortho =
+        Camera::from_projection(Mat4::orthographic_rh(-1e4, 1e4, -1e4, 1e4, 0.0, 2e4)).unwrap();
+    assert!(ortho.is_orthographic() && (ortho.far() - 2e4).abs() <= 1.0);
+
+    // Views in other units, scaling view space or world space: from this
+    // eye a 1e-4 scale has determinant 9.999999e-13.
+    let look = Mat4::look_at_rh(Vec3::new(0.0, 2.2, -4.0), Vec3::ZERO, Vec3::Y);
+    let perspective = Camera::from_projection(Mat4::perspective_rh(1.0, 1.5, 0.1, 60.0)).unwrap();
+    // A translation does not make a view any less invertible.
+    let far_away = Mat4::look_at_rh(Vec3::new(1e6, 2.0, 3.0), Vec3::new(1e6, 0.0, 0.0), Vec3::Y);
+    perspective.with_view(far_away).unwrap();
+    for scale in [1e-4f32, 1e-13, 1e4] {
+        let s = Mat4::from_scale(Vec3::splat(scale));
+        perspective
+            .with_view(look * s)
+            .unwrap_or_else(|e| panic!("world scaled by {scale}: {e}"));
+        let view = s * look;
+        let camera = perspective
+            .with_view(view)
+            .unwrap_or_else(|e| panic!("view scaled by {scale}: {e}"));
+        if scale >= 1e-4 {
+            // The normal matrix is defined up to scale; its direction must
+            // be the rotation's.
+            let n = (camera.normal_matrix() * Vec3::Y).normalize();
+            let expected = glam::Mat3::from_mat4(look) * Vec3::Y;
+            assert!((n - expected).length() < 1e-5, "{scale}: {n} vs {expected}");
+        }
+    }
+}
+
+#[test]
+fn singular_and_non_finite_matrices_are_still_refused() {
+    let p = Mat4::perspective_rh(1.0, 1.5, 0.1, 60.0);
+    let mut zero_row = p;
+    zero_row.z_axis.z = 0.0;
+    zero_row.w_axis.z = 0.0;
+    // z row a multiple of the w row: rank 3 with no zero row or column.
+    let mut dependent = p;
+    dependent.z_axis.z = 2.0 * dependent.z_axis.w;
+    dependent.w_axis.z = 2.0 * dependent.w_axis.w;
+    // Rows (-2, 0.5) and (-1, 0.25 + 3e-7) in z and w: dependent but for
+    // one part in a million, which no scaling of rows or columns hides.
+    let mut nearly = p;
+    nearly.z_axis.z = -2.0;
+    nearly.w_axis.z = 0.5;
+    nearly.z_axis.w = -1.0;
+    nearly.w_axis.w = 0.25 + 3e-7;
+    for (what, m) in [
+        ("zero row", zero_row),
+        ("dependent rows", dependent),
+        ("nearly dependent rows", nearly),
+        ("zero", Mat4::ZERO),
+    ] {
+        let msg = Camera::from_projection(m)
+            .err()
+            .unwrap_or_else(|| panic!("{what} accepted"))
+            .to_string();
+        assert!(msg.contains("not invertible"), "{what}: {msg}");
+    }
+    let mut nan = p;
+    nan.z_axis.z = f32::NAN;
+    let msg = Camera::from_projection(nan).unwrap_err().to_string();
+    assert!(msg.contains("NaN"), "{msg}");
+
+    let camera = Camera::from_projection(p).unwrap();
+    let look = Mat4::look_at_rh(Vec3::new(3.0, 2.0, 5.0), Vec3::ZERO, Vec3::Y);
+    for (what, view) in [
+        (
+            "flattened",
+            Mat4::from_scale(Vec3::new(1.0, 1.0, 0.0)) * look,
+        ),
+        ("zero", Mat4::ZERO),
+        ("NaN", look * f32::NAN),
+        ("infinite", look * f32::INFINITY),
+    ] {
+        let msg = camera
+            .with_view(view)
+            .err()
+            .unwrap_or_else(|| panic!("{what} view accepted"))
+            .to_string();
+        assert!(msg.contains("view matrix"), "{what}: {msg}");
+    }
+}

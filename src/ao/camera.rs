@@ -4,7 +4,7 @@
 //! forward. Nothing assumes a convention; everything is read off the matrix.
 
 use crate::{Error, Result};
-use glam::{Mat4, Vec3, Vec4};
+use glam::{DVec4, Mat4, Vec3, Vec4};
 
 /// Which way hardware depth runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,6 +37,77 @@ fn invalid(problem: String) -> Error {
     }
 }
 
+/// Largest [`scale_free_condition`] of a matrix accepted as invertible. f32
+/// inverts with a relative error up to about the condition number times
+/// 1.2e-7, so this keeps that error near 1%; real projections and views
+/// measure below 10.
+const MAX_CONDITION: f64 = 1e5;
+
+/// The smallest condition number (infinity norm) that scaling the rows and
+/// columns of `m` can reach: the Perron root of |m⁻¹|·|m| (Bauer, 1963).
+/// Infinite when `m` is singular.
+///
+/// The determinant and the plain condition number depend on units: an
+/// orthographic projection 20000 wide or a view scaled by 1e-4 is as
+/// invertible in floating point as one at unit scale, yet its determinant is
+/// tiny, and a view far from the origin has a large plain condition number
+/// from its translation alone. This measure is the same for all of them
+/// (a translation leaves it at its linear part's), so what is left says only
+/// how close to singular `m` is.
+fn scale_free_condition(m: Mat4) -> f64 {
+    // f64 holds the determinant and inverse of any finite f32 matrix.
+    let a = m.as_dmat4();
+    let det = a.determinant();
+    if det == 0.0 || !det.is_finite() {
+        return f64::INFINITY;
+    }
+    let inverse = a.inverse();
+    if !inverse.is_finite() {
+        return f64::INFINITY;
+    }
+    let b = inverse.abs() * a.abs();
+    // Power iteration from a positive vector: every step's largest ratio
+    // (b·x)ᵢ / xᵢ bounds the Perron root from above (Collatz–Wielandt).
+    let mut x = DVec4::ONE;
+    let mut bound = f64::INFINITY;
+    for _ in 0..64 {
+        let y = b * x;
+        bound = bound.min((y / x).max_element());
+        x = (y / y.max_element()).max(DVec4::splat(f64::MIN_POSITIVE));
+    }
+    if bound.is_finite() {
+        bound
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// `m`'s inverse, or why it has none usable in f32. The f32 inverse is kept
+/// when it is sound (as it always was); f64 takes over where f32's
+/// determinant underflows or overflows although the matrix is well
+/// conditioned, as for a view scaled by 1e-13.
+fn checked_inverse(m: Mat4) -> std::result::Result<Mat4, String> {
+    let condition = scale_free_condition(m);
+    if condition > MAX_CONDITION {
+        return Err(if condition.is_finite() {
+            format!("it is too close to singular to invert in f32 (condition number {condition:.1e} in the best units for its rows and columns; at most {MAX_CONDITION:.0e} is accepted)")
+        } else {
+            "it is singular (a zero row or column, or rows that depend on each other)".into()
+        });
+    }
+    let det = m.determinant();
+    let inverse = m.inverse();
+    if det.abs() >= f32::MIN_POSITIVE && inverse.is_finite() {
+        return Ok(inverse);
+    }
+    let inverse = m.as_dmat4().inverse().as_mat4();
+    if inverse.is_finite() {
+        Ok(inverse)
+    } else {
+        Err("its inverse has elements beyond f32's range".into())
+    }
+}
+
 impl Camera {
     /// Derives the camera from a Vulkan projection (clip = P · view, NDC y
     /// down, depth in [0, 1]). Rejects matrices that are not projections.
@@ -49,29 +120,27 @@ impl Camera {
         if cols.iter().any(|v| !v.is_finite()) {
             return Err(invalid("it contains NaN or infinite elements; pass a finite perspective or orthographic projection".into()));
         }
-        let det = projection.determinant();
-        if !det.is_finite() || det.abs() < 1e-12 {
-            return Err(invalid(format!("it is not invertible (determinant {det:e}); build it with e.g. Mat4::perspective_rh or Mat4::orthographic_rh")));
-        }
+        let inverse = checked_inverse(projection).map_err(|why| invalid(format!("it is not invertible: {why}; build it with e.g. Mat4::perspective_rh or Mat4::orthographic_rh")))?;
+        // Relative to each row's largest element, like the invertibility
+        // test, so the matrix's scale does not decide its kind.
+        let size = |row: Vec4| row.abs().max_element();
         let w_row = projection.row(3);
-        if w_row.x.abs() > 1e-6 || w_row.y.abs() > 1e-6 {
+        if w_row.x.abs() > 1e-6 * size(w_row) || w_row.y.abs() > 1e-6 * size(w_row) {
             return Err(invalid(format!("its w row {w_row} depends on x or y, so it is not a perspective or orthographic projection")));
         }
         let (x_row, y_row, z_row) = (projection.row(0), projection.row(1), projection.row(2));
-        if x_row.y.abs() > 1e-6
-            || y_row.x.abs() > 1e-6
-            || z_row.x.abs() > 1e-6
-            || z_row.y.abs() > 1e-6
+        if x_row.y.abs() > 1e-6 * size(x_row)
+            || y_row.x.abs() > 1e-6 * size(y_row)
+            || z_row.x.abs() > 1e-6 * size(z_row)
+            || z_row.y.abs() > 1e-6 * size(z_row)
         {
             return Err(invalid(format!(
                 "it mixes x and y (rows {x_row}, {y_row}, {z_row}); skewed and oblique-clipped projections are not supported, use a standard perspective or orthographic one (jitter and off-centre frusta are fine)"
             )));
         }
-        let orthographic = w_row.z.abs() <= 1e-9;
-        if orthographic && w_row.w.abs() <= 1e-9 {
-            return Err(invalid("its w row is zero".into()));
-        }
-        let inverse = projection.inverse();
+        // An invertible matrix has no zero w row, so an orthographic one's
+        // w element is its largest.
+        let orthographic = w_row.z.abs() <= 1e-9 * size(w_row);
         let view_z = |d: f32| {
             let v = inverse * Vec4::new(0.0, 0.0, d, 1.0);
             v.z / v.w
@@ -201,12 +270,21 @@ impl Camera {
     /// The same camera with a view matrix, needed to bring world-space
     /// normals into view space.
     pub fn with_view(mut self, view: Mat4) -> Result<Self> {
-        if view.to_cols_array().iter().any(|v| !v.is_finite()) || view.determinant().abs() < 1e-12 {
-            return Err(Error::InvalidInput {
-                what: "view matrix",
-                problem: "it is not finite and invertible; pass the world-to-view transform".into(),
-            });
+        let bad = |problem: String| Error::InvalidInput {
+            what: "view matrix",
+            problem,
+        };
+        if !view.is_finite() {
+            return Err(bad(
+                "it contains NaN or infinite elements; pass the finite world-to-view transform"
+                    .into(),
+            ));
         }
+        checked_inverse(view).map_err(|why| {
+            bad(format!(
+                "it is not invertible: {why}; pass the world-to-view transform, e.g. Mat4::look_at_rh"
+            ))
+        })?;
         self.view = view;
         Ok(self)
     }
