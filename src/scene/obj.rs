@@ -5,7 +5,7 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use glam::{Mat4, Vec3};
+use glam::{DVec3, Mat4, Vec3};
 
 use super::mesh::{Mesh, Scene, SceneCamera, Shape};
 use super::procedural::plane;
@@ -127,6 +127,9 @@ struct Checked {
     faces: usize,
     /// Whether every face vertex names a normal.
     all_normals: bool,
+    /// The largest side of the vertices' bounding box, from the file's
+    /// numbers in f64: what the file means even where f32 rounds it to 0.
+    extent: f64,
 }
 
 /// Checks every face index against the vertex counts and every coordinate for
@@ -144,6 +147,7 @@ fn precheck(path: &Path, text: &str) -> Result<Checked> {
     let mut kept = String::with_capacity(text.len());
     let (mut seen_v, mut seen_vt, mut seen_vn) = (0usize, 0usize, 0usize);
     let (mut faces, mut all_normals) = (0usize, true);
+    let mut bounds: Option<(DVec3, DVec3)> = None;
     for (number, line) in text.lines().enumerate() {
         let at = |problem: String| bad_file(path, format!("line {}: {problem}", number + 1));
         let mut words = line.split_whitespace();
@@ -164,6 +168,29 @@ fn precheck(path: &Path, text: &str) -> Result<Checked> {
                 }
                 if kind == "v" {
                     seen_v += 1;
+                    let c: Vec<f64> = line
+                        .split_whitespace()
+                        .skip(1)
+                        .take(4)
+                        .map_while(|w| w.parse::<f64>().ok())
+                        .collect();
+                    if c.len() >= 3 {
+                        // Seven numbers are a position and a colour, four
+                        // a homogeneous position that tobj divides by w.
+                        let homogeneous = line.split_whitespace().count() == 5;
+                        let w = if homogeneous {
+                            c.get(3).copied().unwrap_or(1.0)
+                        } else {
+                            1.0
+                        };
+                        let p = DVec3::new(c[0], c[1], c[2]) / w;
+                        if p.is_finite() {
+                            bounds =
+                                Some(bounds.map_or((p, p), |(lo, hi): (DVec3, DVec3)| {
+                                    (lo.min(p), hi.max(p))
+                                }));
+                        }
+                    }
                     // Vertex colours are dropped: tobj rejects a file where
                     // only some vertices carry them, and AO has no use for them.
                     let tokens: Vec<&str> = line.split_whitespace().collect();
@@ -222,6 +249,7 @@ fn precheck(path: &Path, text: &str) -> Result<Checked> {
         text: kept,
         faces,
         all_normals: all_normals && total_vn > 0,
+        extent: bounds.map_or(0.0, |(lo, hi)| (hi - lo).max_element()),
     })
 }
 
@@ -293,6 +321,26 @@ fn parse(path: &Path, checked: &Checked) -> Result<Mesh> {
         return Err(bad_file(
             path,
             "contains no faces ('f' lines); AO needs a surface, so give a triangle or polygon mesh (point clouds and lines are not enough)".to_owned(),
+        ));
+    }
+    // Below f32's normal range precision is absolute (steps of 1.4e-45), so
+    // a mesh that small was already rounded out of shape, or to a point, by
+    // reading it as f32; no rescaling afterwards brings the shape back.
+    // Within the normal range f32 rounds relative to each number, so a
+    // uniformly small mesh is as exact as a unit one and normalises as well.
+    let smallest = f64::from(f32::MIN_POSITIVE);
+    if checked.extent > 0.0 && checked.extent < smallest {
+        let bits = (checked.extent / f64::from(f32::from_bits(1)))
+            .log2()
+            .floor()
+            .max(0.0);
+        return Err(bad_file(
+            path,
+            format!(
+                "the mesh is too small to represent: its extent {:e} underflows f32, whose normal numbers start at {smallest:.2e} (f32 keeps {bits} of its 24 bits there, or rounds to 0); export it in larger units (scale it by 1e{} or more)",
+                checked.extent,
+                (smallest / checked.extent).log10().ceil() as i32
+            ),
         ));
     }
     let mut smooth = Mesh::new();
@@ -425,35 +473,47 @@ fn flat(mesh: &Mesh) -> Mesh {
     out
 }
 
-fn extent_of(path: &Path, mesh: &Mesh) -> Result<(Vec3, Vec3)> {
-    let (lo, hi) = mesh
-        .bounds()
-        .ok_or_else(|| bad_file(path, "contains no vertices".to_owned()))?;
-    if !(hi - lo).is_finite() {
-        return Err(bad_file(
-            path,
-            format!("its bounds {lo}..{hi} span more than f32 can represent; rescale the mesh"),
-        ));
-    }
-    Ok((lo, hi))
+fn bounds_of(path: &Path, mesh: &Mesh) -> Result<(Vec3, Vec3)> {
+    mesh.bounds()
+        .ok_or_else(|| bad_file(path, "contains no vertices".to_owned()))
 }
 
 fn as_is_scene(path: &Path, name: &str, mesh: Mesh) -> Result<Scene> {
-    let (lo, hi) = extent_of(path, &mesh)?;
-    let mut scene = Scene::empty(name, SceneCamera::framing(lo, hi)?);
+    let (lo, hi) = bounds_of(path, &mesh)?;
+    if !(hi - lo).is_finite() {
+        return Err(bad_file(
+            path,
+            format!("its bounds {lo}..{hi} span more than f32 can represent, so they cannot be kept as they are; load it normalised (without --mesh-as-is) or rescale the mesh"),
+        ));
+    }
+    let camera = SceneCamera::framing(lo, hi).map_err(|e| bad_file(path, e.to_string()))?;
+    let mut scene = Scene::empty(name, camera);
     scene.add(Shape::Triangles, &mesh);
     Ok(scene)
 }
 
 fn normalised_scene(path: &Path, name: &str, mesh: Mesh) -> Result<Scene> {
-    let (lo, hi) = extent_of(path, &mesh)?;
-    let size = hi - lo;
-    let scale = NORMALISED_EXTENT / size.max_element();
+    let (lo, hi) = bounds_of(path, &mesh)?;
+    // In f64: a mesh across most of f32's range has a size f32 overflows
+    // on, and one near the bottom of it a scale f32 overflows on.
+    let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+    let scale = f64::from(NORMALISED_EXTENT) / (hi - lo).max_element();
     let center = (lo + hi) * 0.5;
-    let to_origin = Vec3::new(-center.x, -lo.y, -center.z);
-    let mesh =
-        mesh.transformed(Mat4::from_scale(Vec3::splat(scale)) * Mat4::from_translation(to_origin));
-    let (lo, hi) = extent_of(path, &mesh)?;
+    let to_origin = DVec3::new(-center.x, -lo.y, -center.z);
+    let mesh = Mesh {
+        positions: mesh
+            .positions
+            .iter()
+            .map(|&p| {
+                ((Vec3::from(p).as_dvec3() + to_origin) * scale)
+                    .as_vec3()
+                    .to_array()
+            })
+            .collect(),
+        // A uniform scale and a move leave unit normals as they are.
+        ..mesh
+    };
+    let (lo, hi) = bounds_of(path, &mesh)?;
     let mut camera = SceneCamera::framing(lo, hi)?;
     // The ground reaches 6 units out; a fixed range keeps depth precision
     // the same as the built-in scenes'.
