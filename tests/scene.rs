@@ -704,3 +704,216 @@ fn framing_fits_the_box_and_rejects_nonsense() {
         assert!(vkao::scene::SceneCamera::framing(lo, hi).is_err());
     }
 }
+
+/// The unit box of `box_obj` with every 1 in its vertex lines written as
+/// `one`, so the file can hold sizes f32 cannot (1e-50).
+fn box_obj_of_size(one: &str) -> String {
+    box_obj(Vec3::ZERO, Vec3::ONE)
+        .lines()
+        .map(|l| {
+            if l.starts_with("v ") {
+                l.split(' ')
+                    .map(|w| if w == "1" { one } else { w })
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            } else {
+                l.to_owned()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
+
+#[test]
+fn huge_and_tiny_meshes_normalise_with_unit_normals() {
+    let dir = TempDir::new("scales");
+    let mut files: Vec<(String, String)> = ["1e12", "1e-10", "1e-37", "3e38"]
+        .iter()
+        .map(|one| (format!("box-{one}.obj"), box_obj_of_size(one)))
+        .collect();
+    // Spans 6e38, more than f32 holds, though every coordinate fits.
+    files.push((
+        "box-across-f32.obj".into(),
+        box_obj(Vec3::splat(-3e38), Vec3::splat(3e38)),
+    ));
+    for (name, text) in files {
+        let scene = scene::load_obj(&dir.write(&name, text), ObjOptions::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_normalised(&scene, &name);
+        assert_unit_normals(&scene.mesh, &name);
+        let (lo, hi) = object_bounds(&scene);
+        assert_close(hi - lo, Vec3::splat(2.0), 1e-5, &name);
+        let object = part_mesh(&scene, &scene.parts[0]);
+        assert_normals_face(&object, Vec3::Y, 1.0, &name);
+        assert_winding(&object, &name);
+    }
+
+    // A transform by a tiny or huge scale squares it in the cofactor; the
+    // normals must still come out unit length and unchanged.
+    let unit = box_mesh(Vec3::ZERO, Vec3::ONE).unwrap();
+    for scale in [1e-12f32, 1e-20, 1e12, 1e18] {
+        let moved = unit.transformed(Mat4::from_scale(Vec3::splat(scale)));
+        moved
+            .validate()
+            .unwrap_or_else(|e| panic!("scale {scale}: {e}"));
+        for (a, b) in moved.normals.iter().zip(&unit.normals) {
+            assert_close(v(*a), v(*b), 1e-6, &format!("scale {scale}"));
+        }
+    }
+}
+
+#[test]
+fn meshes_below_f32s_normal_range_are_refused_as_too_small() {
+    let dir = TempDir::new("underflow");
+    // 1e-40 is subnormal in f32 (about 16 bits left), 1e-50 rounds to 0:
+    // either way the file's shape is gone once read as f32.
+    for one in ["1e-40", "1e-50"] {
+        let path = dir.write(&format!("box-{one}.obj"), box_obj_of_size(one));
+        for as_is in [false, true] {
+            let options = ObjOptions {
+                as_is,
+                ..Default::default()
+            };
+            let (_, problem) = invalid_input(scene::load_obj(&path, options).unwrap_err());
+            assert!(
+                problem.contains("too small to represent")
+                    && problem.contains("underflows f32")
+                    && problem.contains("larger units")
+                    && problem.contains(&path.display().to_string()),
+                "{one}, as_is {as_is}: {problem}"
+            );
+        }
+    }
+}
+
+#[test]
+fn as_is_meshes_of_any_representable_size_get_a_camera() {
+    let dir = TempDir::new("as-is-sizes");
+    for one in ["1e-10", "1e-30", "1e12"] {
+        let path = dir.write(&format!("box-{one}.obj"), box_obj_of_size(one));
+        let scene = scene::load_obj(
+            &path,
+            ObjOptions {
+                as_is: true,
+                ..Default::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("{one}: {e}"));
+        let size: f64 = one.parse().unwrap();
+        let cam = scene.camera;
+        // In f64: f32 squares a 1e-30 distance to 0.
+        let distance = cam.eye.as_dvec3().distance(cam.target.as_dvec3());
+        let radius = 3f64.sqrt() / 2.0 * size;
+        assert_close(
+            cam.target,
+            Vec3::splat(size as f32 / 2.0),
+            size as f32 * 1e-5,
+            one,
+        );
+        let (near, far) = (f64::from(cam.near), f64::from(cam.far));
+        assert!(
+            distance > radius * 1.5 && near > 0.0 && near <= (distance - radius) * (1.0 + 1e-5),
+            "{one}: {cam:?}"
+        );
+        assert!(far >= distance + radius, "{one}: {cam:?}");
+    }
+
+    let framing = vkao::scene::SceneCamera::framing;
+    // f32 squares a side of 1e30 past its range; the camera must still be
+    // finite and frame the box.
+    let huge = framing(Vec3::splat(-1e30), Vec3::splat(1e30)).unwrap();
+    assert!(huge.eye.is_finite() && huge.far.is_finite() && huge.near > 0.0);
+    assert!(huge.eye.distance(huge.target) > 1.7e30);
+    // A micrometre box a kilometre out: f32 has no point near it other
+    // than its centre to put the eye at.
+    let (_, problem) =
+        invalid_input(framing(Vec3::splat(1000.0), Vec3::splat(1000.0 + 1e-6)).unwrap_err());
+    assert!(problem.contains("too small"), "{problem}");
+    let (_, problem) = invalid_input(framing(Vec3::splat(-3e38), Vec3::splat(3e38)).unwrap_err());
+    assert!(problem.contains("too large"), "{problem}");
+}
+
+/// An OBJ file: a 400×400 ground quad at y = 0 and boxes around the origin,
+/// one 3 tall so an eye at y = 2.2 is inside the scene's bounds.
+fn large_ground_obj() -> String {
+    let mut s = String::from("v -200 0 -200\nv 200 0 -200\nv 200 0 200\nv -200 0 200\nf 1 4 3 2\n");
+    for (x, z, h) in [
+        (-1.5f32, 0.0f32, 1.0f32),
+        (0.0, 0.0, 1.0),
+        (1.5, 0.0, 1.0),
+        (0.0, 3.0, 3.0),
+    ] {
+        let body = box_obj(
+            Vec3::new(x - 0.5, 0.0, z - 0.5),
+            Vec3::new(x + 0.5, h, z + 0.5),
+        );
+        let base = s.lines().filter(|l| l.starts_with("v ")).count();
+        for line in body.lines() {
+            if line.starts_with("v ") {
+                s += line;
+                s.push('\n');
+            } else if let Some(face) = line.strip_prefix("f ") {
+                let face: Vec<String> = face
+                    .split(' ')
+                    .map(|i| (i.parse::<usize>().unwrap() + base).to_string())
+                    .collect();
+                s += &format!("f {}\n", face.join(" "));
+            }
+        }
+    }
+    s
+}
+
+#[test]
+fn clip_planes_hold_a_large_scene_seen_from_inside() {
+    let dir = TempDir::new("clip");
+    let scene = scene::load_obj(
+        &dir.write("ground.obj", large_ground_obj()),
+        ObjOptions {
+            as_is: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let eye = Vec3::new(0.0, 2.2, -4.0);
+    let (fov, aspect) = (60.0f32, 1.5f32);
+    let (near, far) = scene.clip_planes(eye, fov, aspect).unwrap();
+    // The default planes frame the whole 400-unit ground from afar: near is
+    // hundreds of units, beyond every box.
+    assert!(scene.camera.near > 300.0, "{:?}", scene.camera);
+    let farthest = scene
+        .mesh
+        .positions
+        .iter()
+        .map(|&p| v(p).distance(eye))
+        .fold(0.0f32, f32::max);
+    // Nearest geometry is 2.2 below; the eye is inside the bounds, so near
+    // falls back to far / 1e5.
+    assert!(
+        far >= farthest && far <= farthest * 1.02,
+        "far {far}, farthest {farthest}"
+    );
+    assert!(
+        near > 0.0 && near <= 0.5 && near >= far * 0.99e-5,
+        "near {near}"
+    );
+
+    // Outside the bounds, near comes from the distance to them.
+    let (near, far) = scene
+        .clip_planes(Vec3::new(0.0, 10.0, 0.0), fov, aspect)
+        .unwrap();
+    let tan_y = (fov.to_radians() / 2.0).tan();
+    let corner_cos = 1.0 / (1.0 + tan_y * tan_y * (1.0 + aspect * aspect)).sqrt();
+    assert!(
+        near <= 7.0 * corner_cos && near >= 7.0 * corner_cos * 0.98,
+        "near {near} for a box 7 below"
+    );
+    assert!(far > 280.0);
+    assert_eq!(scene.clip_planes(Vec3::NAN, fov, aspect), None);
+
+    // Inside the room's walls, near is the distance to the nearest wall.
+    let room = scene::builtin("room").unwrap();
+    let (near, _) = room.clip_planes(room.camera.eye, 60.0, 1.5).unwrap();
+    assert!(near > 0.01, "room near {near}");
+}

@@ -2,16 +2,22 @@
 //! G-buffer rendered once into images the examples own.
 
 use ash::vk;
-use glam::{Mat4, Vec3};
+use glam::{DMat4, DVec3, Mat4, Vec3};
 use vkao::ao::{Camera, NormalSpace};
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::scene::gbuffer::GBufferPass;
 use vkao::scene::Scene;
 
-/// The camera an engine would use for `scene`: its default view unless
-/// overridden, a reversed-Z perspective with the scene's near and far
-/// planes, y down. Returns (camera, eye, target, vertical fov in degrees).
+/// The camera an engine would use for `scene`: a reversed-Z perspective, y
+/// down, from the scene's default view unless overridden. Returns (camera,
+/// eye, target, vertical fov in degrees).
+///
+/// The default view keeps the scene's own near and far planes, so its
+/// images stay as they were. An `eye` or `target` of the caller's keeps them
+/// too while they hold all of the scene seen from there, and otherwise takes
+/// [`Scene::clip_planes`]: the default planes of a large scene framed from
+/// afar would cut away everything near an eye placed inside it.
 pub fn engine_camera(
     scene: &Scene,
     eye: Option<Vec3>,
@@ -20,27 +26,49 @@ pub fn engine_camera(
     width: u32,
     height: u32,
 ) -> vkao::Result<(Camera, Vec3, Vec3, f32)> {
+    let given = (eye.is_some(), target.is_some());
     let eye = eye.unwrap_or(scene.camera.eye);
     let target = target.unwrap_or(scene.camera.target);
     let fov = fov_y.unwrap_or(scene.camera.fov_y_degrees);
-    if (eye - target).length() < 1e-6 {
+    // Exact equality: any other pair has a direction, found in f64 below
+    // even where f32 cannot (points closer than about 1e-19).
+    if eye == target {
+        // Only flags the user gave are blamed; the rest is the scene's.
+        let problem = match given {
+            (true, true) => "--eye and --target are the same point; move one of them".to_owned(),
+            (true, false) => format!(
+                "--eye {eye} is the scene's default target; give a --target as well"
+            ),
+            (false, true) => format!(
+                "--target {target} is where the scene's default camera stands; give an --eye as well"
+            ),
+            (false, false) => format!(
+                "the scene's default camera stands on its own target {target}; give --eye and --target"
+            ),
+        };
         return Err(vkao::Error::InvalidInput {
             what: "camera",
-            problem: "--eye and --target are the same point".into(),
+            problem,
         });
     }
-    let up = if (target - eye).normalize().cross(Vec3::Y).length() < 1e-3 {
-        Vec3::Z
+    let direction = (target.as_dvec3() - eye.as_dvec3()).normalize();
+    let (up, dup) = if direction.cross(DVec3::Y).length() < 1e-3 {
+        (Vec3::Z, DVec3::Z)
     } else {
-        Vec3::Y
+        (Vec3::Y, DVec3::Y)
     };
-    let view = Mat4::look_at_rh(eye, target, up);
-    let mut proj = Mat4::perspective_rh(
-        fov.to_radians(),
-        width as f32 / height as f32,
-        scene.camera.far,
-        scene.camera.near,
-    );
+    let mut view = Mat4::look_at_rh(eye, target, up);
+    if !view.is_finite() {
+        view = DMat4::look_at_rh(eye.as_dvec3(), target.as_dvec3(), dup).as_mat4();
+    }
+    let aspect = width as f32 / height as f32;
+    let (near, far) = (scene.camera.near, scene.camera.far);
+    let (near, far) = match (given, scene.clip_planes(eye, fov, aspect)) {
+        ((false, false), _) | (_, None) => (near, far),
+        (_, Some((n, f))) if near <= n && far >= f => (near, far),
+        (_, Some(planes)) => planes,
+    };
+    let mut proj = Mat4::perspective_rh(fov.to_radians(), aspect, far, near);
     proj.y_axis.y = -proj.y_axis.y;
     Ok((
         Camera::from_projection(proj)?.with_view(view)?,

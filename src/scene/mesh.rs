@@ -3,7 +3,7 @@
 
 use std::ops::Range;
 
-use glam::{Mat3, Mat4, Vec3};
+use glam::{DMat3, DVec3, Mat3, Mat4, Vec3};
 
 use crate::{Error, Result};
 
@@ -54,13 +54,17 @@ impl Mesh {
     /// A singular or non-finite `m` leaves normals it cannot define as zero or
     /// NaN, which [`Mesh::validate`] reports.
     pub fn transformed(&self, m: Mat4) -> Mesh {
-        let linear = Mat3::from_mat4(m);
+        // In f64: the cofactor scales normals by the square of the
+        // transform's scale, which leaves f32's range (a scale of 1e-12
+        // squares to 1e-24, whose length squared underflows) long before
+        // the transform itself does.
+        let linear = Mat3::from_mat4(m).as_dmat3();
         let det = linear.determinant();
         let (a, b, c) = (linear.x_axis, linear.y_axis, linear.z_axis);
         // Columns of det(M)·M^-T; multiplying by sign(det) keeps normals
         // pointing out of mirrored solids.
         let sign = if det < 0.0 { -1.0 } else { 1.0 };
-        let cofactor = Mat3::from_cols(b.cross(c), c.cross(a), a.cross(b)) * sign;
+        let cofactor = DMat3::from_cols(b.cross(c), c.cross(a), a.cross(b)) * sign;
         let positions = self
             .positions
             .iter()
@@ -70,12 +74,12 @@ impl Mesh {
             .normals
             .iter()
             .map(|&n| {
-                let t = cofactor * Vec3::from(n);
+                let t = cofactor * Vec3::from(n).as_dvec3();
                 let len = t.length();
                 if len > 0.0 {
-                    (t / len).to_array()
+                    (t / len).as_vec3().to_array()
                 } else {
-                    t.to_array()
+                    t.as_vec3().to_array()
                 }
             })
             .collect();
@@ -267,6 +271,52 @@ impl Scene {
         }
     }
 
+    /// Near and far plane distances for a perspective camera at `eye` with
+    /// a vertical field of view of `fov_y_degrees` and `aspect` (width over
+    /// height), looking anywhere: nothing of the scene in view lies nearer
+    /// than near or beyond far. `None` when the scene has no triangles or
+    /// all of them lie at `eye`.
+    ///
+    /// Each part is bounded by its box (an inward box by its walls when the
+    /// eye is inside). Near is the closest box's distance times the cosine of
+    /// the view's corner angle, since a point off the axis is nearer in depth
+    /// than in distance; with the eye inside a box it is far / 100000, which
+    /// reversed-Z depth still resolves (its precision is relative). Far is
+    /// the farthest box corner's distance. Both have a 1% margin.
+    ///
+    /// [`Scene::camera`]'s planes suit its own eye; this is for any other.
+    pub fn clip_planes(&self, eye: Vec3, fov_y_degrees: f32, aspect: f32) -> Option<(f32, f32)> {
+        if !eye.is_finite() {
+            return None;
+        }
+        // In f64: squared distances of f32 coordinates can overflow f32.
+        let p = eye.as_dvec3();
+        let (mut closest, mut farthest) = (f64::INFINITY, 0.0f64);
+        for part in &self.parts {
+            let Some((lo, hi)) = self.mesh.triangle_bounds(part.triangles.clone()) else {
+                continue;
+            };
+            let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+            let inside = p.cmpge(lo).all() && p.cmple(hi).all();
+            let distance = match part.shape {
+                Shape::InwardBox { .. } if inside => (p - lo).min(hi - p).min_element(),
+                _ => (lo - p).max(p - hi).max(DVec3::ZERO).length(),
+            };
+            closest = closest.min(distance);
+            farthest = farthest.max((p - lo).abs().max((hi - p).abs()).length());
+        }
+        if !(farthest > 0.0 && farthest.is_finite()) {
+            return None;
+        }
+        let tan_y = (f64::from(fov_y_degrees).to_radians() * 0.5).tan();
+        let tan_x = tan_y * f64::from(aspect);
+        let corner_cos = 1.0 / (1.0 + tan_y * tan_y + tan_x * tan_x).sqrt();
+        let far = farthest * 1.01;
+        let near = (closest * corner_cos * 0.99).max(far * 1e-5);
+        let (near, far) = (near as f32, far as f32);
+        (near > 0.0 && far > near && far.is_finite()).then_some((near, far))
+    }
+
     /// Appends `mesh` as one part with `shape`.
     pub(crate) fn add(&mut self, shape: Shape, mesh: &Mesh) {
         let first = self.mesh.triangle_count();
@@ -308,18 +358,43 @@ impl SceneCamera {
         }
         const FOV_Y_DEGREES: f32 = 60.0;
         let target = (min + max) * 0.5;
-        let radius = ((max - min).length() * 0.5).max(f32::MIN_POSITIVE);
+        // f32 squares the sides, which leaves its range for sides beyond
+        // about 1e±19; f64 does not.
+        let side = (max - min).max_element();
+        let diagonal = if (1e-18..=1e18).contains(&side) {
+            (max - min).length()
+        } else {
+            (max.as_dvec3() - min.as_dvec3()).length() as f32
+        };
+        let radius = (diagonal * 0.5).max(f32::MIN_POSITIVE);
         // 10% margin so silhouettes do not touch the image border.
         let distance = 1.1 * radius / (FOV_Y_DEGREES.to_radians() * 0.5).sin();
         // Looking down about 27°: floors and creases show, as for the
         // built-in scenes.
         let eye = target + Vec3::new(0.0, 0.5, 1.0).normalize() * distance;
-        Ok(SceneCamera {
+        let camera = SceneCamera {
             eye,
             target,
             fov_y_degrees: FOV_Y_DEGREES,
             near: (distance - radius).max(distance * 0.01),
             far: (distance + radius) * 2.0,
-        })
+        };
+        let bad = |problem: String| {
+            Err(Error::InvalidInput {
+                what: "camera bounds",
+                problem,
+            })
+        };
+        if !(target.is_finite() && eye.is_finite() && camera.far.is_finite()) {
+            return bad(format!(
+                "{min}..{max} is too large to frame: the camera would stand beyond f32's range (3.4e38); scale the scene down"
+            ));
+        }
+        if eye == target {
+            return bad(format!(
+                "{min}..{max} is too small for its distance from the origin: f32 cannot place a camera apart from its centre; move it near the origin or scale it up (an OBJ file loads normalised unless kept as it is)"
+            ));
+        }
+        Ok(camera)
     }
 }
