@@ -140,9 +140,6 @@ fn an_eye_inside_a_large_scene_sees_it() {
         stdout.contains("\"validation\": {\"enabled\": true, \"errors\": 0, \"warnings\": 0}"),
         "{stdout}"
     );
-    let json = std::fs::read_to_string(dump.join("camera.json")).unwrap();
-    // The default planes (near about 340) would cut away everything here.
-    assert!(number(&json, "near") < 1.0, "{json}");
     let depth = depth(&dump);
     let sky = depth.iter().filter(|&&d| d <= 0.0).count();
     assert!(
@@ -154,6 +151,9 @@ fn an_eye_inside_a_large_scene_sees_it() {
     let ao = image::open(images.join("ssao.png")).unwrap().to_luma8();
     let dark = ao.pixels().filter(|p| p.0[0] < 200).count();
     assert!(dark > 30, "{dark} occluded pixels: the boxes do not show");
+    let json = std::fs::read_to_string(dump.join("camera.json")).unwrap();
+    // Not the default planes', which frame the whole ground from afar.
+    assert!(number(&json, "near") < 1.0, "{json}");
 
     // The quality tool masks sky and silhouettes; most of the view is ground.
     let json = run(
