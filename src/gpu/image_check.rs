@@ -77,25 +77,18 @@ fn problem(field: &'static str, value: String, limit: String, fix: &str) -> Imag
 
 /// Sizes beyond this device's limits (the description itself is sound).
 pub(crate) fn exceeds_bounds(desc: &ImageDesc, device: &ImageBounds) -> Option<ImageProblem> {
-    let e = desc.extent;
-    let (limit, name) = if e.depth > 1 {
-        (device.dimension_3d, "maxImageDimension3D")
-    } else {
-        (device.dimension_2d, "maxImageDimension2D")
-    };
-    for (field, v) in [
-        ("extent.width", e.width),
-        ("extent.height", e.height),
-        ("extent.depth", e.depth),
-    ] {
-        if v > limit {
-            return Some(problem(
-                field,
-                v.to_string(),
-                format!("the device's {name} is {limit}"),
-                "render at a size within the limit (or split the image)",
-            ));
-        }
+    if let Some((field, v, limit)) = desc.dimension_beyond(device) {
+        let name = if desc.extent.depth > 1 {
+            "maxImageDimension3D"
+        } else {
+            "maxImageDimension2D"
+        };
+        return Some(problem(
+            field,
+            v.to_string(),
+            format!("the device's {name} is {limit}"),
+            "render at a size within the limit (or split the image)",
+        ));
     }
     if desc.array_layers > device.array_layers {
         return Some(problem(

@@ -221,14 +221,14 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 *cover.entry(t).or_insert(S::NONE) |= wait_scope(w.stage);
             }
         }
-        reach.push(cover);
-        let check_stages = |b: &Barrier, problems: &mut Vec<String>| {
-            if !supported.contains(b.src_stage | b.dst_stage) {
-                problems.push(format!(
-                    "barrier on resource {} in submission {si} names stages {:?} -> {:?}, which family {family} (compute only) does not support",
-                    b.resource, b.src_stage, b.dst_stage
-                ));
-            }
+        let mut cx = BarrierCtx {
+            si,
+            lane,
+            family,
+            multi,
+            supported,
+            reach: cover,
+            sharing: &sharing,
         };
         for &pi in &sub.passes {
             let Some(pp) = plan.passes.get(pi) else {
@@ -242,17 +242,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 ));
             }
             for b in &pp.barriers {
-                check_stages(b, &mut problems);
-                let cx = BarrierCtx {
-                    si,
-                    lane,
-                    family,
-                    multi,
-                    reach: &reach[si],
-                    sharing: &sharing,
-                };
-                apply_barrier(graph, &mut state, b, &cx, &mut problems);
-                chain_waits(&mut reach[si], b);
+                cx.barrier(graph, &mut state, b, &mut problems);
             }
             let Some(decl) = graph.passes.get(pp.decl) else {
                 problems.push(format!("pass '{}' has no declaration", pp.name));
@@ -305,7 +295,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                         }
                         if let Some(w) = &st.write {
                             let needs = if info.reads { info.access } else { A::NONE };
-                            if !ordered(w, si, lane, info.stage, needs, &reach[si]) {
+                            if !ordered(w, si, lane, info.stage, needs, &cx.reach) {
                                 problems.push(format!(
                                     "{what}: not ordered after the write at {:?}",
                                     w.stage
@@ -314,7 +304,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                         }
                         if info.writes {
                             for rd in &st.reads {
-                                if !ordered(rd, si, lane, info.stage, A::NONE, &reach[si]) {
+                                if !ordered(rd, si, lane, info.stage, A::NONE, &cx.reach) {
                                     problems.push(format!(
                                         "{what}: write not ordered after a read at {:?}",
                                         rd.stage
@@ -366,18 +356,9 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
             }
         }
         for b in &sub.end_barriers {
-            check_stages(b, &mut problems);
-            let cx = BarrierCtx {
-                si,
-                lane,
-                family,
-                multi,
-                reach: &reach[si],
-                sharing: &sharing,
-            };
-            apply_barrier(graph, &mut state, b, &cx, &mut problems);
-            chain_waits(&mut reach[si], b);
+            cx.barrier(graph, &mut state, b, &mut problems);
         }
+        reach.push(cx.reach);
         // The signal (ALL_COMMANDS) follows every command of the lane so
         // far, and so every submission those commands were ordered after.
         let mut done: BTreeSet<usize> = reach[si]
@@ -468,16 +449,38 @@ fn chain_waits(cover: &mut BTreeMap<usize, S>, b: &Barrier) {
     }
 }
 
+/// What a barrier of one submission is checked against.
 struct BarrierCtx<'p> {
     si: usize,
     lane: usize,
     family: u32,
     multi: bool,
-    reach: &'p BTreeMap<usize, S>,
+    /// Stages the submission's queue family supports.
+    supported: S,
+    /// The submission's `reach`, extended by each barrier it chains with.
+    reach: BTreeMap<usize, S>,
     sharing: &'p [Sharing],
 }
 
 impl BarrierCtx<'_> {
+    /// Checks `b` and applies it to `state` and to the waits it chains with.
+    fn barrier(
+        &mut self,
+        graph: &FrameGraph<'_>,
+        state: &mut [Vec<Sub>],
+        b: &Barrier,
+        problems: &mut Vec<String>,
+    ) {
+        if !self.supported.contains(b.src_stage | b.dst_stage) {
+            problems.push(format!(
+                "barrier on resource {} in submission {} names stages {:?} -> {:?}, which family {} (compute only) does not support",
+                b.resource, self.si, b.src_stage, b.dst_stage, self.family
+            ));
+        }
+        apply_barrier(graph, state, b, self, problems);
+        chain_waits(&mut self.reach, b);
+    }
+
     /// Whether an earlier event completed before the first scope of a
     /// barrier at `src` in this submission: through a wait covering one of
     /// those stages, or (the caller's use before the frame) at all.

@@ -126,6 +126,28 @@ impl ImageDesc {
         32 - e.width.max(e.height).max(e.depth).max(1).leading_zeros()
     }
 
+    /// The first dimension beyond `bounds` (2D or 3D by the extent), with
+    /// its value and the bound it broke.
+    pub(crate) fn dimension_beyond(
+        &self,
+        bounds: &ImageBounds,
+    ) -> Option<(&'static str, u32, u32)> {
+        let e = self.extent;
+        let limit = if e.depth > 1 {
+            bounds.dimension_3d
+        } else {
+            bounds.dimension_2d
+        };
+        [
+            ("extent.width", e.width),
+            ("extent.height", e.height),
+            ("extent.depth", e.depth),
+        ]
+        .into_iter()
+        .find(|&(_, v)| v > limit)
+        .map(|(field, v)| (field, v, limit))
+    }
+
     /// What makes this description impossible on every Vulkan device, found
     /// without one: counts of zero, a mip chain longer than the extent has,
     /// a layered 3D image, no format, or sizes beyond [`UNIVERSAL_IMAGE_BOUNDS`].
@@ -164,24 +186,13 @@ impl ImageDesc {
                 "name the format the image holds, e.g. R8_UNORM",
             ));
         }
-        let limit = if e.depth > 1 {
-            b.dimension_3d
-        } else {
-            b.dimension_2d
-        };
-        for (field, v) in [
-            ("extent.width", e.width),
-            ("extent.height", e.height),
-            ("extent.depth", e.depth),
-        ] {
-            if v > limit {
-                return Some(problem(
-                    field,
-                    v.to_string(),
-                    format!("no Vulkan device makes images larger than {limit} in that dimension"),
-                    "check the size the image was described with (a width or height read from the wrong place?)",
-                ));
-            }
+        if let Some((field, v, limit)) = self.dimension_beyond(&b) {
+            return Some(problem(
+                field,
+                v.to_string(),
+                format!("no Vulkan device makes images larger than {limit} in that dimension"),
+                "check the size the image was described with (a width or height read from the wrong place?)",
+            ));
         }
         if self.mip_levels > self.full_mip_chain() {
             return Some(problem(
