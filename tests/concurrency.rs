@@ -73,3 +73,33 @@ fn three_threads_on_one_gpu_run_clean_and_match_one_thread() {
     // The images are not all the same (a broken readback would be).
     assert!(alone[0].iter().any(|img| img != &alone[0][0]));
 }
+
+#[test]
+fn contexts_made_and_dropped_beside_a_rendering_thread_stay_clean() {
+    // What the suite does when its tests run in parallel: one thread renders
+    // split-lane frames while another makes and drops whole validated
+    // contexts (instance, device, messenger, allocator). The layer crashed
+    // inside itself in that situation twice in about fifteen parallel runs.
+    let gpu = gpu();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let made = std::thread::scope(|s| {
+        let churn = s.spawn(|| {
+            let mut made = 0u32;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) && made < 60 {
+                let other = common::gpu();
+                let t = Techniques::new(&other);
+                drop(t);
+                assert_clean(&other);
+                drop(other);
+                made += 1;
+            }
+            made
+        });
+        let images = render(&gpu, 0);
+        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        assert_eq!(images.len(), (FRAMES / BLOCK) as usize);
+        churn.join().unwrap()
+    });
+    assert!(made > 0);
+    assert_clean(&gpu);
+}
