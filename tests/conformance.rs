@@ -1861,6 +1861,24 @@ fn main() {
         .expect("write report.json");
     std::fs::write(dir.join("junit.xml"), report_junit(&gpu, &results, &rows))
         .expect("write junit.xml");
+    // Every comparison's errors, exactly: a restructuring that changes no
+    // algorithm must reproduce them to the bit on the same device.
+    let mut snapshot = format!("device: {}\n", gpu.info().name);
+    for m in &rows {
+        for (r, c) in &m.checks {
+            let _ = writeln!(
+                snapshot,
+                "{} [{}] {}: {} max {:?} mean {:?}",
+                m.module,
+                m.specializations.join(" "),
+                r.name,
+                c.compared,
+                c.max,
+                c.mean
+            );
+        }
+    }
+    assert_snapshot(&format!("conformance-{}.txt", device_slug(&gpu)), &snapshot);
     let passed = rows.iter().filter(|m| m.pass()).count();
     println!(
         "\n{passed}/{} modules pass on {}; reports: {} and junit.xml",

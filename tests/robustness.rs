@@ -25,8 +25,6 @@ fn run(gpu: &vkao::Gpu, t: &Techniques, name: &str, hw: &[f32], (w, h): (u32, u3
     )
 }
 
-type AddTechnique<'t> = dyn Fn(&mut FrameGraph<'_>, &AoInputs) -> vkao::Result<ImageHandle> + 't;
-
 fn run_with(
     gpu: &vkao::Gpu,
     hw: &[f32],
@@ -419,59 +417,7 @@ fn every_technique_preset_blur_lane_mode_and_camera_runs_clean_and_lanes_agree()
     let t = Techniques::new(&gpu);
     let (w, h) = (48, 32);
     let view = test_camera(w, h).view();
-    let mut configs: Vec<(String, Box<AddTechnique<'_>>)> = Vec::new();
-    for q in [SsaoQuality::Low, SsaoQuality::Medium, SsaoQuality::High] {
-        for blur in [Blur::None, Blur::Bilateral, Blur::Gaussian, Blur::Kawase] {
-            let s = SsaoSettings {
-                blur,
-                ..SsaoSettings::preset(q)
-            };
-            let ssao = &t.ssao;
-            configs.push((
-                format!("ssao {q:?} {blur:?}"),
-                Box::new(move |g, i| ssao.add(g, i, &s)),
-            ));
-        }
-    }
-    for dirs in [4, 8] {
-        let s = HbaoSettings::preset(dirs);
-        let (hbao, cacao) = (&t.hbao, &t.cacao);
-        configs.push((
-            format!("hbao {dirs}"),
-            Box::new(move |g, i| hbao.add(g, i, &s)),
-        ));
-        configs.push((
-            format!("hbao {dirs} de-interleaved"),
-            Box::new(move |g, i| hbao.add_deinterleaved(g, i, &s, cacao)),
-        ));
-    }
-    for q in [
-        GtaoQuality::Low,
-        GtaoQuality::Medium,
-        GtaoQuality::High,
-        GtaoQuality::Ultra,
-    ] {
-        let s = GtaoSettings::preset(q);
-        let gtao = &t.gtao;
-        configs.push((
-            format!("gtao {q:?}"),
-            Box::new(move |g, i| gtao.add(g, i, &s)),
-        ));
-    }
-    for q in [
-        CacaoQuality::Lowest,
-        CacaoQuality::Low,
-        CacaoQuality::Medium,
-        CacaoQuality::High,
-        CacaoQuality::Highest,
-    ] {
-        let s = CacaoSettings::preset(q);
-        let cacao = &t.cacao;
-        configs.push((
-            format!("cacao {q:?}"),
-            Box::new(move |g, i| cacao.add(g, i, &s)),
-        ));
-    }
+    let configs = every_configuration(&t);
     let scene = TestScene::new(5);
     let mut runs = 0;
     for (cam_name, proj) in conventions(w as f32 / h as f32) {

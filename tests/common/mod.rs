@@ -454,3 +454,128 @@ pub fn example_binary(name: &str) -> std::path::PathBuf {
     assert!(path.exists(), "{} is missing", path.display());
     path
 }
+
+/// A way to add one AO configuration to a graph.
+pub type AddTechnique<'t> = dyn Fn(
+        &mut vkao::graph::FrameGraph<'_>,
+        &vkao::ao::AoInputs,
+    ) -> vkao::Result<vkao::graph::ImageHandle>
+    + 't;
+
+/// Every technique, preset and variant the library offers (SSAO presets ×
+/// blurs, HBAO plain and de-interleaved, GTAO presets, CACAO presets), each
+/// with a name, for tests that must cover them all.
+pub fn every_configuration(t: &Techniques) -> Vec<(String, Box<AddTechnique<'_>>)> {
+    use vkao::ao::*;
+    let mut configs: Vec<(String, Box<AddTechnique<'_>>)> = Vec::new();
+    for q in [SsaoQuality::Low, SsaoQuality::Medium, SsaoQuality::High] {
+        for blur in [Blur::None, Blur::Bilateral, Blur::Gaussian, Blur::Kawase] {
+            let s = SsaoSettings {
+                blur,
+                ..SsaoSettings::preset(q)
+            };
+            let ssao = &t.ssao;
+            configs.push((
+                format!("ssao {q:?} {blur:?}"),
+                Box::new(move |g, i| ssao.add(g, i, &s)),
+            ));
+        }
+    }
+    for dirs in [4, 8] {
+        let s = HbaoSettings::preset(dirs);
+        let (hbao, cacao) = (&t.hbao, &t.cacao);
+        configs.push((
+            format!("hbao {dirs}"),
+            Box::new(move |g, i| hbao.add(g, i, &s)),
+        ));
+        configs.push((
+            format!("hbao {dirs} de-interleaved"),
+            Box::new(move |g, i| hbao.add_deinterleaved(g, i, &s, cacao)),
+        ));
+    }
+    for q in [
+        GtaoQuality::Low,
+        GtaoQuality::Medium,
+        GtaoQuality::High,
+        GtaoQuality::Ultra,
+    ] {
+        let s = GtaoSettings::preset(q);
+        let gtao = &t.gtao;
+        configs.push((
+            format!("gtao {q:?}"),
+            Box::new(move |g, i| gtao.add(g, i, &s)),
+        ));
+    }
+    for q in [
+        CacaoQuality::Lowest,
+        CacaoQuality::Low,
+        CacaoQuality::Medium,
+        CacaoQuality::High,
+        CacaoQuality::Highest,
+    ] {
+        let s = CacaoSettings::preset(q);
+        let cacao = &t.cacao;
+        configs.push((
+            format!("cacao {q:?}"),
+            Box::new(move |g, i| cacao.add(g, i, &s)),
+        ));
+    }
+    configs
+}
+
+/// FNV-1a 64 of `bytes`: a stable fingerprint for snapshot files (std's
+/// hasher may change between Rust releases).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// The device name as a file-name part: results that depend on the device
+/// are kept per device.
+pub fn device_slug(gpu: &Gpu) -> String {
+    gpu.info()
+        .name
+        .split(|c: char| !c.is_ascii_alphanumeric())
+        .find(|w| !w.is_empty())
+        .unwrap_or("device")
+        .to_lowercase()
+}
+
+/// Compares `actual` with the snapshot `tests/snapshots/NAME`, or records
+/// it there when `VKAO_UPDATE_SNAPSHOTS=1`. Snapshots pin what a change must
+/// not alter (plans, images, conformance errors); record them on the commit
+/// before the change, then run the change against them.
+pub fn assert_snapshot(name: &str, actual: &str) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/snapshots")
+        .join(name);
+    if std::env::var("VKAO_UPDATE_SNAPSHOTS").as_deref() == Ok("1") {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, actual).unwrap();
+        eprintln!("recorded snapshot {}", path.display());
+        return;
+    }
+    let expected = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "no snapshot {} ({e}); record it with VKAO_UPDATE_SNAPSHOTS=1 on a commit whose results are known good",
+            path.display()
+        )
+    });
+    if expected != actual {
+        let first = expected
+            .lines()
+            .zip(actual.lines())
+            .position(|(a, b)| a != b)
+            .unwrap_or_else(|| expected.lines().count().min(actual.lines().count()));
+        panic!(
+            "{} differs from the snapshot at line {}:\n  snapshot: {:?}\n  now:      {:?}\n({} vs {} lines; VKAO_UPDATE_SNAPSHOTS=1 re-records it if the change is meant)",
+            path.display(),
+            first + 1,
+            expected.lines().nth(first),
+            actual.lines().nth(first),
+            expected.lines().count(),
+            actual.lines().count()
+        );
+    }
+}
