@@ -424,15 +424,14 @@ fn a_pipeline_cache_path_that_is_not_a_cache_is_neither_read_nor_overwritten() {
     std::fs::create_dir_all(&folder).unwrap();
     let notes = dir.join("notes.txt");
     std::fs::write(&notes, b"someone's notes, longer than a cache header is").unwrap();
-    // A real cache of another device: the same header with another UUID.
+    // A real cache of another device: the same header with another vendor.
     let other = dir.join("other-device.bin");
-    {
-        let path = dir.join("ours.bin");
-        drop(open(&path));
-        let mut data = std::fs::read(&path).unwrap();
-        data[16] ^= 0xff;
-        std::fs::write(&other, &data).unwrap();
-    }
+    let ours = dir.join("ours.bin");
+    drop(open(&ours));
+    let fresh = std::fs::read(&ours).unwrap();
+    let mut data = fresh.clone();
+    data[8] ^= 0xff;
+    std::fs::write(&other, &data).unwrap();
     let cases: [(&std::path::Path, &str); 5] = [
         (std::path::Path::new("/dev/full"), "character device"),
         (&fifo, "FIFO"),
@@ -458,6 +457,16 @@ fn a_pipeline_cache_path_that_is_not_a_cache_is_neither_read_nor_overwritten() {
         drop(gpu);
         assert_eq!(contents(path), before);
     }
+    // This device's cache from another driver build (another UUID) is
+    // vkao's own, out of date: replaced, not kept forever.
+    let mut stale = fresh.clone();
+    stale[16] ^= 0xff;
+    std::fs::write(&ours, &stale).unwrap();
+    let gpu = open(&ours);
+    assert_eq!(gpu.pipeline_cache_problem(), None);
+    gpu.save_pipeline_cache().unwrap();
+    drop(gpu);
+    assert_eq!(&std::fs::read(&ours).unwrap()[..32], &fresh[..32]);
     use std::os::unix::fs::FileTypeExt;
     assert!(std::fs::metadata("/dev/full")
         .unwrap()

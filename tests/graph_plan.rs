@@ -1490,6 +1490,30 @@ fn the_checker_notices_a_narrowed_wait_stage() {
         let problems = with_wait_stage(stage);
         assert!(problems.is_empty(), "{stage:?}: {problems:?}");
     }
+    // BOTTOM_OF_PIPE in a second scope is no stage at all.
+    let problems = with_wait_stage(S::BOTTOM_OF_PIPE);
+    assert!(
+        problems
+            .iter()
+            .any(|p| p.contains("c1") && p.contains("not ordered")),
+        "{problems:?}"
+    );
+    // The classic race: a layout transition whose first scope is
+    // TOP_OF_PIPE (no stage) is not ordered after the semaphore wait, even
+    // one at ALL_COMMANDS.
+    let c1 = pass_index(&plan, "c1");
+    let t = plan.passes[c1]
+        .barriers
+        .iter()
+        .position(|b| b.is_layout_transition())
+        .expect("c1 transitions g1's image for its read");
+    let mut racing = plan.clone();
+    racing.passes[c1].barriers[t].src_stage = S::TOP_OF_PIPE;
+    let problems = check_plan(&g, &racing);
+    assert!(
+        problems.iter().any(|p| p.contains("not ordered")),
+        "{problems:?}"
+    );
 }
 
 #[test]
@@ -1515,17 +1539,16 @@ fn the_checker_notices_graphics_stages_on_the_compute_family() {
     graphics.submissions[gi].waits[0].stage |= S::FRAGMENT_SHADER;
     assert!(check_plan(&g, &graphics).is_empty());
     // A wait on the compute family at a fragment stage is not.
-    if let Some(ci) = (0..plan.submissions.len())
+    let ci = (0..plan.submissions.len())
         .find(|&si| on_compute(si) && !plan.submissions[si].waits.is_empty())
-    {
-        let mut wait = plan.clone();
-        wait.submissions[ci].waits[0].stage = S::FRAGMENT_SHADER;
-        let problems = check_plan(&g, &wait);
-        assert!(
-            problems.iter().any(|p| p.contains("does not support")),
-            "{problems:?}"
-        );
-    }
+        .expect("the compute lane waits for the entry submission");
+    let mut wait = plan.clone();
+    wait.submissions[ci].waits[0].stage = S::FRAGMENT_SHADER;
+    let problems = check_plan(&g, &wait);
+    assert!(
+        problems.iter().any(|p| p.contains("does not support")),
+        "{problems:?}"
+    );
 }
 
 #[test]

@@ -738,6 +738,11 @@ fn image_descriptions_beyond_the_device_are_refused_before_vulkan_sees_them() {
             "format",
         ),
         (volume(4).with_layers(2), s, "array_layers"),
+        (
+            ImageDesc::new_2d(16, 16, r8),
+            vk::ImageUsageFlags::TRANSIENT_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            "usage",
+        ),
     ];
     for (desc, usage, field) in cases {
         assert_eq!(
@@ -805,6 +810,8 @@ fn random_image_and_transient_descriptions_are_made_clean_or_refused_by_name() {
         vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
         vk::ImageUsageFlags::TRANSFER_SRC,
         vk::ImageUsageFlags::TRANSFER_DST,
+        vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+        vk::ImageUsageFlags::INPUT_ATTACHMENT,
     ];
     // Sizes cluster around the interesting edges: 0, 1, small, the device's
     // limits and far beyond them.
@@ -824,7 +831,16 @@ fn random_image_and_transient_descriptions_are_made_clean_or_refused_by_name() {
         prop_oneof![6 => Just(1u32), 1 => 0u32..6, 1 => Just(4097)],
         prop_oneof![4 => Just(1u32), 2 => 0u32..8, 1 => Just(32), 1 => Just(u32::MAX)],
         prop_oneof![4 => Just(1u32), 2 => 0u32..4, 1 => Just(2049), 1 => Just(100_000), 1 => Just(u32::MAX)],
-        proptest::collection::vec(proptest::bool::weighted(0.3), usages.len()),
+        // The attachment kinds vkao does not create are rarer, so most
+        // draws can be made.
+        (
+            proptest::collection::vec(proptest::bool::weighted(0.3), usages.len() - 2),
+            proptest::collection::vec(proptest::bool::weighted(0.05), 2),
+        )
+            .prop_map(|(mut common, rare)| {
+                common.extend(rare);
+                common
+            }),
     );
     let mut runner = TestRunner::new(Config {
         cases: 300,

@@ -44,17 +44,23 @@ const USAGE_FEATURES: [(vk::ImageUsageFlags, vk::FormatFeatureFlags, &str); 6] =
     ),
 ];
 
-/// The usage bits vkao knows how to check; others (video, fragment density,
-/// …) need extensions vkao does not enable.
+/// The usage bits vkao checks and creates. Transient and input attachments
+/// carry rules of their own (which other usages they combine with), and
+/// video or fragment-density usages need extensions vkao does not enable.
 const KNOWN_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
     vk::ImageUsageFlags::SAMPLED.as_raw()
         | vk::ImageUsageFlags::STORAGE.as_raw()
         | vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw()
         | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT.as_raw()
         | vk::ImageUsageFlags::TRANSFER_SRC.as_raw()
-        | vk::ImageUsageFlags::TRANSFER_DST.as_raw()
-        | vk::ImageUsageFlags::INPUT_ATTACHMENT.as_raw()
-        | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT.as_raw(),
+        | vk::ImageUsageFlags::TRANSFER_DST.as_raw(),
+);
+
+/// Usages that make an image an attachment, bounded by the framebuffer
+/// limits as well as the image limits.
+const ATTACHMENT_USAGE: vk::ImageUsageFlags = vk::ImageUsageFlags::from_raw(
+    vk::ImageUsageFlags::COLOR_ATTACHMENT.as_raw()
+        | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT.as_raw(),
 );
 
 /// The image limits of a physical device.
@@ -66,15 +72,6 @@ pub(crate) fn device_image_bounds(limits: &vk::PhysicalDeviceLimits) -> ImageBou
     }
 }
 
-fn problem(field: &'static str, value: String, limit: String, fix: &str) -> ImageProblem {
-    ImageProblem {
-        field,
-        value,
-        limit,
-        fix: fix.to_owned(),
-    }
-}
-
 /// Sizes beyond this device's limits (the description itself is sound).
 pub(crate) fn exceeds_bounds(desc: &ImageDesc, device: &ImageBounds) -> Option<ImageProblem> {
     if let Some((field, v, limit)) = desc.dimension_beyond(device) {
@@ -83,7 +80,7 @@ pub(crate) fn exceeds_bounds(desc: &ImageDesc, device: &ImageBounds) -> Option<I
         } else {
             "maxImageDimension2D"
         };
-        return Some(problem(
+        return Some(ImageProblem::new(
             field,
             v.to_string(),
             format!("the device's {name} is {limit}"),
@@ -91,7 +88,7 @@ pub(crate) fn exceeds_bounds(desc: &ImageDesc, device: &ImageBounds) -> Option<I
         ));
     }
     if desc.array_layers > device.array_layers {
-        return Some(problem(
+        return Some(ImageProblem::new(
             "array_layers",
             desc.array_layers.to_string(),
             format!(
@@ -151,7 +148,7 @@ impl Gpu {
             return Some(p);
         }
         if usage.is_empty() {
-            return Some(problem(
+            return Some(ImageProblem::new(
                 "usage",
                 "empty".into(),
                 "Vulkan images need at least one usage".into(),
@@ -159,10 +156,10 @@ impl Gpu {
             ));
         }
         if !KNOWN_USAGE.contains(usage) {
-            return Some(problem(
+            return Some(ImageProblem::new(
                 "usage",
                 usage_names(usage),
-                "vkao only creates images with sampled, storage, attachment and transfer usages"
+                "vkao only creates images with sampled, storage, colour or depth attachment and transfer usages"
                     .into(),
                 "create images with other usages through your own allocator and import them",
             ));
@@ -170,13 +167,39 @@ impl Gpu {
         if let Some(p) = exceeds_bounds(desc, &self.info().image_limits) {
             return Some(p);
         }
+        let fb = self.info().max_framebuffer;
+        if usage.intersects(ATTACHMENT_USAGE) {
+            for (field, v, max, name) in [
+                (
+                    "extent.width",
+                    desc.extent.width,
+                    fb.width,
+                    "maxFramebufferWidth",
+                ),
+                (
+                    "extent.height",
+                    desc.extent.height,
+                    fb.height,
+                    "maxFramebufferHeight",
+                ),
+            ] {
+                if v > max {
+                    return Some(ImageProblem::new(
+                        field,
+                        v.to_string(),
+                        format!("an attachment is bounded by the device's {name}, {max}"),
+                        "render at a size within the limit, or drop the attachment usage",
+                    ));
+                }
+            }
+        }
         let instance = self.instance();
         let pd = self.physical_device();
         let features = unsafe { instance.get_physical_device_format_properties(pd, desc.format) }
             .optimal_tiling_features;
         for (bit, feature, bit_name) in USAGE_FEATURES {
             if usage.contains(bit) && !features.contains(feature) {
-                return Some(problem(
+                return Some(ImageProblem::new(
                     "usage",
                     format!("{bit_name} on {:?}", desc.format),
                     format!(
@@ -200,7 +223,7 @@ impl Gpu {
         let props = match props {
             Ok(p) => p,
             Err(result) => {
-                return Some(problem(
+                return Some(ImageProblem::new(
                     "format",
                     format!(
                         "{:?} as a {:?} image with {}",
@@ -221,7 +244,7 @@ impl Gpu {
             ("extent.depth", e.depth, m.depth),
         ] {
             if v > max {
-                return Some(problem(
+                return Some(ImageProblem::new(
                     field,
                     v.to_string(),
                     format!(
@@ -233,7 +256,7 @@ impl Gpu {
             }
         }
         if desc.mip_levels > props.max_mip_levels {
-            return Some(problem(
+            return Some(ImageProblem::new(
                 "mip_levels",
                 desc.mip_levels.to_string(),
                 format!(
@@ -244,7 +267,7 @@ impl Gpu {
             ));
         }
         if desc.array_layers > props.max_array_layers {
-            return Some(problem(
+            return Some(ImageProblem::new(
                 "array_layers",
                 desc.array_layers.to_string(),
                 format!(
@@ -256,7 +279,7 @@ impl Gpu {
         }
         if let Some(bytes) = estimated_bytes(desc) {
             if bytes > props.max_resource_size {
-                return Some(problem(
+                return Some(ImageProblem::new(
                     "extent",
                     format!(
                         "{}x{}x{} ({bytes} bytes with its mips and layers)",

@@ -19,6 +19,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use std::collections::HashMap;
 use std::ffi::{CStr, CString};
+use std::io::Write as _;
 use std::mem::ManuallyDrop;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -93,6 +94,9 @@ pub struct DeviceInfo {
     pub device_id: u32,
     /// maxImageDimension2D, maxImageDimension3D and maxImageArrayLayers.
     pub image_limits: crate::graph::ImageBounds,
+    /// maxFramebufferWidth and maxFramebufferHeight, which bound images
+    /// with attachment usage.
+    pub max_framebuffer: vk::Extent2D,
 }
 
 /// An engine's own Vulkan objects, for [`Gpu::from_external`].
@@ -1046,7 +1050,8 @@ fn save_cache(s: &Shared) -> Result<()> {
 fn report_cache_problem(s: &Shared, e: &Error) {
     if let Ok(mut first) = s.cache_problem.lock() {
         if first.is_none() {
-            eprintln!("vkao warning: {e}");
+            // Never a panic: this also runs from Drop, and stderr may be closed.
+            let _ = writeln!(std::io::stderr(), "vkao warning: {e}");
             *first = Some(e.to_string());
         }
     }
@@ -1114,6 +1119,10 @@ fn device_info(
         vendor_id: props.vendor_id,
         device_id: props.device_id,
         image_limits: image_check::device_image_bounds(&props.limits),
+        max_framebuffer: vk::Extent2D {
+            width: props.limits.max_framebuffer_width,
+            height: props.limits.max_framebuffer_height,
+        },
     }
 }
 

@@ -24,6 +24,9 @@ pub(crate) enum CacheFile {
     Absent,
     /// One of this device's caches: its data seeds the pipeline cache.
     Ours(Vec<u8>),
+    /// This device's cache from another driver build (the UUID changes with
+    /// every driver update): useless to the driver, but vkao's to replace.
+    Stale,
     /// Something vkao must neither read into the driver nor overwrite.
     Foreign(String),
 }
@@ -37,8 +40,9 @@ impl CacheFile {
     }
 }
 
-/// Vulkan's pipeline-cache header: length, version, vendor, device, UUID.
-pub(crate) fn header_matches(data: &[u8], info: &DeviceInfo) -> bool {
+/// Vulkan's pipeline-cache header: length, version, vendor, device; the
+/// UUID after them is checked by the caller.
+fn header_of_device(data: &[u8], info: &DeviceInfo) -> bool {
     let word = |i: usize| {
         data.get(i * 4..i * 4 + 4)
             .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
@@ -48,14 +52,29 @@ pub(crate) fn header_matches(data: &[u8], info: &DeviceInfo) -> bool {
         && word(1) == Some(vk::PipelineCacheHeaderVersion::ONE.as_raw() as u32)
         && word(2) == Some(info.vendor_id)
         && word(3) == Some(info.device_id)
-        && data[16..32] == info.pipeline_cache_uuid
 }
 
-/// Looks at `path` without following it into anything but a regular file.
+/// Opens without blocking (a FIFO put at the path between any check and the
+/// open would otherwise hang here), so the handle itself can be asked what
+/// it is.
+fn open_for_inspection(path: &Path) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)
+}
+
+/// Looks at `path` through one handle: only a regular file of bounded size
+/// is read.
 pub(crate) fn inspect(path: &Path, info: &DeviceInfo) -> CacheFile {
-    let meta = match std::fs::metadata(path) {
-        Ok(m) => m,
+    let file = match open_for_inspection(path) {
+        Ok(f) => f,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return CacheFile::Absent,
+        Err(e) => return CacheFile::Foreign(format!("cannot be opened ({e})")),
+    };
+    let meta = match file.metadata() {
+        Ok(m) => m,
         Err(e) => return CacheFile::Foreign(format!("cannot be inspected ({e})")),
     };
     if !meta.is_file() {
@@ -75,18 +94,18 @@ pub(crate) fn inspect(path: &Path, info: &DeviceInfo) -> CacheFile {
     }
     let mut data = Vec::new();
     // Bounded even if the file grows between the metadata and the read.
-    let read =
-        std::fs::File::open(path).and_then(|f| f.take(MAX_CACHE_BYTES + 1).read_to_end(&mut data));
-    if let Err(e) = read {
+    if let Err(e) = file.take(MAX_CACHE_BYTES + 1).read_to_end(&mut data) {
         return CacheFile::Foreign(format!("cannot be read ({e})"));
     }
-    if header_matches(&data, info) {
-        CacheFile::Ours(data)
-    } else {
+    if !header_of_device(&data, info) {
         CacheFile::Foreign(
-            "is not a Vulkan pipeline cache of this device and driver (its header does not match); delete it or point the cache elsewhere to have vkao write one"
+            "is not a Vulkan pipeline cache of this device (its header does not match); delete it or point the cache elsewhere to have vkao write one"
                 .into(),
         )
+    } else if data[16..32] == info.pipeline_cache_uuid {
+        CacheFile::Ours(data)
+    } else {
+        CacheFile::Stale
     }
 }
 

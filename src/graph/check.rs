@@ -37,14 +37,8 @@ impl Event {
         if self.lane != lane {
             return;
         }
-        // ALL_COMMANDS in a first scope covers every stage.
-        let src = if b.src_stage.contains(S::ALL_COMMANDS) {
-            S::from_raw(!0)
-        } else {
-            b.src_stage
-        };
-        if src.intersects(self.stage | self.chain) {
-            self.chain |= expand(b.dst_stage);
+        if first_scope(b.src_stage).intersects(self.stage | self.chain) {
+            self.chain |= second_scope(b.dst_stage);
             if self.access.is_empty()
                 || b.src_access.contains(self.access)
                 || !self.visible.is_empty()
@@ -55,12 +49,22 @@ impl Event {
     }
 }
 
-fn expand(s: S) -> S {
-    if s.contains(S::ALL_COMMANDS) {
-        S::from_raw(!0)
-    } else {
-        s
-    }
+/// Every stage, as ALL_COMMANDS means.
+const ALL_STAGES: S = S::from_raw(!0);
+
+/// The stages a first synchronization scope covers: ALL_COMMANDS and
+/// BOTTOM_OF_PIPE mean every stage there, TOP_OF_PIPE means none.
+fn first_scope(s: S) -> S {
+    let all = s.intersects(S::ALL_COMMANDS | S::BOTTOM_OF_PIPE);
+    (if all { ALL_STAGES } else { s }) & !S::TOP_OF_PIPE
+}
+
+/// The stages a second synchronization scope covers (of a barrier or a
+/// semaphore wait): ALL_COMMANDS and TOP_OF_PIPE mean every stage there,
+/// BOTTOM_OF_PIPE means none.
+fn second_scope(s: S) -> S {
+    let all = s.intersects(S::ALL_COMMANDS | S::TOP_OF_PIPE);
+    (if all { ALL_STAGES } else { s }) & !S::BOTTOM_OF_PIPE
 }
 
 #[derive(Debug, Clone)]
@@ -172,7 +176,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
     // second. A signal covers everything earlier on its lane's queue
     // (signalled[s]). Built submission by submission in the loop below,
     // because barriers extend it.
-    let mut reach: Vec<BTreeMap<usize, S>> = Vec::with_capacity(plan.submissions.len());
+    let mut reach: Vec<BTreeMap<usize, Cover>> = Vec::with_capacity(plan.submissions.len());
     let mut signalled: Vec<BTreeSet<usize>> = Vec::with_capacity(plan.submissions.len());
     let multi = plan.lanes.len() > 1;
     let ordered = |ev: &Event,
@@ -180,10 +184,17 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                    lane: usize,
                    stage: S,
                    needs: A,
-                   reach: &BTreeMap<usize, S>|
+                   reach: &BTreeMap<usize, Cover>|
      -> bool {
+        let covered = |c: &Cover| {
+            if needs.is_empty() {
+                c.ordered.contains(stage)
+            } else {
+                c.visible.contains(stage)
+            }
+        };
         match ev.submission {
-            Some(s) if reach.get(&s).is_some_and(|c| c.contains(stage)) => true,
+            Some(s) if reach.get(&s).is_some_and(covered) => true,
             None if multi && (reach.contains_key(&0) || si == 0) && ev.lane != lane => true,
             _ => ev.lane == lane && ev.chain.contains(stage) && ev.visible.contains(needs),
         }
@@ -218,7 +229,9 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 continue;
             }
             for &t in &signalled[w.submission] {
-                *cover.entry(t).or_insert(S::NONE) |= wait_scope(w.stage);
+                let c = cover.entry(t).or_default();
+                c.ordered |= second_scope(w.stage);
+                c.visible |= second_scope(w.stage);
             }
         }
         let mut cx = BarrierCtx {
@@ -363,7 +376,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
         // far, and so every submission those commands were ordered after.
         let mut done: BTreeSet<usize> = reach[si]
             .iter()
-            .filter(|(_, c)| !c.is_empty())
+            .filter(|(_, c)| !c.ordered.is_empty())
             .map(|(&t, _)| t)
             .collect();
         done.insert(si);
@@ -428,25 +441,29 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
     problems
 }
 
-/// The stages a semaphore wait orders: TOP_OF_PIPE in a second scope means
-/// every stage (execution only; the semaphore makes memory visible itself).
-fn wait_scope(stage: S) -> S {
-    if stage.intersects(S::TOP_OF_PIPE) {
-        S::from_raw(!0)
-    } else {
-        expand(stage)
+/// A barrier whose first scope meets the stages a wait covers extends the
+/// wait to the barrier's second scope.
+fn chain_waits(cover: &mut BTreeMap<usize, Cover>, b: &Barrier) {
+    let src = first_scope(b.src_stage);
+    for c in cover.values_mut() {
+        if c.ordered.intersects(src) {
+            c.ordered |= second_scope(b.dst_stage);
+        }
     }
 }
 
-/// A barrier whose first scope meets the stages a wait covers extends the
-/// wait to the barrier's second scope.
-fn chain_waits(cover: &mut BTreeMap<usize, S>, b: &Barrier) {
-    let src = expand(b.src_stage);
-    for c in cover.values_mut() {
-        if c.intersects(src) {
-            *c |= expand(b.dst_stage);
-        }
-    }
+/// What a semaphore wait (and the barriers chained to it) gives the later
+/// commands of a lane about an earlier submission.
+#[derive(Debug, Clone, Copy, Default)]
+struct Cover {
+    /// Stages ordered after it.
+    ordered: S,
+    /// Stages whose accesses see its writes: only those the wait itself
+    /// names (the semaphore makes every write visible to them). A chained
+    /// barrier orders more stages, but this model does not track which
+    /// accesses its own visibility operation reaches, so it counts for
+    /// execution only.
+    visible: S,
 }
 
 /// What a barrier of one submission is checked against.
@@ -458,7 +475,7 @@ struct BarrierCtx<'p> {
     /// Stages the submission's queue family supports.
     supported: S,
     /// The submission's `reach`, extended by each barrier it chains with.
-    reach: BTreeMap<usize, S>,
+    reach: BTreeMap<usize, Cover>,
     sharing: &'p [Sharing],
 }
 
@@ -489,7 +506,7 @@ impl BarrierCtx<'_> {
             Some(s) => self
                 .reach
                 .get(&s)
-                .is_some_and(|c| c.intersects(expand(src))),
+                .is_some_and(|c| c.ordered.intersects(first_scope(src))),
             None => {
                 self.multi && e.lane != self.lane && (self.si == 0 || self.reach.contains_key(&0))
             }
@@ -583,7 +600,8 @@ fn apply_barrier(
                 st.owner = None;
                 let covered = st.write.iter().chain(st.reads.iter()).all(|e| {
                     cx.reached(e, b.src_stage)
-                        || (e.lane == cx.lane && expand(b.src_stage).intersects(e.stage | e.chain))
+                        || (e.lane == cx.lane
+                            && first_scope(b.src_stage).intersects(e.stage | e.chain))
                 });
                 if !covered {
                     problems.push(format!(
@@ -599,7 +617,7 @@ fn apply_barrier(
                             st.owner = Some(cx.family);
                         }
                         // The acquire is a new write in the eyes of later accesses.
-                        st.write = Some(Event { submission: Some(cx.si), lane: cx.lane, stage: b.dst_stage, access: A::NONE, chain: expand(b.dst_stage), visible: b.dst_access });
+                        st.write = Some(Event { submission: Some(cx.si), lane: cx.lane, stage: b.dst_stage, access: A::NONE, chain: second_scope(b.dst_stage), visible: b.dst_access });
                         st.reads.clear();
                     }
                     other => problems.push(format!("acquire of '{name}' in submission {} has no matching, waited-for release ({other:?})", cx.si)),
@@ -629,7 +647,7 @@ fn apply_barrier(
         if old != new {
             let covered = st.write.iter().chain(st.reads.iter()).all(|e| {
                 cx.reached(e, b.src_stage)
-                    || (e.lane == cx.lane && expand(b.src_stage).intersects(e.stage | e.chain))
+                    || (e.lane == cx.lane && first_scope(b.src_stage).intersects(e.stage | e.chain))
             });
             if !covered {
                 problems.push(format!(
@@ -658,7 +676,7 @@ fn apply_barrier(
                 lane: cx.lane,
                 stage: b.dst_stage,
                 access: A::NONE,
-                chain: expand(b.dst_stage),
+                chain: second_scope(b.dst_stage),
                 visible,
             });
             st.reads.clear();

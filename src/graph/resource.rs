@@ -156,12 +156,7 @@ impl ImageDesc {
     pub fn impossibility(&self) -> Option<ImageProblem> {
         let e = self.extent;
         let b = UNIVERSAL_IMAGE_BOUNDS;
-        let problem = |field, value: String, limit: String, fix: &str| ImageProblem {
-            field,
-            value,
-            limit,
-            fix: fix.to_owned(),
-        };
+        let problem = ImageProblem::new;
         for (field, v) in [
             ("extent.width", e.width),
             ("extent.height", e.height),
@@ -233,7 +228,7 @@ impl ImageDesc {
 
 /// Sizes no Vulkan device exceeds, so a description beyond them is refused
 /// before any device is asked. They also bound the per-subresource state the
-/// plan compiler keeps (at most 32 mips x 16384 layers per image).
+/// plan compiler keeps (at most 17 mips x 16384 layers per image).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ImageBounds {
     /// Largest width or height of a 1D/2D image.
@@ -265,6 +260,17 @@ pub struct ImageProblem {
     pub limit: String,
     /// What to do instead.
     pub fix: String,
+}
+
+impl ImageProblem {
+    pub(crate) fn new(field: &'static str, value: String, limit: String, fix: &str) -> Self {
+        Self {
+            field,
+            value,
+            limit,
+            fix: fix.to_owned(),
+        }
+    }
 }
 
 impl std::fmt::Display for ImageProblem {

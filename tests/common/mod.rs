@@ -531,14 +531,16 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
-/// The device name as a file-name part: results that depend on the device
-/// are kept per device.
+/// The whole device name (driver and compiler versions included, which
+/// change floating-point results) as a file-name part: results that depend
+/// on the device are kept per device.
 pub fn device_slug(gpu: &Gpu) -> String {
     gpu.info()
         .name
         .split(|c: char| !c.is_ascii_alphanumeric())
-        .find(|w| !w.is_empty())
-        .unwrap_or("device")
+        .filter(|w| !w.is_empty())
+        .collect::<Vec<_>>()
+        .join("-")
         .to_lowercase()
 }
 
