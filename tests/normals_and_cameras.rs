@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use glam::{Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec3, Vec4};
 use vkao::ao::{Camera, SsaoQuality, SsaoSettings};
 use vkao::reference::normals::{reconstruct_normals, DepthView, NormalQuality};
 
@@ -281,23 +281,73 @@ fn invertibility_does_not_depend_on_scale() {
     // A translation does not make a view any less invertible.
     let far_away = Mat4::look_at_rh(Vec3::new(1e6, 2.0, 3.0), Vec3::new(1e6, 0.0, 0.0), Vec3::Y);
     perspective.with_view(far_away).unwrap();
-    for scale in [1e-4f32, 1e-13, 1e4] {
-        let s = Mat4::from_scale(Vec3::splat(scale));
-        perspective
-            .with_view(look * s)
-            .unwrap_or_else(|e| panic!("world scaled by {scale}: {e}"));
-        let view = s * look;
-        let camera = perspective
-            .with_view(view)
-            .unwrap_or_else(|e| panic!("view scaled by {scale}: {e}"));
-        if scale >= 1e-4 {
-            // The normal matrix is defined up to scale; its direction must
-            // be the rotation's.
-            let n = (camera.normal_matrix() * Vec3::Y).normalize();
-            let expected = glam::Mat3::from_mat4(look) * Vec3::Y;
-            assert!((n - expected).length() < 1e-5, "{scale}: {n} vs {expected}");
+    let rotation = Mat3::from_mat4(look);
+    let normals = [
+        Vec3::X,
+        Vec3::Y,
+        Vec3::Z,
+        Vec3::new(1.0, -2.0, 3.0).normalize(),
+    ];
+    // At 1e-13 and 1e13 the upper 3×3's f32 determinant is 1e-39 (its
+    // reciprocal infinite) and infinite (an all-zero f32 inverse); 2.5e-13
+    // is just inside the range. The last two scale the axes unequally.
+    let scales = [
+        Vec3::splat(1e-4),
+        Vec3::ONE,
+        Vec3::splat(1e4),
+        Vec3::splat(1e-13),
+        Vec3::splat(2.5e-13),
+        Vec3::splat(1e13),
+        Vec3::new(1e-13, 4e-13, 2e-13),
+        Vec3::new(1e13, 3e12, 1e12),
+    ];
+    for scale in scales {
+        let s = Mat4::from_scale(scale);
+        let inv = Mat3::from_diagonal(scale.recip());
+        // The inverse transposes of S·R and R·S for a rotation R.
+        for (what, view, normal_matrix) in [
+            ("view", s * look, inv * rotation),
+            ("world", look * s, rotation * inv),
+        ] {
+            let camera = perspective
+                .with_view(view)
+                .unwrap_or_else(|e| panic!("{what} scaled by {scale}: {e}"));
+            // The normal matrix is defined up to a positive factor (every
+            // consumer normalises what it maps); the directions must be
+            // exact at every scale the view was accepted at.
+            let m = camera.normal_matrix();
+            assert!(m.is_finite(), "{what} scaled by {scale}: normal matrix {m}");
+            for n in normals {
+                let got = (m * n).normalize();
+                let expected = (normal_matrix * n).normalize();
+                assert!(
+                    (got - expected).length() < 1e-5,
+                    "{what} scaled by {scale}: {n} maps to {got}, not {expected}"
+                );
+            }
+            // A point of the view's own size, so f32 can hold its image.
+            let p = if what == "world" {
+                Vec3::new(0.3, -1.2, 2.5) / scale
+            } else {
+                Vec3::new(0.3, -1.2, 2.5)
+            };
+            let back = camera
+                .view_inverse()
+                .transform_point3(view.transform_point3(p));
+            assert!(
+                (back - p).length() <= 1e-5 * p.length(),
+                "{what} scaled by {scale}: {p} comes back as {back}"
+            );
+            if scale.cmpge(Vec3::splat(1e-4)).all() && scale.cmple(Vec3::splat(1e4)).all() {
+                // Ordinary views keep exactly the f32 matrices they had
+                // before these were stored, so images do not change.
+                assert_eq!(m, Mat3::from_mat4(view).inverse().transpose());
+                assert_eq!(camera.view_inverse(), view.inverse());
+            }
         }
     }
+    assert_eq!(perspective.normal_matrix(), Mat3::IDENTITY);
+    assert_eq!(perspective.view_inverse(), Mat4::IDENTITY);
 }
 
 #[test]
@@ -351,5 +401,33 @@ fn singular_and_non_finite_matrices_are_still_refused() {
             .unwrap_or_else(|| panic!("{what} view accepted"))
             .to_string();
         assert!(msg.contains("view matrix"), "{what}: {msg}");
+    }
+    // Views that are invertible, even well conditioned once rows and
+    // columns are scaled, yet whose normal matrix f32 cannot hold.
+    for (what, view, problem) in [
+        // A permutation swapping z and w: its upper 3×3 has a zero column.
+        (
+            "projective",
+            Mat4::from_cols(Vec4::X, Vec4::Y, Vec4::W, Vec4::Z) * look,
+            "singular",
+        ),
+        // Its normal matrix maps one normal 1e20 times longer than the
+        // others: no one factor brings both lengths' squares, which a
+        // shader normalises by, inside f32's range.
+        (
+            "squashed",
+            Mat4::from_scale(Vec3::new(1.0, 1.0, 1e-20)) * look,
+            "underflow",
+        ),
+    ] {
+        let msg = camera
+            .with_view(view)
+            .err()
+            .unwrap_or_else(|| panic!("{what} view accepted"))
+            .to_string();
+        assert!(
+            msg.contains("view matrix") && msg.contains("upper 3×3") && msg.contains(problem),
+            "{what}: {msg}"
+        );
     }
 }

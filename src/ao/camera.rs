@@ -4,7 +4,7 @@
 //! forward. Nothing assumes a convention; everything is read off the matrix.
 
 use crate::{Error, Result};
-use glam::{DVec4, Mat4, Vec3, Vec4};
+use glam::{DMat3, DVec4, Mat3, Mat4, Vec3, Vec4};
 
 /// Which way hardware depth runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -20,6 +20,11 @@ pub enum DepthConvention {
 pub struct Camera {
     projection: Mat4,
     view: Mat4,
+    /// `view`'s inverse from [`checked_inverse`], kept so no consumer has to
+    /// invert in f32 again a view whose f32 determinant leaves the range.
+    view_inverse: Mat4,
+    /// From [`normal_matrix_of`], for the same reason.
+    normal: Mat3,
     inverse: Mat4,
     orthographic: bool,
     convention: DepthConvention,
@@ -85,7 +90,7 @@ fn scale_free_condition(m: Mat4) -> f64 {
 /// `m`'s inverse, or why it has none usable in f32. The f32 inverse is kept
 /// when it is sound (as it always was); f64 takes over where f32's
 /// determinant underflows or overflows although the matrix is well
-/// conditioned, as for a view scaled by 1e-13.
+/// conditioned, as for a view scaled by 1e-13 or 1e13.
 fn checked_inverse(m: Mat4) -> std::result::Result<Mat4, String> {
     let condition = scale_free_condition(m);
     if condition > MAX_CONDITION {
@@ -97,7 +102,13 @@ fn checked_inverse(m: Mat4) -> std::result::Result<Mat4, String> {
     }
     let det = m.determinant();
     let inverse = m.inverse();
-    if det.abs() >= f32::MIN_POSITIVE && inverse.is_finite() {
+    // Both the determinant and its reciprocal must be normal f32s: one that
+    // overflows (a view scaled by 1e13) has reciprocal 0, and glam's
+    // inverse is then zeros or NaN depending on how it is vectorised.
+    if det.abs() >= f32::MIN_POSITIVE
+        && det.abs().recip() >= f32::MIN_POSITIVE
+        && inverse.is_finite()
+    {
         return Ok(inverse);
     }
     let inverse = m.as_dmat4().inverse().as_mat4();
@@ -106,6 +117,64 @@ fn checked_inverse(m: Mat4) -> std::result::Result<Mat4, String> {
     } else {
         Err("its inverse has elements beyond f32's range".into())
     }
+}
+
+/// Bound on how much the normal matrix may stretch or shrink a unit normal.
+/// Every consumer normalises `N·n` in f32, summing its squared components
+/// on the way; keeping its length within [1e-18, 1e18] keeps that sum
+/// (1e-36 to 3e36) inside f32's normal range (1.2e-38 to 3.4e38) with room
+/// to spare, so it neither overflows nor drops to a denormal that a GPU
+/// flushes to zero.
+const MAX_NORMAL_STRETCH: f64 = 1e18;
+
+/// The normal matrix of `view`: the inverse transpose of its upper 3×3, up
+/// to a positive factor (every consumer normalises the normals it maps), or
+/// why f32 cannot hold a usable one.
+///
+/// f32's own inverse is kept whenever it is sound, so ordinary views get
+/// exactly the matrix they always did. It is not sound where the 3×3's f32
+/// determinant underflows or overflows although the matrix is well
+/// conditioned, as for a view scaled by 1e-13 (determinant 1e-39, whose
+/// reciprocal is infinite) or 1e13 (determinant infinite, so a zero matrix).
+/// There f64, which holds the determinant and inverse of any finite f32
+/// 3×3, computes it, and a power of two (exact in f64) brings its largest
+/// element to [0.5, 1). One factor for the whole matrix, not one per column
+/// or row: those would change the directions it maps normals to whenever the
+/// view scales its axes differently.
+fn normal_matrix_of(view: Mat4) -> std::result::Result<Mat3, String> {
+    let a = Mat3::from_mat4(view);
+    let a64 = a.as_dmat3();
+    let det = a64.determinant();
+    let exact = a64.inverse().transpose();
+    if det == 0.0 || !det.is_finite() || !exact.is_finite() {
+        return Err("its upper 3×3, which maps world-space normals, is singular (a zero row or column, or rows that depend on each other)".into());
+    }
+    let largest = |m: DMat3| m.abs().to_cols_array().into_iter().fold(0.0, f64::max);
+    let frobenius = |m: DMat3| m.to_cols_array().iter().map(|v| v * v).sum::<f64>().sqrt();
+    // With N = c·A⁻ᵀ, |N·n| for a unit n lies between 1/|N⁻¹|_F = c/|A|_F
+    // and |N|_F.
+    let stretch_ok = |n: DMat3, c: f64| {
+        frobenius(n) <= MAX_NORMAL_STRETCH && frobenius(a64) / c <= MAX_NORMAL_STRETCH
+    };
+    let f32_path = a.inverse().transpose();
+    // Agreement with the f64 inverse catches what finiteness alone misses: an
+    // overflowed determinant gives an all-zero, finite matrix.
+    let error = largest(f32_path.as_dmat3() - exact);
+    if f32_path.is_finite()
+        && error <= 1e-5 * largest(exact)
+        && stretch_ok(f32_path.as_dmat3(), 1.0)
+    {
+        return Ok(f32_path);
+    }
+    let c = 2f64.powi(-(largest(exact).log2().floor() as i32) - 1);
+    let scaled = exact * c;
+    if !stretch_ok(scaled, c) {
+        return Err(format!(
+            "its upper 3×3 scales some directions about {:.0e} times more than others, so world-space normals mapped through it in f32 would underflow; pass a view whose axes are scaled within {MAX_NORMAL_STRETCH:.0e} of each other (e.g. Mat4::look_at_rh, times a near-uniform scale)",
+            frobenius(a64) * frobenius(exact)
+        ));
+    }
+    Ok(scaled.as_mat3())
 }
 
 impl Camera {
@@ -184,6 +253,9 @@ impl Camera {
         Ok(Self {
             projection,
             view: Mat4::IDENTITY,
+            view_inverse: Mat4::IDENTITY,
+            // The identity's f32 inverse transpose is exactly the identity.
+            normal: Mat3::IDENTITY,
             inverse,
             orthographic,
             convention,
@@ -280,22 +352,36 @@ impl Camera {
                     .into(),
             ));
         }
-        checked_inverse(view).map_err(|why| {
+        // Both inverses are kept: checking them and inverting again in f32
+        // later is how a view scaled by 1e-13 passed here yet gave an
+        // infinite normal matrix.
+        let view_inverse = checked_inverse(view).map_err(|why| {
             bad(format!(
                 "it is not invertible: {why}; pass the world-to-view transform, e.g. Mat4::look_at_rh"
             ))
         })?;
+        self.normal = normal_matrix_of(view).map_err(bad)?;
         self.view = view;
+        self.view_inverse = view_inverse;
         Ok(self)
     }
     /// The view matrix (identity unless set).
     pub fn view(&self) -> Mat4 {
         self.view
     }
-    /// Rotation of world-space normals into view space (inverse transpose of
-    /// the view's upper 3×3, so non-uniform scale is handled too).
-    pub fn normal_matrix(&self) -> glam::Mat3 {
-        glam::Mat3::from_mat4(self.view).inverse().transpose()
+    /// The view matrix's inverse (view to world), finite and correct for
+    /// every view [`Camera::with_view`] accepts; `view().inverse()` in f32 is
+    /// infinite or zero for views scaled by 1e-13 or 1e13.
+    pub fn view_inverse(&self) -> Mat4 {
+        self.view_inverse
+    }
+    /// Rotation of world-space normals into view space: the inverse
+    /// transpose of the view's upper 3×3, so non-uniform scale is handled
+    /// too. Normalise what it maps: for views whose scale puts that 3×3's
+    /// determinant outside f32's range (about 1e-13 or 1e13 and beyond) it is
+    /// returned times a power of two, which keeps its elements near 1.
+    pub fn normal_matrix(&self) -> Mat3 {
+        self.normal
     }
 
     /// `projection` moved by `jitter` pixels (TAA sub-pixel jitter) for a
