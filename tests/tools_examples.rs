@@ -261,8 +261,9 @@ fn a_non_utf8_argument_is_a_usage_error_naming_it() {
     }
 }
 
-/// Small, quick runs of each tool that print results, writing under `dir`.
-fn quick_runs(dir: &std::path::Path) -> Vec<(&'static str, Command)> {
+/// Small, quick runs of each tool that print results, writing under `dir`,
+/// with the pictures each run must leave there.
+fn quick_runs(dir: &std::path::Path) -> Vec<(&'static str, Command, Vec<PathBuf>)> {
     let mut headless = Command::new(example("headless"));
     headless
         .args(["--size", "32x24", "--technique", "ssao", "--quality", "low"])
@@ -274,17 +275,37 @@ fn quick_runs(dir: &std::path::Path) -> Vec<(&'static str, Command)> {
     quality
         .args(["--size", "16x16", "--spp", "1", "--out"])
         .arg(dir.join("quality"));
+    // Embed prints its frame summary before it saves the picture.
+    let mut embed = Command::new(example("embed"));
+    embed
+        .args(["--technique", "ssao", "--frames", "1", "--out"])
+        .arg(dir.join("embed.png"));
     vec![
-        ("headless", headless),
-        ("bench", bench),
-        ("quality", quality),
+        (
+            "headless",
+            headless,
+            vec![
+                dir.join("headless/ssao.png"),
+                dir.join("headless/contact_sheet.png"),
+            ],
+        ),
+        ("bench", bench, vec![]),
+        (
+            "quality",
+            quality,
+            vec![
+                dir.join("quality/ground_truth.png"),
+                dir.join("quality/error_ssao_medium.png"),
+            ],
+        ),
+        ("embed", embed, vec![dir.join("embed.png")]),
     ]
 }
 
 #[test]
 fn a_full_stdout_is_an_error_not_a_panic() {
     let dir = scratch("full");
-    for (tool, mut cmd) in quick_runs(&dir) {
+    for (tool, mut cmd, _) in quick_runs(&dir) {
         let o = cmd
             .stdout(std::fs::File::create("/dev/full").unwrap())
             .output()
@@ -300,24 +321,53 @@ fn a_full_stdout_is_an_error_not_a_panic() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Runs `cmd` with a stdout its reader closed before the first line, as
+/// `tool | head -0` does.
+fn with_stdout_closed(cmd: &mut Command) -> std::process::Output {
+    let mut child = cmd
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Every tool renders before its first line, so this is closed by then.
+    drop(child.stdout.take());
+    child.wait_with_output().unwrap()
+}
+
 #[test]
 fn a_stdout_closed_by_its_reader_ends_the_run_quietly() {
-    // `tool | head -1`: the reader leaves; by then every file is written, so
-    // the tools exit 0 like most Rust command-line tools (see common/cli.rs).
+    // `tool | head -1`: the reader leaves, but the run still owes its files
+    // and its checks, and its status reports those (see common/cli.rs).
     let dir = scratch("closed");
-    for (tool, mut cmd) in quick_runs(&dir) {
-        let mut child = cmd
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        // Closed before the tool's first line: it renders first.
-        drop(child.stdout.take());
-        let o = child.wait_with_output().unwrap();
+    for (tool, mut cmd, outputs) in quick_runs(&dir) {
+        // Validation on: the check comes after the results are printed.
+        let o = with_stdout_closed(cmd.env("VKAO_VALIDATION", "1"));
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(0), "{tool}: {stderr}");
         assert!(!stderr.contains("panicked"), "{tool}: {stderr}");
         assert!(!stderr.contains("Broken pipe"), "{tool}: {stderr}");
+        for f in outputs {
+            let img = image::open(&f);
+            assert!(
+                img.is_ok(),
+                "{tool}: {} must be complete: {img:?}",
+                f.display()
+            );
+        }
     }
+    // A failure after the first line still fails the run.
+    let missing = dir.join("no/such/folder/embed.png");
+    let o = with_stdout_closed(
+        Command::new(example("embed"))
+            .args(["--technique", "ssao", "--frames", "1", "--out"])
+            .arg(&missing),
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(&format!("writing '{}'", missing.display())),
+        "the error must name the file: {stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -4,10 +4,12 @@
 //! that would wrap, and image files that must be written whole or not at all.
 //!
 //! Exit statuses: 0 success, 1 the run failed, 2 the command line is wrong.
-//! A stdout closed by its reader (`headless | head -1`) ends the run quietly
-//! with 0, as ripgrep and most Rust tools do: the reader chose to stop
-//! reading, and every file the run writes is already written by then. Rust
-//! ignores SIGPIPE, so the closed pipe arrives as an EPIPE write error.
+//! A stdout closed by its reader (`headless | head -1`) is not a failure of
+//! the run: the reader chose to stop reading, so the lines it would have
+//! read are dropped and the run goes on to write every file and make every
+//! check, and its status says how those went. Ending at the closed pipe
+//! instead would leave files unwritten and turn a failed check into a 0.
+//! Rust ignores SIGPIPE, so the closed pipe arrives as an EPIPE write error.
 
 // Each example uses a different part of this file.
 #![allow(dead_code, unused_macros)]
@@ -18,7 +20,8 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Set when a write to stdout found the reader gone.
+/// Set when a write to stdout found the reader gone; later lines have no
+/// one to go to.
 static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
 /// The arguments after the program name. `std::env::args` panics on one
@@ -39,22 +42,26 @@ pub fn args() -> Result<Vec<String>, String> {
 }
 
 /// One line to stdout. `println!` panics when stdout is full or closed;
-/// this returns the error, so the run can stop and say so.
+/// this returns the error, so the run can stop and say so. A reader that
+/// has gone is the exception: see the top of this file.
 pub fn line(text: std::fmt::Arguments) -> vkao::Result<()> {
+    if STDOUT_CLOSED.load(Ordering::Relaxed) {
+        return Ok(());
+    }
     let mut out = std::io::stdout().lock();
     // Flushing each line puts a full disk's error on the line that hit it,
     // not on the exit-time flush, whose error Rust drops.
-    let result = writeln!(out, "{text}").and_then(|()| out.flush());
-    result.map_err(|source| {
-        if source.kind() == std::io::ErrorKind::BrokenPipe {
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
             STDOUT_CLOSED.store(true, Ordering::Relaxed);
+            Ok(())
         }
-        vkao::Error::Io {
+        result => result.map_err(|source| vkao::Error::Io {
             what: "writing",
             path: "standard output".into(),
             source,
-        }
-    })
+        }),
+    }
 }
 
 /// `println!` that returns `vkao::Result<()>` instead of panicking.
@@ -80,7 +87,6 @@ pub fn usage_error(tool: &str, message: impl std::fmt::Display) -> ExitCode {
 pub fn exit(tool: &str, result: Result<(), impl std::fmt::Display>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(_) if STDOUT_CLOSED.load(Ordering::Relaxed) => ExitCode::SUCCESS,
         Err(e) => {
             complain(tool, e);
             ExitCode::FAILURE

@@ -3,17 +3,22 @@
 //! `cargo run --features shaderc --bin vkao-shaders` — writes every module,
 //! removes .spv files no longer listed, and prints what changed. Each module
 //! is written whole or not at all, so a failed run never leaves a truncated
-//! .spv for `build.rs` to embed. A stdout closed by its reader ends the run
-//! quietly with status 0, like the examples.
+//! .spv for `build.rs` to embed. A stdout closed by its reader drops the
+//! remaining lines but not the work, like the examples: stopping at the
+//! closed pipe would leave modules unwritten behind a status of 0.
 
 use std::io::Write;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set when a write to stdout found the reader gone; later lines have no
+/// one to go to.
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
 fn main() -> ExitCode {
     match run() {
         Ok(()) => ExitCode::SUCCESS,
-        Err(Failure::StdoutClosed) => ExitCode::SUCCESS,
-        Err(Failure::Message(e)) => {
+        Err(Failure(e)) => {
             // Nowhere left to report a failure to write to stderr.
             let _ = writeln!(std::io::stderr(), "vkao-shaders: {e}");
             ExitCode::FAILURE
@@ -21,26 +26,28 @@ fn main() -> ExitCode {
     }
 }
 
-enum Failure {
-    StdoutClosed,
-    Message(String),
-}
+struct Failure(String);
 
 impl<E: std::fmt::Display> From<E> for Failure {
     fn from(e: E) -> Self {
-        Failure::Message(e.to_string())
+        Failure(e.to_string())
     }
 }
 
 /// One line to stdout; `println!` would panic on a full or closed stdout.
+/// A closed one is not an error (see the top of this file).
 fn say(text: std::fmt::Arguments) -> Result<(), Failure> {
+    if STDOUT_CLOSED.load(Ordering::Relaxed) {
+        return Ok(());
+    }
     let mut out = std::io::stdout().lock();
-    writeln!(out, "{text}")
-        .and_then(|()| out.flush())
-        .map_err(|e| match e.kind() {
-            std::io::ErrorKind::BrokenPipe => Failure::StdoutClosed,
-            _ => Failure::Message(format!("writing standard output: {e}")),
-        })
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+            STDOUT_CLOSED.store(true, Ordering::Relaxed);
+            Ok(())
+        }
+        result => result.map_err(|e| Failure(format!("writing standard output: {e}"))),
+    }
 }
 
 fn run() -> Result<(), Failure> {

@@ -16,6 +16,7 @@
 
 use crate::ao::Camera;
 use glam::{Mat4, Vec3};
+use std::io::Write;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A triangle soup with a bounding-volume hierarchy over it.
@@ -301,7 +302,10 @@ pub fn trace_image(
                 let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
                 if s.progress && (done % 8 == 0 || done == height as usize) {
                     let filled = done * 40 / height as usize;
-                    eprint!(
+                    // `eprint!` would panic on a closed stderr; progress
+                    // nobody sees is no reason to lose the trace.
+                    let _ = write!(
+                        std::io::stderr(),
                         "\rground truth [{}{}] {:3}%",
                         "#".repeat(filled),
                         " ".repeat(40 - filled),
@@ -312,7 +316,7 @@ pub fn trace_image(
         }
     });
     if s.progress {
-        eprintln!();
+        let _ = writeln!(std::io::stderr());
     }
     out
 }
