@@ -238,7 +238,7 @@ pub fn trace_image(
     height: u32,
     s: &TraceSettings,
 ) -> Vec<TracedPixel> {
-    let inv_view: Mat4 = camera.view().inverse();
+    let inv_view: Mat4 = camera.view_inverse();
     let eye = inv_view.transform_point3(Vec3::ZERO);
     let forward_world = inv_view
         .transform_vector3(Vec3::new(0.0, 0.0, camera.forward_sign()))
