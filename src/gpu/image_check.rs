@@ -101,10 +101,6 @@ pub(crate) fn exceeds_bounds(desc: &ImageDesc, device: &ImageBounds) -> Option<I
     None
 }
 
-fn usage_names(usage: vk::ImageUsageFlags) -> String {
-    format!("{usage:?}")
-}
-
 impl Gpu {
     /// Whether this device can create an image of `desc` with `usage`
     /// (optimal tiling, one sample, exclusive or concurrent alike). Checks,
@@ -119,28 +115,25 @@ impl Gpu {
         desc: &ImageDesc,
         usage: vk::ImageUsageFlags,
     ) -> Result<()> {
-        self.image_problem(desc, usage).map_or(Ok(()), |problem| {
+        self.refuse(name, self.image_problem(desc, usage))
+    }
+
+    /// Like [`check_image`](Self::check_image) for an image someone else made
+    /// and describes to vkao (an import): only this device's size limits.
+    /// Its format and usage were the creator's to check, and descriptions no
+    /// device can have were refused when the graph was compiled.
+    pub(crate) fn check_imported_image(&self, name: &str, desc: &ImageDesc) -> Result<()> {
+        self.refuse(name, exceeds_bounds(desc, &self.info().image_limits))
+    }
+
+    fn refuse(&self, name: &str, problem: Option<ImageProblem>) -> Result<()> {
+        problem.map_or(Ok(()), |problem| {
             Err(Error::UnsupportedImage {
                 image: name.to_owned(),
                 device: self.info().name.clone(),
                 problem: Box::new(problem),
             })
         })
-    }
-
-    /// Like [`check_image`](Self::check_image) for an image someone else made
-    /// and describes to vkao (an import): only the sizes, since its format
-    /// and usage were the creator's to check.
-    pub(crate) fn check_imported_image(&self, name: &str, desc: &ImageDesc) -> Result<()> {
-        desc.impossibility()
-            .or_else(|| exceeds_bounds(desc, &self.info().image_limits))
-            .map_or(Ok(()), |problem| {
-                Err(Error::UnsupportedImage {
-                    image: name.to_owned(),
-                    device: self.info().name.clone(),
-                    problem: Box::new(problem),
-                })
-            })
     }
 
     fn image_problem(&self, desc: &ImageDesc, usage: vk::ImageUsageFlags) -> Option<ImageProblem> {
@@ -158,7 +151,7 @@ impl Gpu {
         if !KNOWN_USAGE.contains(usage) {
             return Some(ImageProblem::new(
                 "usage",
-                usage_names(usage),
+                format!("{usage:?}"),
                 "vkao only creates images with sampled, storage, colour or depth attachment and transfer usages"
                     .into(),
                 "create images with other usages through your own allocator and import them",
@@ -226,10 +219,9 @@ impl Gpu {
                 return Some(ImageProblem::new(
                     "format",
                     format!(
-                        "{:?} as a {:?} image with {}",
+                        "{:?} as a {:?} image with {usage:?}",
                         desc.format,
-                        desc.image_type(),
-                        usage_names(usage)
+                        desc.image_type()
                     ),
                     format!("vkGetPhysicalDeviceImageFormatProperties answers {result:?}"),
                     "pick another format, image type or usage",

@@ -208,7 +208,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
         // A lane on another family than graphics is vkao's compute-only
         // family: graphics stages in its barriers or waits are invalid there.
         let supported = if Some(family) == graphics_family {
-            S::from_raw(!0)
+            ALL_STAGES
         } else {
             COMPUTE_QUEUE_STAGES
         };

@@ -682,18 +682,14 @@ impl<'g, 'a> Compiler<'g, 'a> {
         }
 
         let graphics_family = self.lanes[0].family;
-        for sub in &subs {
+        for sub in subs.iter_mut() {
             if self.lanes[sub.lane].family == graphics_family {
                 continue;
             }
             for &pi in &sub.passes {
                 passes[pi].barriers.iter_mut().for_each(fit_compute_queue);
             }
-        }
-        for sub in subs.iter_mut() {
-            if self.lanes[sub.lane].family != graphics_family {
-                sub.end_barriers.iter_mut().for_each(fit_compute_queue);
-            }
+            sub.end_barriers.iter_mut().for_each(fit_compute_queue);
         }
         let transients = self.transients(&concurrent_users);
         Ok(Plan {
