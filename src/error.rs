@@ -60,7 +60,7 @@ pub enum Error {
         /// The device's name.
         device: String,
         /// The field at fault, its value, the device's limit and the fix.
-        problem: Box<crate::graph::ImageProblem>,
+        problem: Box<crate::base::ImageProblem>,
     },
 
     /// gpu-allocator could not satisfy an allocation.
@@ -169,13 +169,13 @@ pub enum GraphError {
     },
     /// An image description no Vulkan device can make (a mip chain longer
     /// than the extent allows, a layered 3D image, no format, sizes beyond
-    /// [`UNIVERSAL_IMAGE_BOUNDS`](crate::graph::UNIVERSAL_IMAGE_BOUNDS)).
+    /// [`UNIVERSAL_IMAGE_BOUNDS`](crate::base::UNIVERSAL_IMAGE_BOUNDS)).
     #[error("image '{resource}': {problem}")]
     ImpossibleImage {
         /// The resource.
         resource: String,
         /// The field at fault, its value, the limit and the fix.
-        problem: Box<crate::graph::ImageProblem>,
+        problem: Box<crate::base::ImageProblem>,
     },
     /// A resource's format cannot serve the declared access.
     #[error("pass '{pass}' uses '{resource}' ({format:?}) as {access:?}, which that format cannot do; {fix}")]
@@ -187,7 +187,7 @@ pub enum GraphError {
         /// Its format.
         format: vk::Format,
         /// The access.
-        access: crate::graph::Access,
+        access: crate::base::Access,
         /// What to do about it.
         fix: &'static str,
     },
@@ -199,7 +199,7 @@ pub enum GraphError {
         /// The resource.
         resource: String,
         /// The access.
-        access: crate::graph::Access,
+        access: crate::base::Access,
         /// What is wrong.
         problem: &'static str,
     },
@@ -239,7 +239,7 @@ pub enum GraphError {
         /// The resource.
         resource: String,
         /// The access it claims.
-        access: crate::graph::Access,
+        access: crate::base::Access,
         /// The compute family it names.
         family: u32,
     },

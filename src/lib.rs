@@ -31,7 +31,9 @@
 #![warn(missing_docs)]
 
 pub mod ao;
+pub mod base;
 mod error;
+pub mod exec;
 pub mod fs;
 pub mod gpu;
 pub mod graph;

@@ -8,6 +8,7 @@
 mod common;
 
 use common::*;
+use vkao::exec::*;
 use vkao::graph::*;
 
 const THREADS: usize = 3;

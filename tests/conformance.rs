@@ -24,13 +24,15 @@ use glam::Vec3;
 use std::cell::RefCell;
 use std::fmt::Write as _;
 use vkao::ao::*;
-use vkao::gpu::{Image, ShaderUse};
+use vkao::exec::*;
+use vkao::exec::{ComputePipeline, SpecConstants};
+use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::cacao as rc;
 use vkao::reference::gtao as rg;
 use vkao::reference::normals::{decode_normal, DepthView, NormalEncoding};
 use vkao::reference::ssao::{unorm8, NormalBuffer};
-use vkao::shader::{ComputePipeline, SpecConstants};
+use vkao::shader::ShaderUse;
 use vkao::Gpu;
 
 /// Odd on purpose: ragged 2×2 de-interleave, 8×8 blocks and workgroups.
@@ -447,7 +449,8 @@ thread_local! {
 /// snapshot of `Gpu::shader_uses`).
 fn end_run(gpu: &Gpu, before: &[ShaderUse]) {
     let used = gpu
-        .shader_uses()
+        .shaders()
+        .uses()
         .into_iter()
         .filter(|u| {
             !before.iter().any(|b| {
@@ -459,7 +462,7 @@ fn end_run(gpu: &Gpu, before: &[ShaderUse]) {
 }
 
 fn execute(gpu: &Gpu, g: FrameGraph<'_>) {
-    let before = gpu.shader_uses();
+    let before = gpu.shaders().uses();
     let mut ex = GraphExecutor::new(gpu, LaneMode::Auto).unwrap();
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
@@ -1113,7 +1116,7 @@ fn gtao_temporal(gpu: &Gpu) -> Vec<Comparison> {
                 img
             });
             let out = output_image(gpu, W, H, vk::Format::R8_UNORM);
-            let before = gpu.shader_uses();
+            let before = gpu.shaders().uses();
             let mut ex = GraphExecutor::new(gpu, LaneMode::Auto).unwrap();
             // One full cycle of slices plus one: the running mean then holds
             // every slice direction once.
@@ -1533,7 +1536,7 @@ impl CaseResult {
 
 fn run_case(gpu: &Gpu, case: &Case) -> CaseResult {
     LAST_RUN.with(|r| r.borrow_mut().clear());
-    let before = gpu.shader_uses();
+    let before = gpu.shaders().uses();
     // Counts, not the kept messages: the log keeps only the first few hundred.
     let loud = |r: &vkao::gpu::ValidationReport| r.errors + r.warnings;
     let start = gpu.validation_log().report();

@@ -8,6 +8,7 @@ mod common;
 use ash::vk;
 use common::*;
 use vkao::ao::*;
+use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::cacao as rc;

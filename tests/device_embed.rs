@@ -8,9 +8,10 @@ mod common;
 use ash::vk;
 use common::*;
 use std::sync::{Arc, Mutex};
+use vkao::exec::*;
+use vkao::exec::{ComputePipeline, SpecConstants};
 use vkao::gpu::{ExternalDevice, Queue};
 use vkao::graph::*;
-use vkao::shader::{ComputePipeline, SpecConstants};
 
 /// Errors the engine's own messenger saw (leaks at device destruction come here).
 static ENGINE_ERRORS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);

@@ -7,9 +7,10 @@ use ash::vk;
 use common::*;
 use std::sync::Arc;
 use vkao::ao::{Camera, Linearize};
+use vkao::exec::*;
+use vkao::exec::{ComputePipeline, SpecConstants};
 use vkao::gpu::Image;
 use vkao::graph::*;
-use vkao::shader::{ComputePipeline, SpecConstants};
 
 const W: u32 = 96;
 const H: u32 = 64;

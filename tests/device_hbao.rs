@@ -8,6 +8,7 @@ use ash::vk;
 use common::*;
 use glam::Vec3;
 use vkao::ao::*;
+use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::normals::DepthView;

@@ -8,6 +8,7 @@ use ash::vk;
 use common::*;
 use glam::{Mat4, Vec4};
 use vkao::ao::{Camera, Linearize};
+use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 

@@ -10,6 +10,7 @@ use ash::vk;
 use common::*;
 use std::path::Path;
 use vkao::ao::Linearize;
+use vkao::exec::*;
 use vkao::graph::*;
 use vkao::shader::HotReload;
 
@@ -71,7 +72,10 @@ fn a_changed_shader_is_rebuilt_and_a_broken_one_keeps_the_old_pipeline() {
     let (hw, _) = TestScene::new(2).render(&camera, w, h);
     let depth = d32_depth(&gpu, &hw, w, h);
     let before = linearize(&gpu, &lin, &depth, &camera);
-    assert!(reload.poll(&gpu).unwrap().is_empty(), "nothing changed yet");
+    assert!(
+        reload.poll(gpu.shaders()).unwrap().is_empty(),
+        "nothing changed yet"
+    );
 
     // Twice the distance: the store line of the shader, edited on disk.
     let src = dir.join("linearize.comp");
@@ -89,7 +93,7 @@ fn a_changed_shader_is_rebuilt_and_a_broken_one_keeps_the_old_pipeline() {
         ),
     )
     .unwrap();
-    let events = reload.poll(&gpu).unwrap();
+    let events = reload.poll(gpu.shaders()).unwrap();
     let mut names: Vec<&str> = events.iter().map(|e| e.module.as_str()).collect();
     names.sort();
     assert_eq!(
@@ -115,7 +119,7 @@ fn a_changed_shader_is_rebuilt_and_a_broken_one_keeps_the_old_pipeline() {
         ),
     )
     .unwrap();
-    let events = reload.poll(&gpu).unwrap();
+    let events = reload.poll(gpu.shaders()).unwrap();
     assert_eq!(events.len(), 2);
     for e in &events {
         let msg = e.result.as_ref().unwrap_err().to_string();
@@ -135,7 +139,7 @@ fn a_changed_shader_is_rebuilt_and_a_broken_one_keeps_the_old_pipeline() {
     let inc = std::fs::read_to_string(&common).unwrap();
     std::fs::write(&common, format!("{inc}\n// touched\n")).unwrap();
     std::fs::write(&src, &text).unwrap();
-    let events = reload.poll(&gpu).unwrap();
+    let events = reload.poll(gpu.shaders()).unwrap();
     assert_eq!(
         events.len(),
         vkao::shader::module_names().count(),
@@ -162,6 +166,7 @@ fn a_changed_shader_is_rebuilt_and_a_broken_one_keeps_the_old_pipeline() {
 fn a_replacement_for_an_unknown_module_or_with_bad_spirv_is_refused() {
     let gpu = gpu();
     let e = gpu
+        .shaders()
         .replace_module("no_such_module", vec![0; 20])
         .unwrap_err()
         .to_string();
@@ -170,6 +175,7 @@ fn a_replacement_for_an_unknown_module_or_with_bad_spirv_is_refused() {
         "{e}"
     );
     let e = gpu
+        .shaders()
         .replace_module("ssao", vec![1, 2, 3])
         .unwrap_err()
         .to_string();
@@ -178,7 +184,7 @@ fn a_replacement_for_an_unknown_module_or_with_bad_spirv_is_refused() {
         "{e}"
     );
     assert_eq!(
-        gpu.module_generation("ssao"),
+        gpu.shaders().module_generation("ssao"),
         0,
         "a refused replacement changes nothing"
     );
@@ -250,7 +256,7 @@ fn the_gbuffer_pass_picks_up_a_reloaded_fragment_shader() {
         "gbuffer.frag changed shape; update this test"
     );
     std::fs::write(&src, text.replace(raw, "out_normal = vec4(-n, 0.0);")).unwrap();
-    let events = reload.poll(&gpu).unwrap();
+    let events = reload.poll(gpu.shaders()).unwrap();
     assert_eq!(events.len(), 1, "{events:?}");
     assert!(
         events[0].module == "gbuffer_frag" && events[0].result.is_ok(),

@@ -7,6 +7,7 @@ mod common;
 
 use common::*;
 use vkao::ao::*;
+use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 

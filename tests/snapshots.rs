@@ -10,6 +10,7 @@ use ash::vk;
 use common::*;
 use std::fmt::Write as _;
 use vkao::ao::*;
+use vkao::exec::*;
 use vkao::graph::*;
 
 const W: u32 = 67;

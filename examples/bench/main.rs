@@ -20,9 +20,10 @@ use vkao::ao::{
     AoInputs, Cacao, CacaoQuality, CacaoSettings, Gtao, GtaoQuality, GtaoSettings, Hbao,
     HbaoSettings, NormalInput, NormalSpace, Ssao, SsaoQuality, SsaoSettings,
 };
+use vkao::exec::*;
+use vkao::exec::{ComputePipeline, SpecConstants};
 use vkao::gpu::Image;
 use vkao::graph::*;
-use vkao::shader::{ComputePipeline, SpecConstants};
 
 const WARM_UP: u32 = 2;
 /// Hours of lavapipe time at 1080p; far from wrapping `WARM_UP + frames`.

@@ -25,6 +25,7 @@ mod setup;
 use ash::vk::Handle;
 use std::process::ExitCode;
 use vkao::ao::*;
+use vkao::exec::*;
 use vkao::graph::*;
 
 const USAGE: &str =

@@ -4,6 +4,7 @@
 use ash::vk;
 use glam::{DMat4, DVec3, Mat4, Vec3};
 use vkao::ao::{Camera, NormalSpace};
+use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::scene::gbuffer::GBufferPass;

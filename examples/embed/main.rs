@@ -24,6 +24,7 @@ use gpu_allocator::MemoryLocation;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use vkao::ao::*;
+use vkao::exec::*;
 use vkao::graph::*;
 
 const W: u32 = 640;

@@ -19,6 +19,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use vkao::ao::*;
+use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::metrics::{score, Scores};

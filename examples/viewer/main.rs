@@ -27,9 +27,10 @@ use ash::vk;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use std::sync::Arc;
 use vkao::ao::*;
+use vkao::exec::*;
+use vkao::exec::{PipelineSet, SpecConstants};
 use vkao::gpu::Image;
 use vkao::graph::*;
-use vkao::shader::{PipelineSet, SpecConstants};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
@@ -758,7 +759,7 @@ impl Viewer {
         let Some(r) = self.reload.as_mut() else {
             return Ok(());
         };
-        match r.poll(&self.gpu) {
+        match r.poll(self.gpu.shaders()) {
             Ok(events) => {
                 for e in events {
                     match e.result {

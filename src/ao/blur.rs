@@ -2,8 +2,8 @@
 //! three (bilateral, 7×7 Gaussian, Kawase) and none. Each ends in a pass
 //! that writes visibility (1 − occlusion) into the caller's output image.
 
+use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass};
-use crate::shader::{PipelineSet, SpecConstants};
 use crate::{Error, Result};
 use ash::vk;
 

@@ -4,11 +4,11 @@
 //! its own named pass, and by default the chain runs on the async-compute lane.
 
 use super::inputs::{AoInputs, NormalSpace};
+use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{
     Access, Binding, BufferDesc, FrameGraph, ImageDesc, ImageHandle, QueueClass, Subresources,
 };
 use crate::reference::normals::NormalQuality;
-use crate::shader::{PipelineSet, SpecConstants};
 use crate::{Error, Gpu, Result};
 use ash::vk;
 

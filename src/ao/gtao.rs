@@ -4,9 +4,9 @@
 
 use super::inputs::{AoInputs, NormalSpace};
 use super::NoiseKind;
+use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, Subresources};
 use crate::reference::normals::NormalQuality;
-use crate::shader::{PipelineSet, SpecConstants};
 use crate::{Error, Gpu, Result};
 use ash::vk;
 

@@ -1,9 +1,9 @@
 //! HBAO (Bavoil & Sainz 2008) with its cross-bilateral blur.
 
 use super::inputs::{AoInputs, NormalSpace};
+use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
 use crate::reference::normals::NormalQuality;
-use crate::shader::{PipelineSet, SpecConstants};
 use crate::{Error, Gpu, Result};
 use ash::vk;
 

@@ -2,8 +2,8 @@
 //! view-space distance along the view axis, R32F or R16F. Sky gets +∞.
 
 use super::Camera;
+use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass};
-use crate::shader::{PipelineSet, SpecConstants};
 use crate::{Error, Gpu, Result};
 use ash::vk;
 use std::sync::Arc;

@@ -4,10 +4,10 @@
 
 use super::blur::{add_blur, Blur};
 use super::inputs::{AoInputs, NormalSpace};
+use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
 use crate::reference::normals::NormalQuality;
 use crate::reference::ssao::NoiseTexture;
-use crate::shader::{PipelineSet, SpecConstants};
 use crate::{Error, Gpu, Result};
 use ash::vk;
 

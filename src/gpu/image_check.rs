@@ -6,7 +6,7 @@
 //! an engine imports, passes through here first.
 
 use super::Gpu;
-use crate::graph::{ImageBounds, ImageDesc, ImageProblem};
+use crate::base::{ImageBounds, ImageDesc, ImageProblem};
 use crate::{Error, Result};
 use ash::vk;
 
@@ -292,7 +292,7 @@ impl Gpu {
 /// Bytes of every mip and layer, where the format's texel size is known; the
 /// driver's own figure adds alignment, so this is a lower bound.
 fn estimated_bytes(desc: &ImageDesc) -> Option<u64> {
-    let texel = crate::graph::format_texel_size(desc.format)? as u64;
+    let texel = crate::base::format_texel_size(desc.format)? as u64;
     let texels: u64 = (0..desc.mip_levels)
         .map(|l| {
             let e = desc.mip_extent(l);

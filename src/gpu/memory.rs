@@ -2,7 +2,7 @@
 //! upload and readback for tests, tools and set-up code.
 
 use super::Gpu;
-use crate::graph::{Access, BufferDesc, ImageDesc, ImportedBuffer, ImportedImage};
+use crate::base::{Access, BufferDesc, ImageDesc, ImportedBuffer, ImportedImage};
 use crate::{Error, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -153,7 +153,7 @@ pub(crate) fn create_buffer(
 /// A device-local image owned by the caller (through vkao's allocator).
 ///
 /// Its memory is shared with the frames that import it through
-/// [`FrameGraph::import`](crate::graph::FrameGraph::import): dropping the
+/// `FrameGraph::import`: dropping the
 /// `Image` while such a frame is still on the GPU frees nothing until that
 /// frame is done.
 pub struct Image {
@@ -308,7 +308,7 @@ impl Image {
     }
 
     fn mip0_bytes(&self) -> Result<u64> {
-        let texel = crate::graph::format_texel_size(self.desc.format).ok_or_else(|| {
+        let texel = crate::base::format_texel_size(self.desc.format).ok_or_else(|| {
             Error::InvalidInput {
                 what: "image format",
                 problem: format!(

@@ -13,11 +13,11 @@ pub use memory::{one_shot, Buffer, Image};
 pub use select::{choose as choose_device, Candidate};
 pub use validation::{ValidationLog, ValidationReport};
 
-use crate::graph::QueueSetup;
+use crate::base::QueueSetup;
+use crate::shader::ShaderRegistry;
 use crate::{Error, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
-use std::collections::HashMap;
 use std::ffi::{CStr, CString};
 use std::io::Write as _;
 use std::mem::ManuallyDrop;
@@ -93,7 +93,7 @@ pub struct DeviceInfo {
     /// Device id.
     pub device_id: u32,
     /// maxImageDimension2D, maxImageDimension3D and maxImageArrayLayers.
-    pub image_limits: crate::graph::ImageBounds,
+    pub image_limits: crate::base::ImageBounds,
     /// maxFramebufferWidth and maxFramebufferHeight, which bound images
     /// with attachment usage.
     pub max_framebuffer: vk::Extent2D,
@@ -123,40 +123,6 @@ pub struct ExternalDevice {
     pub debug_utils: bool,
 }
 
-/// A module's SPIR-V: the embedded bytes or a replacement.
-#[derive(Debug, Clone)]
-pub enum ModuleBytes {
-    /// Compiled into the library from spirv/.
-    Embedded(&'static [u8]),
-    /// Given to [`Gpu::replace_module`].
-    Replaced(Arc<Vec<u8>>),
-}
-
-impl std::ops::Deref for ModuleBytes {
-    type Target = [u8];
-    fn deref(&self) -> &[u8] {
-        match self {
-            ModuleBytes::Embedded(b) => b,
-            ModuleBytes::Replaced(b) => b,
-        }
-    }
-}
-
-/// How often one module with one specialization was recorded, as
-/// [`Gpu::shader_uses`] lists it.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ShaderUse {
-    /// The module (a file stem in spirv/, or a caller's own name).
-    pub module: String,
-    /// Its specialization constants as `id=value` pairs, empty if none.
-    pub specialization: String,
-    /// Dispatches or draws recorded so far.
-    pub count: u64,
-}
-
-/// A module's replacement SPIR-V and its generation (1, 2, …).
-type Replacement = (u64, Arc<Vec<u8>>);
-
 struct Shared {
     entry: ash::Entry,
     instance: ash::Instance,
@@ -179,10 +145,7 @@ struct Shared {
     cache_problem: Mutex<Option<String>>,
     queue_lock: Mutex<()>,
     sync2: Sync2Commands,
-    shader_uses: Mutex<std::collections::BTreeMap<(String, String), u64>>,
-    /// SPIR-V that replaces an embedded module (hot reload), with the
-    /// generation it was given, so pipeline caches can tell it is new.
-    replaced: Mutex<HashMap<String, Replacement>>,
+    shaders: ShaderRegistry,
 }
 
 /// The Vulkan context. Cheap to clone; the device lives until the last clone
@@ -510,8 +473,7 @@ impl Gpu {
                     cache_problem: Mutex::new(None),
                     queue_lock: Mutex::new(()),
                     sync2,
-                    shader_uses: Mutex::new(Default::default()),
-                    replaced: Mutex::new(HashMap::new()),
+                    shaders: ShaderRegistry::default(),
                 })
             }
             Err(e) => {
@@ -581,8 +543,7 @@ impl Gpu {
             cache_problem: Mutex::new(None),
             queue_lock: Mutex::new(()),
             sync2,
-            shader_uses: Mutex::new(Default::default()),
-            replaced: Mutex::new(HashMap::new()),
+            shaders: ShaderRegistry::default(),
         })
     }
 
@@ -828,116 +789,10 @@ impl Gpu {
     pub fn validation_log(&self) -> ValidationLog {
         self.0.log.clone()
     }
-    /// Every module vkao has recorded a dispatch or draw of on this device,
-    /// with how often: which SPIR-V, with which specialization, a workload
-    /// really ran (the conformance suite attributes its comparisons with it).
-    /// One entry per module and specialization, so it stays small however
-    /// many frames run.
-    pub fn shader_uses(&self) -> Vec<ShaderUse> {
-        self.0
-            .shader_uses
-            .lock()
-            .map(|u| {
-                u.iter()
-                    .map(|((module, specialization), &count)| ShaderUse {
-                        module: module.clone(),
-                        specialization: specialization.clone(),
-                        count,
-                    })
-                    .collect()
-            })
-            .unwrap_or_default()
-    }
-    pub(crate) fn count_shader_use(&self, module: &str, specialization: &str) {
-        if let Ok(mut u) = self.0.shader_uses.lock() {
-            *u.entry((module.to_owned(), specialization.to_owned()))
-                .or_default() += 1;
-        }
-    }
-    /// Replaces embedded module `name` with `spirv` on this device: every
-    /// pipeline built from the module afterwards uses it, and the techniques'
-    /// pipeline sets rebuild theirs on their next frame (frames in flight
-    /// keep the old pipelines until they retire). The SPIR-V must reflect
-    /// like a module (a compute module must still be a compute module, with
-    /// the same bindings, push-constant size and workgroup size). This is what hot
-    /// reload (`shader::HotReload`, feature `shaderc`) calls; callers with
-    /// their own compiler can call it too.
-    pub fn replace_module(&self, name: &str, spirv: Vec<u8>) -> Result<()> {
-        let embedded = crate::shader::module(name)?;
-        let problem = |p: String| Error::Shader {
-            module: name.to_owned(),
-            problem: format!("replacement rejected: {p}"),
-        };
-        crate::shader::reflect::words(&spirv).map_err(|e| problem(e.to_string()))?;
-        if let Ok(before) = crate::shader::reflect::reflect(embedded) {
-            let after =
-                crate::shader::reflect::reflect(&spirv).map_err(|e| problem(e.to_string()))?;
-            // The nodes bind and push what the embedded module declares; a
-            // replacement that changes that would fail at every dispatch.
-            let interface = |r: &crate::shader::reflect::Reflection| {
-                r.bindings
-                    .iter()
-                    .map(|b| {
-                        (
-                            b.set,
-                            b.binding,
-                            b.kind,
-                            b.count,
-                            b.storage_format,
-                            b.dim,
-                            b.arrayed,
-                        )
-                    })
-                    .collect::<Vec<_>>()
-            };
-            if interface(&after) != interface(&before)
-                || after.push_constant_size != before.push_constant_size
-                || after.local_size != before.local_size
-            {
-                return Err(problem(format!(
-                    "its interface changed (bindings {:?}, {} push-constant bytes, workgroup {:?}; the nodes use {:?}, {} bytes, {:?}); keep the module's bindings, push constants and workgroup size",
-                    after.bindings.iter().map(|b| b.binding).collect::<Vec<_>>(),
-                    after.push_constant_size,
-                    after.local_size,
-                    before.bindings.iter().map(|b| b.binding).collect::<Vec<_>>(),
-                    before.push_constant_size,
-                    before.local_size
-                )));
-            }
-        }
-        let mut r = self
-            .0
-            .replaced
-            .lock()
-            .map_err(|_| Error::Poisoned("replaced modules"))?;
-        let generation = r.get(name).map(|(g, _)| g + 1).unwrap_or(1);
-        r.insert(name.to_owned(), (generation, Arc::new(spirv)));
-        Ok(())
-    }
-
-    /// The SPIR-V of module `name` on this device (a replacement if one was
-    /// made, else the embedded bytes) and its generation (0 = embedded).
-    pub fn module_spirv(&self, name: &str) -> Result<(u64, ModuleBytes)> {
-        if let Some((g, b)) = self
-            .0
-            .replaced
-            .lock()
-            .ok()
-            .and_then(|r| r.get(name).cloned())
-        {
-            return Ok((g, ModuleBytes::Replaced(b)));
-        }
-        Ok((0, ModuleBytes::Embedded(crate::shader::module(name)?)))
-    }
-
-    /// The generation of module `name` (0 = embedded, unchanged).
-    pub fn module_generation(&self, name: &str) -> u64 {
-        self.0
-            .replaced
-            .lock()
-            .ok()
-            .and_then(|r| r.get(name).map(|(g, _)| *g))
-            .unwrap_or(0)
+    /// The device's shader modules: embedded SPIR-V, hot replacements and
+    /// how often each was dispatched.
+    pub fn shaders(&self) -> &ShaderRegistry {
+        &self.0.shaders
     }
 
     /// The debug-utils device functions, when the instance has the extension.

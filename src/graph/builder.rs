@@ -3,11 +3,12 @@
 //! Declaration never fails on the spot; misuse is remembered and `compile`
 //! reports the first problem, so builder code stays linear and nothing panics.
 
-use super::execute::PassContext;
+use super::record::PassContext;
 use super::resource::{Origin, ResourceDecl, ResourceKind};
-use super::{
-    Access, BufferDesc, BufferHandle, ExportState, ImageDesc, ImageHandle, ImportedBuffer,
-    ImportedImage, QueueClass, Subresources,
+use super::{BufferHandle, ImageHandle};
+use crate::base::{
+    Access, BufferDesc, ExportState, ImageDesc, ImportedBuffer, ImportedImage, QueueClass,
+    Subresources,
 };
 use crate::error::GraphError;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -166,6 +167,7 @@ impl<'a> FrameGraph<'a> {
     ///
     /// ```compile_fail
     /// # fn f(gpu: &vkao::Gpu) -> vkao::Result<()> {
+    /// use vkao::exec::*;
     /// use vkao::graph::*;
     /// let img = vkao::gpu::Image::new(gpu, "ao", ImageDesc::new_2d(8, 8, ash::vk::Format::R8_UNORM),
     ///     ash::vk::ImageUsageFlags::STORAGE)?;

@@ -8,11 +8,11 @@
 //! accesses are taken to happen together. The compiler and this checker are
 //! written separately so that one can catch the other's mistakes.
 
-use super::access::COMPUTE_QUEUE_STAGES;
 use super::builder::FrameGraph;
 use super::plan::{Barrier, BarrierTarget, Plan, Transient};
 use super::resource::ResourceKind;
-use super::Access;
+use crate::base::Access;
+use crate::base::COMPUTE_QUEUE_STAGES;
 use ash::vk;
 use std::collections::{BTreeMap, BTreeSet};
 

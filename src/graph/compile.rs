@@ -6,24 +6,16 @@
 //! write) to emit exactly the barriers, semaphore waits and ownership
 //! transfers the accesses need.
 
-use super::access::COMPUTE_QUEUE_STAGES;
 use super::builder::{AccessDecl, FrameGraph, PassId};
 use super::plan::{Barrier, BarrierTarget, Lane, Plan, PlannedPass, Submission, Transient, Wait};
-use super::resource::{is_depth_format, is_storage_format, Origin, ResourceDecl, ResourceKind};
-use super::{Access, AccessInfo};
+use super::resource::{Origin, ResourceDecl, ResourceKind};
+use crate::base::COMPUTE_QUEUE_STAGES;
+use crate::base::{is_depth_format, is_storage_format};
+use crate::base::{Access, AccessInfo, QueueClass, QueueSetup};
 use crate::error::GraphError;
 use ash::vk;
 use std::collections::btree_map::Entry;
 use std::collections::{BTreeMap, BTreeSet};
-
-/// Which queue a pass wants.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum QueueClass {
-    /// The graphics queue (lane 0).
-    Graphics,
-    /// The async-compute queue, when the device and lane mode provide one.
-    AsyncCompute,
-}
 
 /// How passes are spread over queues.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -51,15 +43,6 @@ impl std::str::FromStr for LaneMode {
             }),
         }
     }
-}
-
-/// The queues a plan may use; a device-free picture of a `Gpu`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct QueueSetup {
-    /// Graphics queue family.
-    pub graphics_family: u32,
-    /// Family of a compute queue distinct from the graphics queue, if any.
-    pub compute_family: Option<u32>,
 }
 
 impl QueueSetup {

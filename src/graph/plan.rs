@@ -2,7 +2,7 @@
 //! run, on which lane, with which barriers, which submissions wait on which,
 //! and which transients exist. It prints as text so it can be read in logs.
 
-use super::{ImageDesc, QueueClass};
+use crate::base::{ImageDesc, QueueClass};
 use ash::vk;
 use std::fmt;
 

@@ -74,7 +74,7 @@ impl Drop for PipelineHandle {
 }
 
 fn shader_module(gpu: &Gpu, name: &str) -> Result<vk::ShaderModule> {
-    let (_, bytes) = gpu.module_spirv(name)?;
+    let (_, bytes) = gpu.shaders().module_spirv(name)?;
     let words = reflect::words(&bytes).map_err(|e| Error::Shader {
         module: name.to_owned(),
         problem: e.to_string(),
@@ -122,8 +122,8 @@ impl GBufferPass {
             failed: Mutex::new(HashMap::new()),
         };
         // Both modules must be there; they are loaded when a pipeline is built.
-        gpu.module_spirv("gbuffer_vert")?;
-        gpu.module_spirv("gbuffer_frag")?;
+        gpu.shaders().module_spirv("gbuffer_vert")?;
+        gpu.shaders().module_spirv("gbuffer_frag")?;
         Ok(pass)
     }
 
@@ -167,8 +167,8 @@ impl GBufferPass {
             .map_err(|_| Error::Poisoned("gbuffer pipelines"))?;
         let key = (
             v,
-            self.gpu.module_generation("gbuffer_vert"),
-            self.gpu.module_generation("gbuffer_frag"),
+            self.gpu.shaders().module_generation("gbuffer_vert"),
+            self.gpu.shaders().module_generation("gbuffer_frag"),
         );
         if let Some(p) = map.get(&key) {
             return Ok(p.clone());
@@ -399,6 +399,7 @@ impl GBufferPass {
             .read_buffer(ib, Access::IndexBufferRead);
         let depth = p.write(depth, Access::DepthAttachmentWrite);
         let normals = p.write(normals, Access::ColorAttachmentWrite);
+        let gpu = self.gpu.clone();
         p.record(move |ctx| {
             let depth_view = ctx.image_view(
                 depth,
@@ -448,7 +449,7 @@ impl GBufferPass {
                 info = info.stencil_attachment(&depth_att);
             }
             unsafe {
-                ctx.gpu().cmd_begin_rendering(cmd, &info);
+                gpu.cmd_begin_rendering(cmd, &info);
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline.pipeline);
                 d.cmd_set_viewport(
                     cmd,
@@ -473,11 +474,10 @@ impl GBufferPass {
                 d.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
                 d.cmd_bind_index_buffer(cmd, ibuf, 0, vk::IndexType::UINT32);
                 d.cmd_draw_indexed(cmd, index_count, 1, 0, 0, 0);
-                ctx.gpu().cmd_end_rendering(cmd);
+                gpu.cmd_end_rendering(cmd);
             }
-            ctx.gpu().count_shader_use("gbuffer_vert", "");
-            ctx.gpu()
-                .count_shader_use("gbuffer_frag", &pipeline.specialization);
+            ctx.count_shader_use("gbuffer_vert", "");
+            ctx.count_shader_use("gbuffer_frag", &pipeline.specialization);
             ctx.keep_alive(pipeline.clone());
             Ok(())
         });

@@ -103,7 +103,7 @@ pub fn crate_dirs() -> (PathBuf, PathBuf) {
 
 /// Hot reload: watches a glsl/ folder and, on `poll`, recompiles the
 /// modules whose sources changed and replaces them on the device
-/// ([`Gpu::replace_module`](crate::Gpu::replace_module)); the techniques pick
+/// ([`ShaderRegistry::replace_module`](super::ShaderRegistry::replace_module)); the techniques pick
 /// up the new pipelines on their next frame. A change to a file that is not
 /// a module's own source (an include, modules.txt) recompiles every module.
 /// A module that fails to compile keeps its previous SPIR-V; its event
@@ -147,7 +147,7 @@ impl HotReload {
     }
 
     /// Recompiles what changed since the last poll; empty when nothing did.
-    pub fn poll(&mut self, gpu: &crate::Gpu) -> Result<Vec<Reloaded>> {
+    pub fn poll(&mut self, shaders: &super::ShaderRegistry) -> Result<Vec<Reloaded>> {
         let now = fingerprints(&self.glsl_dir)?;
         let changed: Vec<PathBuf> = now
             .iter()
@@ -174,7 +174,7 @@ impl HotReload {
             .map(|e| Reloaded {
                 module: e.name.clone(),
                 result: compile_file(&self.glsl_dir, &e.source, &e.defines)
-                    .and_then(|bytes| gpu.replace_module(&e.name, bytes)),
+                    .and_then(|bytes| shaders.replace_module(&e.name, bytes)),
             })
             .collect())
     }

@@ -1,17 +1,18 @@
-//! SPIR-V: the modules embedded from spirv/, their reflection, compute
-//! pipelines whose layouts are derived from it, and (feature `shaderc`)
-//! compiling glsl/ again.
+//! SPIR-V, device-free: the modules embedded from spirv/, their
+//! reflection, the registry of replacements and use counts, and (feature
+//! `shaderc`) compiling glsl/ again. Pipelines built from the modules are
+//! [`crate::exec`]'s.
 
 #[cfg(feature = "shaderc")]
 pub mod compile;
 mod manifest;
-mod pipeline;
 pub mod reflect;
+mod registry;
 
 #[cfg(feature = "shaderc")]
 pub use compile::{HotReload, Reloaded};
 pub use manifest::{manifest, ManifestEntry, MANIFEST};
-pub use pipeline::{ComputePipeline, PipelineSet, SpecConstants};
+pub use registry::{ModuleBytes, ShaderRegistry, ShaderUse};
 
 use crate::{Error, Result};
 

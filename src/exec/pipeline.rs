@@ -1,8 +1,9 @@
 //! Compute pipelines whose descriptor-set and push-constant layouts come from
 //! the module's own reflection, so a layout can never disagree with its shader.
 
-use super::reflect::{self, Reflection, SpecValue};
 use crate::gpu::Gpu;
+use crate::graph::ComputeShader;
+use crate::shader::reflect::{self, Reflection, SpecValue};
 use crate::{Error, Result};
 use ash::vk;
 use std::collections::BTreeMap;
@@ -98,7 +99,7 @@ impl std::fmt::Debug for ComputePipeline {
 impl ComputePipeline {
     /// A pipeline from an embedded module of spirv/.
     pub fn new(gpu: &Gpu, module: &str, spec: &SpecConstants) -> Result<Arc<Self>> {
-        let (_, bytes) = gpu.module_spirv(module)?;
+        let (_, bytes) = gpu.shaders().module_spirv(module)?;
         Self::from_spirv(gpu, module, &bytes, spec)
     }
 
@@ -293,6 +294,27 @@ impl ComputePipeline {
 }
 
 /// Objects made so far, destroyed if creation fails part-way.
+impl ComputeShader for ComputePipeline {
+    fn name(&self) -> &str {
+        self.name()
+    }
+    fn specialization(&self) -> &str {
+        self.specialization()
+    }
+    fn reflection(&self) -> &Reflection {
+        self.reflection()
+    }
+    fn pipeline(&self) -> vk::Pipeline {
+        self.raw()
+    }
+    fn layout(&self) -> vk::PipelineLayout {
+        self.layout()
+    }
+    fn set_layouts(&self) -> &[vk::DescriptorSetLayout] {
+        self.set_layouts()
+    }
+}
+
 struct Created<'g> {
     gpu: &'g Gpu,
     set_layouts: Vec<vk::DescriptorSetLayout>,
@@ -372,7 +394,7 @@ impl PipelineSet {
     /// A module replaced on the device (hot reload) gets a new pipeline;
     /// the old one lives on in the frames that still hold it.
     pub fn get(&self, module: &str, spec: &SpecConstants) -> Result<Arc<ComputePipeline>> {
-        let (generation, bytes) = self.gpu.module_spirv(module)?;
+        let (generation, bytes) = self.gpu.shaders().module_spirv(module)?;
         let declared = reflect::reflect(&bytes)
             .map_err(|e| Error::Shader {
                 module: module.to_owned(),

@@ -1,0 +1,67 @@
+//! What a frame reports, and the caller's semaphores it waits on and signals.
+
+use crate::base::QueueClass;
+use ash::vk;
+
+/// A semaphore the frame waits on before its first submission.
+#[derive(Debug, Clone, Copy)]
+pub struct ExternalWait {
+    /// Binary or timeline semaphore.
+    pub semaphore: vk::Semaphore,
+    /// Timeline value (ignored for binary semaphores).
+    pub value: u64,
+    /// Stages that wait.
+    pub stage: vk::PipelineStageFlags2,
+}
+
+/// A semaphore the frame signals after its last submission.
+#[derive(Debug, Clone, Copy)]
+pub struct ExternalSignal {
+    /// Binary or timeline semaphore.
+    pub semaphore: vk::Semaphore,
+    /// Timeline value (ignored for binary semaphores).
+    pub value: u64,
+    /// Stages whose completion is signalled.
+    pub stage: vk::PipelineStageFlags2,
+}
+
+/// GPU time of one pass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassTiming {
+    /// Pass name.
+    pub name: String,
+    /// Queue class it asked for.
+    pub queue: QueueClass,
+    /// Lane it ran on.
+    pub lane: usize,
+    /// Milliseconds between its begin and end timestamps (`None` when the
+    /// queue has no timestamps).
+    pub gpu_ms: Option<f64>,
+}
+
+/// What one frame cost.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FrameStats {
+    /// Frame number (0-based, per executor).
+    pub frame: u64,
+    /// Per-pass GPU times in plan order.
+    pub passes: Vec<PassTiming>,
+    /// Bytes of device memory bound to the frame's transients.
+    pub transient_bytes: u64,
+    /// Number of queue submissions.
+    pub submissions: usize,
+}
+
+impl FrameStats {
+    /// Sum of pass times (missing timestamps count as zero).
+    pub fn total_gpu_ms(&self) -> f64 {
+        self.passes.iter().filter_map(|p| p.gpu_ms).sum()
+    }
+    /// Time of the pass called `name`.
+    pub fn pass_ms(&self, name: &str) -> Option<f64> {
+        self.passes
+            .iter()
+            .find(|p| p.name == name)
+            .and_then(|p| p.gpu_ms)
+    }
+}
