@@ -34,7 +34,7 @@ fn render(gpu: &vkao::Gpu, thread: usize) -> Vec<Vec<u8>> {
         let name = NAMES[(thread + (frame / BLOCK) as usize) % NAMES.len()];
         let mut g = FrameGraph::new();
         let inputs = depth_only_inputs(&mut g, &depth, &out, camera, frame);
-        let o = t.add(name, &mut g, &inputs).unwrap();
+        let o = t.add(&mut g, &inputs, &name.default_settings()).unwrap();
         export_for_readback(&mut g, o);
         ex.execute(g).unwrap();
         if frame % BLOCK == BLOCK - 1 {

@@ -854,11 +854,11 @@ fn hbao(gpu: &Gpu) -> Vec<Comparison> {
     let mut rows = Vec::new();
     for (i, format) in OUTPUT_FORMATS.into_iter().enumerate() {
         let given = i == 1;
-        let dirs = if i == 2 { 8 } else { 4 };
+        let q = if i == 2 { HbaoQuality::EightDirections } else { HbaoQuality::FourDirections };
         let inp = input(gpu, 30 + i as u64);
         let normals = given.then(|| Normals::new(gpu, &inp));
         let out = output_image(gpu, W, H, format);
-        let s = HbaoSettings::preset(dirs);
+        let s = HbaoSettings::preset(q);
         let mut g = FrameGraph::new();
         let inputs = ao_inputs(&mut g, &inp, normals.as_ref(), &out, 0);
         let raw = g.create_image("raw", ImageDesc::new_2d(W, H, vk::Format::R8_UNORM));
@@ -873,7 +873,7 @@ fn hbao(gpu: &Gpu) -> Vec<Comparison> {
             0,
         );
         let want_raw = hbao_raw(&inp, normals.as_ref(), &s);
-        let what = format!("{dirs} directions, {}", normals_name(given));
+        let what = format!("{} directions, {}", q.directions(), normals_name(given));
         rows.push(Comparison::abs(
             format!("occlusion before the blur, {what}"),
             &raw,
@@ -896,17 +896,16 @@ fn hbao(gpu: &Gpu) -> Vec<Comparison> {
 
 fn hbao_deinterleaved(gpu: &Gpu) -> Vec<Comparison> {
     let hbao = Hbao::new(gpu).unwrap();
-    let cacao = Cacao::new(gpu).unwrap();
     [false, true]
         .into_iter()
         .map(|given| {
             let inp = input(gpu, 35 + given as u64);
             let normals = given.then(|| Normals::new(gpu, &inp));
             let out = output_image(gpu, W, H, vk::Format::R8_UNORM);
-            let s = HbaoSettings::preset(4);
+            let s = HbaoSettings::preset(HbaoQuality::FourDirections);
             let mut g = FrameGraph::new();
             let inputs = ao_inputs(&mut g, &inp, normals.as_ref(), &out, 0);
-            let o = hbao.add_deinterleaved(&mut g, &inputs, &s, &cacao).unwrap();
+            let o = hbao.add_deinterleaved(&mut g, &inputs, &s).unwrap();
             export_for_readback(&mut g, o);
             execute(gpu, g);
             let raw = hbao_raw(&inp, normals.as_ref(), &s);
@@ -1163,13 +1162,12 @@ fn gtao_temporal(gpu: &Gpu) -> Vec<Comparison> {
 
 fn gtao_adaptive(gpu: &Gpu) -> Vec<Comparison> {
     let gtao = Gtao::new(gpu).unwrap();
-    let cacao = Cacao::new(gpu).unwrap();
     let inp = input(gpu, 49);
     let out = output_image(gpu, W, H, vk::Format::R8_UNORM);
     let s = GtaoSettings::preset(GtaoQuality::Ultra);
     let mut g = FrameGraph::new();
     let inputs = ao_inputs(&mut g, &inp, None, &out, 0);
-    let o = gtao.add_adaptive(&mut g, &inputs, &s, &cacao).unwrap();
+    let o = gtao.add_adaptive(&mut g, &inputs, &s).unwrap();
     export_for_readback(&mut g, o);
     execute(gpu, g);
     let (_, raw) = gtao_reference(&gtao, &inp, None, &s, 0);
@@ -1426,9 +1424,11 @@ fn cacao_round_trip(gpu: &Gpu) -> Vec<Comparison> {
         ImageDesc::new_2d(W.div_ceil(2), H.div_ceil(2), vk::Format::R16_SFLOAT).with_layers(4),
     );
     let layers = cacao
+        .deinterleave()
         .add_prepare(&mut g, &inputs, layers, 1, QueueClass::AsyncCompute)
         .unwrap();
     let o = cacao
+        .deinterleave()
         .add_interleave(&mut g, layers, inputs.output, QueueClass::AsyncCompute)
         .unwrap();
     export_for_readback(&mut g, o);

@@ -84,11 +84,13 @@ fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
             };
             let l = g.import_image("layers", layers.import(Access::TransferSrc));
             let l = cacao
+                .deinterleave()
                 .add_prepare(&mut g, &inputs, l, step, QueueClass::AsyncCompute)
                 .unwrap();
             export_for_readback(&mut g, l);
             if step == 1 {
                 let b = cacao
+                    .deinterleave()
                     .add_interleave(&mut g, l, dummy, QueueClass::AsyncCompute)
                     .unwrap();
                 export_for_readback(&mut g, b);
@@ -233,6 +235,7 @@ fn run_chain(
                 .with_mips(shape.mips),
         );
         let layers = cacao
+            .deinterleave()
             .add_prepare(
                 &mut g,
                 &inputs,
@@ -261,6 +264,7 @@ fn run_chain(
         let mut spare = b;
         if shape.adaptive {
             let imp = cacao
+                .importance()
                 .add_importance(
                     &mut g,
                     base,

@@ -243,7 +243,7 @@ fn the_embedding_example_runs_every_technique_clean() {
         let out =
             std::env::temp_dir().join(format!("vkao-embed-{technique}-{}.png", std::process::id()));
         let o = std::process::Command::new(&exe)
-            .args(["--technique", technique, "--frames", "3", "--out"])
+            .args(["--technique", technique.name(), "--frames", "3", "--out"])
             .arg(&out)
             .output()
             .unwrap();
@@ -316,7 +316,7 @@ fn an_engines_vulkan_1_2_instance_gets_the_khr_commands_or_a_clear_refusal() {
         for name in NAMES {
             let mut g = FrameGraph::new();
             let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
-            let o = t.add(name, &mut g, &inputs).unwrap();
+            let o = t.add(&mut g, &inputs, &name.default_settings()).unwrap();
             export_for_readback(&mut g, o);
             ex.execute(g).unwrap();
         }

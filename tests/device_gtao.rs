@@ -581,7 +581,6 @@ fn multi_bounce_brightens_as_the_fit_says_and_bent_normals_lean_away_from_occlud
 fn the_adaptive_preset_runs_clean_and_lands_between_low_and_ultra() {
     let gpu = gpu();
     let gtao = Gtao::new(&gpu).unwrap();
-    let cacao = Cacao::new(&gpu).unwrap();
     let (w, h) = (128u32, 80u32);
     let camera = test_camera(w, h);
     let (hw, _) = TestScene::new(33).render(&camera, w, h);
@@ -622,8 +621,7 @@ fn the_adaptive_preset_runs_clean_and_lands_between_low_and_ultra() {
         .add_adaptive(
             &mut g,
             &inputs,
-            &GtaoSettings::preset(GtaoQuality::Ultra),
-            &cacao,
+            &GtaoSettings::preset(GtaoQuality::Ultra)
         )
         .unwrap();
     export_for_readback(&mut g, o);

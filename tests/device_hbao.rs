@@ -85,9 +85,10 @@ fn both_direction_counts_match_the_reference_in_both_lane_modes() {
     let hbao = Hbao::new(&gpu).unwrap();
     let (w, h) = (93u32, 61u32);
     let camera = test_camera(w, h);
-    for (i, dirs) in [4u32, 8].into_iter().enumerate() {
+    for (i, q) in HbaoQuality::ALL.into_iter().enumerate() {
+        let dirs = q.directions();
         let (hw, _) = TestScene::new(80 + i as u64).render(&camera, w, h);
-        let s = HbaoSettings::preset(dirs);
+        let s = HbaoSettings::preset(q);
         let (raw, out) = run(&gpu, &hbao, &hw, camera, w, h, &s, LaneMode::Split);
         let view = DepthView {
             camera: &camera,
@@ -151,7 +152,7 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
         radius: 3.0,
         angle_bias: 0.0,
         steps: 12,
-        ..HbaoSettings::preset(8)
+        ..HbaoSettings::preset(HbaoQuality::EightDirections)
     };
     let mut m = vkao::scene::Mesh::new();
     m.append(&floor);
@@ -167,7 +168,7 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
     let plane_settings = HbaoSettings {
         radius: 3.0,
         steps: 12,
-        ..HbaoSettings::preset(8)
+        ..HbaoSettings::preset(HbaoQuality::EightDirections)
     };
     let (_, out) = run(
         &gpu,
@@ -231,13 +232,12 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
 fn the_cache_aware_deinterleaved_variant_agrees_with_the_plain_one() {
     let gpu = gpu();
     let hbao = Hbao::new(&gpu).unwrap();
-    let cacao = Cacao::new(&gpu).unwrap();
     let (w, h) = (160u32, 96u32);
     let camera = test_camera(w, h);
     let (hw, _) = TestScene::new(91).render(&camera, w, h);
     let s = HbaoSettings {
         radius: 1.0,
-        ..HbaoSettings::preset(8)
+        ..HbaoSettings::preset(HbaoQuality::EightDirections)
     };
     let (_, plain) = run(&gpu, &hbao, &hw, camera, w, h, &s, LaneMode::Single);
     let depth = d32_depth(&gpu, &hw, w, h);
@@ -252,7 +252,7 @@ fn the_cache_aware_deinterleaved_variant_agrees_with_the_plain_one() {
         let mut ex = GraphExecutor::new(&gpu, mode).unwrap();
         let mut g = FrameGraph::new();
         let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
-        let o = hbao.add_deinterleaved(&mut g, &inputs, &s, &cacao).unwrap();
+        let o = hbao.add_deinterleaved(&mut g, &inputs, &s).unwrap();
         export_for_readback(&mut g, o);
         let plan = ex.compile(&g).unwrap();
         assert!(

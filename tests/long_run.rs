@@ -63,7 +63,7 @@ fn a_thousand_frames_with_resizes_and_switches_hold_memory_steady_and_leak_nothi
             let name = NAMES[(frame / 10) as usize % NAMES.len()];
             let mut g = FrameGraph::new();
             let inputs = depth_only_inputs(&mut g, depth, out, *camera, frame);
-            let o = t.add(name, &mut g, &inputs).unwrap();
+            let o = t.add(&mut g, &inputs, &name.default_settings()).unwrap();
             export_for_readback(&mut g, o);
             ex.execute(g).unwrap();
         }

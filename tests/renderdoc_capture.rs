@@ -71,7 +71,7 @@ fn every_pass_is_a_label_region_in_plan_order_for_every_technique() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     for technique in common::NAMES {
-        let (rdc, passes, _) = capture(technique, &dir);
+        let (rdc, passes, _) = capture(technique.name(), &dir);
         let listed = std::fs::read_to_string(&passes).unwrap();
         assert!(
             listed.lines().count() >= 2,

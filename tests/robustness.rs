@@ -15,14 +15,14 @@ use vkao::graph::*;
 /// Runs one technique on `hw` (hardware depth, row-major) with depth-rebuilt
 /// normals into an R16F image, so NaN or out-of-range values would survive
 /// to the readback instead of being clamped by a UNORM store.
-fn run(gpu: &vkao::Gpu, t: &Techniques, name: &str, hw: &[f32], (w, h): (u32, u32)) -> Vec<f32> {
+fn run(gpu: &vkao::Gpu, t: &Techniques, name: vkao::ao::Technique, hw: &[f32], (w, h): (u32, u32)) -> Vec<f32> {
     run_with(
         gpu,
         hw,
         (w, h),
         test_camera(w, h),
         LaneMode::Split,
-        &|g, inputs| t.add(name, g, inputs),
+        &|g, inputs| t.add(g, inputs, &name.default_settings()),
     )
 }
 
@@ -329,7 +329,7 @@ fn bad_images_are_refused_before_anything_is_recorded() {
                 queue: QueueClass::AsyncCompute,
             };
             // Some problems show at declaration, the usage flags at compile.
-            let msg = match t.add(name, &mut g, &inputs) {
+            let msg = match t.add(&mut g, &inputs, &name.default_settings()) {
                 Err(e) => e.to_string(),
                 Ok(_) => ex
                     .execute(g)
@@ -359,7 +359,7 @@ fn bad_images_are_refused_before_anything_is_recorded() {
             frame: 0,
             queue: QueueClass::AsyncCompute,
         };
-        let msg = match t.add(name, &mut g, &inputs) {
+        let msg = match t.add(&mut g, &inputs, &name.default_settings()) {
             Err(e) => e.to_string(),
             Ok(_) => ex
                 .execute(g)
@@ -473,7 +473,7 @@ fn a_wrong_import_layout_is_reported_by_the_validation_layer() {
         frame: 0,
         queue: QueueClass::AsyncCompute,
     };
-    t.add("ssao", &mut g, &inputs).unwrap();
+    t.add(&mut g, &inputs, &vkao::ao::Technique::Ssao.default_settings()).unwrap();
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
     let report = gpu.validation_log().report();
@@ -510,7 +510,7 @@ fn drop_images_during_frames(gpu: &vkao::Gpu, by_reference: bool) -> (u64, u64) 
         for name in NAMES {
             let mut g = FrameGraph::new();
             let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
-            t.add(name, &mut g, &inputs).unwrap();
+            t.add(&mut g, &inputs, &name.default_settings()).unwrap();
             ex.execute(g).unwrap();
         }
         ex.wait_idle().unwrap();
@@ -539,7 +539,7 @@ fn drop_images_during_frames(gpu: &vkao::Gpu, by_reference: bool) -> (u64, u64) 
             frame: 0,
             queue: QueueClass::AsyncCompute,
         };
-        t.add(name, &mut g, &inputs).unwrap();
+        t.add(&mut g, &inputs, &name.default_settings()).unwrap();
         ex.execute(g).unwrap();
         // The frame was submitted, not finished.
         drop(depth);
@@ -622,7 +622,7 @@ fn gbuffer_and_techniques(gpu: &vkao::Gpu) -> Vec<Vec<u8>> {
             frame: 0,
             queue: QueueClass::AsyncCompute,
         };
-        let o = t.add(name, &mut g, &inputs).unwrap();
+        let o = t.add(&mut g, &inputs, &name.default_settings()).unwrap();
         export_for_readback(&mut g, o);
     }
     ex.execute(g).unwrap();

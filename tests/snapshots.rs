@@ -22,15 +22,19 @@ const H: u32 = 45;
 fn configurations(t: &Techniques) -> Vec<(String, Box<AddTechnique<'_>>)> {
     let mut configs = every_configuration(t);
     let high = GtaoSettings::preset(GtaoQuality::High);
-    let (gtao, cacao) = (&t.gtao, &t.cacao);
+    let mut temporal = high;
+    temporal.mode = GtaoMode::Temporal;
     configs.push((
         "gtao High temporal".into(),
-        Box::new(move |g, i| gtao.add_temporal(g, i, &high, None)),
+        Box::new(move |g, i| t.add(g, i, &AoSettings::Gtao(temporal))),
     ));
+    let mut adaptive = high;
+    adaptive.mode = GtaoMode::Adaptive;
     configs.push((
         "gtao High adaptive".into(),
-        Box::new(move |g, i| gtao.add_adaptive(g, i, &high, cacao)),
+        Box::new(move |g, i| t.add(g, i, &AoSettings::Gtao(adaptive))),
     ));
+    let gtao = t.gtao().unwrap();
     configs.push((
         "gtao High bent normals".into(),
         Box::new(move |g, i| {
@@ -41,13 +45,11 @@ fn configurations(t: &Techniques) -> Vec<(String, Box<AddTechnique<'_>>)> {
             Ok(gtao.add_with_bent_normals(g, i, &high, bent)?.0)
         }),
     ));
-    let half = CacaoSettings {
-        half_resolution: true,
-        ..CacaoSettings::preset(CacaoQuality::High)
-    };
+    let mut half = CacaoSettings::preset(CacaoQuality::High);
+    half.half_resolution = true;
     configs.push((
         "cacao High half resolution".into(),
-        Box::new(move |g, i| cacao.add(g, i, &half)),
+        Box::new(move |g, i| t.add(g, i, &AoSettings::Cacao(half))),
     ));
     configs
 }

@@ -243,7 +243,7 @@ fn run(args: Args) -> vkao::Result<()> {
         // The cache-aware variant on CACAO's de-interleave, for comparison.
         let (stats, bytes) = measure(&mut executor, args.frames, |g| {
             let i = inputs(g);
-            hbao.add_deinterleaved(g, &i, &HbaoSettings::preset(8), &cacao)
+            hbao.add_deinterleaved(g, &i, &HbaoSettings::preset(HbaoQuality::EightDirections))
                 .map(|_| ())
         })?;
         rows.push(rows_from(
@@ -267,8 +267,7 @@ fn run(args: Args) -> vkao::Result<()> {
             gtao.add_adaptive(
                 g,
                 &AoInputs { normals: None, ..i },
-                &GtaoSettings::preset(GtaoQuality::Ultra),
-                &cacao,
+                &GtaoSettings::preset(GtaoQuality::Ultra)
             )
             .map(|_| ())
         })?;

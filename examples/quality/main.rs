@@ -395,8 +395,7 @@ fn run(args: Args) -> vkao::Result<()> {
                     &GtaoSettings {
                         radius: args.radius,
                         ..GtaoSettings::preset(GtaoQuality::Ultra)
-                    },
-                    &cacao,
+                    }
                 )?,
                 "gtao" => gtao.add(
                     &mut g,

@@ -87,7 +87,7 @@ impl AoInputs {
     /// Checks formats and sizes against what the passes can read and write.
     pub(crate) fn check(&self, graph: &FrameGraph<'_>) -> Result<CheckedInputs> {
         let d = desc(graph, self.depth, "depth image")?;
-        if !super::linearize::DEPTH_INPUT_FORMATS.contains(&d.format) {
+        if !super::DEPTH_INPUT_FORMATS.contains(&d.format) {
             return Err(Error::InvalidInput { what: "depth image", problem: format!("{:?} is not supported; give D32_SFLOAT, D24_UNORM_S8_UINT, D16_UNORM or an R32_SFLOAT copy", d.format) });
         }
         let (width, height) = (d.extent.width, d.extent.height);

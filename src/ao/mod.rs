@@ -1,27 +1,32 @@
-//! Ambient-occlusion nodes and their shared inputs.
+//! Ambient-occlusion nodes: the one technique table ([`Techniques`],
+//! [`AoSettings`], [`Preset`]), one folder per technique with its settings
+//! and passes, the nodes several share (`shared`), and their inputs.
 
-mod blur;
 mod cacao;
 mod camera;
 mod gtao;
 mod hbao;
 mod inputs;
-mod linearize;
 mod noise;
 mod noise_texture;
+mod normals;
+mod shared;
 mod ssao;
+mod technique;
 
-pub use crate::reference::normals::{NormalEncoding, NormalQuality};
-pub use blur::Blur;
 pub use cacao::{Cacao, CacaoImages, CacaoQuality, CacaoSettings, CacaoShape};
 pub use camera::{Camera, DepthConvention};
-pub use gtao::{Gtao, GtaoQuality, GtaoSettings, GTAO_DISOCCLUSION_TOLERANCE, GTAO_MIPS};
-pub use hbao::{Hbao, HbaoSettings};
+pub use gtao::{
+    Gtao, GtaoMode, GtaoQuality, GtaoSettings, GTAO_DISOCCLUSION_TOLERANCE, GTAO_MIPS,
+};
+pub use hbao::{Hbao, HbaoQuality, HbaoSettings};
 pub use inputs::{normal_encoding, output_module, AoInputs, NormalInput, NormalSpace};
-pub use linearize::{Linearize, DEPTH_INPUT_FORMATS};
 pub use noise::*;
-pub use noise_texture::{noise_offset, NOISE_SIZE};
-pub use ssao::{NoiseKind, Ssao, SsaoQuality, SsaoSettings};
+pub use noise_texture::{noise_offset, NoiseKind, NoiseTexture, NOISE_SIZE};
+pub use normals::{NormalEncoding, NormalQuality};
+pub use shared::{Blur, Deinterleave, ImportanceMap, Linearize, DEPTH_INPUT_FORMATS};
+pub use ssao::{Ssao, SsaoQuality, SsaoSettings};
+pub use technique::{AoSettings, Preset, Technique, Techniques};
 
 /// The entry of `all` whose name is `s`. The error lists the names from the
 /// same table the lookup uses, so the message cannot fall out of step.

@@ -1,6 +1,7 @@
 //! View-space positions and normals from depth, the CPU twin of
 //! glsl/common/normals.glsl.
 
+pub use crate::ao::{NormalEncoding, NormalQuality};
 use crate::ao::Camera;
 use glam::{Vec3, Vec4};
 
@@ -51,29 +52,6 @@ impl DepthView<'_> {
 
     fn inside(&self, x: i32, y: i32) -> bool {
         x >= 0 && y >= 0 && x < self.width as i32 && y < self.height as i32
-    }
-}
-
-/// How normals are rebuilt from depth.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum NormalQuality {
-    /// Derivatives within each 2×2 quad, as hardware ddx/ddy give them.
-    Low,
-    /// Per axis, the neighbour nearer in depth.
-    #[default]
-    Medium,
-    /// Per axis, the side whose depth extrapolates best: |2·d1 − d2 − d0|.
-    High,
-}
-
-impl NormalQuality {
-    /// The value the shaders' NORMAL_MODE constant takes.
-    pub fn shader_mode(self) -> i32 {
-        match self {
-            NormalQuality::Low => 0,
-            NormalQuality::Medium => 1,
-            NormalQuality::High => 2,
-        }
     }
 }
 
@@ -176,31 +154,6 @@ pub fn reconstruct_normals(view: &DepthView<'_>, quality: NormalQuality) -> Vec<
         }
     }
     out
-}
-
-/// How an engine's normal buffer encodes normals.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum NormalEncoding {
-    /// xyz stored as is (RGBA16F, RGBA32F).
-    Raw,
-    /// xyz · 0.5 + 0.5 in UNORM channels (RGB10A2, RGBA8).
-    Unorm,
-    /// Octahedral in SNORM channels (RG16 SNORM).
-    OctahedralSnorm,
-    /// Octahedral mapped to [0, 1] (RG16 UNORM).
-    OctahedralUnorm,
-}
-
-impl NormalEncoding {
-    /// The value the shaders' NORMAL_MODE constant takes.
-    pub fn shader_mode(self) -> i32 {
-        match self {
-            NormalEncoding::Raw => 0,
-            NormalEncoding::Unorm => 1,
-            NormalEncoding::OctahedralSnorm => 2,
-            NormalEncoding::OctahedralUnorm => 3,
-        }
-    }
 }
 
 fn oct_decode(e: (f32, f32)) -> Vec3 {

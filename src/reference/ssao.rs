@@ -1,6 +1,7 @@
 //! URP-style SSAO on the CPU, the twin of glsl/ssao.comp: same sample
 //! pattern, same estimator, same falloff and contrast, in f32.
 
+pub use crate::ao::NoiseTexture;
 use super::normals::{decode_normal, reconstruct_normal, DepthView, NormalEncoding};
 use crate::ao::{interleaved_gradient_noise, NoiseKind, SsaoSettings};
 use glam::{Mat3, Vec2, Vec3};
@@ -18,28 +19,6 @@ pub struct NormalBuffer<'a> {
     pub encoding: NormalEncoding,
     /// World-to-view rotation when the normals are in world space.
     pub world_to_view: Option<Mat3>,
-}
-
-/// A tiling RG noise texture as the shader reads it (values in [0, 1]).
-#[derive(Debug, Clone)]
-pub struct NoiseTexture {
-    /// Side length.
-    pub size: u32,
-    /// Row-major RG values.
-    pub rg: Vec<[f32; 2]>,
-}
-
-impl NoiseTexture {
-    /// From RG8 bytes, as a UNORM texture reads them.
-    pub fn from_rg8(size: u32, bytes: &[u8]) -> Self {
-        Self {
-            size,
-            rg: bytes
-                .chunks_exact(2)
-                .map(|c| [c[0] as f32 / 255.0, c[1] as f32 / 255.0])
-                .collect(),
-        }
-    }
 }
 
 /// Everything the SSAO pass reads.

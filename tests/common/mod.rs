@@ -325,43 +325,10 @@ pub fn raster_by_tracing(
         .collect()
 }
 
-/// The four techniques at their default presets, behind one call.
-pub struct Techniques {
-    pub ssao: vkao::ao::Ssao,
-    pub hbao: vkao::ao::Hbao,
-    pub gtao: vkao::ao::Gtao,
-    pub cacao: vkao::ao::Cacao,
-}
+pub use vkao::ao::Techniques;
 
-pub const NAMES: [&str; 4] = ["ssao", "hbao", "gtao", "cacao"];
-
-impl Techniques {
-    pub fn new(gpu: &vkao::Gpu) -> Self {
-        Techniques {
-            ssao: vkao::ao::Ssao::new(gpu).unwrap(),
-            hbao: vkao::ao::Hbao::new(gpu).unwrap(),
-            gtao: vkao::ao::Gtao::new(gpu).unwrap(),
-            cacao: vkao::ao::Cacao::new(gpu).unwrap(),
-        }
-    }
-
-    pub fn add(
-        &self,
-        name: &str,
-        g: &mut vkao::graph::FrameGraph<'_>,
-        inputs: &vkao::ao::AoInputs,
-    ) -> vkao::Result<vkao::graph::ImageHandle> {
-        match name {
-            "ssao" => self.ssao.add(g, inputs, &vkao::ao::SsaoSettings::default()),
-            "hbao" => self.hbao.add(g, inputs, &vkao::ao::HbaoSettings::default()),
-            "gtao" => self.gtao.add(g, inputs, &vkao::ao::GtaoSettings::default()),
-            "cacao" => self
-                .cacao
-                .add(g, inputs, &vkao::ao::CacaoSettings::default()),
-            other => unreachable!("no technique {other}"),
-        }
-    }
-}
+/// Every technique; tests that run each at its default preset iterate it.
+pub const NAMES: [vkao::ao::Technique; 4] = vkao::ao::Technique::ALL;
 
 /// An R16F storage image for AO, so NaN or out-of-range values survive to
 /// the readback instead of being clamped by a UNORM store.
@@ -464,63 +431,38 @@ pub type AddTechnique<'t> = dyn Fn(
 
 /// Every technique, preset and variant the library offers (SSAO presets ×
 /// blurs, HBAO plain and de-interleaved, GTAO presets, CACAO presets), each
-/// with a name, for tests that must cover them all.
+/// with a name, for tests that must cover them all. The names predate the
+/// technique table and key the snapshots, so they stay as they are.
 pub fn every_configuration(t: &Techniques) -> Vec<(String, Box<AddTechnique<'_>>)> {
     use vkao::ao::*;
-    let mut configs: Vec<(String, Box<AddTechnique<'_>>)> = Vec::new();
-    for q in [SsaoQuality::Low, SsaoQuality::Medium, SsaoQuality::High] {
-        for blur in [Blur::None, Blur::Bilateral, Blur::Gaussian, Blur::Kawase] {
-            let s = SsaoSettings {
-                blur,
-                ..SsaoSettings::preset(q)
-            };
-            let ssao = &t.ssao;
-            configs.push((
-                format!("ssao {q:?} {blur:?}"),
-                Box::new(move |g, i| ssao.add(g, i, &s)),
-            ));
+    let mut settings: Vec<(String, AoSettings)> = Vec::new();
+    for q in SsaoQuality::ALL {
+        for blur in Blur::ALL {
+            let mut s = SsaoSettings::preset(q);
+            s.blur = blur;
+            settings.push((format!("ssao {q:?} {blur:?}"), AoSettings::Ssao(s)));
         }
     }
-    for dirs in [4, 8] {
-        let s = HbaoSettings::preset(dirs);
-        let (hbao, cacao) = (&t.hbao, &t.cacao);
-        configs.push((
-            format!("hbao {dirs}"),
-            Box::new(move |g, i| hbao.add(g, i, &s)),
-        ));
-        configs.push((
-            format!("hbao {dirs} de-interleaved"),
-            Box::new(move |g, i| hbao.add_deinterleaved(g, i, &s, cacao)),
-        ));
+    for q in HbaoQuality::ALL {
+        let dirs = q.directions();
+        let mut s = HbaoSettings::preset(q);
+        settings.push((format!("hbao {dirs}"), AoSettings::Hbao(s)));
+        s.deinterleaved = true;
+        settings.push((format!("hbao {dirs} de-interleaved"), AoSettings::Hbao(s)));
     }
-    for q in [
-        GtaoQuality::Low,
-        GtaoQuality::Medium,
-        GtaoQuality::High,
-        GtaoQuality::Ultra,
-    ] {
-        let s = GtaoSettings::preset(q);
-        let gtao = &t.gtao;
-        configs.push((
-            format!("gtao {q:?}"),
-            Box::new(move |g, i| gtao.add(g, i, &s)),
-        ));
+    for q in GtaoQuality::ALL {
+        settings.push((format!("gtao {q:?}"), AoSettings::Gtao(GtaoSettings::preset(q))));
     }
-    for q in [
-        CacaoQuality::Lowest,
-        CacaoQuality::Low,
-        CacaoQuality::Medium,
-        CacaoQuality::High,
-        CacaoQuality::Highest,
-    ] {
-        let s = CacaoSettings::preset(q);
-        let cacao = &t.cacao;
-        configs.push((
-            format!("cacao {q:?}"),
-            Box::new(move |g, i| cacao.add(g, i, &s)),
-        ));
+    for q in CacaoQuality::ALL {
+        settings.push((format!("cacao {q:?}"), AoSettings::Cacao(CacaoSettings::preset(q))));
     }
-    configs
+    settings
+        .into_iter()
+        .map(|(name, s)| {
+            let add: Box<AddTechnique<'_>> = Box::new(move |g, i| t.add(g, i, &s));
+            (name, add)
+        })
+        .collect()
 }
 
 /// FNV-1a 64 of `bytes`: a stable fingerprint for snapshot files (std's

@@ -1,93 +1,21 @@
 //! HBAO (Bavoil & Sainz 2008) with its cross-bilateral blur.
 
-use super::inputs::{AoInputs, NormalSpace};
+mod settings;
+
+pub use settings::{HbaoQuality, HbaoSettings};
+
+use crate::ao::shared::Deinterleave;
+use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
-use crate::reference::normals::NormalQuality;
-use crate::{Error, Gpu, Result};
+use crate::{Gpu, Result};
 use ash::vk;
-
-/// Every HBAO setting, with its default.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HbaoSettings {
-    /// Directions per pixel, 4 or 8. Default 8.
-    pub directions: u32,
-    /// Steps per direction (1 to 16). Default 6.
-    pub steps: u32,
-    /// World-space radius R. Default 0.5.
-    pub radius: f32,
-    /// Angle bias in radians added to the tangent angle, against false
-    /// occlusion on coarse tessellation. Default 0.17 (10°; the original's
-    /// 30° predates tangents taken along the samples, which need less).
-    pub angle_bias: f32,
-    /// Multiplier of the AO. Default 1.0.
-    pub strength: f32,
-    /// Depth sharpness of the cross-bilateral blur (0: plain Gaussian). Default 8.
-    pub blur_sharpness: f32,
-    /// Normal reconstruction when no normal buffer is given. Default high.
-    pub normal_quality: NormalQuality,
-}
-
-impl Default for HbaoSettings {
-    fn default() -> Self {
-        Self::preset(8)
-    }
-}
-
-impl HbaoSettings {
-    /// The 4- or 8-direction preset.
-    pub fn preset(directions: u32) -> Self {
-        Self {
-            directions,
-            steps: 6,
-            radius: 0.5,
-            angle_bias: 0.17,
-            strength: 1.0,
-            blur_sharpness: 8.0,
-            normal_quality: NormalQuality::High,
-        }
-    }
-
-    /// Checks every value, naming the first bad one.
-    pub fn validate(&self) -> Result<()> {
-        let bad = |what: &'static str, problem: String| Err(Error::InvalidInput { what, problem });
-        if self.directions != 4 && self.directions != 8 {
-            return bad(
-                "HBAO directions",
-                format!("{} must be 4 or 8", self.directions),
-            );
-        }
-        if !(1..=16).contains(&self.steps) {
-            return bad("HBAO steps", format!("{} is outside 1..=16", self.steps));
-        }
-        for (what, v) in [
-            ("HBAO radius", self.radius),
-            ("HBAO strength", self.strength),
-        ] {
-            if !v.is_finite() || v <= 0.0 {
-                return bad(what, format!("{v} must be a finite number above zero"));
-            }
-        }
-        if !self.angle_bias.is_finite() || !(0.0..1.5).contains(&self.angle_bias) {
-            return bad(
-                "HBAO angle bias",
-                format!("{} must be in [0, 1.5) radians", self.angle_bias),
-            );
-        }
-        if !self.blur_sharpness.is_finite() || self.blur_sharpness < 0.0 {
-            return bad(
-                "HBAO blur sharpness",
-                format!("{} must be zero or more", self.blur_sharpness),
-            );
-        }
-        Ok(())
-    }
-}
 
 /// The HBAO nodes and their pipelines.
 #[derive(Debug)]
 pub struct Hbao {
     pipelines: PipelineSet,
+    deinterleave: Deinterleave,
 }
 
 impl Hbao {
@@ -95,6 +23,7 @@ impl Hbao {
     pub fn new(gpu: &Gpu) -> Result<Self> {
         Ok(Self {
             pipelines: PipelineSet::new(gpu),
+            deinterleave: Deinterleave::new(gpu)?,
         })
     }
 
@@ -113,14 +42,14 @@ impl Hbao {
         self.add_blur(graph, inputs, s, raw, checked.output_module, (w, h))
     }
 
-    /// The cache-aware variant: CACAO's de-interleave node, HBAO inside each
-    /// half-resolution layer, CACAO's re-interleave, then the same blur.
+    /// The cache-aware variant (what `deinterleaved` selects): the shared
+    /// de-interleave node, HBAO inside each half-resolution layer, the
+    /// re-interleave, then the same blur.
     pub fn add_deinterleaved(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
         s: &HbaoSettings,
-        cacao: &super::Cacao,
     ) -> Result<ImageHandle> {
         s.validate()?;
         let checked = inputs.check(graph)?;
@@ -130,7 +59,7 @@ impl Hbao {
             "hbao layers",
             ImageDesc::new_2d(lw, lh, vk::Format::R16_SFLOAT).with_layers(4),
         );
-        let layers = cacao.add_prepare(graph, inputs, layers, 1, inputs.queue)?;
+        let layers = self.deinterleave.add_prepare(graph, inputs, layers, 1, inputs.queue)?;
         let ao_layers = graph.create_image(
             "hbao ao layers",
             ImageDesc::new_2d(lw, lh, vk::Format::R8_UNORM).with_layers(4),
@@ -169,7 +98,7 @@ impl Hbao {
             ctx.dispatch(&pipe, &b, &push, [g[0], g[1], 4])
         });
         let raw = graph.create_image("hbao ao", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
-        let raw = cacao.add_interleave_module(
+        let raw = self.deinterleave.add_interleave_module(
             graph,
             ao_layers,
             raw,

@@ -1,7 +1,7 @@
 //! The linearize node: hardware depth (D32, D24S8, D16 or an R32F copy) to
 //! view-space distance along the view axis, R32F or R16F. Sky gets +∞.
 
-use super::Camera;
+use crate::ao::Camera;
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass};
 use crate::{Error, Gpu, Result};

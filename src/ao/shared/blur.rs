@@ -25,7 +25,7 @@ pub enum Blur {
 impl std::str::FromStr for Blur {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
-        super::parse_named(s, &Blur::ALL, Blur::name, "blur")
+        crate::ao::parse_named(s, &Blur::ALL, Blur::name, "blur")
     }
 }
 

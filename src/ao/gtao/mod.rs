@@ -1,0 +1,369 @@
+//! GTAO (Jimenez et al. 2016, after Intel's XeGTAO) as frame-graph nodes:
+//! depth pyramid prefilter → horizon search per slice with the analytic
+//! inner integral → edge-aware spatial denoise (1 to 3 passes).
+
+mod settings;
+mod temporal;
+mod variants;
+
+pub use settings::{GtaoMode, GtaoQuality, GtaoSettings};
+
+use crate::ao::shared::ImportanceMap;
+use crate::ao::inputs::{AoInputs, NormalSpace};
+use crate::ao::NoiseKind;
+use crate::exec::{PipelineSet, SpecConstants};
+use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, Subresources};
+use crate::{Error, Gpu, Result};
+use ash::vk;
+
+
+/// Depth pyramid levels (XeGTAO keeps five).
+pub const GTAO_MIPS: u32 = 5;
+
+/// The GTAO nodes, their pipelines and noise.
+#[derive(Debug)]
+pub struct Gtao {
+    gpu: Gpu,
+    pipelines: PipelineSet,
+    noise: super::noise_texture::BlueNoiseImage,
+    history: std::sync::Mutex<Option<History>>,
+    importance: ImportanceMap,
+}
+
+/// The temporal mode's two history images, written in turn, kept across
+/// frames with the access each was last left in.
+#[derive(Debug)]
+pub(super) struct History {
+    size: (u32, u32),
+    images: [crate::gpu::Image; 2],
+    last: [Access; 2],
+    /// Index of the image the previous frame wrote.
+    written: usize,
+    frames: u64,
+}
+
+/// Relative change of view distance beyond which history is rejected.
+pub const GTAO_DISOCCLUSION_TOLERANCE: f32 = 0.05;
+
+impl Gtao {
+    /// Builds the noise texture; pipelines are built on first use.
+    pub fn new(gpu: &Gpu) -> Result<Self> {
+        let noise = super::noise_texture::BlueNoiseImage::new(gpu, "vkao gtao blue noise", 0x67a0)?;
+        Ok(Self {
+            gpu: gpu.clone(),
+            pipelines: PipelineSet::new(gpu),
+            noise,
+            history: std::sync::Mutex::new(None),
+            importance: ImportanceMap::new(gpu)?,
+        })
+    }
+
+    /// The denoise passes, the last writing the output.
+    fn add_denoise(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+        raw: ImageHandle,
+        output_module: &str,
+        (w, h): (u32, u32),
+    ) -> Result<ImageHandle> {
+        let spare = graph.create_image(
+            "gtao denoised",
+            ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM),
+        );
+        let out_module = match output_module {
+            "blur_r8" => "gtao_denoise_r8",
+            "blur_r16f" => "gtao_denoise_r16f",
+            _ => "gtao_denoise_alpha",
+        };
+        let (mut src, mut dst) = (raw, spare);
+        for pass in 0..settings.denoise_passes {
+            let last = pass + 1 == settings.denoise_passes;
+            let (module, target) = if last {
+                (out_module, inputs.output)
+            } else {
+                ("gtao_denoise", dst)
+            };
+            let pipe = self.pipelines.get(module, &SpecConstants::new())?;
+            let albedo = settings.multi_bounce_albedo.unwrap_or(-1.0);
+            let push: Vec<u8> = [settings.denoise_blur_beta, albedo]
+                .iter()
+                .flat_map(|f| f.to_le_bytes())
+                .collect();
+            let mut p = graph.add_pass(&format!("gtao denoise {}", pass + 1), inputs.queue);
+            p.read(src, Access::ComputeSampledRead);
+            let out = p.write(target, Access::ComputeStorageWrite);
+            let s = src;
+            p.record(move |ctx| {
+                ctx.dispatch(
+                    &pipe,
+                    &[Binding::sampled(0, s), Binding::storage(1, out)],
+                    &push,
+                    pipe.groups_for(w, h, 1),
+                )
+            });
+            if last {
+                return Ok(out);
+            }
+            dst = src;
+            src = out;
+        }
+        unreachable_output()
+    }
+
+    /// The noise as the shader reads it.
+    pub fn noise_texture(&self) -> crate::reference::ssao::NoiseTexture {
+        self.noise.texture()
+    }
+
+    /// Pixel offset into the noise for `frame`.
+    pub fn noise_offset(frame: u32) -> (u32, u32) {
+        super::noise_texture::noise_offset(frame)
+    }
+
+    /// The whole chain; returns the output's new version.
+    pub fn add(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+    ) -> Result<ImageHandle> {
+        settings.validate()?;
+        let checked = inputs.check(graph)?;
+        let (w, h) = (checked.width, checked.height);
+        let mips = pyramid(graph, w, h);
+        let mips = self.add_prefilter(graph, inputs, mips, settings)?;
+        let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
+        let raw = self.add_main(graph, inputs, settings, mips, raw)?;
+        self.add_denoise(graph, inputs, settings, raw, checked.output_module, (w, h))
+    }
+
+    /// Depth pyramid node(s): level 0 from hardware depth, then each level.
+    pub fn add_prefilter(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        mut mips: ImageHandle,
+        settings: &GtaoSettings,
+    ) -> Result<ImageHandle> {
+        let desc = graph.image_desc(mips).ok_or(Error::InvalidInput {
+            what: "depth pyramid",
+            problem: "not an image of this graph".into(),
+        })?;
+        let cam = inputs.camera;
+        let [rz, rw] = cam.linearize_rows();
+        let (w, h) = (desc.extent.width, desc.extent.height);
+        let falloff = settings.radius * settings.falloff_range;
+        let push: Vec<u8> = rz
+            .to_array()
+            .iter()
+            .chain(rw.to_array().iter())
+            .chain(
+                [
+                    1.0 / w as f32,
+                    1.0 / h as f32,
+                    cam.forward_sign(),
+                    cam.sky_depth(),
+                    falloff,
+                ]
+                .iter(),
+            )
+            .flat_map(|f| f.to_le_bytes())
+            .collect();
+        for level in 0..desc.mip_levels {
+            let first = level == 0;
+            let pipe = self
+                .pipelines
+                .get("gtao_prefilter", &SpecConstants::new().bool(0, first))?;
+            let mut push = push.clone();
+            push.resize(pipe.reflection().push_constant_size as usize, 0);
+            let e = desc.mip_extent(level);
+            let mut p = graph.add_pass(&format!("gtao depth mip {level}"), inputs.queue);
+            let src_depth = inputs.depth;
+            let prev = mips;
+            if first {
+                p.read(src_depth, Access::ComputeSampledRead);
+            } else {
+                p.read_range(
+                    prev,
+                    Access::ComputeSampledRead,
+                    Subresources::mip(level - 1),
+                );
+            }
+            let out = p.write_range(prev, Access::ComputeStorageWrite, Subresources::mip(level));
+            p.record(move |ctx| {
+                let src = if first {
+                    Binding::sampled(0, src_depth)
+                } else {
+                    Binding::sampled_range(0, prev, Subresources::mip(level - 1))
+                };
+                ctx.dispatch(
+                    &pipe,
+                    &[
+                        src,
+                        Binding::storage_range(1, out, Subresources::mip(level)),
+                    ],
+                    &push,
+                    pipe.groups_for(e.width, e.height, 1),
+                )
+            });
+            mips = out;
+        }
+        Ok(mips)
+    }
+
+    /// The horizon-search node.
+    pub fn add_main(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+        mips: ImageHandle,
+        out: ImageHandle,
+    ) -> Result<ImageHandle> {
+        Ok(self
+            .add_main_with(graph, inputs, settings, mips, out, None)?
+            .0)
+    }
+
+    /// The horizon-search node, optionally also writing bent normals.
+    fn add_main_with(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+        mips: ImageHandle,
+        out: ImageHandle,
+        bent: Option<ImageHandle>,
+    ) -> Result<(ImageHandle, Option<ImageHandle>)> {
+        let checked = inputs.check(graph)?;
+        let (w, h) = (checked.width, checked.height);
+        let (slices, steps) = settings.quality.slices_steps();
+        let normal_mode = checked
+            .normal_encoding
+            .map(|e| e.shader_mode())
+            .unwrap_or(settings.normal_quality.shader_mode());
+        let module = match (inputs.normals.is_some(), bent.is_some()) {
+            (false, false) => "gtao",
+            (true, false) => "gtao_normals",
+            (false, true) => "gtao_bent",
+            (true, true) => "gtao_bent_normals",
+        };
+        let spec = main_spec(inputs, settings, slices as i32, steps, normal_mode);
+        let pipe = self.pipelines.get(module, &spec)?;
+        let push = main_push(inputs, settings, w, h, 0, 1);
+        let noise = graph.import_shared(
+            "gtao blue noise",
+            &self.noise.image,
+            Access::ComputeSampledRead,
+        );
+        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
+        let mut p = graph.add_pass("gtao", inputs.queue);
+        p.read(mips, Access::ComputeSampledRead)
+            .read(depth, Access::ComputeSampledRead)
+            .read(noise, Access::ComputeSampledRead);
+        if let Some(n) = normals {
+            p.read(n, Access::ComputeSampledRead);
+        }
+        let out = p.write(out, Access::ComputeStorageWrite);
+        let bent = bent.map(|b| p.write(b, Access::ComputeStorageWrite));
+        p.record(move |ctx| {
+            let mut b = vec![
+                Binding::sampled(0, mips),
+                Binding::sampled(1, depth),
+                Binding::storage(3, out),
+                Binding::sampled(4, noise),
+            ];
+            if let Some(n) = normals {
+                b.push(Binding::sampled(2, n));
+            }
+            if let Some(bn) = bent {
+                b.push(Binding::storage(6, bn));
+            }
+            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
+        });
+        Ok((out, bent))
+    }
+}
+
+fn unreachable_output() -> Result<ImageHandle> {
+    Err(Error::InvalidInput {
+        what: "GTAO denoise passes",
+        problem: "at least one pass is needed".into(),
+    })
+}
+
+/// Push constants of glsl/gtao.comp.
+/// Specialization of glsl/gtao.comp.
+fn main_spec(
+    inputs: &AoInputs,
+    settings: &GtaoSettings,
+    slices: i32,
+    steps: u32,
+    normal_mode: i32,
+) -> SpecConstants {
+    SpecConstants::new()
+        .i32(0, slices)
+        .i32(1, steps as i32)
+        .i32(2, normal_mode)
+        .bool(
+            3,
+            inputs
+                .normals
+                .is_some_and(|n| n.space == NormalSpace::World),
+        )
+        .bool(4, inputs.camera.is_orthographic())
+        .bool(5, settings.noise == NoiseKind::Blue)
+}
+
+/// The depth pyramid image: five levels, fewer for tiny images.
+fn pyramid(graph: &mut FrameGraph<'_>, w: u32, h: u32) -> ImageHandle {
+    graph.create_image(
+        "gtao depth pyramid",
+        ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT).with_mips_up_to(GTAO_MIPS),
+    )
+}
+
+/// `slice_index` / `cycle`: the temporal mode's slice of this frame and the
+/// number of slices it cycles through (0 / 1 for full-directional).
+pub(crate) fn main_push(
+    inputs: &AoInputs,
+    s: &GtaoSettings,
+    w: u32,
+    h: u32,
+    slice_index: u32,
+    cycle: u32,
+) -> Vec<u8> {
+    let cam = &inputs.camera;
+    let [px, py, pzw] = cam.shader_coefficients();
+    let m = cam.normal_matrix().transpose();
+    let (ox, oy) = Gtao::noise_offset(inputs.frame);
+    let v: Vec<f32> = [
+        [px[0], px[1], px[2], 1.0 / w as f32],
+        [py[0], py[1], py[2], 1.0 / h as f32],
+        pzw,
+        [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
+        [m.y_axis.x, m.y_axis.y, m.y_axis.z, s.falloff_range],
+        [
+            m.z_axis.x,
+            m.z_axis.y,
+            m.z_axis.z,
+            s.sample_distribution_power,
+        ],
+        [
+            s.thin_occluder_compensation,
+            s.final_value_power,
+            s.depth_mip_sampling_offset,
+            (ox + oy * 256) as f32,
+        ],
+        [
+            slice_index as f32,
+            cam.sky_depth(),
+            cam.forward_sign(),
+            cycle as f32,
+        ],
+    ]
+    .concat();
+    v.iter().flat_map(|f| f.to_le_bytes()).collect()
+}

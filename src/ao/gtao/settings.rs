@@ -1,0 +1,181 @@
+//! GTAO's presets and settings; XeGTAO's defaults unless noted.
+
+use crate::ao::{NoiseKind, NormalQuality};
+use crate::{Error, Result};
+
+/// XeGTAO's presets: slices × steps per side.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum GtaoQuality {
+    /// 1 slice × 2 steps.
+    Low,
+    /// 2 × 2.
+    Medium,
+    /// 3 × 3.
+    High,
+    /// 9 × 3.
+    Ultra,
+}
+
+impl GtaoQuality {
+    /// Every preset.
+    pub const ALL: [GtaoQuality; 4] = [
+        GtaoQuality::Low,
+        GtaoQuality::Medium,
+        GtaoQuality::High,
+        GtaoQuality::Ultra,
+    ];
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            GtaoQuality::Low => "low",
+            GtaoQuality::Medium => "medium",
+            GtaoQuality::High => "high",
+            GtaoQuality::Ultra => "ultra",
+        }
+    }
+    /// (slices, steps per side).
+    pub fn slices_steps(self) -> (u32, u32) {
+        match self {
+            GtaoQuality::Low => (1, 2),
+            GtaoQuality::Medium => (2, 2),
+            GtaoQuality::High => (3, 3),
+            GtaoQuality::Ultra => (9, 3),
+        }
+    }
+}
+
+impl std::str::FromStr for GtaoQuality {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        crate::ao::parse_named(s, &GtaoQuality::ALL, GtaoQuality::name, "GTAO quality")
+    }
+}
+
+/// How the slices of a frame are taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum GtaoMode {
+    /// Every slice of the preset, every frame.
+    #[default]
+    Spatial,
+    /// A one-slice base, then up to the preset's slices where CACAO's
+    /// importance map asks (an experiment beyond XeGTAO; normals from depth).
+    Adaptive,
+    /// One slice a frame, accumulated over frames (a still camera unless
+    /// [`Gtao::add_temporal`](super::Gtao::add_temporal) gets motion vectors).
+    Temporal,
+}
+
+/// Every GTAO setting; defaults are XeGTAO's unless noted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GtaoSettings {
+    /// Slices × steps preset.
+    pub quality: GtaoQuality,
+    /// Spatial, adaptive or temporal. Default spatial.
+    pub mode: GtaoMode,
+    /// World-space radius. Default 0.5.
+    pub radius: f32,
+    /// Fraction of the radius over which samples fade out. Default 0.615.
+    pub falloff_range: f32,
+    /// Power distributing steps along a slice (more near the centre). Default 2.0.
+    pub sample_distribution_power: f32,
+    /// How much faster thin occluders (large depth difference) fade. Default 0.
+    pub thin_occluder_compensation: f32,
+    /// Power applied to the final visibility. Default 2.2.
+    pub final_value_power: f32,
+    /// Pixels of offset below which the depth MIP 0 is used (log2 scale). Default 3.3.
+    pub depth_mip_sampling_offset: f32,
+    /// Denoise passes, 1 to 3. Default 1.
+    pub denoise_passes: u32,
+    /// Weight of the centre in the denoiser (XeGTAO's blur beta). Default 1.2.
+    pub denoise_blur_beta: f32,
+    /// Noise rotating slices and offsetting steps. Default interleaved gradient.
+    pub noise: NoiseKind,
+    /// Normal reconstruction when no normal buffer is given. Default high.
+    pub normal_quality: NormalQuality,
+    /// Albedo for the multi-bounce approximation (Jimenez et al. 2016),
+    /// applied on the output; `None` (default) leaves single-bounce AO.
+    pub multi_bounce_albedo: Option<f32>,
+}
+
+impl GtaoSettings {
+    /// A preset with the defaults.
+    pub fn preset(quality: GtaoQuality) -> Self {
+        Self {
+            quality,
+            mode: GtaoMode::Spatial,
+            radius: 0.5,
+            falloff_range: 0.615,
+            sample_distribution_power: 2.0,
+            thin_occluder_compensation: 0.0,
+            final_value_power: 2.2,
+            depth_mip_sampling_offset: 3.3,
+            denoise_passes: 1,
+            denoise_blur_beta: 1.2,
+            noise: NoiseKind::InterleavedGradient,
+            normal_quality: NormalQuality::High,
+            multi_bounce_albedo: None,
+        }
+    }
+
+    /// Checks every value, naming the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(a) = self.multi_bounce_albedo {
+            if !a.is_finite() || !(0.0..=1.0).contains(&a) {
+                return Err(Error::InvalidInput {
+                    what: "GTAO multi-bounce albedo",
+                    problem: format!("{a} must be in [0, 1]"),
+                });
+            }
+        }
+        let bad = |what: &'static str, problem: String| Err(Error::InvalidInput { what, problem });
+        for (what, v) in [
+            ("GTAO radius", self.radius),
+            (
+                "GTAO sample distribution power",
+                self.sample_distribution_power,
+            ),
+            ("GTAO final value power", self.final_value_power),
+            ("GTAO denoise blur beta", self.denoise_blur_beta),
+        ] {
+            if !v.is_finite() || v <= 0.0 {
+                return bad(what, format!("{v} must be a finite number above zero"));
+            }
+        }
+        if !self.falloff_range.is_finite() || !(0.01..=1.0).contains(&self.falloff_range) {
+            return bad(
+                "GTAO falloff range",
+                format!("{} must be in [0.01, 1]", self.falloff_range),
+            );
+        }
+        if !self.thin_occluder_compensation.is_finite()
+            || !(0.0..=0.7).contains(&self.thin_occluder_compensation)
+        {
+            return bad(
+                "GTAO thin occluder compensation",
+                format!("{} must be in [0, 0.7]", self.thin_occluder_compensation),
+            );
+        }
+        if !self.depth_mip_sampling_offset.is_finite()
+            || !(0.0..=30.0).contains(&self.depth_mip_sampling_offset)
+        {
+            return bad(
+                "GTAO depth MIP sampling offset",
+                format!("{} must be in [0, 30]", self.depth_mip_sampling_offset),
+            );
+        }
+        if !(1..=3).contains(&self.denoise_passes) {
+            return bad(
+                "GTAO denoise passes",
+                format!("{} is outside 1..=3", self.denoise_passes),
+            );
+        }
+        Ok(())
+    }
+}
+
+impl Default for GtaoSettings {
+    fn default() -> Self {
+        Self::preset(GtaoQuality::High)
+    }
+}

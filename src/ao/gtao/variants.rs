@@ -1,0 +1,130 @@
+//! GTAO beyond the spatial presets: the adaptive experiment (slices where
+//! the importance map asks) and bent normals.
+
+use super::{GtaoQuality, GtaoSettings, main_push, pyramid, Gtao};
+use crate::ao::inputs::AoInputs;
+use crate::ao::NoiseKind;
+use crate::exec::SpecConstants;
+use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
+use crate::{Error, Result};
+use ash::vk;
+
+impl Gtao {
+
+    /// The adaptive preset (an experiment beyond the anchors): a one-slice
+    /// base pass, CACAO's importance map over 4×4 blocks of it with its load
+    /// counter, then a pass spending 1 to `settings.quality`'s slice count
+    /// per pixel by importance (steps as in the preset), then the denoiser.
+    pub fn add_adaptive(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+    ) -> Result<ImageHandle> {
+        settings.validate()?;
+        let checked = inputs.check(graph)?;
+        let (w, h) = (checked.width, checked.height);
+        let mips = pyramid(graph, w, h);
+        let mips = self.add_prefilter(graph, inputs, mips, settings)?;
+        let base_settings = GtaoSettings {
+            quality: GtaoQuality::Low,
+            ..*settings
+        };
+        let base = graph.create_image("gtao base", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
+        let base = self.add_main(graph, inputs, &base_settings, mips, base)?;
+        let (imp, counter) = self.importance.add_importance_sized(
+            graph,
+            base,
+            4,
+            (w.div_ceil(4), h.div_ceil(4)),
+            inputs.queue,
+        )?;
+
+        let (slices, steps) = settings.quality.slices_steps();
+        let normal_mode = checked
+            .normal_encoding
+            .map(|e| e.shader_mode())
+            .unwrap_or(settings.normal_quality.shader_mode());
+        if inputs.normals.is_some() {
+            return Err(Error::InvalidInput {
+                what: "adaptive GTAO",
+                problem: "the experiment rebuilds normals from depth; pass normals: None".into(),
+            });
+        }
+        let spec = SpecConstants::new()
+            .i32(0, slices as i32)
+            .i32(1, steps as i32)
+            .i32(2, normal_mode)
+            .bool(4, inputs.camera.is_orthographic())
+            .bool(5, settings.noise == NoiseKind::Blue);
+        let pipe = self.pipelines.get("gtao_adaptive", &spec)?;
+        let mut push = main_push(inputs, settings, w, h, 0, 1);
+        // misc.w carries the adaptive limit in this variant (CACAO's default).
+        push[124..128].copy_from_slice(&0.45f32.to_le_bytes());
+        let noise = graph.import_shared(
+            "gtao blue noise",
+            &self.noise.image,
+            Access::ComputeSampledRead,
+        );
+        let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
+        let depth = inputs.depth;
+        let mut p = graph.add_pass("gtao adaptive", inputs.queue);
+        p.read(mips, Access::ComputeSampledRead)
+            .read(depth, Access::ComputeSampledRead)
+            .read(noise, Access::ComputeSampledRead)
+            .read(imp, Access::ComputeSampledRead)
+            .read_buffer(counter, Access::ComputeStorageRead);
+        let raw = p.write(raw, Access::ComputeStorageWrite);
+        p.record(move |ctx| {
+            let b = [
+                Binding::sampled(0, mips),
+                Binding::sampled(1, depth),
+                Binding::storage(3, raw),
+                Binding::sampled(4, noise),
+                Binding::sampled(7, imp),
+                Binding::StorageBuffer {
+                    binding: 8,
+                    buffer: counter,
+                },
+            ];
+            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
+        });
+        self.add_denoise(graph, inputs, settings, raw, checked.output_module, (w, h))
+    }
+
+    /// Full-directional GTAO that also writes bent normals into `bent`
+    /// (R8G8B8A8_UNORM: view-space direction · 0.5 + 0.5, visibility in
+    /// alpha, before the denoiser). Returns (output, bent).
+    pub fn add_with_bent_normals(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &GtaoSettings,
+        bent: ImageHandle,
+    ) -> Result<(ImageHandle, ImageHandle)> {
+        settings.validate()?;
+        let checked = inputs.check(graph)?;
+        let bd = graph.image_desc(bent).ok_or(Error::InvalidInput {
+            what: "bent normal image",
+            problem: "not an image of this graph".into(),
+        })?;
+        if bd.format != vk::Format::R8G8B8A8_UNORM
+            || (bd.extent.width, bd.extent.height) != (checked.width, checked.height)
+        {
+            return Err(Error::InvalidInput {
+                what: "bent normal image",
+                problem: format!(
+                    "it is {:?} {}x{}; give R8G8B8A8_UNORM at the depth's size",
+                    bd.format, bd.extent.width, bd.extent.height
+                ),
+            });
+        }
+        let (w, h) = (checked.width, checked.height);
+        let mips = pyramid(graph, w, h);
+        let mips = self.add_prefilter(graph, inputs, mips, settings)?;
+        let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
+        let (raw, bent) = self.add_main_with(graph, inputs, settings, mips, raw, Some(bent))?;
+        let out = self.add_denoise(graph, inputs, settings, raw, checked.output_module, (w, h))?;
+        Ok((out, bent.unwrap_or(raw)))
+    }
+}

@@ -1,0 +1,168 @@
+//! De-interleaving: hardware depth split into four quarter-size layers (one
+//! per 2×2 pixel phase) so each layer's taps hit the cache, and the inverse
+//! that writes layered AO back to full resolution. CACAO and de-interleaved
+//! HBAO share it.
+
+use crate::ao::inputs::AoInputs;
+use crate::exec::{PipelineSet, SpecConstants};
+use crate::graph::{
+    Access, Binding, FrameGraph, ImageHandle, QueueClass, Subresources,
+};
+use crate::{Error, Gpu, Result};
+
+/// Half of `v`, rounded up: a layer's size.
+pub(crate) fn half(v: u32) -> u32 {
+    v.div_ceil(2)
+}
+
+/// The de-interleave and re-interleave passes and their pipelines.
+#[derive(Debug)]
+pub struct Deinterleave {
+    pipelines: PipelineSet,
+}
+
+impl Deinterleave {
+    /// Prepares the pipeline set (pipelines are built on first use).
+    pub fn new(gpu: &Gpu) -> Result<Self> {
+        Ok(Self {
+            pipelines: PipelineSet::new(gpu),
+        })
+    }
+
+    /// De-interleave node: hardware depth into `layers` (R16F, 4 layers,
+    /// half size). `layer_step` 3 writes only layers 0 and 3.
+    pub fn add_prepare(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        layers: ImageHandle,
+        layer_step: u32,
+        queue: QueueClass,
+    ) -> Result<ImageHandle> {
+        self.add_prepare_strided(graph, inputs, layers, layer_step, 1, queue)
+    }
+
+    /// De-interleave of every `stride`-th pixel (2: the half-resolution mode).
+    pub fn add_prepare_strided(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        layers: ImageHandle,
+        layer_step: u32,
+        stride: u32,
+        queue: QueueClass,
+    ) -> Result<ImageHandle> {
+        let d = graph.image_desc(inputs.depth).ok_or(Error::InvalidInput {
+            what: "depth image",
+            problem: "not an image of this graph".into(),
+        })?;
+        let (w, h) = (d.extent.width, d.extent.height);
+        let pipe = self.pipelines.get("cacao_prepare", &SpecConstants::new())?;
+        let cam = inputs.camera;
+        let [rz, rw] = cam.linearize_rows();
+        let mut push: Vec<u8> = rz
+            .to_array()
+            .iter()
+            .chain(rw.to_array().iter())
+            .chain(
+                [
+                    1.0 / w as f32,
+                    1.0 / h as f32,
+                    cam.forward_sign(),
+                    cam.sky_depth(),
+                ]
+                .iter(),
+            )
+            .flat_map(|f| f.to_le_bytes())
+            .collect();
+        push.extend_from_slice(&(layer_step as i32).to_le_bytes());
+        push.extend_from_slice(&(stride as i32).to_le_bytes());
+        push.resize(pipe.reflection().push_constant_size as usize, 0);
+        let depth = inputs.depth;
+        let count = 4u32.div_ceil(layer_step);
+        let mut p = graph.add_pass("cacao prepare depth", queue);
+        p.read(depth, Access::ComputeSampledRead);
+        let layers = write_layers(&mut p, layers, layer_step, Subresources::mip(0));
+        p.record(move |ctx| {
+            let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
+            ctx.dispatch(
+                &pipe,
+                &[
+                    Binding::sampled(0, depth),
+                    Binding::storage_range(1, layers, Subresources::mip(0)),
+                ],
+                &push,
+                [groups[0], groups[1], count],
+            )
+        });
+        Ok(layers)
+    }
+
+    /// Re-interleaves a layered R16F image into `output` (R16F, full size)
+    /// without filtering: the exact inverse of the de-interleave.
+    pub fn add_interleave(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        layers: ImageHandle,
+        output: ImageHandle,
+        queue: QueueClass,
+    ) -> Result<ImageHandle> {
+        self.add_interleave_module(graph, layers, output, "cacao_interleave", queue)
+    }
+
+    /// Re-interleave with `module`: `cacao_interleave` (R16F) or
+    /// `cacao_interleave_r8` (R8 layers, e.g. HBAO's cache-aware variant).
+    pub fn add_interleave_module(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        layers: ImageHandle,
+        output: ImageHandle,
+        module: &str,
+        queue: QueueClass,
+    ) -> Result<ImageHandle> {
+        let d = graph.image_desc(output).ok_or(Error::InvalidInput {
+            what: "output",
+            problem: "not an image of this graph".into(),
+        })?;
+        let pipe = self.pipelines.get(module, &SpecConstants::new())?;
+        let mut p = graph.add_pass("cacao interleave", queue);
+        p.read_range(layers, Access::ComputeSampledRead, Subresources::mip(0));
+        let out = p.write(output, Access::ComputeStorageWrite);
+        p.record(move |ctx| {
+            ctx.dispatch(
+                &pipe,
+                &[
+                    Binding::sampled_range(0, layers, Subresources::mip(0)),
+                    Binding::storage(1, out),
+                ],
+                &[],
+                pipe.groups_for(d.extent.width, d.extent.height, 1),
+            )
+        });
+        Ok(out)
+    }
+}
+
+/// Declares a read of every layer, even when the lowest preset computes only
+/// layers 0 and 3: the descriptor's view spans all four, and Vulkan requires
+/// the whole view to be in the declared layout. Layers 1 and 2 keep their
+/// contents (only their layout changes).
+pub(crate) fn read_layers(
+    p: &mut crate::graph::PassBuilder<'_, '_>,
+    image: ImageHandle,
+    _layer_step: u32,
+    range: Subresources,
+    access: Access,
+) {
+    p.read_range(image, access, range);
+}
+
+/// Declares a write of every layer (see `read_layers`).
+pub(crate) fn write_layers(
+    p: &mut crate::graph::PassBuilder<'_, '_>,
+    image: ImageHandle,
+    _layer_step: u32,
+    range: Subresources,
+) -> ImageHandle {
+    p.write_range(image, Access::ComputeStorageWrite, range)
+}

@@ -1,0 +1,142 @@
+//! SSAO as Unity URP computes it: hemisphere samples around the normal,
+//! URP's obscurance estimator, falloff and contrast, then one of the shared
+//! blurs. All settings live in [`SsaoSettings`] with their defaults.
+
+mod settings;
+
+pub use settings::{SsaoQuality, SsaoSettings};
+
+use crate::ao::inputs::{AoInputs, NormalSpace};
+use crate::ao::shared::add_blur;
+use crate::ao::{NoiseKind, NoiseTexture};
+use crate::exec::{PipelineSet, SpecConstants};
+use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
+use crate::{Gpu, Result};
+use ash::vk;
+
+/// The SSAO node: its pipelines and its blue-noise texture.
+#[derive(Debug)]
+pub struct Ssao {
+    gpu: Gpu,
+    pipelines: PipelineSet,
+    noise: super::noise_texture::BlueNoiseImage,
+}
+
+impl Ssao {
+    /// Generates the blue noise and uploads it.
+    pub fn new(gpu: &Gpu) -> Result<Self> {
+        let noise = super::noise_texture::BlueNoiseImage::new(gpu, "vkao ssao blue noise", 0x5a0)?;
+        Ok(Self {
+            gpu: gpu.clone(),
+            pipelines: PipelineSet::new(gpu),
+            noise,
+        })
+    }
+
+    /// The noise texture as the shader reads it (for the CPU reference).
+    pub fn noise_texture(&self) -> NoiseTexture {
+        self.noise.texture()
+    }
+
+    /// Pixel offset into the noise for `frame` (R2 sequence, so successive
+    /// frames see well-spread rotations).
+    pub fn noise_offset(frame: u32) -> (u32, u32) {
+        super::noise_texture::noise_offset(frame)
+    }
+
+    /// Adds SSAO and its blur; returns the output's new version.
+    pub fn add(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        settings: &SsaoSettings,
+    ) -> Result<ImageHandle> {
+        settings.validate()?;
+        let checked = inputs.check(graph)?;
+        let (w, h) = (checked.width, checked.height);
+        let cam = &inputs.camera;
+        let module = if inputs.normals.is_some() {
+            "ssao_normals"
+        } else {
+            "ssao"
+        };
+        let normal_mode = checked
+            .normal_encoding
+            .map(|e| e.shader_mode())
+            .unwrap_or(settings.normal_quality.shader_mode());
+        let world = inputs
+            .normals
+            .is_some_and(|n| n.space == NormalSpace::World);
+        let spec = SpecConstants::new()
+            .i32(0, settings.samples as i32)
+            .i32(1, normal_mode)
+            .bool(2, settings.noise == NoiseKind::Blue)
+            .bool(3, world)
+            .bool(4, cam.is_orthographic());
+        let pipe = self.pipelines.get(module, &spec)?;
+
+        let [px, py, pzw] = cam.shader_coefficients();
+        let m = cam.normal_matrix().transpose(); // rows of the normal matrix
+        let (ox, oy) = Self::noise_offset(inputs.frame);
+        let push: Vec<f32> = [
+            [px[0], px[1], px[2], 1.0 / w as f32],
+            [py[0], py[1], py[2], 1.0 / h as f32],
+            pzw,
+            [m.x_axis.x, m.x_axis.y, m.x_axis.z, settings.radius],
+            [m.y_axis.x, m.y_axis.y, m.y_axis.z, settings.intensity],
+            [
+                m.z_axis.x,
+                m.z_axis.y,
+                m.z_axis.z,
+                settings.falloff_distance,
+            ],
+            [
+                settings.contrast,
+                cam.sky_depth(),
+                cam.forward_sign(),
+                (ox + oy * 256) as f32,
+            ],
+        ]
+        .concat();
+        let push: Vec<u8> = push.iter().flat_map(|f| f.to_le_bytes()).collect();
+
+        let noise = graph.import_shared(
+            "ssao blue noise",
+            &self.noise.image,
+            Access::ComputeSampledRead,
+        );
+        let raw = graph.create_image(
+            "ssao raw",
+            ImageDesc::new_2d(w, h, vk::Format::R8G8B8A8_UNORM),
+        );
+        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
+        let mut p = graph.add_pass("ssao", inputs.queue);
+        p.read(depth, Access::ComputeSampledRead)
+            .read(noise, Access::ComputeSampledRead);
+        if let Some(n) = normals {
+            p.read(n, Access::ComputeSampledRead);
+        }
+        let raw = p.write(raw, Access::ComputeStorageWrite);
+        p.record(move |ctx| {
+            let mut b = vec![
+                Binding::sampled(0, depth),
+                Binding::sampled(1, noise),
+                Binding::storage(3, raw),
+            ];
+            if let Some(n) = normals {
+                b.push(Binding::sampled(2, n));
+            }
+            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
+        });
+        let _ = &self.gpu;
+        add_blur(
+            graph,
+            &self.pipelines,
+            settings.blur,
+            raw,
+            inputs.output,
+            checked.output_module,
+            inputs.queue,
+        )
+    }
+}
