@@ -854,7 +854,11 @@ fn hbao(gpu: &Gpu) -> Vec<Comparison> {
     let mut rows = Vec::new();
     for (i, format) in OUTPUT_FORMATS.into_iter().enumerate() {
         let given = i == 1;
-        let q = if i == 2 { HbaoQuality::EightDirections } else { HbaoQuality::FourDirections };
+        let q = if i == 2 {
+            HbaoQuality::EightDirections
+        } else {
+            HbaoQuality::FourDirections
+        };
         let inp = input(gpu, 30 + i as u64);
         let normals = given.then(|| Normals::new(gpu, &inp));
         let out = output_image(gpu, W, H, format);

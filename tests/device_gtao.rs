@@ -618,11 +618,7 @@ fn the_adaptive_preset_runs_clean_and_lands_between_low_and_ultra() {
     let mut g = FrameGraph::new();
     let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
     let o = gtao
-        .add_adaptive(
-            &mut g,
-            &inputs,
-            &GtaoSettings::preset(GtaoQuality::Ultra)
-        )
+        .add_adaptive(&mut g, &inputs, &GtaoSettings::preset(GtaoQuality::Ultra))
         .unwrap();
     export_for_readback(&mut g, o);
     ex.execute(g).unwrap();

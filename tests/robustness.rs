@@ -15,7 +15,13 @@ use vkao::graph::*;
 /// Runs one technique on `hw` (hardware depth, row-major) with depth-rebuilt
 /// normals into an R16F image, so NaN or out-of-range values would survive
 /// to the readback instead of being clamped by a UNORM store.
-fn run(gpu: &vkao::Gpu, t: &Techniques, name: vkao::ao::Technique, hw: &[f32], (w, h): (u32, u32)) -> Vec<f32> {
+fn run(
+    gpu: &vkao::Gpu,
+    t: &Techniques,
+    name: vkao::ao::Technique,
+    hw: &[f32],
+    (w, h): (u32, u32),
+) -> Vec<f32> {
     run_with(
         gpu,
         hw,
@@ -473,7 +479,12 @@ fn a_wrong_import_layout_is_reported_by_the_validation_layer() {
         frame: 0,
         queue: QueueClass::AsyncCompute,
     };
-    t.add(&mut g, &inputs, &vkao::ao::Technique::Ssao.default_settings()).unwrap();
+    t.add(
+        &mut g,
+        &inputs,
+        &vkao::ao::Technique::Ssao.default_settings(),
+    )
+    .unwrap();
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
     let report = gpu.validation_log().report();

@@ -16,12 +16,8 @@ use ash::vk;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::process::ExitCode;
-use vkao::ao::{
-    AoInputs, Cacao, CacaoQuality, CacaoSettings, Gtao, GtaoQuality, GtaoSettings, Hbao,
-    HbaoSettings, NormalInput, NormalSpace, Ssao, SsaoQuality, SsaoSettings,
-};
+use vkao::ao::{AoInputs, NormalInput, NormalSpace, Preset, Technique, Techniques};
 use vkao::exec::*;
-use vkao::exec::{ComputePipeline, SpecConstants};
 use vkao::gpu::Image;
 use vkao::graph::*;
 
@@ -59,12 +55,14 @@ fn parse() -> Result<Args, String> {
             "--scene" => a.scene = value()?,
             "--technique" => {
                 a.technique = value()?;
-                if !["all", "ssao", "hbao", "gtao", "cacao"].contains(&a.technique.as_str()) {
-                    return Err(format!("unknown technique '{}'; available: ssao, hbao, gtao, cacao, all", a.technique));
+                if a.technique != "all" {
+                    a.technique
+                        .parse::<Technique>()
+                        .map_err(|e| format!("{e} (or all)"))?;
                 }
             }
             "--json" => a.json = true,
-            "--help" | "-h" => return Err("usage: bench [--size WxH] [--frames N (1 to 10000)] [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique ssao|cacao|all] [--json]".into()),
+            "--help" | "-h" => return Err("usage: bench [--size WxH] [--frames N (1 to 10000)] [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique ssao|hbao|gtao|cacao|all] [--json]".into()),
             other => return Err(format!("unknown flag '{other}'; see --help")),
         }
     }
@@ -193,10 +191,7 @@ fn run(args: Args) -> vkao::Result<()> {
     })?;
     let floor_ms = summary(floor_stats.iter().map(|s| s.total_gpu_ms()).collect());
 
-    let ssao = Ssao::new(&gpu)?;
-    let cacao = Cacao::new(&gpu)?;
-    let gtao = Gtao::new(&gpu)?;
-    let hbao = Hbao::new(&gpu)?;
+    let techniques = Techniques::new(&gpu);
     let mut rows = Vec::new();
     let inputs = |g: &mut FrameGraph<'_>| {
         let d = g.import_image("scene depth", gb.depth.import(Access::ComputeSampledRead));
@@ -217,70 +212,22 @@ fn run(args: Args) -> vkao::Result<()> {
             queue: QueueClass::AsyncCompute,
         }
     };
-    if args.technique == "all" || args.technique == "ssao" {
-        for q in SsaoQuality::ALL {
-            let (stats, bytes) = measure(&mut executor, args.frames, |g| {
-                let i = inputs(g);
-                ssao.add(g, &i, &SsaoSettings::preset(q)).map(|_| ())
-            })?;
-            rows.push(rows_from("ssao", q.name(), &stats, bytes, pixels));
-        }
-    }
-    if args.technique == "all" || args.technique == "hbao" {
-        for dirs in [4u32, 8] {
-            let (stats, bytes) = measure(&mut executor, args.frames, |g| {
-                let i = inputs(g);
-                hbao.add(g, &i, &HbaoSettings::preset(dirs)).map(|_| ())
-            })?;
-            rows.push(rows_from(
-                "hbao",
-                &format!("{dirs}dir"),
-                &stats,
-                bytes,
-                pixels,
-            ));
-        }
-        // The cache-aware variant on CACAO's de-interleave, for comparison.
+    let chosen = Preset::ALL
+        .iter()
+        .filter(|p| args.technique == "all" || args.technique == p.technique().name());
+    for preset in chosen {
+        let settings = preset.settings();
         let (stats, bytes) = measure(&mut executor, args.frames, |g| {
             let i = inputs(g);
-            hbao.add_deinterleaved(g, &i, &HbaoSettings::preset(HbaoQuality::EightDirections))
-                .map(|_| ())
+            techniques.add(g, &i, &settings).map(|_| ())
         })?;
         rows.push(rows_from(
-            "hbao",
-            "8dir-deinterleaved",
+            preset.technique().name(),
+            preset.name(),
             &stats,
             bytes,
             pixels,
         ));
-    }
-    if args.technique == "all" || args.technique == "gtao" {
-        for q in GtaoQuality::ALL {
-            let (stats, bytes) = measure(&mut executor, args.frames, |g| {
-                let i = inputs(g);
-                gtao.add(g, &i, &GtaoSettings::preset(q)).map(|_| ())
-            })?;
-            rows.push(rows_from("gtao", q.name(), &stats, bytes, pixels));
-        }
-        let (stats, bytes) = measure(&mut executor, args.frames, |g| {
-            let i = inputs(g);
-            gtao.add_adaptive(
-                g,
-                &AoInputs { normals: None, ..i },
-                &GtaoSettings::preset(GtaoQuality::Ultra)
-            )
-            .map(|_| ())
-        })?;
-        rows.push(rows_from("gtao", "adaptive", &stats, bytes, pixels));
-    }
-    if args.technique == "all" || args.technique == "cacao" {
-        for q in CacaoQuality::ALL {
-            let (stats, bytes) = measure(&mut executor, args.frames, |g| {
-                let i = inputs(g);
-                cacao.add(g, &i, &CacaoSettings::preset(q)).map(|_| ())
-            })?;
-            rows.push(rows_from("cacao", q.name(), &stats, bytes, pixels));
-        }
     }
     drop(executor);
 

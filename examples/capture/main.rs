@@ -29,7 +29,7 @@ use vkao::exec::*;
 use vkao::graph::*;
 
 const USAGE: &str =
-    "usage: capture [--technique ssao|hbao|gtao|cacao] [--quality NAME] [--scene NAME] [--size WxH]
+    "usage: capture [--technique ssao|hbao|gtao|cacao] [--quality PRESET (e.g. 8dir, high)] [--scene NAME] [--size WxH]
   run it under RenderDoc: renderdoccmd capture -w -c /tmp/vkao <this program> [options]";
 
 struct Args {
@@ -61,45 +61,14 @@ fn parse_args() -> Result<Args, String> {
     Ok(a)
 }
 
-/// The chosen technique at the chosen (or default) preset, added to `g`.
-fn add_technique(gpu: &vkao::Gpu, a: &Args) -> Result<Box<Technique>, String> {
-    let q = a.quality.as_deref();
-    let e = |e: vkao::Error| e.to_string();
-    Ok(match a.technique.as_str() {
-        "ssao" => {
-            let s = SsaoSettings::preset(q.unwrap_or("medium").parse().map_err(e)?);
-            let t = Ssao::new(gpu).map_err(e)?;
-            Box::new(move |g, i| t.add(g, i, &s))
-        }
-        "hbao" => {
-            let dirs = match q.unwrap_or("4") {
-                "4" => 4,
-                "8" => 8,
-                other => return Err(format!("--quality {other}: HBAO takes 4 or 8 (directions)")),
-            };
-            let s = HbaoSettings::preset(dirs);
-            let t = Hbao::new(gpu).map_err(e)?;
-            Box::new(move |g, i| t.add(g, i, &s))
-        }
-        "gtao" => {
-            let s = GtaoSettings::preset(q.unwrap_or("high").parse().map_err(e)?);
-            let t = Gtao::new(gpu).map_err(e)?;
-            Box::new(move |g, i| t.add(g, i, &s))
-        }
-        "cacao" => {
-            let s = CacaoSettings::preset(q.unwrap_or("high").parse().map_err(e)?);
-            let t = Cacao::new(gpu).map_err(e)?;
-            Box::new(move |g, i| t.add(g, i, &s))
-        }
-        other => {
-            return Err(format!(
-                "--technique {other}: expected ssao, hbao, gtao or cacao"
-            ))
-        }
-    })
+/// The chosen technique at the chosen (or its default) preset.
+fn settings(a: &Args) -> Result<AoSettings, String> {
+    let spec = match &a.quality {
+        Some(q) => format!("{}:{q}", a.technique),
+        None => a.technique.clone(),
+    };
+    spec.parse().map_err(|e: vkao::Error| e.to_string())
 }
-
-type Technique = dyn Fn(&mut FrameGraph<'_>, &AoInputs) -> vkao::Result<ImageHandle>;
 
 /// One AO frame on the G-buffer into `out`, left readable by shaders.
 fn ao_frame<'a>(
@@ -107,7 +76,8 @@ fn ao_frame<'a>(
     gbuffer: &'a setup::GBuffer,
     out: &'a vkao::gpu::Image,
     camera: Camera,
-    technique: &Technique,
+    techniques: &Techniques,
+    settings: &AoSettings,
 ) -> vkao::Result<()> {
     let inputs = AoInputs {
         depth: g.import("scene depth", &gbuffer.depth, Access::ComputeSampledRead),
@@ -124,7 +94,7 @@ fn ao_frame<'a>(
         frame: 0,
         queue: QueueClass::AsyncCompute,
     };
-    let o = technique(g, &inputs)?;
+    let o = techniques.add(g, &inputs, settings)?;
     g.export_image(
         o,
         ExportState {
@@ -153,20 +123,21 @@ fn run(a: &Args) -> Result<(), String> {
         ash::vk::ImageUsageFlags::STORAGE | ash::vk::ImageUsageFlags::SAMPLED,
     )
     .map_err(e)?;
-    let technique = add_technique(&gpu, a)?;
+    let settings = settings(a)?;
+    let techniques = Techniques::new(&gpu);
     let mut ex = GraphExecutor::new(&gpu, LaneMode::Auto).map_err(e)?;
     // Warm-up, one frame per frame slot: pipelines, transients, command
     // buffers and descriptor pools exist before the captured frame, so the
     // capture holds only the AO passes.
     for _ in 0..2 {
         let mut g = FrameGraph::new();
-        ao_frame(&mut g, &gbuffer, &out, camera, &*technique).map_err(e)?;
+        ao_frame(&mut g, &gbuffer, &out, camera, &techniques, &settings).map_err(e)?;
         ex.execute(g).map_err(e)?;
     }
     ex.wait_idle().map_err(e)?;
 
     let mut g = FrameGraph::new();
-    ao_frame(&mut g, &gbuffer, &out, camera, &*technique).map_err(e)?;
+    ao_frame(&mut g, &gbuffer, &out, camera, &techniques, &settings).map_err(e)?;
     let plan = ex.compile(&g).map_err(e)?;
     let order: Vec<&str> = plan
         .submissions

@@ -666,7 +666,7 @@ fn parse_args() -> Res<Args> {
             "--out" => a.out = Some(value()?.into()),
             other => {
                 return Err(format!(
-                    "unknown option {other}; usage: embed [--technique ssao|hbao|gtao|cacao] [--frames N (1 to 10000)] [--out FILE.png]"
+                    "unknown option {other}; usage: embed [--technique TECHNIQUE[:PRESET]] [--frames N (1 to 10000)] [--out FILE.png]"
                 ))
             }
         }
@@ -819,7 +819,11 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
             debug_utils: true,
         })
         .map_err(|e| e.to_string())?;
-        let technique = Technique::new(&gpu, &args.technique)?;
+        let techniques = Techniques::new(&gpu);
+        let settings: AoSettings = args
+            .technique
+            .parse()
+            .map_err(|e: vkao::Error| format!("--technique: {e}"))?;
         let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto).map_err(|e| e.to_string())?;
         let wait_value = |frame: u64, step: u64| frame * 3 + step;
         let mut first = true;
@@ -945,7 +949,9 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
                 frame: frame as u32,
                 queue: QueueClass::AsyncCompute,
             };
-            let o = technique.add(&mut g, &inputs).map_err(|e| e.to_string())?;
+            let o = techniques
+                .add(&mut g, &inputs, &settings)
+                .map_err(|e| e.to_string())?;
             let sampled = ExportState {
                 access: Access::ComputeSampledRead,
                 queue_family: Some(e.family),
@@ -1085,7 +1091,7 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
         executor.wait_idle().map_err(|e| e.to_string())?;
         let stats = executor.latest_stats().cloned();
         drop(executor);
-        drop(technique);
+        drop(techniques);
         let log = gpu.validation_log();
         drop(gpu);
         let rgba = readback
@@ -1167,38 +1173,4 @@ fn submit(
         .signal_semaphore_infos(&signals)];
     unsafe { e.device.queue_submit2(e.queue, &info, vk::Fence::null()) }
         .map_err(vkerr("vkQueueSubmit2"))
-}
-
-/// The chosen technique at its default preset.
-enum Technique {
-    Ssao(Ssao),
-    Hbao(Hbao),
-    Gtao(Gtao),
-    Cacao(Cacao),
-}
-
-impl Technique {
-    fn new(gpu: &vkao::Gpu, name: &str) -> Res<Self> {
-        let e = |e: vkao::Error| e.to_string();
-        Ok(match name {
-            "ssao" => Technique::Ssao(Ssao::new(gpu).map_err(e)?),
-            "hbao" => Technique::Hbao(Hbao::new(gpu).map_err(e)?),
-            "gtao" => Technique::Gtao(Gtao::new(gpu).map_err(e)?),
-            "cacao" => Technique::Cacao(Cacao::new(gpu).map_err(e)?),
-            other => {
-                return Err(format!(
-                    "--technique {other}: expected ssao, hbao, gtao or cacao"
-                ))
-            }
-        })
-    }
-
-    fn add(&self, g: &mut FrameGraph<'_>, inputs: &AoInputs) -> vkao::Result<ImageHandle> {
-        match self {
-            Technique::Ssao(t) => t.add(g, inputs, &SsaoSettings::default()),
-            Technique::Hbao(t) => t.add(g, inputs, &HbaoSettings::default()),
-            Technique::Gtao(t) => t.add(g, inputs, &GtaoSettings::default()),
-            Technique::Cacao(t) => t.add(g, inputs, &CacaoSettings::default()),
-        }
-    }
 }

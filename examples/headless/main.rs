@@ -18,7 +18,7 @@ use glam::{Mat4, Vec3};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use vkao::ao::{AoInputs, Blur, Camera, NormalSpace, Ssao, SsaoQuality, SsaoSettings};
+use vkao::ao::{AoInputs, Blur, Camera, NormalSpace, Preset, Technique, Techniques};
 use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
@@ -34,19 +34,8 @@ techniques: ssao (qualities low, medium, high), hbao (4dir, 8dir), gtao (low, me
 /// Far more than any measurement needs, and far from wrapping a u32.
 const MAX_FRAMES: u32 = 10_000;
 
-const TECHNIQUES: [&str; 4] = ["ssao", "hbao", "gtao", "cacao"];
-
-/// The quality whose image is also written as `<technique>.png`.
-fn default_quality(technique: &str) -> &'static str {
-    match technique {
-        "cacao" | "gtao" => "high",
-        "hbao" => "8dir",
-        _ => "medium",
-    }
-}
-
 struct Args {
-    techniques: Vec<String>,
+    techniques: Vec<Technique>,
     quality: Option<String>,
     blur: Option<Blur>,
     width: u32,
@@ -79,7 +68,7 @@ fn vec3(flag: &str, v: &str) -> Result<Vec3, String> {
 
 fn parse() -> Result<Args, String> {
     let mut a = Args {
-        techniques: TECHNIQUES.iter().map(|s| s.to_string()).collect(),
+        techniques: Technique::ALL.to_vec(),
         quality: None,
         blur: None,
         width: 1280,
@@ -106,14 +95,11 @@ fn parse() -> Result<Args, String> {
             "--technique" => {
                 let v = value()?;
                 a.techniques = if v == "all" {
-                    TECHNIQUES.iter().map(|s| s.to_string()).collect()
-                } else if TECHNIQUES.contains(&v.as_str()) {
-                    vec![v]
+                    Technique::ALL.to_vec()
                 } else {
-                    return Err(format!(
-                        "unknown technique '{v}'; available: {}, all",
-                        TECHNIQUES.join(", ")
-                    ));
+                    vec![v
+                        .parse()
+                        .map_err(|e: vkao::Error| format!("{e} (or all)"))?]
                 }
             }
             "--quality" => a.quality = Some(value()?),
@@ -154,28 +140,23 @@ fn parse() -> Result<Args, String> {
     Ok(a)
 }
 
-/// The qualities to run for a technique.
-fn qualities(technique: &str, requested: Option<&str>) -> Result<Vec<String>, String> {
-    let all: Vec<&str> = match technique {
-        "ssao" => SsaoQuality::ALL.iter().map(|q| q.name()).collect(),
-        "cacao" => vkao::ao::CacaoQuality::ALL
-            .iter()
-            .map(|q| q.name())
-            .collect(),
-        "gtao" => vkao::ao::GtaoQuality::ALL
-            .iter()
-            .map(|q| q.name())
-            .collect(),
-        "hbao" => vec!["4dir", "8dir"],
-        other => return Err(format!("unknown technique '{other}'")),
-    };
+/// The presets to run for a technique: one, or all of the table's.
+fn presets(technique: Technique, requested: Option<&str>) -> Result<Vec<Preset>, String> {
     match requested {
-        None | Some("all") => Ok(all.iter().map(|s| s.to_string()).collect()),
-        Some(q) if all.contains(&q) => Ok(vec![q.to_string()]),
-        Some(q) => Err(format!(
-            "'{q}' is not a quality of {technique}; it has {}",
-            all.join(", ")
-        )),
+        None | Some("all") => Ok(technique.presets().collect()),
+        Some(q) => format!("{technique}:{q}")
+            .parse::<Preset>()
+            .map(|p| vec![p])
+            .map_err(|_| {
+                format!(
+                    "'{q}' is not a quality of {technique}; it has {}",
+                    technique
+                        .presets()
+                        .map(|p| p.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            }),
     }
 }
 
@@ -379,10 +360,7 @@ fn run(args: Args) -> vkao::Result<()> {
 
     let gbuffer = GBufferPass::new(&gpu)?;
     let buffers = gbuffer.upload(&scene.mesh)?;
-    let ssao = Ssao::new(&gpu)?;
-    let cacao = vkao::ao::Cacao::new(&gpu)?;
-    let gtao = vkao::ao::Gtao::new(&gpu)?;
-    let hbao = vkao::ao::Hbao::new(&gpu)?;
+    let techniques = Techniques::new(&gpu);
     let depth = Image::new(
         &gpu,
         "scene depth",
@@ -415,13 +393,22 @@ fn run(args: Args) -> vkao::Result<()> {
     let mut runs = Vec::new();
     let mut gbuffer_stats = None;
     for technique in &args.techniques {
-        let qs = qualities(technique, args.quality.as_deref()).map_err(|problem| {
+        let technique = *technique;
+        let qs = presets(technique, args.quality.as_deref()).map_err(|problem| {
             vkao::Error::InvalidInput {
                 what: "quality",
                 problem,
             }
         })?;
-        for quality in &qs {
+        for preset in &qs {
+            let quality = preset.name();
+            let mut settings = preset.settings();
+            if let Some(b) = args.blur.filter(|_| settings.has("blur")) {
+                settings.set("blur", b.name())?;
+            }
+            if args.gtao_temporal && settings.has("mode") {
+                settings.set("mode", "temporal")?;
+            }
             // Several frames: the last one's timestamps are reported, after
             // pipelines and transients are warm.
             for frame in 0..args.frames {
@@ -441,36 +428,7 @@ fn run(args: Args) -> vkao::Result<()> {
                     frame,
                     queue: QueueClass::AsyncCompute,
                 };
-                let o = match technique.as_str() {
-                    "hbao" => hbao.add(
-                        &mut g,
-                        &inputs,
-                        &vkao::ao::HbaoSettings::preset(if quality == "4dir" { 4 } else { 8 }),
-                    )?,
-                    "gtao" if args.gtao_temporal => gtao.add_temporal(
-                        &mut g,
-                        &inputs,
-                        &vkao::ao::GtaoSettings::preset(quality.parse()?),
-                        None,
-                    )?,
-                    "gtao" => gtao.add(
-                        &mut g,
-                        &inputs,
-                        &vkao::ao::GtaoSettings::preset(quality.parse()?),
-                    )?,
-                    "cacao" => cacao.add(
-                        &mut g,
-                        &inputs,
-                        &vkao::ao::CacaoSettings::preset(quality.parse()?),
-                    )?,
-                    _ => {
-                        let mut settings = SsaoSettings::preset(quality.parse()?);
-                        if let Some(b) = args.blur {
-                            settings.blur = b;
-                        }
-                        ssao.add(&mut g, &inputs, &settings)?
-                    }
-                };
+                let o = techniques.add(&mut g, &inputs, &settings)?;
                 let graphics = Some(gpu.graphics_queue().family);
                 g.export_image(
                     o,
@@ -512,7 +470,7 @@ fn run(args: Args) -> vkao::Result<()> {
             };
             let image = args.out.join(name);
             save_gray(&image, w, h, &visibility)?;
-            if qs.len() > 1 && quality == default_quality(technique) {
+            if qs.len() > 1 && *preset == technique.default_preset() {
                 save_gray(
                     &args.out.join(format!("{technique}.png")),
                     w,
@@ -521,8 +479,8 @@ fn run(args: Args) -> vkao::Result<()> {
                 )?;
             }
             runs.push(Run {
-                technique: technique.clone(),
-                quality: quality.clone(),
+                technique: technique.name().into(),
+                quality: quality.into(),
                 stats,
                 image,
                 visibility,

@@ -333,22 +333,27 @@ fn run(args: Args) -> vkao::Result<()> {
         ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
         vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
     )?;
-    let ssao = Ssao::new(&gpu)?;
-    let cacao = Cacao::new(&gpu)?;
-    let gtao = Gtao::new(&gpu)?;
-    let hbao = Hbao::new(&gpu)?;
+    let techniques = Techniques::new(&gpu);
     let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto)?;
     let mut results = Vec::new();
-    let configs: Vec<(&str, &str)> = SsaoQuality::ALL
-        .iter()
-        .map(|q| ("ssao", q.name()))
-        .chain([("hbao", "4dir"), ("hbao", "8dir")])
-        .chain(GtaoQuality::ALL.iter().map(|q| ("gtao", q.name())))
-        // The adaptive experiment: up to ultra's 9 slices where importance asks.
-        .chain([("gtao", "adaptive")])
-        .chain(CacaoQuality::ALL.iter().map(|q| ("cacao", q.name())))
-        .collect();
-    for (technique, quality) in configs {
+    // Every preset of the library's table but temporal GTAO, which needs
+    // frames to converge and is scored by its own test instead.
+    let presets = Preset::ALL.iter().filter(|p| !p.settings().is_temporal());
+    for preset in presets {
+        let (technique, quality) = (preset.technique().name(), preset.name());
+        let mut settings = preset.settings();
+        settings.set_radius(args.radius);
+        // Each flag names a setting only one technique has.
+        for (name, value) in [
+            ("intensity", args.ssao_intensity),
+            ("contrast", args.ssao_contrast),
+            ("shadow_multiplier", args.cacao_multiplier),
+            ("shadow_power", args.cacao_power),
+        ] {
+            if let Some(v) = value.filter(|_| settings.has(name)) {
+                settings.set(name, &v.to_string())?;
+            }
+        }
         for _frame in 0..2 {
             let mut g = FrameGraph::new();
             let d = g.import_image("scene depth", gb.depth.import(Access::ComputeSampledRead));
@@ -368,53 +373,7 @@ fn run(args: Args) -> vkao::Result<()> {
                 frame: 0,
                 queue: QueueClass::AsyncCompute,
             };
-            let o = match technique {
-                "ssao" => {
-                    let mut s = SsaoSettings {
-                        radius: args.radius,
-                        ..SsaoSettings::preset(quality.parse()?)
-                    };
-                    s.intensity = args.ssao_intensity.unwrap_or(s.intensity);
-                    s.contrast = args.ssao_contrast.unwrap_or(s.contrast);
-                    ssao.add(&mut g, &inputs, &s)?
-                }
-                "hbao" => hbao.add(
-                    &mut g,
-                    &inputs,
-                    &HbaoSettings {
-                        radius: args.radius,
-                        ..HbaoSettings::preset(if quality == "4dir" { 4 } else { 8 })
-                    },
-                )?,
-                "gtao" if quality == "adaptive" => gtao.add_adaptive(
-                    &mut g,
-                    &AoInputs {
-                        normals: None,
-                        ..inputs
-                    },
-                    &GtaoSettings {
-                        radius: args.radius,
-                        ..GtaoSettings::preset(GtaoQuality::Ultra)
-                    }
-                )?,
-                "gtao" => gtao.add(
-                    &mut g,
-                    &inputs,
-                    &GtaoSettings {
-                        radius: args.radius,
-                        ..GtaoSettings::preset(quality.parse()?)
-                    },
-                )?,
-                _ => {
-                    let mut s = CacaoSettings {
-                        radius: args.radius,
-                        ..CacaoSettings::preset(quality.parse()?)
-                    };
-                    s.shadow_multiplier = args.cacao_multiplier.unwrap_or(s.shadow_multiplier);
-                    s.shadow_power = args.cacao_power.unwrap_or(s.shadow_power);
-                    cacao.add(&mut g, &inputs, &s)?
-                }
-            };
+            let o = techniques.add(&mut g, &inputs, &settings)?;
             g.export_image(
                 o,
                 ExportState {

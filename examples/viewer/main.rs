@@ -85,9 +85,13 @@ fn parse_args() -> Res<Args> {
             "--size" => a.size = size_arg("--size", &value()?)?,
             "--technique" => {
                 let v = value()?;
-                a.technique = TECHNIQUES.iter().position(|t| *t == v).ok_or(format!(
-                    "--technique {v}: expected ssao, hbao, gtao or cacao"
-                ))?
+                let technique: Technique = v.parse().map_err(|e| format!("--technique: {e}"))?;
+                a.technique = Technique::ALL
+                    .iter()
+                    .position(|&t| t == technique)
+                    .ok_or(format!(
+                        "--technique {v}: expected one of the library's techniques"
+                    ))?
             }
             "--frames" => {
                 a.frames = Some(cli::whole("--frames", &value()?, 1..=MAX_FRAMES)?.into())
@@ -114,46 +118,49 @@ fn parse_args() -> Res<Args> {
     Ok(a)
 }
 
-const TECHNIQUES: [&str; 4] = ["ssao", "hbao", "gtao", "cacao"];
 const VIEWS: [&str; 3] = ["composite", "ao", "split"];
 const LANES: [LaneMode; 3] = [LaneMode::Auto, LaneMode::Single, LaneMode::Split];
 
-/// What the keys choose.
+/// What the keys choose: per technique (in the library's table order) the
+/// preset and the settings it became after the blur key.
 struct Choice {
     technique: usize,
     preset: [usize; 4],
-    blur: [usize; 4],
+    settings: [AoSettings; 4],
     view: usize,
     lanes: usize,
 }
 
 impl Choice {
-    fn presets(t: usize) -> Vec<&'static str> {
-        match t {
-            0 => SsaoQuality::ALL.iter().map(|q| q.name()).collect(),
-            1 => vec!["4 directions", "8 directions"],
-            2 => GtaoQuality::ALL.iter().map(|q| q.name()).collect(),
-            _ => CacaoQuality::ALL.iter().map(|q| q.name()).collect(),
+    /// Each technique's starting preset and smoothing step.
+    fn new(technique: usize, preset: [usize; 4], blur: [usize; 4]) -> Self {
+        let settings = std::array::from_fn(|t| {
+            let mut s = Self::presets(t)[preset[t]].settings();
+            s.set_blur_step(blur[t]);
+            s
+        });
+        Self {
+            technique,
+            preset,
+            settings,
+            view: 0,
+            lanes: 0,
         }
     }
-    /// Blur choices per technique: SSAO's blurs, GTAO's denoise passes,
-    /// CACAO's blur passes; HBAO has one fixed blur.
-    fn blurs(t: usize) -> usize {
-        match t {
-            0 => Blur::ALL.len(),
-            1 => 1,
-            2 => 4,
-            _ => 5,
-        }
+    fn presets(t: usize) -> Vec<Preset> {
+        Technique::ALL[t].presets().collect()
     }
-    fn blur_name(&self) -> String {
-        let (t, b) = (self.technique, self.blur[self.technique]);
-        match t {
-            0 => format!("blur {}", Blur::ALL[b].name()),
-            1 => "blur bilateral".into(),
-            2 => format!("{b} denoise passes"),
-            _ => format!("{b} blur passes"),
-        }
+    fn next_preset(&mut self) {
+        let t = self.technique;
+        let presets = Self::presets(t);
+        self.preset[t] = (self.preset[t] + 1) % presets.len();
+        let step = self.settings[t].blur_step();
+        self.settings[t] = presets[self.preset[t]].settings();
+        self.settings[t].set_blur_step(step);
+    }
+    fn next_blur(&mut self) {
+        let s = &mut self.settings[self.technique];
+        s.set_blur_step(s.blur_step() + 1);
     }
 }
 
@@ -229,10 +236,7 @@ struct Viewer {
     scene: vkao::scene::Scene,
     gbuffer: vkao::scene::gbuffer::GBufferPass,
     buffers: vkao::scene::gbuffer::SceneBuffers,
-    ssao: Ssao,
-    hbao: Hbao,
-    gtao: Gtao,
-    cacao: Cacao,
+    techniques: Techniques,
     lighting: PipelineSet,
     targets: Option<Targets>,
     choice: Choice,
@@ -313,10 +317,7 @@ impl Viewer {
         };
         let technique = args.technique;
         Ok(Viewer {
-            ssao: Ssao::new(&gpu).map_err(err)?,
-            hbao: Hbao::new(&gpu).map_err(err)?,
-            gtao: Gtao::new(&gpu).map_err(err)?,
-            cacao: Cacao::new(&gpu).map_err(err)?,
+            techniques: Techniques::new(&gpu),
             lighting: PipelineSet::new(&gpu),
             executor: Some(GraphExecutor::new(&gpu, LaneMode::Auto).map_err(err)?),
             #[cfg(feature = "shaderc")]
@@ -333,13 +334,7 @@ impl Viewer {
             gbuffer,
             buffers,
             targets: None,
-            choice: Choice {
-                technique,
-                preset: [1, 0, 2, 3],
-                blur: [1, 0, 1, 2],
-                view: 0,
-                lanes: 0,
-            },
+            choice: Choice::new(technique, [1, 0, 2, 3], [1, 0, 1, 2]),
             orbit,
             drag: None,
             cursor: (0.0, 0.0),
@@ -478,36 +473,7 @@ impl Viewer {
         inputs: &AoInputs,
     ) -> vkao::Result<ImageHandle> {
         let c = &self.choice;
-        let (p, b) = (c.preset[c.technique], c.blur[c.technique]);
-        match c.technique {
-            0 => self.ssao.add(
-                g,
-                inputs,
-                &SsaoSettings {
-                    blur: Blur::ALL[b],
-                    ..SsaoSettings::preset(SsaoQuality::ALL[p])
-                },
-            ),
-            1 => self
-                .hbao
-                .add(g, inputs, &HbaoSettings::preset(if p == 0 { 4 } else { 8 })),
-            2 => self.gtao.add(
-                g,
-                inputs,
-                &GtaoSettings {
-                    denoise_passes: b as u32,
-                    ..GtaoSettings::preset(GtaoQuality::ALL[p])
-                },
-            ),
-            _ => self.cacao.add(
-                g,
-                inputs,
-                &CacaoSettings {
-                    blur_pass_count: b as u32,
-                    ..CacaoSettings::preset(CacaoQuality::ALL[p])
-                },
-            ),
-        }
+        self.techniques.add(g, inputs, &c.settings[c.technique])
     }
 
     /// Draws one frame; returns true when the run is over (--frames).
@@ -737,9 +703,9 @@ impl Viewer {
             .unwrap_or_default();
         format!(
             "vkao viewer — {} {} ({}) · {} · lanes {:?} · {}{}",
-            TECHNIQUES[t],
-            Choice::presets(t)[c.preset[t]],
-            c.blur_name(),
+            Technique::ALL[t],
+            Choice::presets(t)[c.preset[t]].name(),
+            c.settings[t].blur_description(),
             VIEWS[c.view],
             LANES[c.lanes],
             times,
@@ -809,9 +775,9 @@ impl Viewer {
         match key {
             Key::Named(NamedKey::Escape) => return true,
             Key::Character(s) => match s.to_lowercase().as_str() {
-                "t" => c.technique = (t + 1) % TECHNIQUES.len(),
-                "p" => c.preset[t] = (c.preset[t] + 1) % Choice::presets(t).len(),
-                "b" => c.blur[t] = (c.blur[t] + 1) % Choice::blurs(t),
+                "t" => c.technique = (t + 1) % Technique::ALL.len(),
+                "p" => c.next_preset(),
+                "b" => c.next_blur(),
                 "m" => c.view = (c.view + 1) % VIEWS.len(),
                 "l" => {
                     c.lanes = (c.lanes + 1) % LANES.len();

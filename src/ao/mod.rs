@@ -16,9 +16,7 @@ mod technique;
 
 pub use cacao::{Cacao, CacaoImages, CacaoQuality, CacaoSettings, CacaoShape};
 pub use camera::{Camera, DepthConvention};
-pub use gtao::{
-    Gtao, GtaoMode, GtaoQuality, GtaoSettings, GTAO_DISOCCLUSION_TOLERANCE, GTAO_MIPS,
-};
+pub use gtao::{Gtao, GtaoMode, GtaoQuality, GtaoSettings, GTAO_DISOCCLUSION_TOLERANCE, GTAO_MIPS};
 pub use hbao::{Hbao, HbaoQuality, HbaoSettings};
 pub use inputs::{normal_encoding, output_module, AoInputs, NormalInput, NormalSpace};
 pub use noise::*;

@@ -38,7 +38,6 @@ impl NoiseTexture {
     }
 }
 
-
 /// Side of the noise textures.
 pub const NOISE_SIZE: u32 = 64;
 

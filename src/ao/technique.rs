@@ -45,7 +45,10 @@ impl Technique {
 
     /// The technique's presets, lowest cost first.
     pub fn presets(self) -> impl Iterator<Item = Preset> {
-        Preset::ALL.iter().copied().filter(move |p| p.technique == self)
+        Preset::ALL
+            .iter()
+            .copied()
+            .filter(move |p| p.technique == self)
     }
 
     /// The settings of its default preset.
@@ -292,12 +295,78 @@ impl AoSettings {
         }
     }
 
+    /// Whether the result builds up over frames (temporal GTAO), so one
+    /// frame shows only part of it.
+    pub fn is_temporal(&self) -> bool {
+        matches!(self, AoSettings::Gtao(s) if s.mode == GtaoMode::Temporal)
+    }
+
+    /// Whether [`AoSettings::set`] takes `name` for this technique.
+    pub fn has(&self, name: &str) -> bool {
+        self.parameters().contains(&name)
+    }
+
+    /// Changes the world-space radius every technique has.
+    pub fn set_radius(&mut self, radius: f32) {
+        match self {
+            AoSettings::Ssao(s) => s.radius = radius,
+            AoSettings::Hbao(s) => s.radius = radius,
+            AoSettings::Gtao(s) => s.radius = radius,
+            AoSettings::Cacao(s) => s.radius = radius,
+        }
+    }
+
+    /// Steps of the technique's smoothing control, for tools with one knob
+    /// for it: SSAO's four blurs, GTAO's 0 to 3 denoise passes, CACAO's 0
+    /// to 4 blur passes; HBAO's one bilateral blur is fixed.
+    pub fn blur_steps(&self) -> usize {
+        match self {
+            AoSettings::Ssao(_) => Blur::ALL.len(),
+            AoSettings::Hbao(_) => 1,
+            AoSettings::Gtao(_) => 4,
+            AoSettings::Cacao(_) => 5,
+        }
+    }
+
+    /// The current step of the smoothing control.
+    pub fn blur_step(&self) -> usize {
+        match self {
+            AoSettings::Ssao(s) => Blur::ALL.iter().position(|&b| b == s.blur).unwrap_or(0),
+            AoSettings::Hbao(_) => 0,
+            AoSettings::Gtao(s) => s.denoise_passes as usize,
+            AoSettings::Cacao(s) => s.blur_pass_count as usize,
+        }
+    }
+
+    /// Sets the smoothing control (steps beyond [`AoSettings::blur_steps`]
+    /// wrap around).
+    pub fn set_blur_step(&mut self, step: usize) {
+        let step = step % self.blur_steps();
+        match self {
+            AoSettings::Ssao(s) => s.blur = Blur::ALL[step],
+            AoSettings::Hbao(_) => {}
+            AoSettings::Gtao(s) => s.denoise_passes = step as u32,
+            AoSettings::Cacao(s) => s.blur_pass_count = step as u32,
+        }
+    }
+
+    /// The smoothing control's state in words (`blur gaussian`,
+    /// `2 denoise passes`).
+    pub fn blur_description(&self) -> String {
+        match self {
+            AoSettings::Ssao(s) => format!("blur {}", s.blur.name()),
+            AoSettings::Hbao(_) => "blur bilateral".into(),
+            AoSettings::Gtao(s) => format!("{} denoise passes", s.denoise_passes),
+            AoSettings::Cacao(s) => format!("{} blur passes", s.blur_pass_count),
+        }
+    }
+
     /// The names [`AoSettings::set`] takes for this technique.
     pub fn parameters(&self) -> &'static [&'static str] {
         match self {
             AoSettings::Ssao(_) => &["radius", "samples", "intensity", "contrast", "blur"],
             AoSettings::Hbao(_) => &["radius", "steps", "strength", "deinterleaved"],
-            AoSettings::Gtao(_) => &["radius", "final_value_power", "denoise_passes"],
+            AoSettings::Gtao(_) => &["radius", "final_value_power", "denoise_passes", "mode"],
             AoSettings::Cacao(_) => &[
                 "radius",
                 "shadow_multiplier",
@@ -328,9 +397,20 @@ impl AoSettings {
             (AoSettings::Gtao(s), "final_value_power") => {
                 s.final_value_power = parse_value(name, value)?
             }
-            (AoSettings::Gtao(s), "denoise_passes") => {
-                s.denoise_passes = parse_value(name, value)?
+            (AoSettings::Gtao(s), "mode") => {
+                s.mode = match value {
+                    "spatial" => GtaoMode::Spatial,
+                    "adaptive" => GtaoMode::Adaptive,
+                    "temporal" => GtaoMode::Temporal,
+                    _ => {
+                        return Err(Error::InvalidInput {
+                            what: "GTAO mode",
+                            problem: format!("'{value}' is not one of spatial, adaptive, temporal"),
+                        })
+                    }
+                }
             }
+            (AoSettings::Gtao(s), "denoise_passes") => s.denoise_passes = parse_value(name, value)?,
             (AoSettings::Cacao(s), "shadow_multiplier") => {
                 s.shadow_multiplier = parse_value(name, value)?
             }

@@ -1,8 +1,8 @@
 //! View-space positions and normals from depth, the CPU twin of
 //! glsl/common/normals.glsl.
 
-pub use crate::ao::{NormalEncoding, NormalQuality};
 use crate::ao::Camera;
+pub use crate::ao::{NormalEncoding, NormalQuality};
 use glam::{Vec3, Vec4};
 
 /// Hardware depth as the GPU reads it, plus the camera that made it.

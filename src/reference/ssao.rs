@@ -1,8 +1,8 @@
 //! URP-style SSAO on the CPU, the twin of glsl/ssao.comp: same sample
 //! pattern, same estimator, same falloff and contrast, in f32.
 
-pub use crate::ao::NoiseTexture;
 use super::normals::{decode_normal, reconstruct_normal, DepthView, NormalEncoding};
+pub use crate::ao::NoiseTexture;
 use crate::ao::{interleaved_gradient_noise, NoiseKind, SsaoSettings};
 use glam::{Mat3, Vec2, Vec3};
 

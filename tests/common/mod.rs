@@ -451,10 +451,16 @@ pub fn every_configuration(t: &Techniques) -> Vec<(String, Box<AddTechnique<'_>>
         settings.push((format!("hbao {dirs} de-interleaved"), AoSettings::Hbao(s)));
     }
     for q in GtaoQuality::ALL {
-        settings.push((format!("gtao {q:?}"), AoSettings::Gtao(GtaoSettings::preset(q))));
+        settings.push((
+            format!("gtao {q:?}"),
+            AoSettings::Gtao(GtaoSettings::preset(q)),
+        ));
     }
     for q in CacaoQuality::ALL {
-        settings.push((format!("cacao {q:?}"), AoSettings::Cacao(CacaoSettings::preset(q))));
+        settings.push((
+            format!("cacao {q:?}"),
+            AoSettings::Cacao(CacaoSettings::preset(q)),
+        ));
     }
     settings
         .into_iter()

@@ -7,12 +7,10 @@ mod settings;
 
 pub use settings::{CacaoQuality, CacaoSettings, CacaoShape};
 
-use crate::ao::shared::{half, read_layers, write_layers, Deinterleave, ImportanceMap};
 use crate::ao::inputs::{AoInputs, NormalSpace};
+use crate::ao::shared::{half, read_layers, write_layers, Deinterleave, ImportanceMap};
 use crate::exec::{PipelineSet, SpecConstants};
-use crate::graph::{
-    Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass, Subresources,
-};
+use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass, Subresources};
 use crate::{Error, Gpu, Result};
 use ash::vk;
 
@@ -37,7 +35,6 @@ pub struct Cacao {
     deinterleave: Deinterleave,
     importance: ImportanceMap,
 }
-
 
 impl Cacao {
     /// Prepares the pipeline set (pipelines are built on first use).
@@ -99,9 +96,14 @@ impl Cacao {
                 .with_layers(4)
                 .with_mips_up_to(shape.mips),
         );
-        let layers =
-            self.deinterleave
-            .add_prepare_strided(graph, inputs, layers, shape.layer_step, stride, queue)?;
+        let layers = self.deinterleave.add_prepare_strided(
+            graph,
+            inputs,
+            layers,
+            shape.layer_step,
+            stride,
+            queue,
+        )?;
         let layers = self.add_mips(graph, layers, shape, queue)?;
         let ao_a = graph.create_image(
             "cacao ao a",
@@ -115,7 +117,9 @@ impl Cacao {
         let mut importance = None;
         let mut taps = None;
         if shape.adaptive {
-            let imp = self.importance.add_importance(graph, ao, shape.layer_step, (aw, ah), queue)?;
+            let imp =
+                self.importance
+                    .add_importance(graph, ao, shape.layer_step, (aw, ah), queue)?;
             importance = Some(imp.0);
             let taps_img = debug_taps.then(|| {
                 graph.create_image(
@@ -537,5 +541,4 @@ impl Cacao {
         });
         Ok(out)
     }
-
 }

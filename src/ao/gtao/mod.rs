@@ -8,14 +8,13 @@ mod variants;
 
 pub use settings::{GtaoMode, GtaoQuality, GtaoSettings};
 
-use crate::ao::shared::ImportanceMap;
 use crate::ao::inputs::{AoInputs, NormalSpace};
+use crate::ao::shared::ImportanceMap;
 use crate::ao::NoiseKind;
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, Subresources};
 use crate::{Error, Gpu, Result};
 use ash::vk;
-
 
 /// Depth pyramid levels (XeGTAO keeps five).
 pub const GTAO_MIPS: u32 = 5;

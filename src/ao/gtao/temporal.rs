@@ -1,7 +1,9 @@
 //! Temporal GTAO: one slice a frame, accumulated in a history this node
 //! keeps, reprojected and rejected where the surface changed.
 
-use super::{GtaoSettings, main_push, main_spec, pyramid, Gtao, History, GTAO_DISOCCLUSION_TOLERANCE};
+use super::{
+    main_push, main_spec, pyramid, Gtao, GtaoSettings, History, GTAO_DISOCCLUSION_TOLERANCE,
+};
 use crate::ao::inputs::AoInputs;
 use crate::exec::SpecConstants;
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, Subresources};
@@ -9,7 +11,6 @@ use crate::{Error, Result};
 use ash::vk;
 
 impl Gtao {
-
     /// Temporal GTAO: one slice per frame (cycling through the preset's
     /// slices with the frame index), accumulated with the history kept by
     /// this node, reprojected with the caller's motion vectors (RG16F or

@@ -1,7 +1,7 @@
 //! GTAO beyond the spatial presets: the adaptive experiment (slices where
 //! the importance map asks) and bent normals.
 
-use super::{GtaoQuality, GtaoSettings, main_push, pyramid, Gtao};
+use super::{main_push, pyramid, Gtao, GtaoQuality, GtaoSettings};
 use crate::ao::inputs::AoInputs;
 use crate::ao::NoiseKind;
 use crate::exec::SpecConstants;
@@ -10,7 +10,6 @@ use crate::{Error, Result};
 use ash::vk;
 
 impl Gtao {
-
     /// The adaptive preset (an experiment beyond the anchors): a one-slice
     /// base pass, CACAO's importance map over 4×4 blocks of it with its load
     /// counter, then a pass spending 1 to `settings.quality`'s slice count

@@ -4,8 +4,8 @@ mod settings;
 
 pub use settings::{HbaoQuality, HbaoSettings};
 
-use crate::ao::shared::Deinterleave;
 use crate::ao::inputs::{AoInputs, NormalSpace};
+use crate::ao::shared::Deinterleave;
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
 use crate::{Gpu, Result};
@@ -59,7 +59,9 @@ impl Hbao {
             "hbao layers",
             ImageDesc::new_2d(lw, lh, vk::Format::R16_SFLOAT).with_layers(4),
         );
-        let layers = self.deinterleave.add_prepare(graph, inputs, layers, 1, inputs.queue)?;
+        let layers = self
+            .deinterleave
+            .add_prepare(graph, inputs, layers, 1, inputs.queue)?;
         let ao_layers = graph.create_image(
             "hbao ao layers",
             ImageDesc::new_2d(lw, lh, vk::Format::R8_UNORM).with_layers(4),

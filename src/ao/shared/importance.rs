@@ -2,13 +2,13 @@
 //! pixel deserves, and a load counter that scales it to a budget. CACAO's
 //! adaptive pass and adaptive GTAO share it.
 
+use super::interleave::read_layers;
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{
     Access, Binding, BufferDesc, FrameGraph, ImageDesc, ImageHandle, QueueClass, Subresources,
 };
 use crate::{Gpu, Result};
 use ash::vk;
-use super::interleave::read_layers;
 
 /// The importance-map passes and their pipelines.
 #[derive(Debug)]
@@ -135,5 +135,4 @@ impl ImportanceMap {
         });
         Ok((imp_b, counter))
     }
-
 }

@@ -5,9 +5,7 @@
 
 use crate::ao::inputs::AoInputs;
 use crate::exec::{PipelineSet, SpecConstants};
-use crate::graph::{
-    Access, Binding, FrameGraph, ImageHandle, QueueClass, Subresources,
-};
+use crate::graph::{Access, Binding, FrameGraph, ImageHandle, QueueClass, Subresources};
 use crate::{Error, Gpu, Result};
 
 /// Half of `v`, rounded up: a layer's size.
