@@ -121,7 +121,7 @@ fn bad_input_is_one_line_and_a_failing_exit() {
     let cases: Vec<(Vec<String>, &str)> = vec![
         (
             vec!["--technique".into(), "nope".into()],
-            "unknown technique",
+            "is not one of ssao, hbao, gtao, cacao",
         ),
         (vec!["--size".into(), "0x10".into()], "--size"),
         (
