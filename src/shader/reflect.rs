@@ -149,6 +149,8 @@ pub struct Reflection {
     pub bindings: Vec<ReflectedBinding>,
     /// Bytes of push-constant range the shader can read (0 if none).
     pub push_constant_size: u32,
+    /// Members of the push-constant block, sorted by offset (empty if none).
+    pub push_constants: Vec<PushMember>,
     /// Sorted by id.
     pub spec_constants: Vec<SpecConstant>,
 }
@@ -176,6 +178,48 @@ pub enum SpecValue {
     I32(i32),
     /// 32-bit float.
     F32(f32),
+}
+
+/// One member of the push-constant block, as its layout decorations place it.
+///
+/// Stripped binaries carry no member names, so this is what code generated
+/// from the GLSL sources checks its member list against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PushMember {
+    /// `Offset` decoration: bytes from the start of the block.
+    pub offset: u32,
+    /// Bytes the member occupies, column or array padding included.
+    pub size: u32,
+    /// Type of its scalars.
+    pub kind: ScalarKind,
+    /// Scalars per element: 1 for a scalar, N for a vector, columns × rows
+    /// for a matrix (16 for `mat4`); 0 for [`ScalarKind::Other`].
+    pub components: u32,
+    /// Set for an array of scalars, vectors or matrices.
+    pub array: Option<ArrayLayout>,
+}
+
+/// Length and stride of an array member.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ArrayLayout {
+    /// Element count; 0 for a runtime-sized array.
+    pub len: u32,
+    /// Bytes from one element to the next (`ArrayStride`).
+    pub stride: u32,
+}
+
+/// Scalar type of a [`PushMember`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScalarKind {
+    /// 32-bit float.
+    F32,
+    /// 32-bit signed integer.
+    I32,
+    /// 32-bit unsigned integer; also a `bool`, which blocks store as 32 bits.
+    U32,
+    /// A struct, a nested array, a non-32-bit scalar or a pointer: only its
+    /// offset and size are described.
+    Other,
 }
 
 /// Why a binary could not be reflected; offsets count 32-bit words from the
@@ -216,7 +260,24 @@ pub fn reflect(bytes: &[u8]) -> Result<Reflection> {
     for inst in instructions(&words)? {
         module.record(&inst)?;
     }
-    module.reflection()
+    module.reflection(false)
+}
+
+/// Like [`reflect`], but a module without a compute entry point reflects its
+/// first entry point of any stage (a vertex or fragment shader), with
+/// `local_size` `[0, 0, 0]`: graphics stages have bindings, push constants
+/// and specialization constants too, and generated interfaces need them.
+pub fn reflect_any_stage(bytes: &[u8]) -> Result<Reflection> {
+    let words = words(bytes)?;
+    let version = check_header(&words)?;
+    let mut module = Module {
+        interface_lists_globals: version >= VERSION_1_4,
+        ..Module::default()
+    };
+    for inst in instructions(&words)? {
+        module.record(&inst)?;
+    }
+    module.reflection(true)
 }
 
 /// Splits a SPIR-V binary into words, undoing a big-endian byte order (which
@@ -496,12 +557,19 @@ impl Module {
         Ok(())
     }
 
-    fn reflection(&self) -> Result<Reflection> {
-        let entry = self
+    fn reflection(&self, any_stage: bool) -> Result<Reflection> {
+        let compute = self
             .entry_points
             .iter()
-            .find(|e| e.model == EXECUTION_MODEL_GL_COMPUTE)
-            .ok_or(ReflectError::NoComputeEntryPoint)?;
+            .find(|e| e.model == EXECUTION_MODEL_GL_COMPUTE);
+        let entry = match compute {
+            Some(entry) => entry,
+            None if any_stage => self
+                .entry_points
+                .first()
+                .ok_or(ReflectError::NoComputeEntryPoint)?,
+            None => return Err(ReflectError::NoComputeEntryPoint),
+        };
         // Before 1.4 the interface lists only Input/Output variables, so every
         // resource in the module has to be assumed used.
         let used = |v: &&Variable| !self.interface_lists_globals || entry.interface.contains(&v.id);
@@ -519,12 +587,126 @@ impl Module {
             .try_fold(0, |size, v| {
                 Ok(size.max(self.size_of(self.pointee(v.ty)?, MemberLayout::default(), 0)?))
             })?;
+        let mut push_constants = Vec::new();
+        for v in self.variables.iter().filter(used) {
+            if v.storage == storage::PUSH_CONSTANT {
+                push_constants.extend(self.push_members(self.pointee(v.ty)?)?);
+            }
+        }
+        // A module with several entry points may declare one block per entry
+        // point; before 1.4 all of them count as used, and members they share
+        // must be listed once.
+        push_constants.sort_by_key(|m| (m.offset, m.size));
+        push_constants.dedup();
+        let local_size = match entry.model {
+            EXECUTION_MODEL_GL_COMPUTE => self.local_size(entry.id)?,
+            _ => [0; 3],
+        };
         Ok(Reflection {
             entry_point: entry.name.clone(),
-            local_size: self.local_size(entry.id)?,
+            local_size,
             bindings: merge_aliases(bindings)?,
             push_constant_size,
+            push_constants,
             spec_constants: self.spec_constants()?,
+        })
+    }
+
+    /// Members of push-constant block `block`; `push_constant_size` has
+    /// already checked that each has an `Offset` and a computable size.
+    fn push_members(&self, block: u32) -> Result<Vec<PushMember>> {
+        let Type::Struct { members } = self.ty(block)? else {
+            return Ok(Vec::new());
+        };
+        members
+            .iter()
+            .zip(0u32..)
+            .map(|(&member, index)| {
+                let layout = self
+                    .members
+                    .get(&(block, index))
+                    .copied()
+                    .unwrap_or_default();
+                let offset = layout.offset.ok_or_else(|| {
+                    ReflectError::Unsupported(format!(
+                        "member {index} of block %{block} has no Offset"
+                    ))
+                })?;
+                let size = self.size_of(member, layout, 1)?;
+                let (kind, components, array) = match self.ty(member)? {
+                    Type::Array { element, length } => {
+                        let stride =
+                            match self.decorations.get(&member).and_then(|d| d.array_stride) {
+                                Some(stride) => stride,
+                                None => self.size_of(*element, layout, 1)?,
+                            };
+                        let array = ArrayLayout {
+                            len: self.constant_u32(*length)?,
+                            stride,
+                        };
+                        let (kind, components) = self.element_kind(*element)?;
+                        (kind, components, Some(array))
+                    }
+                    Type::RuntimeArray { element } => {
+                        let stride = self
+                            .decorations
+                            .get(&member)
+                            .and_then(|d| d.array_stride)
+                            .unwrap_or(0);
+                        let (kind, components) = self.element_kind(*element)?;
+                        (kind, components, Some(ArrayLayout { len: 0, stride }))
+                    }
+                    _ => {
+                        let (kind, components) = self.element_kind(member)?;
+                        (kind, components, None)
+                    }
+                };
+                Ok(PushMember {
+                    offset,
+                    size,
+                    kind,
+                    components,
+                    array,
+                })
+            })
+            .collect()
+    }
+
+    /// Scalar type and scalar count of a scalar, vector or matrix; anything
+    /// else (a nested array among them) is [`ScalarKind::Other`].
+    fn element_kind(&self, id: u32) -> Result<(ScalarKind, u32)> {
+        let scalar = |id| -> Result<ScalarKind> {
+            Ok(match self.ty(id)? {
+                Type::Float { width: 32 } => ScalarKind::F32,
+                Type::Int {
+                    width: 32,
+                    signed: true,
+                } => ScalarKind::I32,
+                Type::Int {
+                    width: 32,
+                    signed: false,
+                }
+                | Type::Bool => ScalarKind::U32,
+                _ => ScalarKind::Other,
+            })
+        };
+        let (kind, components) = match self.ty(id)? {
+            Type::Vector { component, count } => (scalar(*component)?, *count),
+            Type::Matrix { column, count } => match self.ty(*column)? {
+                Type::Vector {
+                    component,
+                    count: rows,
+                } => (
+                    scalar(*component)?,
+                    count.checked_mul(*rows).ok_or_else(overflow)?,
+                ),
+                _ => (ScalarKind::Other, 0),
+            },
+            _ => (scalar(id)?, 1),
+        };
+        Ok(match kind {
+            ScalarKind::Other => (ScalarKind::Other, 0),
+            kind => (kind, components),
         })
     }
 
@@ -1256,6 +1438,97 @@ mod tests {
             default: SpecValue::I32(12),
         };
         assert_eq!(r.spec_constants, [tile]);
+    }
+
+    #[test]
+    fn push_constant_members_carry_offsets_sizes_and_types() {
+        let r = reflect(&bytes(BUFFERS)).unwrap();
+        let member = |offset, size, kind, components, array| PushMember {
+            offset,
+            size,
+            kind,
+            components,
+            array,
+        };
+        let taps = ArrayLayout { len: 4, stride: 4 };
+        assert_eq!(
+            r.push_constants,
+            [
+                member(0, 4, ScalarKind::F32, 1, None),
+                member(8, 8, ScalarKind::F32, 2, None),
+                member(16, 64, ScalarKind::F32, 16, None),
+                member(80, 16, ScalarKind::I32, 1, Some(taps)),
+            ]
+        );
+        let end = r.push_constants.last().map(|m| m.offset + m.size);
+        assert_eq!(end, Some(r.push_constant_size));
+        assert!(reflect(&bytes(IMAGES)).unwrap().push_constants.is_empty());
+    }
+
+    /// A push block `{ uint; ivec3; mat2; float; Inner }` declared for
+    /// `entry`, members listed out of offset order, `Inner` a struct.
+    fn push_block(entry: (u16, &[u32])) -> Vec<u8> {
+        let offset = |index, at| [20, index, decoration::OFFSET, at];
+        module(&[
+            entry,
+            (op::EXECUTION_MODE, &[1, MODE_LOCAL_SIZE, 1, 1, 1]),
+            (op::MEMBER_DECORATE, &offset(0, 0)),
+            (op::MEMBER_DECORATE, &offset(1, 16)),
+            (op::MEMBER_DECORATE, &offset(2, 32)),
+            (op::MEMBER_DECORATE, &[20, 2, decoration::MATRIX_STRIDE, 8]),
+            (op::MEMBER_DECORATE, &offset(3, 48)),
+            (op::MEMBER_DECORATE, &offset(4, 64)),
+            (op::MEMBER_DECORATE, &[19, 0, decoration::OFFSET, 0]),
+            (op::TYPE_FLOAT, &[10, 32]),
+            (op::TYPE_INT, &[11, 32, 0]),
+            (op::TYPE_INT, &[12, 32, 1]),
+            (op::TYPE_VECTOR, &[13, 12, 3]),
+            (op::TYPE_VECTOR, &[14, 10, 2]),
+            (op::TYPE_MATRIX, &[15, 14, 2]),
+            (op::TYPE_STRUCT, &[19, 10]),
+            (op::TYPE_STRUCT, &[20, 11, 13, 15, 10, 19]),
+            (op::TYPE_POINTER, &[21, storage::PUSH_CONSTANT, 20]),
+            (op::VARIABLE, &[21, 22, storage::PUSH_CONSTANT]),
+        ])
+    }
+
+    #[test]
+    fn push_members_of_integer_vector_matrix_and_struct_types() {
+        let r = reflect(&push_block((op::ENTRY_POINT, &[5, 1, MAIN, 0]))).unwrap();
+        let kinds: Vec<_> = r
+            .push_constants
+            .iter()
+            .map(|m| (m.offset, m.size, m.kind, m.components))
+            .collect();
+        assert_eq!(
+            kinds,
+            [
+                (0, 4, ScalarKind::U32, 1),
+                (16, 12, ScalarKind::I32, 3),
+                (32, 16, ScalarKind::F32, 4),
+                (48, 4, ScalarKind::F32, 1),
+                (64, 4, ScalarKind::Other, 0),
+            ]
+        );
+        assert!(r.push_constants.iter().all(|m| m.array.is_none()));
+        assert_eq!(r.push_constant_size, 68);
+    }
+
+    #[test]
+    fn graphics_stages_reflect_only_with_reflect_any_stage() {
+        const VERTEX: u32 = 0;
+        let vertex = push_block((op::ENTRY_POINT, &[VERTEX, 1, MAIN, 0]));
+        assert_eq!(reflect(&vertex), Err(ReflectError::NoComputeEntryPoint));
+        let r = reflect_any_stage(&vertex).unwrap();
+        assert_eq!((r.entry_point.as_str(), r.local_size), ("main", [0; 3]));
+        assert_eq!((r.push_constant_size, r.push_constants.len()), (68, 5));
+        // A compute module reflects the same either way.
+        let compute = bytes(BUFFERS);
+        assert_eq!(reflect_any_stage(&compute), reflect(&compute));
+        assert_eq!(
+            reflect_any_stage(&module(&[])),
+            Err(ReflectError::NoComputeEntryPoint)
+        );
     }
 
     #[test]
