@@ -1,15 +1,18 @@
-//! SPIR-V: the modules embedded from spirv/, their reflection, compute
-//! pipelines whose layouts are derived from it, and (feature `shaderc`)
-//! compiling glsl/ again.
+//! SPIR-V: the modules embedded from spirv/, their reflection, their typed
+//! interfaces (generated from it at build time), compute pipelines whose
+//! layouts are derived from it, and (feature `shaderc`) compiling glsl/
+//! again.
 
 #[cfg(feature = "shaderc")]
 pub mod compile;
+pub mod interface;
 mod manifest;
 mod pipeline;
 pub mod reflect;
 
 #[cfg(feature = "shaderc")]
 pub use compile::{HotReload, Reloaded};
+pub use interface::Module;
 pub use manifest::{manifest, ManifestEntry, MANIFEST};
 pub use pipeline::{ComputePipeline, PipelineSet, SpecConstants};
 
@@ -25,10 +28,17 @@ pub fn module(name: &str) -> Result<&'static [u8]> {
         .map(|(_, b)| *b)
         .ok_or_else(|| Error::Shader {
             module: name.to_owned(),
-            problem: format!(
-                "no such module; embedded modules are: {}",
-                module_names().collect::<Vec<_>>().join(", ")
-            ),
+            problem: if manifest(MANIFEST)
+                .iter()
+                .any(|e| e.harness && e.name == name)
+            {
+                "a test or benchmark shader, embedded only with feature `harness`".to_owned()
+            } else {
+                format!(
+                    "no such module; embedded modules are: {}",
+                    module_names().collect::<Vec<_>>().join(", ")
+                )
+            },
         })
 }
 
