@@ -1,16 +1,19 @@
 //! SPIR-V, device-free: the modules embedded from spirv/, their
-//! reflection, the registry of replacements and use counts, and (feature
-//! `shaderc`) compiling glsl/ again. Pipelines built from the modules are
+//! reflection, their typed interfaces (generated from it at build time),
+//! the registry of replacements and use counts, and (feature `shaderc`)
+//! compiling glsl/ again. Pipelines built from the modules are
 //! [`crate::exec`]'s.
 
 #[cfg(feature = "shaderc")]
 pub mod compile;
+pub mod interface;
 mod manifest;
 pub mod reflect;
 mod registry;
 
 #[cfg(feature = "shaderc")]
 pub use compile::{HotReload, Reloaded};
+pub use interface::Module;
 pub use manifest::{manifest, ManifestEntry, MANIFEST};
 pub use registry::{ModuleBytes, ShaderRegistry, ShaderUse};
 
@@ -26,10 +29,17 @@ pub fn module(name: &str) -> Result<&'static [u8]> {
         .map(|(_, b)| *b)
         .ok_or_else(|| Error::Shader {
             module: name.to_owned(),
-            problem: format!(
-                "no such module; embedded modules are: {}",
-                module_names().collect::<Vec<_>>().join(", ")
-            ),
+            problem: if manifest(MANIFEST)
+                .iter()
+                .any(|e| e.harness && e.name == name)
+            {
+                "a test or benchmark shader, embedded only with feature `harness`".to_owned()
+            } else {
+                format!(
+                    "no such module; embedded modules are: {}",
+                    module_names().collect::<Vec<_>>().join(", ")
+                )
+            },
         })
 }
 
