@@ -9,7 +9,9 @@
 //!   [`graph::Plan`], execute with per-pass timestamps.
 //! * [`shader`]: the embedded SPIR-V, its reflection, compute pipelines.
 //! * [`ao`]: the AO nodes and their inputs.
-//! * [`reference`]: CPU versions of the same math, for tests and tools.
+//! * `reference` (feature `harness`): CPU versions of the same math, the
+//!   ray-traced ground truth and the metrics, for tests and tools.
+//! * `scene` (feature `harness`): test scenes, OBJ loading, the G-buffer pass.
 //! * [`fs`]: file writes that either complete or leave the old file.
 //!
 //! ```no_run
@@ -37,7 +39,9 @@ pub mod exec;
 pub mod fs;
 pub mod gpu;
 pub mod graph;
+#[cfg(feature = "harness")]
 pub mod reference;
+#[cfg(feature = "harness")]
 pub mod scene;
 pub mod shader;
 

@@ -37,7 +37,6 @@ fn settings(samples: u32) -> TraceSettings {
         radius: f32::INFINITY,
         seed: 7,
         threads: 1,
-        progress: false,
     }
 }
 
@@ -137,7 +136,6 @@ fn images_are_deterministic_for_a_seed_across_thread_counts() {
         radius: 1.0,
         seed: 3,
         threads: 1,
-        progress: false,
     };
     let a = trace_image(&bvh, &camera, 24, 16, &s);
     let b = trace_image(&bvh, &camera, 24, 16, &TraceSettings { threads: 2, ..s });

@@ -145,6 +145,7 @@ fn rows_from(technique: &str, quality: &str, stats: &[FrameStats], bytes: u64, p
 
 fn run(args: Args) -> vkao::Result<()> {
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
+    cli::warn_about_cache("bench", &gpu);
     let (w, h) = (args.width, args.height);
     let scene = vkao::scene::load(&args.scene, Default::default())?;
     let (camera, ..) = setup::engine_camera(&scene, None, None, None, w, h)?;

@@ -77,6 +77,14 @@ pub fn complain(tool: &str, message: impl std::fmt::Display) {
     let _ = writeln!(std::io::stderr(), "{tool}: {message}");
 }
 
+/// Says a pipeline-cache problem the library kept (it prints nothing
+/// itself): a cache that cannot be used costs start-up time, nothing more.
+pub fn warn_about_cache(tool: &str, gpu: &vkao::Gpu) {
+    if let Some(problem) = gpu.pipeline_cache_problem() {
+        complain(tool, format_args!("warning: {problem}"));
+    }
+}
+
 /// The exit status for a command line that was refused.
 pub fn usage_error(tool: &str, message: impl std::fmt::Display) -> ExitCode {
     complain(tool, message);

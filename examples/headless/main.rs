@@ -354,6 +354,7 @@ fn run(args: Args) -> vkao::Result<()> {
         },
     )?;
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
+    cli::warn_about_cache("headless", &gpu);
     let (w, h) = (args.width, args.height);
     let (camera, eye, target, fov) =
         setup::engine_camera(&scene, args.eye, args.target, args.fov_y, w, h)?;

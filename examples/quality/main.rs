@@ -16,6 +16,7 @@ mod setup;
 use ash::vk;
 use glam::Vec3;
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use vkao::ao::*;
@@ -23,7 +24,7 @@ use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::metrics::{score, Scores};
-use vkao::reference::raytrace::{trace_image, Bvh, TraceSettings, TracedPixel};
+use vkao::reference::raytrace::{trace_image_with_progress, Bvh, TraceSettings, TracedPixel};
 use vkao::scene::ObjOptions;
 
 struct Args {
@@ -242,6 +243,7 @@ fn run(args: Args) -> vkao::Result<()> {
         },
     )?;
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
+    cli::warn_about_cache("quality", &gpu);
     let (w, h) = (args.width, args.height);
     let (camera, eye, target, fov) =
         setup::engine_camera(&scene, args.eye, args.target, args.fov_y, w, h)?;
@@ -274,7 +276,22 @@ fn run(args: Args) -> vkao::Result<()> {
         radius: args.radius,
         seed: 1,
         threads: 0,
-        progress: !args.json,
+    };
+    let show_progress = !args.json;
+    let progress = |done: usize, rows: usize| {
+        if show_progress && (done % 8 == 0 || done == rows) {
+            let filled = done * 40 / rows;
+            // `eprint!` would panic on a closed stderr; progress nobody
+            // sees is no reason to lose the trace.
+            let _ = write!(
+                std::io::stderr(),
+                "\rground truth [{}{}] {:3}%{}",
+                "#".repeat(filled),
+                " ".repeat(40 - filled),
+                done * 100 / rows,
+                if done == rows { "\n" } else { "" }
+            );
+        }
     };
     let cache = args.out.join("cache").join(format!(
         "gt-{:016x}.bin",
@@ -282,7 +299,7 @@ fn run(args: Args) -> vkao::Result<()> {
     ));
     let (truth, traced) = load_or_trace(
         &cache,
-        || trace_image(&Bvh::new(&scene.mesh), &camera, w, h, &settings),
+        || trace_image_with_progress(&Bvh::new(&scene.mesh), &camera, w, h, &settings, &progress),
         (w * h) as usize,
     )?;
 

@@ -2,8 +2,8 @@
 //! rebuilt), the camera, and the output image with its channel.
 
 use super::Camera;
+use super::NormalEncoding;
 use crate::graph::{FrameGraph, ImageDesc, ImageHandle, QueueClass};
-use crate::reference::normals::NormalEncoding;
 use crate::{Error, Result};
 use ash::vk;
 

@@ -19,7 +19,6 @@ use crate::{Error, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use std::ffi::{CStr, CString};
-use std::io::Write as _;
 use std::mem::ManuallyDrop;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -883,8 +882,8 @@ impl Gpu {
     }
 
     /// The first problem with the pipeline cache file (unusable path, a
-    /// file that is not this device's cache, a failed write), which was also
-    /// printed once as a warning; `None` while the cache works.
+    /// file that is not this device's cache, a failed write); `None` while
+    /// the cache works. vkao prints nothing: show it as the application does.
     pub fn pipeline_cache_problem(&self) -> Option<String> {
         self.0.cache_problem.lock().ok().and_then(|p| p.clone())
     }
@@ -899,14 +898,13 @@ fn save_cache(s: &Shared) -> Result<()> {
     pipeline_cache::save(path, &data, &s.info)
 }
 
-/// Says the first pipeline-cache problem on stderr, once per context: a
+/// Keeps the first pipeline-cache problem for `pipeline_cache_problem`: a
 /// cache that cannot be used costs only start-up time, so it must not fail
-/// the caller, but it must not go unnoticed either.
+/// the caller, and the library prints nothing, so the caller decides how it
+/// is told.
 fn report_cache_problem(s: &Shared, e: &Error) {
     if let Ok(mut first) = s.cache_problem.lock() {
         if first.is_none() {
-            // Never a panic: this also runs from Drop, and stderr may be closed.
-            let _ = writeln!(std::io::stderr(), "vkao warning: {e}");
             *first = Some(e.to_string());
         }
     }

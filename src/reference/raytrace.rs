@@ -16,7 +16,6 @@
 
 use crate::ao::Camera;
 use glam::{Mat4, Vec3};
-use std::io::Write;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A triangle soup with a bounding-volume hierarchy over it.
@@ -179,8 +178,6 @@ pub struct TraceSettings {
     pub seed: u64,
     /// Worker threads (0: all cores).
     pub threads: usize,
-    /// Print a progress bar on stderr.
-    pub progress: bool,
 }
 
 fn splitmix(mut x: u64) -> u64 {
@@ -237,6 +234,20 @@ pub fn trace_image(
     width: u32,
     height: u32,
     s: &TraceSettings,
+) -> Vec<TracedPixel> {
+    trace_image_with_progress(bvh, camera, width, height, s, &|_, _| {})
+}
+
+/// [`trace_image`], calling `progress(rows_done, rows)` from the worker
+/// threads as rows finish, so a tool can show how far it is (the library
+/// itself never prints).
+pub fn trace_image_with_progress(
+    bvh: &Bvh,
+    camera: &Camera,
+    width: u32,
+    height: u32,
+    s: &TraceSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Vec<TracedPixel> {
     let inv_view: Mat4 = camera.view_inverse();
     let eye = inv_view.transform_point3(Vec3::ZERO);
@@ -300,23 +311,9 @@ pub fn trace_image(
                     }
                 }
                 let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
-                if s.progress && (done % 8 == 0 || done == height as usize) {
-                    let filled = done * 40 / height as usize;
-                    // `eprint!` would panic on a closed stderr; progress
-                    // nobody sees is no reason to lose the trace.
-                    let _ = write!(
-                        std::io::stderr(),
-                        "\rground truth [{}{}] {:3}%",
-                        "#".repeat(filled),
-                        " ".repeat(40 - filled),
-                        done * 100 / height as usize
-                    );
-                }
+                progress(done, height as usize);
             });
         }
     });
-    if s.progress {
-        let _ = writeln!(std::io::stderr());
-    }
     out
 }

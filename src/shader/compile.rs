@@ -165,7 +165,12 @@ impl HotReload {
             path,
             source: e,
         })?;
-        let entries = manifest(&text);
+        // Harness shaders are not embedded without the feature, so there is
+        // nothing of theirs to replace.
+        let entries: Vec<_> = manifest(&text)
+            .into_iter()
+            .filter(|e| !e.harness || cfg!(feature = "harness"))
+            .collect();
         let is_source = |p: &PathBuf| entries.iter().any(|e| self.glsl_dir.join(&e.source) == *p);
         let everything = changed.iter().any(|p| !is_source(p));
         Ok(entries

@@ -308,7 +308,6 @@ pub fn raster_by_tracing(
         radius: 1.0,
         seed: 0,
         threads: 0,
-        progress: false,
     };
     vkao::reference::raytrace::trace_image(bvh, camera, w, h, &s)
         .iter()
@@ -364,7 +363,6 @@ pub fn traced_probe(bvh: &vkao::reference::raytrace::Bvh, probe: glam::Vec3, rad
             radius,
             seed: 9,
             threads: 1,
-            progress: false,
         },
         1,
     )

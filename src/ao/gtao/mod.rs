@@ -112,7 +112,7 @@ impl Gtao {
     }
 
     /// The noise as the shader reads it.
-    pub fn noise_texture(&self) -> crate::reference::ssao::NoiseTexture {
+    pub fn noise_texture(&self) -> crate::ao::NoiseTexture {
         self.noise.texture()
     }
 
