@@ -3,29 +3,49 @@
 //! Screen-space ambient occlusion on raw Vulkan, as nodes of a small frame
 //! graph with explicit sync2 barriers and async-compute lanes.
 //!
+//! The layers, each using only those before it:
+//!
+//! * [`base`]: device-free descriptions: the access table, image and buffer
+//!   descriptions, the queue picture plans are compiled against.
+//! * [`shader`]: device-free SPIR-V: the embedded modules, their reflection
+//!   and generated interfaces, the registry of replacements and use counts.
+//! * [`graph`]: declare passes and resources, compile to a device-free
+//!   [`graph::Plan`], check plans.
 //! * [`gpu`]: the Vulkan context, created headless or wrapped around an
 //!   engine's own device, with validation counting.
-//! * [`graph`]: declare passes and resources, compile to a device-free
-//!   [`graph::Plan`], execute with per-pass timestamps.
-//! * [`shader`]: the embedded SPIR-V, its reflection, compute pipelines.
-//! * [`ao`]: the AO nodes and their inputs.
-//! * `reference` (feature `harness`): CPU versions of the same math, the
-//!   ray-traced ground truth and the metrics, for tests and tools.
-//! * `scene` (feature `harness`): test scenes, OBJ loading, the G-buffer pass.
+//! * [`exec`]: pipelines and the executor: frame slots, transients,
+//!   recording (into vkao's command buffers or the engine's), submission.
+//! * [`ao`]: the techniques: one table ([`ao::Techniques`],
+//!   [`ao::AoSettings`], [`ao::Preset`]), their nodes and inputs.
+//! * `reference` and `scene` (feature `harness`): CPU twins, ray-traced
+//!   ground truth, metrics, test scenes and the G-buffer pass, for tests
+//!   and tools; engines do not get them.
 //! * [`fs`]: file writes that either complete or leave the old file.
 //!
 //! ```no_run
-//! use vkao::{ao, graph::*, gpu::*};
+//! use vkao::ash::vk;
+//! use vkao::{ao, exec::*, graph::*, gpu::*};
 //! # fn main() -> vkao::Result<()> {
 //! let gpu = Gpu::new(&GpuConfig::default())?;
-//! let camera = ao::Camera::from_projection(glam::Mat4::perspective_rh(1.0, 16.0 / 9.0, 0.1, 100.0))?;
-//! let depth = Image::new(&gpu, "depth", ImageDesc::new_2d(256, 144, ash::vk::Format::D32_SFLOAT),
-//!     ash::vk::ImageUsageFlags::SAMPLED | ash::vk::ImageUsageFlags::TRANSFER_DST)?;
-//! let linearize = ao::Linearize::new(&gpu)?;
+//! let (w, h) = (256, 144);
+//! let camera = ao::Camera::from_projection(vkao::glam::Mat4::perspective_rh(1.0, 16.0 / 9.0, 0.1, 100.0))?;
+//! let usage = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
+//! let depth = Image::new(&gpu, "depth", ImageDesc::new_2d(w, h, vk::Format::D32_SFLOAT), usage)?;
+//! let ao_usage = vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED;
+//! let ao_image = Image::new(&gpu, "ao", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM), ao_usage)?;
+//! let techniques = ao::Techniques::new(&gpu);
+//! let settings: ao::AoSettings = "gtao:high".parse()?;
 //! let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto)?;
 //! let mut graph = FrameGraph::new();
-//! let d = graph.import_image("depth", depth.import(Access::DepthAttachmentWrite));
-//! let _linear = linearize.add(&mut graph, &camera, d, ash::vk::Format::R32_SFLOAT, QueueClass::Graphics)?;
+//! let inputs = ao::AoInputs {
+//!     depth: graph.import_image("depth", depth.import(Access::DepthAttachmentWrite)),
+//!     normals: None,
+//!     camera,
+//!     output: graph.import_image("ao", ao_image.import(Access::Nothing)),
+//!     frame: 0,
+//!     queue: QueueClass::AsyncCompute,
+//! };
+//! let _ao = techniques.add(&mut graph, &inputs, &settings)?;
 //! executor.execute(graph)?;
 //! # Ok(()) }
 //! ```
@@ -45,5 +65,12 @@ pub mod reference;
 pub mod scene;
 pub mod shader;
 
+/// The Vulkan bindings vkao's API speaks, re-exported so engines name the
+/// same version.
+pub use ash;
 pub use error::{Error, GraphError, Result};
+/// The math types cameras are given in.
+pub use glam;
 pub use gpu::{Gpu, GpuConfig};
+/// The allocator type [`gpu::ExternalDevice`] takes.
+pub use gpu_allocator;

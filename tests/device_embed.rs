@@ -148,6 +148,7 @@ fn vkao_runs_on_an_engines_device_and_owns_none_of_it() {
             compute: None,
             allocator: e.allocator.clone(),
             debug_utils: true,
+            queue_lock: None,
         })
         .unwrap();
         log = gpu.validation_log();
@@ -233,36 +234,161 @@ fn vkao_runs_on_an_engines_device_and_owns_none_of_it() {
 }
 
 /// The embedding example as a user runs it: an engine with its own device,
-/// G-buffer and lighting passes, vkao in between on the engine's
-/// semaphores, for every technique; it exits non-zero on any validation
-/// message (synchronization validation on) and must say it checked.
+/// G-buffer and lighting passes, and vkao in between, for every technique
+/// in both modes: submitting on the engine's semaphores, and recorded into
+/// the engine's one command buffer. It exits non-zero on any validation
+/// message (synchronization validation on) and must say it checked; the
+/// two modes give the same picture, bit for bit.
 #[test]
-fn the_embedding_example_runs_every_technique_clean() {
+fn the_embedding_example_runs_every_technique_clean_in_both_modes() {
     let exe = example_binary("embed");
     for technique in NAMES {
-        let out =
-            std::env::temp_dir().join(format!("vkao-embed-{technique}-{}.png", std::process::id()));
-        let o = std::process::Command::new(&exe)
-            .args(["--technique", technique.name(), "--frames", "3", "--out"])
-            .arg(&out)
-            .output()
-            .unwrap();
-        let stdout = String::from_utf8_lossy(&o.stdout);
+        let mut pictures = Vec::new();
+        for mode in ["submit", "record"] {
+            let out = std::env::temp_dir().join(format!(
+                "vkao-embed-{technique}-{mode}-{}.png",
+                std::process::id()
+            ));
+            let o = std::process::Command::new(&exe)
+                .args(["--technique", technique.name(), "--mode", mode])
+                .args(["--frames", "3", "--out"])
+                .arg(&out)
+                .output()
+                .unwrap();
+            let stdout = String::from_utf8_lossy(&o.stdout);
+            assert!(
+                o.status.success() && stdout.contains("validation: clean"),
+                "{technique} {mode}:\n{stdout}\n{}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            // The engine's lit picture shows the AO: not one flat colour.
+            let img = image::open(&out).unwrap().to_rgba8();
+            let reds: Vec<u8> = img.pixels().map(|p| p[0]).collect();
+            let (lo, hi) = (*reds.iter().min().unwrap(), *reds.iter().max().unwrap());
+            assert!(
+                hi - lo > 40,
+                "{technique} {mode}: lit picture is flat ({lo}..{hi})"
+            );
+            pictures.push(img.into_raw());
+            let _ = std::fs::remove_file(&out);
+        }
         assert!(
-            o.status.success() && stdout.contains("validation: clean"),
-            "{technique}:\n{stdout}\n{}",
-            String::from_utf8_lossy(&o.stderr)
+            pictures[0] == pictures[1],
+            "{technique}: recording into the engine's command buffer changed the picture"
         );
-        // The engine's lit picture shows the AO: not one flat colour.
-        let img = image::open(&out).unwrap().to_rgba8();
-        let reds: Vec<u8> = img.pixels().map(|p| p[0]).collect();
-        let (lo, hi) = (*reds.iter().min().unwrap(), *reds.iter().max().unwrap());
-        assert!(
-            hi - lo > 40,
-            "{technique}: lit picture is flat ({lo}..{hi})"
-        );
-        let _ = std::fs::remove_file(&out);
     }
+}
+
+/// `record` puts a plan into a command buffer the caller owns: the same
+/// result as `execute`, refused with a clear error when the plan needs two
+/// lanes, and the caller's submission signals the frame vkao waits on.
+#[test]
+fn record_goes_into_the_callers_command_buffer() {
+    let gpu = gpu();
+    let log = gpu.validation_log();
+    let (w, h) = (37u32, 23u32);
+    let combine = ComputePipeline::new(&gpu, "test_combine", &SpecConstants::new()).unwrap();
+    let a = r32f_input(&gpu, "a", w, h, &random_f32(1, (w * h) as usize, -1.0, 1.0));
+    let b = r32f_input(&gpu, "b", w, h, &random_f32(2, (w * h) as usize, -1.0, 1.0));
+    let out = r32f_output(&gpu, "recorded out", w, h);
+    let frame = |g: &mut FrameGraph<'_>| {
+        let ia = g.import_image("a", a.import(Access::ComputeSampledRead));
+        let ib = g.import_image("b", b.import(Access::ComputeSampledRead));
+        let o = g.import_image("out", out.import(Access::Nothing));
+        let mut p = g.add_pass("combine", QueueClass::AsyncCompute);
+        p.read(ia, Access::ComputeSampledRead)
+            .read(ib, Access::ComputeSampledRead);
+        let o = p.write(o, Access::ComputeStorageWrite);
+        let pipe = combine.clone();
+        p.record(move |ctx| {
+            let bind = [
+                Binding::sampled(0, ia),
+                Binding::sampled(1, ib),
+                Binding::storage(2, o),
+            ];
+            let push: Vec<u8> = [2.0f32, -1.0]
+                .iter()
+                .flat_map(|f| f.to_le_bytes())
+                .collect();
+            ctx.dispatch(&pipe, &bind, &push, pipe.groups_for(w, h, 1))
+        });
+        g.export_image(
+            o,
+            ExportState {
+                access: Access::TransferSrc,
+                queue_family: Some(gpu.graphics_queue().family),
+            },
+        );
+    };
+
+    let mut split = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
+    let mut g = FrameGraph::new();
+    frame(&mut g);
+    let e = split
+        .record(g, vk::CommandBuffer::null())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("LaneMode::Single"), "{e}");
+    drop(split);
+
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
+    let mut g = FrameGraph::new();
+    frame(&mut g);
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    let executed = out.download(Access::TransferSrc).unwrap();
+
+    // The caller's own pool and command buffer, on vkao's graphics queue.
+    let d = gpu.device();
+    let pool = unsafe {
+        d.create_command_pool(
+            &vk::CommandPoolCreateInfo::default()
+                .queue_family_index(gpu.graphics_queue().family)
+                .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
+            None,
+        )
+    }
+    .unwrap();
+    let cmd = unsafe {
+        d.allocate_command_buffers(
+            &vk::CommandBufferAllocateInfo::default()
+                .command_pool(pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(1),
+        )
+    }
+    .unwrap()[0];
+    // Three frames, more than the executor's slots, so reusing a slot
+    // waits on the signal the caller's submission gave.
+    for _ in 0..3 {
+        unsafe {
+            d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
+                .unwrap()
+        };
+        let mut g = FrameGraph::new();
+        frame(&mut g);
+        let recorded = ex.record(g, cmd).unwrap();
+        unsafe { d.end_command_buffer(cmd).unwrap() };
+        let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+        let signals = [recorded.signal_info()];
+        let submit = vk::SubmitInfo2::default()
+            .command_buffer_infos(&cmds)
+            .signal_semaphore_infos(&signals);
+        gpu.submit(gpu.graphics_queue().queue, &[submit], vk::Fence::null())
+            .unwrap();
+        // The caller's command buffer is reused: wait for this frame.
+        let (sems, values) = ([recorded.signal.semaphore], [recorded.signal.value]);
+        let wait = vk::SemaphoreWaitInfo::default()
+            .semaphores(&sems)
+            .values(&values);
+        unsafe { d.wait_semaphores(&wait, u64::MAX) }.unwrap();
+    }
+    ex.wait_idle().unwrap();
+    assert_eq!(out.download(Access::TransferSrc).unwrap(), executed);
+    assert_eq!(ex.latest_stats().map(|s| s.passes.len()), Some(1));
+    drop(ex);
+    unsafe { d.destroy_command_pool(pool, None) };
+    assert!(log.report().is_clean(), "{}", log.report());
 }
 
 fn wrap(e: &Engine) -> vkao::Result<vkao::Gpu> {
@@ -279,6 +405,7 @@ fn wrap(e: &Engine) -> vkao::Result<vkao::Gpu> {
         compute: None,
         allocator: e.allocator.clone(),
         debug_utils: true,
+        queue_lock: None,
     })
 }
 

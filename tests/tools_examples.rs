@@ -50,10 +50,12 @@ fn quality_scores_every_technique_against_ground_truth_and_scores_outside_images
     }
     let psnr = number(&json, "psnr_db");
     let baseline = number(&json, "baseline_psnr_db");
+    // Every preset of the library's table but temporal GTAO, which needs
+    // frames to converge.
     assert_eq!(
         psnr.len(),
-        15,
-        "3 SSAO + 2 HBAO + 5 GTAO (with adaptive) + 5 CACAO presets: {json}"
+        vkao::ao::Preset::ALL.len() - 1,
+        "every preset but gtao:temporal: {json}"
     );
     assert_eq!(baseline.len(), 15);
     assert!(
@@ -109,7 +111,7 @@ fn bench_reports_ratios_to_the_floor_and_stays_within_8_bytes_per_pixel() {
     );
     assert!(number(&json, "floor_ms")[0] > 0.0, "{json}");
     let ratios = number(&json, "ratio_to_floor");
-    assert_eq!(ratios.len(), 16, "{json}");
+    assert_eq!(ratios.len(), vkao::ao::Preset::ALL.len(), "{json}");
     assert!(
         ratios.iter().all(|r| *r > 1.0),
         "every technique costs more than the floor: {ratios:?}"

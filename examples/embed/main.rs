@@ -69,6 +69,9 @@ struct Engine {
     queue: vk::Queue,
     allocator: Arc<Mutex<Allocator>>,
     pool: vk::CommandPool,
+    /// The engine's lock around its queue: its own submissions take it,
+    /// and vkao takes it through `ExternalDevice::queue_lock`.
+    queue_lock: Arc<Mutex<()>>,
 }
 
 impl Engine {
@@ -167,6 +170,7 @@ impl Engine {
             queue,
             allocator: Arc::new(Mutex::new(allocator)),
             pool,
+            queue_lock: Arc::new(Mutex::new(())),
         })
     }
 
@@ -644,10 +648,22 @@ fn lighting_pipeline(
     })
 }
 
+/// How vkao's work reaches the queue.
+#[derive(Clone, Copy, PartialEq)]
+enum Mode {
+    /// vkao submits its own command buffers between the engine's two
+    /// submissions, joined by the engine's timeline semaphore.
+    Submit,
+    /// vkao records into the engine's one command buffer, between its
+    /// G-buffer and lighting passes; the engine submits it once.
+    Record,
+}
+
 struct Args {
     technique: String,
     frames: u32,
     out: Option<std::path::PathBuf>,
+    mode: Mode,
 }
 
 fn parse_args() -> Res<Args> {
@@ -655,6 +671,7 @@ fn parse_args() -> Res<Args> {
         technique: "gtao".into(),
         frames: 3,
         out: None,
+        mode: Mode::Submit,
     };
     let mut it = cli::args()?.into_iter();
     while let Some(flag) = it.next() {
@@ -664,9 +681,16 @@ fn parse_args() -> Res<Args> {
             // An engine demo, not a benchmark: a few frames show the hand-over.
             "--frames" => a.frames = cli::whole("--frames", &value()?, 1..=10_000)?,
             "--out" => a.out = Some(value()?.into()),
+            "--mode" => {
+                a.mode = match value()?.as_str() {
+                    "submit" => Mode::Submit,
+                    "record" => Mode::Record,
+                    other => return Err(format!("--mode {other}: expected submit or record")),
+                }
+            }
             other => {
                 return Err(format!(
-                    "unknown option {other}; usage: embed [--technique TECHNIQUE[:PRESET]] [--frames N (1 to 10000)] [--out FILE.png]"
+                    "unknown option {other}; usage: embed [--technique TECHNIQUE[:PRESET]] [--mode submit|record] [--frames N (1 to 10000)] [--out FILE.png]"
                 ))
             }
         }
@@ -817,6 +841,15 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
             compute: None,
             allocator: e.allocator.clone(),
             debug_utils: true,
+            queue_lock: Some({
+                let lock = e.queue_lock.clone();
+                Arc::new(move |queue_call: &mut dyn FnMut()| {
+                    // A poisoned lock still serialises: the guard is all
+                    // that matters here.
+                    let _held = lock.lock().unwrap_or_else(|p| p.into_inner());
+                    queue_call();
+                })
+            }),
         })
         .map_err(|e| e.to_string())?;
         let techniques = Techniques::new(&gpu);
@@ -824,7 +857,12 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
             .technique
             .parse()
             .map_err(|e: vkao::Error| format!("--technique: {e}"))?;
-        let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto).map_err(|e| e.to_string())?;
+        // Recording into one command buffer needs a one-lane plan.
+        let lanes = match args.mode {
+            Mode::Submit => LaneMode::Auto,
+            Mode::Record => LaneMode::Single,
+        };
+        let mut executor = GraphExecutor::new(&gpu, lanes).map_err(|e| e.to_string())?;
         let wait_value = |frame: u64, step: u64| frame * 3 + step;
         let mut first = true;
         for frame in 0..args.frames as u64 {
@@ -924,10 +962,12 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
                 d.cmd_bind_index_buffer(gbuffer_cmd, indices.buffer, 0, vk::IndexType::UINT32);
                 d.cmd_draw_indexed(gbuffer_cmd, scene.mesh.indices.len() as u32, 1, 0, 0, 0);
                 d.cmd_end_rendering(gbuffer_cmd);
-                d.end_command_buffer(gbuffer_cmd)
-                    .map_err(vkerr("vkEndCommandBuffer"))?;
             }
-            submit(e, gbuffer_cmd, timeline, None, wait_value(frame, 1))?;
+            if args.mode == Mode::Submit {
+                unsafe { d.end_command_buffer(gbuffer_cmd) }
+                    .map_err(vkerr("vkEndCommandBuffer"))?;
+                submit(e, gbuffer_cmd, timeline, None, wait_value(frame, 1), &[])?;
+            }
 
             // --- vkao: AO between the engine's passes ---
             let mut g = FrameGraph::new();
@@ -962,27 +1002,38 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
                 g.export_image(n.image, sampled);
             }
             g.export_image(inputs.depth, sampled);
-            executor
-                .execute_with(
-                    g,
-                    &[ExternalWait {
-                        semaphore: timeline,
-                        value: wait_value(frame, 1),
-                        stage: vk::PipelineStageFlags2::ALL_COMMANDS,
-                    }],
-                    &[ExternalSignal {
-                        semaphore: timeline,
-                        value: wait_value(frame, 2),
-                        stage: vk::PipelineStageFlags2::ALL_COMMANDS,
-                    }],
-                )
-                .map_err(|e| e.to_string())?;
+            let recorded = match args.mode {
+                Mode::Submit => {
+                    executor
+                        .execute_with(
+                            g,
+                            &[ExternalWait {
+                                semaphore: timeline,
+                                value: wait_value(frame, 1),
+                                stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+                            }],
+                            &[ExternalSignal {
+                                semaphore: timeline,
+                                value: wait_value(frame, 2),
+                                stage: vk::PipelineStageFlags2::ALL_COMMANDS,
+                            }],
+                        )
+                        .map_err(|e| e.to_string())?;
+                    None
+                }
+                Mode::Record => Some(executor.record(g, gbuffer_cmd).map_err(|e| e.to_string())?),
+            };
 
             // --- the engine: lighting, reading vkao's AO ---
-            unsafe {
-                d.begin_command_buffer(lighting_cmd, &begin)
-                    .map_err(vkerr("vkBeginCommandBuffer"))?;
-            }
+            let lighting_cmd = match args.mode {
+                Mode::Submit => {
+                    unsafe { d.begin_command_buffer(lighting_cmd, &begin) }
+                        .map_err(vkerr("vkBeginCommandBuffer"))?;
+                    lighting_cmd
+                }
+                // The same command buffer: G-buffer, vkao, lighting.
+                Mode::Record => gbuffer_cmd,
+            };
             let last = frame + 1 == args.frames as u64;
             barrier(
                 d,
@@ -1070,13 +1121,26 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
                 d.end_command_buffer(lighting_cmd)
                     .map_err(vkerr("vkEndCommandBuffer"))?;
             }
-            submit(
-                e,
-                lighting_cmd,
-                timeline,
-                Some(wait_value(frame, 2)),
-                wait_value(frame + 1, 0),
-            )?;
+            match recorded {
+                None => submit(
+                    e,
+                    lighting_cmd,
+                    timeline,
+                    Some(wait_value(frame, 2)),
+                    wait_value(frame + 1, 0),
+                    &[],
+                )?,
+                // One submission for the whole frame; it also signals the
+                // value vkao waits on before reusing the frame's objects.
+                Some(r) => submit(
+                    e,
+                    lighting_cmd,
+                    timeline,
+                    None,
+                    wait_value(frame + 1, 0),
+                    &[r.signal_info()],
+                )?,
+            }
             first = false;
         }
         unsafe {
@@ -1102,7 +1166,11 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
             .to_vec();
         let mean = rgba.chunks_exact(4).map(|p| p[0] as f64).sum::<f64>() / (W * H) as f64;
         outln!(
-            "engine frame: G-buffer (engine) → {} (vkao, {} passes) → lighting (engine); {} frames; mean lit red {:.1}/255; vkao saw {} messages",
+            "engine frame ({}): G-buffer (engine) → {} (vkao, {} passes) → lighting (engine); {} frames; mean lit red {:.1}/255; vkao saw {} messages",
+            match args.mode {
+                Mode::Submit => "vkao submits between the engine's submissions",
+                Mode::Record => "one engine command buffer, one submission",
+            },
             args.technique,
             stats.map(|s| s.passes.len()).unwrap_or(0),
             args.frames,
@@ -1144,14 +1212,15 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
     result
 }
 
-/// Submits an engine command buffer: waits on the timeline at `wait` (if
-/// any), signals `signal`.
+/// Submits an engine command buffer under the engine's queue lock: waits
+/// on the timeline at `wait` (if any), signals `signal` and `also`.
 fn submit(
     e: &Engine,
     cmd: vk::CommandBuffer,
     timeline: vk::Semaphore,
     wait: Option<u64>,
     signal: u64,
+    also: &[vk::SemaphoreSubmitInfo<'_>],
 ) -> Res<()> {
     let cmd_info = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
     let waits: Vec<vk::SemaphoreSubmitInfo> = wait
@@ -1163,14 +1232,16 @@ fn submit(
         })
         .into_iter()
         .collect();
-    let signals = [vk::SemaphoreSubmitInfo::default()
+    let mut signals = vec![vk::SemaphoreSubmitInfo::default()
         .semaphore(timeline)
         .value(signal)
         .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)];
+    signals.extend_from_slice(also);
     let info = [vk::SubmitInfo2::default()
         .command_buffer_infos(&cmd_info)
         .wait_semaphore_infos(&waits)
         .signal_semaphore_infos(&signals)];
+    let _held = e.queue_lock.lock().unwrap_or_else(|p| p.into_inner());
     unsafe { e.device.queue_submit2(e.queue, &info, vk::Fence::null()) }
         .map_err(vkerr("vkQueueSubmit2"))
 }

@@ -17,6 +17,7 @@ mod pool;
 mod slot;
 mod stats;
 
+pub use frame::RecordedFrame;
 pub use pipeline::{ComputePipeline, PipelineSet, SpecConstants};
 pub use stats::{ExternalSignal, ExternalWait, FrameStats, PassTiming};
 
@@ -30,6 +31,8 @@ use std::collections::HashMap;
 
 /// Frames the CPU may record ahead of the GPU by default.
 pub const FRAMES_IN_FLIGHT: usize = 2;
+/// The frames in flight an executor accepts.
+pub const FRAMES_IN_FLIGHT_RANGE: std::ops::RangeInclusive<usize> = 2..=3;
 /// Transients unused for this many frames are freed.
 const RETIRE_AFTER_FRAMES: u64 = 8;
 
@@ -37,7 +40,8 @@ fn vkr(call: &'static str) -> impl Fn(vk::Result) -> Error {
     move |result| Error::Vulkan { call, result }
 }
 
-/// Records and submits compiled frame graphs, frame after frame.
+/// Records and submits compiled frame graphs, frame after frame, or
+/// records them into an engine's command buffer ([`GraphExecutor::record`]).
 pub struct GraphExecutor {
     gpu: Gpu,
     mode: LaneMode,
@@ -62,8 +66,22 @@ impl std::fmt::Debug for GraphExecutor {
 }
 
 impl GraphExecutor {
-    /// An executor submitting in lane `mode`.
+    /// An executor submitting in lane `mode`, with [`FRAMES_IN_FLIGHT`]
+    /// frames in flight.
     pub fn new(gpu: &Gpu, mode: LaneMode) -> Result<Self> {
+        Self::with_frames_in_flight(gpu, mode, FRAMES_IN_FLIGHT)
+    }
+
+    /// An executor that lets the CPU record up to `frames` frames (2 or 3)
+    /// ahead of the GPU: three hides more CPU time behind GPU work and
+    /// holds one more set of per-frame descriptors, views and queries.
+    pub fn with_frames_in_flight(gpu: &Gpu, mode: LaneMode, frames: usize) -> Result<Self> {
+        if !FRAMES_IN_FLIGHT_RANGE.contains(&frames) {
+            return Err(Error::InvalidInput {
+                what: "frames in flight",
+                problem: format!("{frames} is not 2 or 3"),
+            });
+        }
         let mut ex = Self {
             gpu: gpu.clone(),
             mode,
@@ -116,7 +134,7 @@ impl GraphExecutor {
                 .map(|q| q.family)
                 .unwrap_or(gpu.graphics_queue().family),
         ];
-        for si in 0..FRAMES_IN_FLIGHT {
+        for si in 0..frames {
             let mut slot = Slot {
                 command_pools: Vec::new(),
                 command_buffers: vec![Vec::new(); 2],
@@ -126,6 +144,7 @@ impl GraphExecutor {
                 query_pool: vk::QueryPool::null(),
                 query_capacity: 0,
                 done: None,
+                engine_submits: false,
                 keep_alive: Vec::new(),
                 views: HashMap::new(),
                 pending: None,
@@ -151,6 +170,11 @@ impl GraphExecutor {
             ex.slots.push(slot);
         }
         Ok(ex)
+    }
+
+    /// Frames the CPU may record ahead of the GPU.
+    pub fn frames_in_flight(&self) -> usize {
+        self.slots.len()
     }
 
     /// The lane mode plans are compiled with.
@@ -194,8 +218,9 @@ impl GraphExecutor {
 
     /// Waits for every submitted frame and returns the last frame's stats.
     pub fn wait_idle(&mut self) -> Result<Option<FrameStats>> {
-        let order: Vec<usize> = (0..FRAMES_IN_FLIGHT)
-            .map(|i| (self.frame as usize + i) % FRAMES_IN_FLIGHT)
+        let slots = self.slots.len();
+        let order: Vec<usize> = (0..slots)
+            .map(|i| (self.frame as usize + i) % slots)
             .collect();
         for si in order {
             self.retire_slot(si)?;

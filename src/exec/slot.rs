@@ -2,7 +2,7 @@
 
 use super::{vkr, GraphExecutor};
 use crate::exec::stats::FrameStats;
-use crate::Result;
+use crate::{Error, Result};
 use ash::vk;
 use std::any::Any;
 use std::collections::HashMap;
@@ -16,7 +16,11 @@ pub(super) struct ViewKey {
     pub(super) range: (u32, u32, u32, u32),
 }
 
-/// Per-frame objects reused every `FRAMES_IN_FLIGHT` frames.
+/// How long vkao waits for an engine to signal a frame it recorded before
+/// it reports the frame as never submitted (a real frame takes far less).
+const ENGINE_SIGNAL_TIMEOUT_NS: u64 = 20_000_000_000;
+
+/// Per-frame objects reused every frames-in-flight frames.
 pub(super) struct Slot {
     pub(super) command_pools: Vec<vk::CommandPool>,
     pub(super) command_buffers: Vec<Vec<vk::CommandBuffer>>,
@@ -27,6 +31,8 @@ pub(super) struct Slot {
     pub(super) query_capacity: u32,
     /// (lane, timeline value) that marks this slot's frame as done.
     pub(super) done: Option<(usize, u64)>,
+    /// Whether the engine, not vkao, submits (and signals) this frame.
+    pub(super) engine_submits: bool,
     pub(super) keep_alive: Vec<Arc<dyn Any + Send + Sync>>,
     pub(super) views: HashMap<ViewKey, vk::ImageView>,
     pub(super) pending: Option<FrameStats>,
@@ -34,21 +40,43 @@ pub(super) struct Slot {
 }
 
 impl GraphExecutor {
-    fn wait_value(&self, lane: usize, value: u64) -> Result<()> {
+    fn wait_value(&self, lane: usize, value: u64, timeout_ns: u64) -> Result<()> {
         let sems = [self.timelines[lane]];
         let vals = [value];
         let info = vk::SemaphoreWaitInfo::default()
             .semaphores(&sems)
             .values(&vals);
-        unsafe { self.gpu.device().wait_semaphores(&info, u64::MAX) }
+        unsafe { self.gpu.device().wait_semaphores(&info, timeout_ns) }
             .map_err(vkr("vkWaitSemaphores"))
     }
 
     /// Waits for the slot's previous frame, collects its timings and frees
     /// its per-frame objects.
     pub(super) fn retire_slot(&mut self, si: usize) -> Result<()> {
-        if let Some((lane, value)) = self.slots[si].done.take() {
-            self.wait_value(lane, value)?;
+        if let Some((lane, value)) = self.slots[si].done {
+            let engine = self.slots[si].engine_submits;
+            let timeout = if engine {
+                ENGINE_SIGNAL_TIMEOUT_NS
+            } else {
+                u64::MAX
+            };
+            match self.wait_value(lane, value, timeout) {
+                Ok(()) => self.slots[si].done = None,
+                Err(Error::Vulkan {
+                    result: vk::Result::TIMEOUT,
+                    ..
+                }) if engine => {
+                    return Err(Error::InvalidInput {
+                        what: "recorded frame",
+                        problem: format!(
+                            "the frame recorded {} frames ago was not signalled within {} s; submit the command buffer vkao recorded into with RecordedFrame::signal among its signal semaphores",
+                            self.slots.len(),
+                            ENGINE_SIGNAL_TIMEOUT_NS / 1_000_000_000
+                        ),
+                    })
+                }
+                Err(e) => return Err(e),
+            }
         }
         let device = self.gpu.device().clone();
         let period = self.gpu.info().timestamp_period_ns as f64;

@@ -98,6 +98,24 @@ pub struct DeviceInfo {
     pub max_framebuffer: vk::Extent2D,
 }
 
+/// The engine's own lock around queue access, for [`ExternalDevice`]: vkao
+/// calls it with each of its queue operations (submissions, waits for idle)
+/// and the hook runs the operation once while holding the engine's lock,
+/// so vkao's queue use never races the engine's (Vulkan requires queue
+/// access to be externally synchronised).
+///
+/// ```
+/// # use std::sync::{Arc, Mutex};
+/// let engine_queue = Arc::new(Mutex::new(()));
+/// let lock = engine_queue.clone();
+/// let hook: vkao::gpu::QueueLock = Arc::new(move |queue_call: &mut dyn FnMut()| {
+///     let _held = lock.lock().unwrap_or_else(|p| p.into_inner());
+///     queue_call();
+/// });
+/// # let _ = hook;
+/// ```
+pub type QueueLock = Arc<dyn Fn(&mut dyn FnMut()) + Send + Sync>;
+
 /// An engine's own Vulkan objects, for [`Gpu::from_external`].
 pub struct ExternalDevice {
     /// The loader entry.
@@ -120,6 +138,10 @@ pub struct ExternalDevice {
     /// Whether the instance has VK_EXT_debug_utils enabled (for names,
     /// labels and vkao's own message counter).
     pub debug_utils: bool,
+    /// The engine's queue lock, when the engine submits to the same queues
+    /// from other threads; `None` when only vkao's own lock is needed (the
+    /// engine then takes [`Gpu::lock_queues`] for its queue calls).
+    pub queue_lock: Option<QueueLock>,
 }
 
 struct Shared {
@@ -143,6 +165,7 @@ struct Shared {
     /// for `pipeline_cache_problem`.
     cache_problem: Mutex<Option<String>>,
     queue_lock: Mutex<()>,
+    engine_queue_lock: Option<QueueLock>,
     sync2: Sync2Commands,
     shaders: ShaderRegistry,
 }
@@ -471,6 +494,7 @@ impl Gpu {
                     pipeline_cache_path: cache_path,
                     cache_problem: Mutex::new(None),
                     queue_lock: Mutex::new(()),
+                    engine_queue_lock: None,
                     sync2,
                     shaders: ShaderRegistry::default(),
                 })
@@ -541,6 +565,7 @@ impl Gpu {
             pipeline_cache_path: None,
             cache_problem: Mutex::new(None),
             queue_lock: Mutex::new(()),
+            engine_queue_lock: ext.queue_lock,
             sync2,
             shaders: ShaderRegistry::default(),
         })
@@ -836,7 +861,8 @@ impl Gpu {
 
     /// Holds vkao's queue lock: for the caller's own queue calls on queues
     /// it shares with vkao (vkQueuePresentKHR, say), which Vulkan requires
-    /// to be externally synchronised with vkao's submissions.
+    /// to be externally synchronised with vkao's submissions. An engine that
+    /// gave [`ExternalDevice::queue_lock`] uses its own lock instead.
     pub fn lock_queues(&self) -> Result<MutexGuard<'_, ()>> {
         self.0
             .queue_lock
@@ -844,7 +870,27 @@ impl Gpu {
             .map_err(|_| Error::Poisoned("queue"))
     }
 
-    /// Submits to `queue` under vkao's queue lock (Vulkan requires external
+    /// Runs one queue operation under vkao's queue lock and, inside it, the
+    /// engine's hook.
+    fn with_queues<T>(&self, call: impl FnOnce() -> T) -> Result<T> {
+        let _guard = self.lock_queues()?;
+        let Some(hook) = &self.0.engine_queue_lock else {
+            return Ok(call());
+        };
+        let mut call = Some(call);
+        let mut out = None;
+        hook(&mut || {
+            if let Some(c) = call.take() {
+                out = Some(c());
+            }
+        });
+        out.ok_or_else(|| Error::InvalidInput {
+            what: "queue lock hook",
+            problem: "it returned without running vkao's queue call; run the closure it is given once, while holding the engine's lock".into(),
+        })
+    }
+
+    /// Submits to `queue` under the queue locks (Vulkan requires external
     /// synchronisation of queue access).
     pub fn submit(
         &self,
@@ -852,26 +898,18 @@ impl Gpu {
         submits: &[vk::SubmitInfo2<'_>],
         fence: vk::Fence,
     ) -> Result<()> {
-        let _guard = self
-            .0
-            .queue_lock
-            .lock()
-            .map_err(|_| Error::Poisoned("queue"))?;
-        unsafe {
+        self.with_queues(|| unsafe {
             (self.0.sync2.queue_submit2)(queue, submits.len() as u32, submits.as_ptr(), fence)
-        }
+        })?
         .result()
         .map_err(vkr("vkQueueSubmit2"))
     }
 
-    /// Waits until the device is idle.
+    /// Waits until the device is idle (under the queue locks: it touches
+    /// every queue).
     pub fn wait_idle(&self) -> Result<()> {
-        let _guard = self
-            .0
-            .queue_lock
-            .lock()
-            .map_err(|_| Error::Poisoned("queue"))?;
-        unsafe { self.0.device.device_wait_idle() }.map_err(vkr("vkDeviceWaitIdle"))
+        self.with_queues(|| unsafe { self.0.device.device_wait_idle() })?
+            .map_err(vkr("vkDeviceWaitIdle"))
     }
 
     /// Writes the pipeline cache to the configured path now (it is also
@@ -981,8 +1019,18 @@ fn device_info(
 
 impl Drop for Shared {
     fn drop(&mut self) {
+        // An engine that shares its queues with other threads keeps them
+        // locked for this wait too: it touches every queue.
+        let device = self.device.clone();
+        match &self.engine_queue_lock {
+            Some(hook) => hook(&mut || {
+                let _ = unsafe { device.device_wait_idle() };
+            }),
+            None => {
+                let _ = unsafe { device.device_wait_idle() };
+            }
+        }
         unsafe {
-            let _ = self.device.device_wait_idle();
             if self.pipeline_cache != vk::PipelineCache::null() {
                 if let Err(e) = save_cache(self) {
                     report_cache_problem(self, &e);

@@ -87,7 +87,14 @@ mod tests {
             .collect();
         assert_eq!(
             harness,
-            ["test_affine", "test_combine", "floor", "engine_lighting"]
+            [
+                "gbuffer_vert",
+                "gbuffer_frag",
+                "test_affine",
+                "test_combine",
+                "floor",
+                "engine_lighting"
+            ]
         );
     }
 }
