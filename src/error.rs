@@ -243,4 +243,15 @@ pub enum GraphError {
         /// The compute family it names.
         family: u32,
     },
+    /// A dispatch's bindings disagree with its module's reflection, or with
+    /// what the pass declared.
+    #[error("pass '{pass}' dispatches '{module}': {problem}")]
+    Binding {
+        /// The pass.
+        pass: String,
+        /// The module it dispatches.
+        module: String,
+        /// What disagrees, and the fix.
+        problem: String,
+    },
 }

@@ -305,7 +305,7 @@ fn run_chain(
                 &mut g,
                 ao,
                 inputs.output,
-                "cacao_apply_r8",
+                vkao::shader::Module::CacaoApplyR8,
                 shape.layer_step,
                 (w, h),
                 QueueClass::AsyncCompute,

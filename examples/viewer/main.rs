@@ -539,7 +539,7 @@ impl Viewer {
         // Lighting into the display image.
         let lighting = self
             .lighting
-            .get("engine_lighting", &SpecConstants::new())
+            .get(vkao::shader::Module::EngineLighting, &SpecConstants::new())
             .map_err(err)?;
         let split = match VIEWS[self.choice.view] {
             "ao" => w as f32,

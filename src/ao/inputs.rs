@@ -4,6 +4,8 @@
 use super::Camera;
 use super::NormalEncoding;
 use crate::graph::{FrameGraph, ImageDesc, ImageHandle, QueueClass};
+use crate::shader::interface::OutputFormat;
+use crate::shader::Module;
 use crate::{Error, Result};
 use ash::vk;
 
@@ -39,14 +41,23 @@ pub fn normal_encoding(format: vk::Format) -> Option<NormalEncoding> {
 }
 
 /// Where the visibility goes: R8 / R16F red, or RGBA8 alpha ("after
-/// opaque", RGB = 0 so the engine can blend it onto its colour).
-pub fn output_module(format: vk::Format) -> Option<&'static str> {
+/// opaque", RGB = 0 so the engine can blend it onto its colour). Each
+/// technique's last pass is the module variant for it.
+pub fn output_format(format: vk::Format) -> Option<OutputFormat> {
     match format {
-        vk::Format::R8_UNORM => Some("blur_r8"),
-        vk::Format::R16_SFLOAT => Some("blur_r16f"),
-        vk::Format::R8G8B8A8_UNORM => Some("blur_alpha"),
+        vk::Format::R8_UNORM => Some(OutputFormat::R8),
+        vk::Format::R16_SFLOAT => Some(OutputFormat::R16f),
+        vk::Format::R8G8B8A8_UNORM => Some(OutputFormat::Alpha),
         _ => None,
     }
+}
+
+/// The variant of `base`'s family that writes `output`.
+pub(crate) fn output_variant(base: Module, output: OutputFormat) -> Result<Module> {
+    base.with_output(output).ok_or_else(|| Error::Shader {
+        module: base.name().to_owned(),
+        problem: format!("glsl/modules.txt lists no {output:?} output variant of it"),
+    })
 }
 
 /// The inputs of one AO evaluation.
@@ -73,7 +84,7 @@ pub(crate) struct CheckedInputs {
     pub width: u32,
     pub height: u32,
     pub normal_encoding: Option<NormalEncoding>,
-    pub output_module: &'static str,
+    pub output_format: OutputFormat,
 }
 
 fn desc(graph: &FrameGraph<'_>, h: ImageHandle, what: &'static str) -> Result<ImageDesc> {
@@ -106,7 +117,7 @@ impl AoInputs {
             }
         };
         let od = desc(graph, self.output, "output image")?;
-        let output_module = output_module(od.format).ok_or_else(|| Error::InvalidInput { what: "output image", problem: format!("{:?} cannot receive AO; use R8_UNORM, R16_SFLOAT or R8G8B8A8_UNORM (visibility in alpha)", od.format) })?;
+        let output_format = output_format(od.format).ok_or_else(|| Error::InvalidInput { what: "output image", problem: format!("{:?} cannot receive AO; use R8_UNORM, R16_SFLOAT or R8G8B8A8_UNORM (visibility in alpha)", od.format) })?;
         if (od.extent.width, od.extent.height) != (width, height) {
             return Err(Error::InvalidInput { what: "output image", problem: format!("it is {}x{} but the depth is {width}x{height}; vkao writes AO at the depth's size", od.extent.width, od.extent.height) });
         }
@@ -114,7 +125,7 @@ impl AoInputs {
             width,
             height,
             normal_encoding,
-            output_module,
+            output_format,
         })
     }
 }

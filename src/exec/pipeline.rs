@@ -4,6 +4,7 @@
 use crate::gpu::Gpu;
 use crate::graph::ComputeShader;
 use crate::shader::reflect::{self, Reflection, SpecValue};
+use crate::shader::Module;
 use crate::{Error, Result};
 use ash::vk;
 use std::collections::BTreeMap;
@@ -393,7 +394,8 @@ impl PipelineSet {
     /// compiled out) are dropped, so one spec can serve every variant.
     /// A module replaced on the device (hot reload) gets a new pipeline;
     /// the old one lives on in the frames that still hold it.
-    pub fn get(&self, module: &str, spec: &SpecConstants) -> Result<Arc<ComputePipeline>> {
+    pub fn get(&self, module: Module, spec: &SpecConstants) -> Result<Arc<ComputePipeline>> {
+        let module = module.name();
         let (generation, bytes) = self.gpu.shaders().module_spirv(module)?;
         let declared = reflect::reflect(&bytes)
             .map_err(|e| Error::Shader {

@@ -37,6 +37,11 @@ pub(crate) struct PassDecl<'a> {
     pub accesses: Vec<AccessDecl>,
     pub after: Vec<PassId>,
     pub record: Option<RecordFn<'a>>,
+    /// Resources bound to the pass's dispatch, declared with their access.
+    pub bindings: Vec<super::Binding>,
+    /// The module [`PassBuilder::dispatch`] runs, checked against the
+    /// bindings by `compile`.
+    pub dispatch: Option<super::bind::DeclaredDispatch>,
 }
 
 /// The declarations of one frame. Build it, then hand it to
@@ -267,6 +272,8 @@ impl<'a> FrameGraph<'a> {
             accesses: Vec::new(),
             after: Vec::new(),
             record: None,
+            bindings: Vec::new(),
+            dispatch: None,
         });
         let pass = self.passes.len() - 1;
         PassBuilder { graph: self, pass }
@@ -295,8 +302,8 @@ impl<'a> FrameGraph<'a> {
 
 /// Declares one pass's accesses. Dropping it ends the declaration.
 pub struct PassBuilder<'g, 'a> {
-    graph: &'g mut FrameGraph<'a>,
-    pass: usize,
+    pub(super) graph: &'g mut FrameGraph<'a>,
+    pub(super) pass: usize,
 }
 
 impl<'a> PassBuilder<'_, 'a> {

@@ -198,7 +198,9 @@ const IGNORED: u32 = vk::QUEUE_FAMILY_IGNORED;
 impl<'a> FrameGraph<'a> {
     /// Compiles the declarations into a plan for `queues` in `mode`.
     pub fn compile(&self, queues: &QueueSetup, mode: LaneMode) -> crate::Result<Plan> {
-        Ok(Compiler::new(self, queues, mode)?.run()?)
+        let compiler = Compiler::new(self, queues, mode)?;
+        super::bind::check_bindings(self)?;
+        Ok(compiler.run()?)
     }
 }
 

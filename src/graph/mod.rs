@@ -4,6 +4,7 @@
 //! plan is [`crate::exec`]'s job; this module needs no device and knows
 //! nothing of ambient occlusion.
 
+mod bind;
 mod builder;
 mod check;
 mod compile;

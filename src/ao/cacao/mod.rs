@@ -11,6 +11,7 @@ use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::{half, read_layers, write_layers, Deinterleave, ImportanceMap};
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass, Subresources};
+use crate::shader::Module;
 use crate::{Error, Gpu, Result};
 use ash::vk;
 
@@ -78,11 +79,7 @@ impl Cacao {
     ) -> Result<(ImageHandle, CacaoImages)> {
         settings.validate()?;
         let checked = inputs.check(graph)?;
-        let apply_module = match checked.output_module {
-            "blur_r8" => "cacao_apply_r8",
-            "blur_r16f" => "cacao_apply_r16f",
-            _ => "cacao_apply_alpha",
-        };
+        let apply_module = crate::ao::output_variant(Module::CacaoApplyR8, checked.output_format)?;
         let (w, h) = (checked.width, checked.height);
         let shape = settings.quality.shape();
         let stride = settings.stride();
@@ -165,13 +162,13 @@ impl Cacao {
                 graph,
                 ao,
                 half_vis,
-                "cacao_apply_r8",
+                Module::CacaoApplyR8,
                 shape.layer_step,
                 (aw, ah),
                 queue,
             )?;
-            let module = apply_module.replace("apply", "upsample");
-            self.add_upsample(graph, inputs, half_vis, layers, &module, (w, h), queue)?
+            let module = crate::ao::output_variant(Module::CacaoUpsampleR8, checked.output_format)?;
+            self.add_upsample(graph, inputs, half_vis, layers, module, (w, h), queue)?
         };
         Ok((
             out,
@@ -197,7 +194,9 @@ impl Cacao {
             problem: "not an image of this graph".into(),
         })?;
         for m in 1..desc.mip_levels {
-            let pipe = self.pipelines.get("cacao_mip", &SpecConstants::new())?;
+            let pipe = self
+                .pipelines
+                .get(Module::CacaoMip, &SpecConstants::new())?;
             let e = desc.mip_extent(m);
             let push = (shape.layer_step as i32).to_le_bytes().to_vec();
             let count = 4u32.div_ceil(shape.layer_step);
@@ -295,9 +294,9 @@ impl Cacao {
             .map(|e| e.shader_mode())
             .unwrap_or(settings.normal_quality.shader_mode());
         let module = if inputs.normals.is_some() {
-            "cacao_ssao_normals"
+            Module::CacaoSsaoNormals
         } else {
-            "cacao_ssao"
+            Module::CacaoSsao
         };
         let stride = settings.stride();
         let pipe = self
@@ -355,9 +354,9 @@ impl Cacao {
             .map(|e| e.shader_mode())
             .unwrap_or(settings.normal_quality.shader_mode());
         let module = match (inputs.normals.is_some(), taps.is_some()) {
-            (false, false) => "cacao_adaptive",
-            (true, false) => "cacao_adaptive_normals",
-            (false, true) => "cacao_adaptive_debug",
+            (false, false) => Module::CacaoAdaptive,
+            (true, false) => Module::CacaoAdaptiveNormals,
+            (false, true) => Module::CacaoAdaptiveDebug,
             (true, true) => {
                 return Err(Error::InvalidInput {
                     what: "CACAO debug taps",
@@ -438,7 +437,7 @@ impl Cacao {
             problem: "not an image of this graph".into(),
         })?;
         let pipe = self.pipelines.get(
-            "cacao_blur",
+            Module::CacaoBlur,
             &SpecConstants::new().i32(0, layer_step as i32),
         )?;
         let push = sharpness.to_le_bytes().to_vec();
@@ -474,7 +473,7 @@ impl Cacao {
         graph: &mut FrameGraph<'_>,
         ao: ImageHandle,
         output: ImageHandle,
-        module: &str,
+        module: Module,
         layer_step: u32,
         full: (u32, u32),
         queue: QueueClass,
@@ -511,7 +510,7 @@ impl Cacao {
         inputs: &AoInputs,
         half_vis: ImageHandle,
         layers: ImageHandle,
-        module: &str,
+        module: Module,
         full: (u32, u32),
         queue: QueueClass,
     ) -> Result<ImageHandle> {

@@ -13,6 +13,8 @@ use crate::ao::shared::ImportanceMap;
 use crate::ao::NoiseKind;
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, Subresources};
+use crate::shader::interface::OutputFormat;
+use crate::shader::Module;
 use crate::{Error, Gpu, Result};
 use ash::vk;
 
@@ -64,25 +66,21 @@ impl Gtao {
         inputs: &AoInputs,
         settings: &GtaoSettings,
         raw: ImageHandle,
-        output_module: &str,
+        output: OutputFormat,
         (w, h): (u32, u32),
     ) -> Result<ImageHandle> {
         let spare = graph.create_image(
             "gtao denoised",
             ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM),
         );
-        let out_module = match output_module {
-            "blur_r8" => "gtao_denoise_r8",
-            "blur_r16f" => "gtao_denoise_r16f",
-            _ => "gtao_denoise_alpha",
-        };
+        let out_module = crate::ao::output_variant(Module::GtaoDenoise, output)?;
         let (mut src, mut dst) = (raw, spare);
         for pass in 0..settings.denoise_passes {
             let last = pass + 1 == settings.denoise_passes;
             let (module, target) = if last {
                 (out_module, inputs.output)
             } else {
-                ("gtao_denoise", dst)
+                (Module::GtaoDenoise, dst)
             };
             let pipe = self.pipelines.get(module, &SpecConstants::new())?;
             let albedo = settings.multi_bounce_albedo.unwrap_or(-1.0);
@@ -135,7 +133,7 @@ impl Gtao {
         let mips = self.add_prefilter(graph, inputs, mips, settings)?;
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
         let raw = self.add_main(graph, inputs, settings, mips, raw)?;
-        self.add_denoise(graph, inputs, settings, raw, checked.output_module, (w, h))
+        self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))
     }
 
     /// Depth pyramid node(s): level 0 from hardware depth, then each level.
@@ -174,7 +172,7 @@ impl Gtao {
             let first = level == 0;
             let pipe = self
                 .pipelines
-                .get("gtao_prefilter", &SpecConstants::new().bool(0, first))?;
+                .get(Module::GtaoPrefilter, &SpecConstants::new().bool(0, first))?;
             let mut push = push.clone();
             push.resize(pipe.reflection().push_constant_size as usize, 0);
             let e = desc.mip_extent(level);
@@ -244,10 +242,10 @@ impl Gtao {
             .map(|e| e.shader_mode())
             .unwrap_or(settings.normal_quality.shader_mode());
         let module = match (inputs.normals.is_some(), bent.is_some()) {
-            (false, false) => "gtao",
-            (true, false) => "gtao_normals",
-            (false, true) => "gtao_bent",
-            (true, true) => "gtao_bent_normals",
+            (false, false) => Module::Gtao,
+            (true, false) => Module::GtaoNormals,
+            (false, true) => Module::GtaoBent,
+            (true, true) => Module::GtaoBentNormals,
         };
         let spec = main_spec(inputs, settings, slices as i32, steps, normal_mode);
         let pipe = self.pipelines.get(module, &spec)?;

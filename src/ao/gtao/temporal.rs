@@ -7,6 +7,7 @@ use super::{
 use crate::ao::inputs::AoInputs;
 use crate::exec::SpecConstants;
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, Subresources};
+use crate::shader::Module;
 use crate::{Error, Result};
 use ash::vk;
 
@@ -37,9 +38,9 @@ impl Gtao {
             .map(|e| e.shader_mode())
             .unwrap_or(settings.normal_quality.shader_mode());
         let module = if inputs.normals.is_some() {
-            "gtao_temporal_normals"
+            Module::GtaoTemporalNormals
         } else {
-            "gtao_temporal"
+            Module::GtaoTemporal
         };
         let spec = main_spec(inputs, settings, 1, steps, normal_mode);
         let pipe = self.pipelines.get(module, &spec)?;
@@ -124,9 +125,9 @@ impl Gtao {
         drop(guard);
 
         let acc_module = if motion.is_some() {
-            "gtao_accumulate_motion"
+            Module::GtaoAccumulateMotion
         } else {
-            "gtao_accumulate"
+            Module::GtaoAccumulate
         };
         let acc = self.pipelines.get(acc_module, &SpecConstants::new())?;
         let acc_push: Vec<u8> = [
@@ -169,6 +170,6 @@ impl Gtao {
             }
             ctx.dispatch(&acc, &b, &acc_push, acc.groups_for(w, h, 1))
         });
-        self.add_denoise(graph, inputs, settings, raw, checked.output_module, (w, h))
+        self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))
     }
 }

@@ -6,6 +6,7 @@ use crate::ao::inputs::AoInputs;
 use crate::ao::NoiseKind;
 use crate::exec::SpecConstants;
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
+use crate::shader::Module;
 use crate::{Error, Result};
 use ash::vk;
 
@@ -56,7 +57,7 @@ impl Gtao {
             .i32(2, normal_mode)
             .bool(4, inputs.camera.is_orthographic())
             .bool(5, settings.noise == NoiseKind::Blue);
-        let pipe = self.pipelines.get("gtao_adaptive", &spec)?;
+        let pipe = self.pipelines.get(Module::GtaoAdaptive, &spec)?;
         let mut push = main_push(inputs, settings, w, h, 0, 1);
         // misc.w carries the adaptive limit in this variant (CACAO's default).
         push[124..128].copy_from_slice(&0.45f32.to_le_bytes());
@@ -88,7 +89,7 @@ impl Gtao {
             ];
             ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
         });
-        self.add_denoise(graph, inputs, settings, raw, checked.output_module, (w, h))
+        self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))
     }
 
     /// Full-directional GTAO that also writes bent normals into `bent`
@@ -123,7 +124,7 @@ impl Gtao {
         let mips = self.add_prefilter(graph, inputs, mips, settings)?;
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
         let (raw, bent) = self.add_main_with(graph, inputs, settings, mips, raw, Some(bent))?;
-        let out = self.add_denoise(graph, inputs, settings, raw, checked.output_module, (w, h))?;
+        let out = self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))?;
         Ok((out, bent.unwrap_or(raw)))
     }
 }

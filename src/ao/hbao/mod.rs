@@ -8,6 +8,8 @@ use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::Deinterleave;
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
+use crate::shader::interface::OutputFormat;
+use crate::shader::Module;
 use crate::{Gpu, Result};
 use ash::vk;
 
@@ -39,7 +41,7 @@ impl Hbao {
         let (w, h) = (checked.width, checked.height);
         let raw = graph.create_image("hbao ao", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
         let raw = self.add_main(graph, inputs, s, raw)?;
-        self.add_blur(graph, inputs, s, raw, checked.output_module, (w, h))
+        self.add_blur(graph, inputs, s, raw, checked.output_format, (w, h))
     }
 
     /// The cache-aware variant (what `deinterleaved` selects): the shared
@@ -71,9 +73,9 @@ impl Hbao {
             .map(|e| e.shader_mode())
             .unwrap_or(s.normal_quality.shader_mode());
         let module = if inputs.normals.is_some() {
-            "hbao_layered_normals"
+            Module::HbaoLayeredNormals
         } else {
-            "hbao_layered"
+            Module::HbaoLayered
         };
         let pipe = self
             .pipelines
@@ -104,10 +106,10 @@ impl Hbao {
             graph,
             ao_layers,
             raw,
-            "cacao_interleave_r8",
+            Module::CacaoInterleaveR8,
             inputs.queue,
         )?;
-        self.add_blur(graph, inputs, s, raw, checked.output_module, (w, h))
+        self.add_blur(graph, inputs, s, raw, checked.output_format, (w, h))
     }
 
     /// The cross-bilateral blur from occlusion `raw` to the output.
@@ -117,14 +119,10 @@ impl Hbao {
         inputs: &AoInputs,
         s: &HbaoSettings,
         raw: ImageHandle,
-        output_module: &str,
+        output: OutputFormat,
         (w, h): (u32, u32),
     ) -> Result<ImageHandle> {
-        let suffix = match output_module {
-            "blur_r8" => "_r8",
-            "blur_r16f" => "_r16f",
-            _ => "_alpha",
-        };
+        let last = crate::ao::output_variant(Module::HbaoBlur, output)?;
         let cam = inputs.camera;
         let pzw = cam.shader_coefficients()[2];
         let sharpness = s.blur_sharpness;
@@ -136,7 +134,7 @@ impl Hbao {
         let depth = inputs.depth;
         let blur_pass = |g: &mut FrameGraph<'_>,
                          name: &str,
-                         module: &str,
+                         module: Module,
                          axis: i32,
                          src: ImageHandle,
                          dst: ImageHandle|
@@ -165,15 +163,8 @@ impl Hbao {
             Ok(out)
         };
         let tmp = graph.create_image("hbao blur x", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
-        let tmp = blur_pass(graph, "hbao blur x", "hbao_blur", 0, raw, tmp)?;
-        blur_pass(
-            graph,
-            "hbao blur y",
-            &format!("hbao_blur{suffix}"),
-            1,
-            tmp,
-            inputs.output,
-        )
+        let tmp = blur_pass(graph, "hbao blur x", Module::HbaoBlur, 0, raw, tmp)?;
+        blur_pass(graph, "hbao blur y", last, 1, tmp, inputs.output)
     }
 
     fn spec(inputs: &AoInputs, s: &HbaoSettings, normal_mode: i32) -> SpecConstants {
@@ -222,9 +213,9 @@ impl Hbao {
             .map(|e| e.shader_mode())
             .unwrap_or(s.normal_quality.shader_mode());
         let module = if inputs.normals.is_some() {
-            "hbao_normals"
+            Module::HbaoNormals
         } else {
-            "hbao"
+            Module::Hbao
         };
         let pipe = self
             .pipelines

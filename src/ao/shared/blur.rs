@@ -4,6 +4,8 @@
 
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass};
+use crate::shader::interface::OutputFormat;
+use crate::shader::Module;
 use crate::{Error, Result};
 use ash::vk;
 
@@ -50,7 +52,7 @@ fn pass(
     graph: &mut FrameGraph<'_>,
     pipelines: &PipelineSet,
     name: &str,
-    module: &str,
+    module: Module,
     kind: u32,
     axis: u32,
     src: ImageHandle,
@@ -90,7 +92,7 @@ pub(crate) fn add_blur(
     blur: Blur,
     raw: ImageHandle,
     output: ImageHandle,
-    output_module: &str,
+    output_format: OutputFormat,
     queue: QueueClass,
 ) -> Result<ImageHandle> {
     let d = graph.image_desc(raw).ok_or(Error::InvalidInput {
@@ -98,6 +100,7 @@ pub(crate) fn add_blur(
         problem: "not an image of this graph".into(),
     })?;
     let size = (d.extent.width, d.extent.height);
+    let output_module = crate::ao::output_variant(Module::BlurPacked, output_format)?;
     let temp = |g: &mut FrameGraph<'_>, name: &str| {
         g.create_image(
             name,
@@ -135,7 +138,7 @@ pub(crate) fn add_blur(
                 graph,
                 pipelines,
                 "blur gaussian x",
-                "blur_packed",
+                Module::BlurPacked,
                 3,
                 0,
                 raw,
@@ -162,7 +165,7 @@ pub(crate) fn add_blur(
                 graph,
                 pipelines,
                 "blur bilateral x",
-                "blur_packed",
+                Module::BlurPacked,
                 1,
                 0,
                 raw,
@@ -174,7 +177,7 @@ pub(crate) fn add_blur(
                 graph,
                 pipelines,
                 "blur bilateral y",
-                "blur_packed",
+                Module::BlurPacked,
                 1,
                 1,
                 t,

@@ -7,6 +7,7 @@ use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{
     Access, Binding, BufferDesc, FrameGraph, ImageDesc, ImageHandle, QueueClass, Subresources,
 };
+use crate::shader::Module;
 use crate::{Gpu, Result};
 use ash::vk;
 
@@ -54,15 +55,15 @@ impl ImportanceMap {
         queue: QueueClass,
     ) -> Result<(ImageHandle, crate::graph::BufferHandle)> {
         let map = self.pipelines.get(
-            "cacao_importance",
+            Module::CacaoImportance,
             &SpecConstants::new().i32(0, layer_step as i32),
         )?;
         let blur_a = self
             .pipelines
-            .get("cacao_importance_a", &SpecConstants::new())?;
+            .get(Module::CacaoImportanceA, &SpecConstants::new())?;
         let blur_b = self
             .pipelines
-            .get("cacao_importance_b", &SpecConstants::new())?;
+            .get(Module::CacaoImportanceB, &SpecConstants::new())?;
         let imp = graph.create_image(
             "cacao importance",
             ImageDesc::new_2d(iw, ih, vk::Format::R8_UNORM),

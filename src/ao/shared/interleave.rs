@@ -6,6 +6,7 @@
 use crate::ao::inputs::AoInputs;
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageHandle, QueueClass, Subresources};
+use crate::shader::Module;
 use crate::{Error, Gpu, Result};
 
 /// Half of `v`, rounded up: a layer's size.
@@ -55,7 +56,9 @@ impl Deinterleave {
             problem: "not an image of this graph".into(),
         })?;
         let (w, h) = (d.extent.width, d.extent.height);
-        let pipe = self.pipelines.get("cacao_prepare", &SpecConstants::new())?;
+        let pipe = self
+            .pipelines
+            .get(Module::CacaoPrepare, &SpecConstants::new())?;
         let cam = inputs.camera;
         let [rz, rw] = cam.linearize_rows();
         let mut push: Vec<u8> = rz
@@ -105,7 +108,7 @@ impl Deinterleave {
         output: ImageHandle,
         queue: QueueClass,
     ) -> Result<ImageHandle> {
-        self.add_interleave_module(graph, layers, output, "cacao_interleave", queue)
+        self.add_interleave_module(graph, layers, output, Module::CacaoInterleave, queue)
     }
 
     /// Re-interleave with `module`: `cacao_interleave` (R16F) or
@@ -115,7 +118,7 @@ impl Deinterleave {
         graph: &mut FrameGraph<'_>,
         layers: ImageHandle,
         output: ImageHandle,
-        module: &str,
+        module: Module,
         queue: QueueClass,
     ) -> Result<ImageHandle> {
         let d = graph.image_desc(output).ok_or(Error::InvalidInput {

@@ -4,6 +4,7 @@
 use crate::ao::Camera;
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass};
+use crate::shader::Module;
 use crate::{Error, Gpu, Result};
 use ash::vk;
 use std::sync::Arc;
@@ -54,7 +55,7 @@ impl Linearize {
     /// Builds the R32F and R16F variants.
     pub fn new(gpu: &Gpu) -> Result<Self> {
         let pipelines = PipelineSet::new(gpu);
-        for module in ["linearize_r32f", "linearize_r16f"] {
+        for module in [Module::LinearizeR32f, Module::LinearizeR16f] {
             pipelines.get(module, &SpecConstants::new())?;
         }
         Ok(Self {
@@ -75,10 +76,10 @@ impl Linearize {
         let pipeline = match format {
             vk::Format::R32_SFLOAT => self
                 .pipelines
-                .get("linearize_r32f", &SpecConstants::new())?,
+                .get(Module::LinearizeR32f, &SpecConstants::new())?,
             vk::Format::R16_SFLOAT => self
                 .pipelines
-                .get("linearize_r16f", &SpecConstants::new())?,
+                .get(Module::LinearizeR16f, &SpecConstants::new())?,
             other => {
                 return Err(Error::InvalidInput {
                     what: "linear depth format",

@@ -10,7 +10,9 @@ use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::add_blur;
 use crate::ao::{NoiseKind, NoiseTexture};
 use crate::exec::{PipelineSet, SpecConstants};
-use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
+use crate::graph::{Access, FrameGraph, ImageDesc, ImageHandle};
+use crate::shader::interface as iface;
+use crate::shader::Module;
 use crate::{Gpu, Result};
 use ash::vk;
 
@@ -56,9 +58,9 @@ impl Ssao {
         let (w, h) = (checked.width, checked.height);
         let cam = &inputs.camera;
         let module = if inputs.normals.is_some() {
-            "ssao_normals"
+            Module::SsaoNormals
         } else {
-            "ssao"
+            Module::Ssao
         };
         let normal_mode = checked
             .normal_encoding
@@ -68,37 +70,38 @@ impl Ssao {
             .normals
             .is_some_and(|n| n.space == NormalSpace::World);
         let spec = SpecConstants::new()
-            .i32(0, settings.samples as i32)
-            .i32(1, normal_mode)
-            .bool(2, settings.noise == NoiseKind::Blue)
-            .bool(3, world)
-            .bool(4, cam.is_orthographic());
+            .i32(iface::ssao::spec::SAMPLE_COUNT, settings.samples as i32)
+            .i32(iface::ssao::spec::NORMAL_MODE, normal_mode)
+            .bool(
+                iface::ssao::spec::BLUE_NOISE,
+                settings.noise == NoiseKind::Blue,
+            )
+            .bool(iface::ssao_normals::spec::WORLD_NORMALS, world)
+            .bool(iface::ssao::spec::ORTHOGRAPHIC, cam.is_orthographic());
         let pipe = self.pipelines.get(module, &spec)?;
 
         let [px, py, pzw] = cam.shader_coefficients();
         let m = cam.normal_matrix().transpose(); // rows of the normal matrix
         let (ox, oy) = Self::noise_offset(inputs.frame);
-        let push: Vec<f32> = [
-            [px[0], px[1], px[2], 1.0 / w as f32],
-            [py[0], py[1], py[2], 1.0 / h as f32],
+        let push = iface::ssao::Push {
+            px: [px[0], px[1], px[2], 1.0 / w as f32],
+            py: [py[0], py[1], py[2], 1.0 / h as f32],
             pzw,
-            [m.x_axis.x, m.x_axis.y, m.x_axis.z, settings.radius],
-            [m.y_axis.x, m.y_axis.y, m.y_axis.z, settings.intensity],
-            [
+            normal_x: [m.x_axis.x, m.x_axis.y, m.x_axis.z, settings.radius],
+            normal_y: [m.y_axis.x, m.y_axis.y, m.y_axis.z, settings.intensity],
+            normal_z: [
                 m.z_axis.x,
                 m.z_axis.y,
                 m.z_axis.z,
                 settings.falloff_distance,
             ],
-            [
+            misc: [
                 settings.contrast,
                 cam.sky_depth(),
                 cam.forward_sign(),
                 (ox + oy * 256) as f32,
             ],
-        ]
-        .concat();
-        let push: Vec<u8> = push.iter().flat_map(|f| f.to_le_bytes()).collect();
+        };
 
         let noise = graph.import_shared(
             "ssao blue noise",
@@ -109,25 +112,14 @@ impl Ssao {
             "ssao raw",
             ImageDesc::new_2d(w, h, vk::Format::R8G8B8A8_UNORM),
         );
-        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
         let mut p = graph.add_pass("ssao", inputs.queue);
-        p.read(depth, Access::ComputeSampledRead)
-            .read(noise, Access::ComputeSampledRead);
-        if let Some(n) = normals {
-            p.read(n, Access::ComputeSampledRead);
+        p.sampled(iface::ssao::binding::DEPTH_TEX, inputs.depth)
+            .sampled(iface::ssao::binding::NOISE_TEX, noise);
+        if let Some(n) = inputs.normals {
+            p.sampled(iface::ssao_normals::binding::NORMAL_TEX, n.image);
         }
-        let raw = p.write(raw, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            let mut b = vec![
-                Binding::sampled(0, depth),
-                Binding::sampled(1, noise),
-                Binding::storage(3, raw),
-            ];
-            if let Some(n) = normals {
-                b.push(Binding::sampled(2, n));
-            }
-            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
-        });
+        let raw = p.storage(iface::ssao::binding::AO_OUT, raw);
+        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
         let _ = &self.gpu;
         add_blur(
             graph,
@@ -135,7 +127,7 @@ impl Ssao {
             settings.blur,
             raw,
             inputs.output,
-            checked.output_module,
+            checked.output_format,
             inputs.queue,
         )
     }
