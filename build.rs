@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 // The library's own reflection and manifest parser, so the generator reads
 // the SPIR-V and modules.txt exactly as the run-time code does.
 #[allow(dead_code)]
-#[path = "src/shader/reflect.rs"]
+#[path = "src/shader/reflect/mod.rs"]
 mod reflect;
 
 #[allow(dead_code)]

@@ -19,7 +19,7 @@ pub use crate::base::{
 };
 pub(crate) use builder::AccessDecl;
 pub use builder::{FrameGraph, PassBuilder, PassId};
-pub use check::check_plan;
+pub use check::{check_plan, Finding, FindingKind};
 pub use compile::LaneMode;
 pub use plan::{Barrier, BarrierTarget, Lane, Plan, PlannedPass, Submission, Transient, Wait};
 pub use record::{Binding, ComputeShader, PassContext, RecordBackend};

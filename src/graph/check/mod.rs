@@ -54,6 +54,13 @@ const ALL_STAGES: S = S::from_raw(!0);
 
 /// The stages a first synchronization scope covers: ALL_COMMANDS and
 /// BOTTOM_OF_PIPE mean every stage there, TOP_OF_PIPE means none.
+mod barrier;
+mod findings;
+
+pub use findings::{Finding, FindingKind};
+
+use barrier::*;
+
 fn first_scope(s: S) -> S {
     let all = s.intersects(S::ALL_COMMANDS | S::BOTTOM_OF_PIPE);
     (if all { ALL_STAGES } else { s }) & !S::TOP_OF_PIPE
@@ -91,16 +98,24 @@ enum Sharing {
 
 /// Replays `plan` against the declarations in `graph` and returns every
 /// violation found (empty means the plan is sound under the model).
-pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
+pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<Finding> {
     let mut problems = Vec::new();
     if plan.graph_id != graph.id {
-        problems.push("plan was compiled from another graph".to_owned());
+        problems.push(Finding::new(
+            FindingKind::Structure,
+            "plan was compiled from another graph".to_owned(),
+        ));
         return problems;
     }
     if !graph.errors.is_empty() {
         // No plan compiles from such a graph, and its declarations may be
         // too large to model (a garbage mip x layer count).
-        problems.extend(graph.errors.iter().map(|e| e.to_string()));
+        problems.extend(
+            graph
+                .errors
+                .iter()
+                .map(|e| Finding::new(FindingKind::Declaration, e.to_string())),
+        );
         return problems;
     }
     // Transients are CONCURRENT when the plan creates them so; imports when
@@ -216,15 +231,18 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
         let mut cover = prev.map(|p| reach[p].clone()).unwrap_or_default();
         for w in &sub.waits {
             if !supported.contains(w.stage) {
-                problems.push(format!(
+                problems.push(Finding::new(FindingKind::UnsupportedStage, format!(
                     "submission {si} waits at {:?}, which family {family} (compute only) does not support",
                     w.stage
-                ));
+                )));
             }
             if w.submission >= si {
-                problems.push(format!(
-                    "submission {si} waits for later submission {}",
-                    w.submission
+                problems.push(Finding::new(
+                    FindingKind::Structure,
+                    format!(
+                        "submission {si} waits for later submission {}",
+                        w.submission
+                    ),
                 ));
                 continue;
             }
@@ -245,20 +263,29 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
         };
         for &pi in &sub.passes {
             let Some(pp) = plan.passes.get(pi) else {
-                problems.push(format!("submission {si} names missing pass {pi}"));
+                problems.push(Finding::new(
+                    FindingKind::Structure,
+                    format!("submission {si} names missing pass {pi}"),
+                ));
                 continue;
             };
             if pp.lane != lane {
-                problems.push(format!(
-                    "pass '{}' is on lane {} but submitted on lane {lane}",
-                    pp.name, pp.lane
+                problems.push(Finding::new(
+                    FindingKind::Structure,
+                    format!(
+                        "pass '{}' is on lane {} but submitted on lane {lane}",
+                        pp.name, pp.lane
+                    ),
                 ));
             }
             for b in &pp.barriers {
                 cx.barrier(graph, &mut state, b, &mut problems);
             }
             let Some(decl) = graph.passes.get(pp.decl) else {
-                problems.push(format!("pass '{}' has no declaration", pp.name));
+                problems.push(Finding::new(
+                    FindingKind::Structure,
+                    format!("pass '{}' has no declaration", pp.name),
+                ));
                 continue;
             };
             seen_pass[pp.decl] = true;
@@ -283,44 +310,56 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                             pp.name, a.access, r.name
                         );
                         if r.image_desc().is_some() && st.layout != info.layout {
-                            problems.push(format!(
-                                "{what}: layout is {:?}, needs {:?}",
-                                st.layout, info.layout
+                            problems.push(Finding::new(
+                                FindingKind::Layout,
+                                format!(
+                                    "{what}: layout is {:?}, needs {:?}",
+                                    st.layout, info.layout
+                                ),
                             ));
                         }
                         if st.released.is_some() {
-                            problems.push(format!("{what}: used while released to another family"));
+                            problems.push(Finding::new(
+                                FindingKind::Ownership,
+                                format!("{what}: used while released to another family"),
+                            ));
                         }
                         match &sharing[ri] {
                             Sharing::Exclusive => {
                                 if let Some(o) = st.owner.filter(|&o| o != family) {
-                                    problems.push(format!(
+                                    problems.push(Finding::new(
+                                        FindingKind::Ownership,
+                                        format!(
                                         "{what}: used on family {family} while family {o} owns it"
+                                    ),
                                     ));
                                 }
                             }
                             Sharing::Concurrent(Some(fams)) if !fams.contains(&family) => {
-                                problems.push(format!(
+                                problems.push(Finding::new(FindingKind::Ownership, format!(
                                     "{what}: used on family {family}, which the CONCURRENT image does not list ({fams:?})"
-                                ));
+                                )));
                             }
                             Sharing::Concurrent(_) => {}
                         }
                         if let Some(w) = &st.write {
                             let needs = if info.reads { info.access } else { A::NONE };
                             if !ordered(w, si, lane, info.stage, needs, &cx.reach) {
-                                problems.push(format!(
-                                    "{what}: not ordered after the write at {:?}",
-                                    w.stage
+                                problems.push(Finding::new(
+                                    FindingKind::Hazard,
+                                    format!("{what}: not ordered after the write at {:?}", w.stage),
                                 ));
                             }
                         }
                         if info.writes {
                             for rd in &st.reads {
                                 if !ordered(rd, si, lane, info.stage, A::NONE, &cx.reach) {
-                                    problems.push(format!(
-                                        "{what}: write not ordered after a read at {:?}",
-                                        rd.stage
+                                    problems.push(Finding::new(
+                                        FindingKind::Hazard,
+                                        format!(
+                                            "{what}: write not ordered after a read at {:?}",
+                                            rd.stage
+                                        ),
                                     ));
                                 }
                             }
@@ -343,9 +382,12 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                         / graph.resources[ri]
                             .image_desc()
                             .map_or(1, |d| d.array_layers);
-                    problems.push(format!(
-                        "pass '{}' reads '{}' mip {m}, whose contents nothing wrote",
-                        pp.name, graph.resources[ri].name
+                    problems.push(Finding::new(
+                        FindingKind::Contents,
+                        format!(
+                            "pass '{}' reads '{}' mip {m}, whose contents nothing wrote",
+                            pp.name, graph.resources[ri].name
+                        ),
                     ));
                 }
                 let ev = Event {
@@ -387,9 +429,9 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
     }
     for (i, seen) in seen_pass.iter().enumerate() {
         if !seen {
-            problems.push(format!(
-                "pass '{}' is not in the plan",
-                graph.passes[i].name
+            problems.push(Finding::new(
+                FindingKind::Structure,
+                format!("pass '{}' is not in the plan", graph.passes[i].name),
             ));
         }
     }
@@ -402,9 +444,12 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 let callers =
                     r.export.and_then(|e| e.queue_family) == Some(dst) && Some(dst) != graphics;
                 if !callers {
-                    problems.push(format!(
-                        "'{}' is released to family {dst} but never acquired",
-                        r.name
+                    problems.push(Finding::new(
+                        FindingKind::Ownership,
+                        format!(
+                            "'{}' is released to family {dst} but never acquired",
+                            r.name
+                        ),
                     ));
                 }
             }
@@ -420,9 +465,9 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 None => (st.layout, st.owner),
             };
             if r.image_desc().is_some() && layout != want {
-                problems.push(format!(
-                    "'{}' ends in {layout:?}, export asks for {want:?}",
-                    r.name
+                problems.push(Finding::new(
+                    FindingKind::Layout,
+                    format!("'{}' ends in {layout:?}, export asks for {want:?}", r.name),
                 ));
             }
             let family = export
@@ -430,9 +475,12 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<String> {
                 .filter(|&f| f != vk::QUEUE_FAMILY_IGNORED);
             if let (Some(f), Sharing::Exclusive, true) = (family, &sharing[ri], st.defined) {
                 if owner != Some(f) {
-                    problems.push(format!(
-                        "'{}' ends owned by {owner:?}, export asks for family {f}",
-                        r.name
+                    problems.push(Finding::new(
+                        FindingKind::Ownership,
+                        format!(
+                            "'{}' ends owned by {owner:?}, export asks for family {f}",
+                            r.name
+                        ),
                     ));
                 }
             }
@@ -464,222 +512,4 @@ struct Cover {
     /// accesses its own visibility operation reaches, so it counts for
     /// execution only.
     visible: S,
-}
-
-/// What a barrier of one submission is checked against.
-struct BarrierCtx<'p> {
-    si: usize,
-    lane: usize,
-    family: u32,
-    multi: bool,
-    /// Stages the submission's queue family supports.
-    supported: S,
-    /// The submission's `reach`, extended by each barrier it chains with.
-    reach: BTreeMap<usize, Cover>,
-    sharing: &'p [Sharing],
-}
-
-impl BarrierCtx<'_> {
-    /// Checks `b` and applies it to `state` and to the waits it chains with.
-    fn barrier(
-        &mut self,
-        graph: &FrameGraph<'_>,
-        state: &mut [Vec<Sub>],
-        b: &Barrier,
-        problems: &mut Vec<String>,
-    ) {
-        if !self.supported.contains(b.src_stage | b.dst_stage) {
-            problems.push(format!(
-                "barrier on resource {} in submission {} names stages {:?} -> {:?}, which family {} (compute only) does not support",
-                b.resource, self.si, b.src_stage, b.dst_stage, self.family
-            ));
-        }
-        apply_barrier(graph, state, b, self, problems);
-        chain_waits(&mut self.reach, b);
-    }
-
-    /// Whether an earlier event completed before the first scope of a
-    /// barrier at `src` in this submission: through a wait covering one of
-    /// those stages, or (the caller's use before the frame) at all.
-    fn reached(&self, e: &Event, src: S) -> bool {
-        match e.submission {
-            Some(s) => self
-                .reach
-                .get(&s)
-                .is_some_and(|c| c.ordered.intersects(first_scope(src))),
-            None => {
-                self.multi && e.lane != self.lane && (self.si == 0 || self.reach.contains_key(&0))
-            }
-        }
-    }
-}
-
-fn apply_barrier(
-    graph: &FrameGraph<'_>,
-    state: &mut [Vec<Sub>],
-    b: &Barrier,
-    cx: &BarrierCtx<'_>,
-    problems: &mut Vec<String>,
-) {
-    let (Some(subs), Some(res)) = (
-        state.get_mut(b.resource as usize),
-        graph.resources.get(b.resource as usize),
-    ) else {
-        problems.push(format!("barrier names missing resource {}", b.resource));
-        return;
-    };
-    let name = &res.name;
-    let (indices, old, new): (Vec<usize>, _, _) = match (b.target, res.image_desc()) {
-        (
-            BarrierTarget::Image {
-                base_mip,
-                mip_count,
-                base_layer,
-                layer_count,
-                old_layout,
-                new_layout,
-            },
-            Some(d),
-        ) => {
-            if base_mip + mip_count > d.mip_levels
-                || base_layer + layer_count > d.array_layers
-                || mip_count == 0
-                || layer_count == 0
-            {
-                problems.push(format!(
-                    "barrier on '{name}' names subresources outside the image"
-                ));
-                return;
-            }
-            let layers = d.array_layers;
-            let idx = (base_mip..base_mip + mip_count)
-                .flat_map(|m| {
-                    (base_layer..base_layer + layer_count).map(move |l| (m * layers + l) as usize)
-                })
-                .collect();
-            (idx, old_layout, new_layout)
-        }
-        (BarrierTarget::Buffer, None) => (
-            vec![0],
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::UNDEFINED,
-        ),
-        _ => {
-            problems.push(format!("barrier on '{name}' has the wrong kind of target"));
-            return;
-        }
-    };
-    let exclusive = cx.sharing.get(b.resource as usize) == Some(&Sharing::Exclusive);
-    let is_image = res.image_desc().is_some();
-    for i in indices {
-        let st = &mut subs[i];
-        if is_image && old == vk::ImageLayout::UNDEFINED && old != new && st.defined {
-            problems.push(format!(
-                "barrier on '{name}' discards its defined contents (old layout UNDEFINED)"
-            ));
-        }
-        if b.is_ownership_transfer() {
-            if !exclusive {
-                problems.push(format!(
-                    "ownership transfer of '{name}', which is shared CONCURRENTLY"
-                ));
-            }
-            if b.src_family == cx.family && b.dst_family != cx.family {
-                if old != vk::ImageLayout::UNDEFINED && old != st.layout {
-                    problems.push(format!(
-                        "release of '{name}' from {old:?} but it is in {:?}",
-                        st.layout
-                    ));
-                }
-                if exclusive && st.owner.is_some_and(|o| o != cx.family) {
-                    problems.push(format!(
-                        "release of '{name}' on family {}, but family {:?} owns it",
-                        cx.family, st.owner
-                    ));
-                }
-                st.owner = None;
-                let covered = st.write.iter().chain(st.reads.iter()).all(|e| {
-                    cx.reached(e, b.src_stage)
-                        || (e.lane == cx.lane
-                            && first_scope(b.src_stage).intersects(e.stage | e.chain))
-                });
-                if !covered {
-                    problems.push(format!(
-                        "release of '{name}' is not ordered after earlier accesses"
-                    ));
-                }
-                st.released = Some((b.src_family, b.dst_family, old, new, cx.si));
-            } else if b.dst_family == cx.family {
-                match st.released.take() {
-                    Some((sf, df, o, n, rs)) if sf == b.src_family && df == b.dst_family && o == old && n == new && cx.reach.contains_key(&rs) => {
-                        st.layout = new;
-                        if exclusive && st.defined {
-                            st.owner = Some(cx.family);
-                        }
-                        // The acquire is a new write in the eyes of later accesses.
-                        st.write = Some(Event { submission: Some(cx.si), lane: cx.lane, stage: b.dst_stage, access: A::NONE, chain: second_scope(b.dst_stage), visible: b.dst_access });
-                        st.reads.clear();
-                    }
-                    other => problems.push(format!("acquire of '{name}' in submission {} has no matching, waited-for release ({other:?})", cx.si)),
-                }
-            } else {
-                problems.push(format!(
-                    "transfer of '{name}' recorded on family {}, which is neither side",
-                    cx.family
-                ));
-            }
-            continue;
-        }
-        if exclusive && old != vk::ImageLayout::UNDEFINED {
-            if let Some(o) = st.owner.filter(|&o| o != cx.family) {
-                problems.push(format!(
-                    "barrier on '{name}' recorded on family {}, but family {o} owns it",
-                    cx.family
-                ));
-            }
-        }
-        if old != vk::ImageLayout::UNDEFINED && old != st.layout {
-            problems.push(format!(
-                "barrier on '{name}' transitions from {old:?} but it is in {:?}",
-                st.layout
-            ));
-        }
-        if old != new {
-            let covered = st.write.iter().chain(st.reads.iter()).all(|e| {
-                cx.reached(e, b.src_stage)
-                    || (e.lane == cx.lane && first_scope(b.src_stage).intersects(e.stage | e.chain))
-            });
-            if !covered {
-                problems.push(format!(
-                    "layout transition of '{name}' is not ordered after earlier accesses"
-                ));
-            }
-        }
-        if let Some(w) = st.write.as_mut() {
-            w.apply(b, cx.lane);
-        }
-        for r in st.reads.iter_mut() {
-            r.apply(b, cx.lane);
-        }
-        if old != new {
-            st.layout = new;
-            // Contents survive a transition only if the last write was made
-            // available to it; UNDEFINED discards them on purpose.
-            let visible = match &st.write {
-                _ if old == vk::ImageLayout::UNDEFINED => b.dst_access,
-                Some(w) if cx.reached(w, b.src_stage) => b.dst_access,
-                Some(w) => w.visible & b.dst_access,
-                None => b.dst_access,
-            };
-            st.write = Some(Event {
-                submission: Some(cx.si),
-                lane: cx.lane,
-                stage: b.dst_stage,
-                access: A::NONE,
-                chain: second_scope(b.dst_stage),
-                visible,
-            });
-            st.reads.clear();
-        }
-    }
 }
