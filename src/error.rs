@@ -8,6 +8,7 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// Everything that can go wrong in vkao.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// The Vulkan loader could not be opened.
     #[error("could not load the Vulkan loader ({0}); install libvulkan1 and a driver such as mesa-vulkan-drivers")]
@@ -115,6 +116,7 @@ pub enum Error {
 /// Errors found while compiling a frame graph. They are detected without a
 /// device, so a broken graph never reaches the GPU.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
 pub enum GraphError {
     /// A handle made by another `FrameGraph` was used here.
     #[error("pass '{pass}' uses resource #{index} from another frame graph; handles are only valid in the graph that created them")]

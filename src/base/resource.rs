@@ -112,7 +112,7 @@ impl ImageDesc {
     /// without one: counts of zero, a mip chain longer than the extent has,
     /// a layered 3D image, no format, or sizes beyond [`UNIVERSAL_IMAGE_BOUNDS`].
     /// A description that passes may still exceed one device's limits; the
-    /// device check ([`Gpu::check_image`](crate::Gpu::check_image)) catches those.
+    /// device check (`Gpu::check_image`) catches those.
     pub fn impossibility(&self) -> Option<ImageProblem> {
         let e = self.extent;
         let b = UNIVERSAL_IMAGE_BOUNDS;

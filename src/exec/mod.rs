@@ -12,6 +12,7 @@
 mod barriers;
 mod context;
 mod frame;
+mod import;
 mod pipeline;
 mod pool;
 mod slot;

@@ -56,6 +56,7 @@ impl<'a> PassBuilder<'_, 'a> {
 
     /// Writes mip 0 of `image` as a storage image at binding `slot`,
     /// declaring a write of all of it; returns the new version.
+    #[must_use = "later passes must use the returned version; the old handle names the contents before this write"]
     pub fn storage(&mut self, slot: u32, image: ImageHandle) -> ImageHandle {
         let written = self.write(image, Access::ComputeStorageWrite);
         self.bind(Binding::storage(slot, written));
@@ -64,6 +65,7 @@ impl<'a> PassBuilder<'_, 'a> {
 
     /// Writes `view` of `image` as a storage image at binding `slot`,
     /// declaring a write of `write`; returns the new version.
+    #[must_use = "later passes must use the returned version; the old handle names the contents before this write"]
     pub fn storage_range(
         &mut self,
         slot: u32,
@@ -88,6 +90,7 @@ impl<'a> PassBuilder<'_, 'a> {
 
     /// Reads and writes a storage buffer at binding `slot`; returns the new
     /// version.
+    #[must_use = "later passes must use the returned version; the old handle names the contents before this write"]
     pub fn storage_buffer(&mut self, slot: u32, buffer: BufferHandle) -> BufferHandle {
         let written = self.write_buffer(buffer, Access::ComputeStorageReadWrite);
         self.bind(Binding::StorageBuffer {

@@ -164,49 +164,6 @@ impl<'a> FrameGraph<'a> {
         }
     }
 
-    /// A vkao [`Image`](crate::gpu::Image), borrowed for as long as the
-    /// graph lives, so it cannot be dropped before the frame is recorded;
-    /// the frame then holds a share of its memory until the GPU is done with
-    /// it, so dropping it after `execute` is safe too. (`import_image` takes
-    /// a raw handle instead, which the caller keeps alive.)
-    ///
-    /// ```compile_fail
-    /// # fn f(gpu: &vkao::Gpu) -> vkao::Result<()> {
-    /// use vkao::exec::*;
-    /// use vkao::graph::*;
-    /// let img = vkao::gpu::Image::new(gpu, "ao", ImageDesc::new_2d(8, 8, ash::vk::Format::R8_UNORM),
-    ///     ash::vk::ImageUsageFlags::STORAGE)?;
-    /// let mut g = FrameGraph::new();
-    /// let h = g.import("ao", &img, Access::Nothing);
-    /// drop(img); // error: `img` is still borrowed by the graph
-    /// let mut ex = GraphExecutor::new(gpu, LaneMode::Auto)?;
-    /// ex.execute(g)?;
-    /// # Ok(()) }
-    /// ```
-    pub fn import(
-        &mut self,
-        name: &str,
-        image: &'a crate::gpu::Image,
-        current: super::Access,
-    ) -> ImageHandle {
-        self.keep_alive.push(image.keep_alive());
-        self.import_image(name, image.import(current))
-    }
-
-    /// A vkao image the graph does not borrow (the nodes' own noise and
-    /// history images, which outlive any one graph): the frame still holds
-    /// a share of its memory, so dropping the node mid-frame frees nothing
-    /// the GPU uses.
-    pub(crate) fn import_shared(
-        &mut self,
-        name: &str,
-        image: &crate::gpu::Image,
-        current: super::Access,
-    ) -> ImageHandle {
-        self.keep_alive.push(image.keep_alive());
-        self.import_image(name, image.import(current))
-    }
-
     /// A buffer the caller owns.
     pub fn import_buffer(&mut self, name: &str, buffer: ImportedBuffer) -> BufferHandle {
         let index = self.push_resource(
@@ -425,11 +382,13 @@ impl<'a> PassBuilder<'_, 'a> {
 
     /// Declares a write (or read-write) of every subresource; returns the
     /// handle of the new version.
+    #[must_use = "later passes must use the returned version; the old handle names the contents before this write"]
     pub fn write(&mut self, image: ImageHandle, access: Access) -> ImageHandle {
         self.write_range(image, access, Subresources::ALL)
     }
 
     /// Declares a write of some mips / layers; returns the new version.
+    #[must_use = "later passes must use the returned version; the old handle names the contents before this write"]
     pub fn write_range(
         &mut self,
         image: ImageHandle,
@@ -484,6 +443,7 @@ impl<'a> PassBuilder<'_, 'a> {
     }
 
     /// Declares a write of a buffer; returns the new version.
+    #[must_use = "later passes must use the returned version; the old handle names the contents before this write"]
     pub fn write_buffer(&mut self, buffer: BufferHandle, access: Access) -> BufferHandle {
         if !access.writes() {
             let name = self.graph.passes[self.pass].name.clone();

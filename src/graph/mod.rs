@@ -1,7 +1,7 @@
 //! A small frame graph: declare resources and passes with their accesses,
 //! `compile` to a device-free [`Plan`] (order, lanes, sync2 barriers,
 //! semaphores, ownership transfers, transients), and check plans. Running a
-//! plan is [`crate::exec`]'s job; this module needs no device and knows
+//! plan is `exec`'s job; this module needs no device and knows
 //! nothing of ambient occlusion.
 
 mod bind;

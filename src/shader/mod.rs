@@ -2,7 +2,7 @@
 //! reflection, their typed interfaces (generated from it at build time),
 //! the registry of replacements and use counts, and (feature `shaderc`)
 //! compiling glsl/ again. Pipelines built from the modules are
-//! [`crate::exec`]'s.
+//! `exec`'s.
 
 #[cfg(feature = "shaderc")]
 pub mod compile;

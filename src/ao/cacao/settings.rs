@@ -48,6 +48,7 @@ impl std::str::FromStr for CacaoQuality {
 
 /// Every CACAO setting; the defaults are FidelityFX CACAO's.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct CacaoSettings {
     /// The preset (taps, layers, MIPs, adaptive).
     pub quality: CacaoQuality,

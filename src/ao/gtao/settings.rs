@@ -68,6 +68,7 @@ pub enum GtaoMode {
 
 /// Every GTAO setting; defaults are XeGTAO's unless noted.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct GtaoSettings {
     /// Slices × steps preset.
     pub quality: GtaoQuality,

@@ -41,6 +41,7 @@ impl std::str::FromStr for HbaoQuality {
 
 /// Every HBAO setting, with its default.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct HbaoSettings {
     /// Directions per pixel, 4 or 8. Default 8.
     pub directions: u32,

@@ -36,6 +36,7 @@ impl SsaoQuality {
 
 /// Every SSAO setting, with its default.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct SsaoSettings {
     /// Samples per pixel (presets 4 / 8 / 12; 1 to 32 accepted).
     pub samples: u32,
