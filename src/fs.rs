@@ -34,8 +34,8 @@ const NAME_IN_TEMP: usize = 100;
 pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> crate::Result<()> {
-    let error = |source| crate::Error::Io {
+) -> crate::error::Result<()> {
+    let error = |source| crate::error::Error::Io {
         what: "writing",
         path: path.to_owned(),
         source,
@@ -78,7 +78,7 @@ pub fn write_atomically(
 }
 
 /// [`write_atomically`] for bytes already in memory.
-pub fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> crate::Result<()> {
+pub fn write_bytes_atomically(path: &Path, bytes: &[u8]) -> crate::error::Result<()> {
     write_atomically(path, |w| w.write_all(bytes))
 }
 

@@ -7,8 +7,8 @@ use super::context::ExecContext;
 use super::pool::Physical;
 use super::stats::{ExternalSignal, ExternalWait, FrameStats, PassTiming};
 use super::{vkr, GraphExecutor};
+use crate::error::{Error, Result};
 use crate::graph::{FrameGraph, Origin, PassContext, Plan, ResourceKind, Submission};
-use crate::{Error, Result};
 use ash::vk;
 
 /// What one frame has bound and measures while it records.

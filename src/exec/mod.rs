@@ -22,9 +22,9 @@ pub use frame::RecordedFrame;
 pub use pipeline::{ComputePipeline, PipelineSet, SpecConstants};
 pub use stats::{ExternalSignal, ExternalWait, FrameStats, PassTiming};
 
+use crate::error::{Error, Result};
 use crate::gpu::Gpu;
 use crate::graph::{FrameGraph, LaneMode, Plan};
-use crate::{Error, Result};
 use ash::vk;
 use pool::PoolEntry;
 use slot::Slot;

@@ -1,11 +1,11 @@
 //! Compute pipelines whose descriptor-set and push-constant layouts come from
 //! the module's own reflection, so a layout can never disagree with its shader.
 
+use crate::error::{Error, Result};
 use crate::gpu::Gpu;
 use crate::graph::ComputeShader;
 use crate::shader::reflect::{self, Reflection, SpecValue};
 use crate::shader::Module;
-use crate::{Error, Result};
 use ash::vk;
 use std::collections::BTreeMap;
 use std::ffi::CString;

@@ -3,8 +3,8 @@
 
 use super::{GraphExecutor, RETIRE_AFTER_FRAMES};
 use crate::base::ImageDesc;
+use crate::error::Result;
 use crate::graph::Transient;
-use crate::Result;
 use ash::vk;
 use gpu_allocator::vulkan::Allocation;
 

@@ -1,8 +1,8 @@
 //! Per-frame objects and the waits that make reusing them safe.
 
 use super::{vkr, GraphExecutor};
+use crate::error::{Error, Result};
 use crate::exec::stats::FrameStats;
-use crate::{Error, Result};
 use ash::vk;
 use std::any::Any;
 use std::collections::HashMap;

@@ -7,7 +7,7 @@
 
 use super::Gpu;
 use crate::base::{ImageBounds, ImageDesc, ImageProblem};
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 use ash::vk;
 
 /// The format feature each usage needs in optimal tiling.

@@ -3,7 +3,7 @@
 
 use super::Gpu;
 use crate::base::{Access, BufferDesc, ImageDesc, ImportedBuffer, ImportedImage};
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;

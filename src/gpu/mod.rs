@@ -19,8 +19,8 @@ pub use select::{choose as choose_device, Candidate};
 pub use validation::{ValidationLog, ValidationReport};
 
 use crate::base::QueueSetup;
+use crate::error::{Error, Result};
 use crate::shader::ShaderRegistry;
-use crate::{Error, Result};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use std::ffi::{CStr, CString};

@@ -8,7 +8,7 @@
 //! cache, never a hang, the memory, or someone's data.
 
 use super::DeviceInfo;
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 use ash::vk;
 use std::io::Read;
 use std::path::Path;

@@ -16,7 +16,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 static NEXT_GRAPH_ID: AtomicU64 = AtomicU64::new(1);
 
 /// Records a pass's commands when the frame executes.
-pub(crate) type RecordFn<'a> = Box<dyn FnOnce(&mut PassContext<'_>) -> crate::Result<()> + 'a>;
+pub(crate) type RecordFn<'a> =
+    Box<dyn FnOnce(&mut PassContext<'_>) -> crate::error::Result<()> + 'a>;
 
 /// Index of a pass in its graph.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -480,7 +481,7 @@ impl<'a> PassBuilder<'_, 'a> {
     /// The commands of the pass, recorded when the frame executes.
     pub fn record(
         &mut self,
-        f: impl FnOnce(&mut PassContext<'_>) -> crate::Result<()> + 'a,
+        f: impl FnOnce(&mut PassContext<'_>) -> crate::error::Result<()> + 'a,
     ) -> &mut Self {
         self.graph.passes[self.pass].record = Some(Box::new(f));
         self

@@ -4,8 +4,8 @@
 
 use super::{BufferHandle, ImageHandle};
 use crate::base::{ImageDesc, Subresources};
+use crate::error::Result;
 use crate::shader::reflect::Reflection;
-use crate::Result;
 use ash::vk;
 use std::any::Any;
 use std::sync::Arc;

@@ -4,10 +4,11 @@
 
 use super::Mesh;
 use crate::ao::{normal_encoding, Camera, NormalSpace};
+use crate::error::{Error, Result};
 use crate::gpu::Buffer;
+use crate::gpu::Gpu;
 use crate::graph::{Access, FrameGraph, ImageHandle, QueueClass};
 use crate::shader::reflect;
-use crate::{Error, Gpu, Result};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use std::collections::HashMap;

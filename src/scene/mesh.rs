@@ -5,7 +5,7 @@ use std::ops::Range;
 
 use glam::{DMat3, DVec3, Mat3, Mat4, Vec3};
 
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 /// How far a normal's length may stray from 1 before [`Mesh::validate`]
 /// rejects it. Loose enough for normals renormalised in f32 after a

@@ -21,7 +21,7 @@ pub use mesh::{Mesh, Part, Scene, SceneCamera, Shape};
 pub use obj::{load_obj, ObjOptions, UpAxis};
 pub use procedural::{builtin, BUILTIN};
 
-use crate::Result;
+use crate::error::Result;
 
 /// A scene from a command-line style spec: a path ending in `.obj` (any
 /// case) is loaded with `options`, anything else is a built-in name.

@@ -9,7 +9,7 @@ use glam::{DVec3, Mat4, Vec3};
 
 use super::mesh::{Mesh, Scene, SceneCamera, Shape};
 use super::procedural::plane;
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 /// Size the largest extent of a normalised mesh is scaled to.
 const NORMALISED_EXTENT: f32 = 2.0;

@@ -4,7 +4,7 @@
 use glam::Vec3;
 
 use super::mesh::{Mesh, Scene, SceneCamera, Shape};
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 /// Names accepted by [`builtin`].
 pub const BUILTIN: [&str; 2] = ["room", "spheres"];

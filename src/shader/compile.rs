@@ -2,7 +2,7 @@
 //! checking it is not stale, and compiling changed sources at run time.
 
 use super::manifest::{manifest, ManifestEntry};
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
 fn shader_err(module: &str, problem: impl Into<String>) -> Error {

@@ -17,7 +17,7 @@ pub use interface::Module;
 pub use manifest::{manifest, ManifestEntry, MANIFEST};
 pub use registry::{ModuleBytes, ShaderRegistry, ShaderUse};
 
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 include!(concat!(env!("OUT_DIR"), "/spirv_modules.rs"));
 

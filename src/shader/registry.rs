@@ -2,7 +2,7 @@
 //! made by hot reload, and how often each module was recorded. Device-free:
 //! the context owns one, pipelines read it, the executor counts into it.
 
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
 

@@ -31,13 +31,13 @@ pub enum LaneMode {
 }
 
 impl std::str::FromStr for LaneMode {
-    type Err = crate::Error;
-    fn from_str(s: &str) -> crate::Result<Self> {
+    type Err = crate::error::Error;
+    fn from_str(s: &str) -> crate::error::Result<Self> {
         match s {
             "auto" => Ok(LaneMode::Auto),
             "single" => Ok(LaneMode::Single),
             "split" => Ok(LaneMode::Split),
-            other => Err(crate::Error::InvalidInput {
+            other => Err(crate::error::Error::InvalidInput {
                 what: "lane mode",
                 problem: format!("'{other}' is not one of auto, single, split"),
             }),
@@ -200,7 +200,7 @@ const IGNORED: u32 = vk::QUEUE_FAMILY_IGNORED;
 
 impl<'a> FrameGraph<'a> {
     /// Compiles the declarations into a plan for `queues` in `mode`.
-    pub fn compile(&self, queues: &QueueSetup, mode: LaneMode) -> crate::Result<Plan> {
+    pub fn compile(&self, queues: &QueueSetup, mode: LaneMode) -> crate::error::Result<Plan> {
         let compiler = Compiler::new(self, queues, mode)?;
         super::bind::check_bindings(self)?;
         Ok(compiler.run()?)
