@@ -2,7 +2,7 @@
 //! (synchronization validation on) in single and split lane modes, and its
 //! one-line errors on bad input.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::Command;

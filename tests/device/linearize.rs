@@ -2,10 +2,8 @@
 //! true distances, for every projection convention, depth format and output
 //! format, under validation.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use glam::{Mat4, Vec4};
 use vkao::ao::{Camera, Linearize};
 use vkao::exec::*;

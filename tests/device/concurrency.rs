@@ -5,9 +5,7 @@
 //! parts (queues, allocator, pipeline cache, shader counts) are what this
 //! exercises. Its own binary, so no other test's instance runs beside it.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use vkao::exec::*;
 use vkao::graph::*;
 
@@ -87,7 +85,7 @@ fn contexts_made_and_dropped_beside_a_rendering_thread_stay_clean() {
         let churn = s.spawn(|| {
             let mut made = 0u32;
             while !stop.load(std::sync::atomic::Ordering::Relaxed) && made < 60 {
-                let other = common::gpu();
+                let other = crate::common::gpu();
                 let t = Techniques::new(&other);
                 drop(t);
                 assert_clean(&other);

@@ -3,10 +3,8 @@
 //! single and split lanes under validation, and the async chain's plan on a
 //! two-family device.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use vkao::ao::*;
 use vkao::exec::*;
 use vkao::gpu::Image;

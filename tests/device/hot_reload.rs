@@ -2,12 +2,9 @@
 //! recompiled and the technique's pipeline rebuilt between frames; a broken
 //! one is reported with the compiler's message and rendering goes on with
 //! the previous pipeline, all under validation.
-#![cfg(feature = "shaderc")]
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use std::path::Path;
 use vkao::ao::Linearize;
 use vkao::exec::*;

@@ -2,9 +2,7 @@
 //! conventions agreeing on depth and AO (CPU reference; the device tests
 //! show the GPU matches the reference bit for bit).
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use glam::{Mat3, Mat4, Vec3, Vec4};
 use vkao::ao::{Camera, SsaoQuality, SsaoSettings};
 use vkao::reference::normals::{reconstruct_normals, DepthView, NormalQuality};

@@ -4,10 +4,8 @@
 //! produce on this device. The conformance suite keeps its own snapshot of
 //! every comparison's errors. `VKAO_UPDATE_SNAPSHOTS=1` records them.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use std::fmt::Write as _;
 use vkao::ao::*;
 use vkao::exec::*;

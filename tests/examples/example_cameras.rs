@@ -2,7 +2,7 @@
 //! scene (whose default planes frame it from afar) and the default camera of
 //! a tiny mesh kept as it is, through the headless and quality examples.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

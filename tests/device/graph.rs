@@ -1,10 +1,8 @@
 //! The frame graph on a real device (lavapipe in CI), under validation with
 //! synchronization validation: lanes, barriers, frames in flight, leaks.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use std::sync::Arc;
 use vkao::ao::{Camera, Linearize};
 use vkao::exec::*;

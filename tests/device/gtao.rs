@@ -3,10 +3,8 @@
 //! bottom of a groove and a box corner against the ray-traced visible
 //! fraction, in single and split lanes under validation.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use glam::Vec3;
 use vkao::ao::*;
 use vkao::exec::*;

@@ -3,7 +3,7 @@
 //! image scored on equal terms, the floor ratio, and every technique within
 //! the 8 bytes per pixel transient budget.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::Command;

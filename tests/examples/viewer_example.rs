@@ -4,7 +4,7 @@
 //! middle; it must exit 0 with zero messages (leaks included) and save a
 //! picture of the new size that is not one flat colour.
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 

@@ -2,10 +2,8 @@
 //! write them, consistent with each other, for every normal format and
 //! space, under validation.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use glam::Vec3;
 use vkao::ao::{normal_encoding, Camera, NormalSpace};
 use vkao::exec::*;

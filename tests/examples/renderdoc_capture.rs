@@ -1,13 +1,13 @@
 //! RenderDoc reads a vkao frame like its plan: the capture example, started
 //! under `renderdoccmd capture` on lavapipe, captures exactly one AO frame
 //! through the in-application API; RenderDoc's Python module then replays
-//! the capture headless (tests/renderdoc_actions.py) and finds every pass of
+//! the capture headless (tests/examples/renderdoc_actions.py) and finds every pass of
 //! the technique as a debug-label region, in plan order, holding its
 //! dispatches, and no object vkao made without a name.
 //!
 //! Needs Debian's renderdoccmd and python3-renderdoc (.ci/run installs them).
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;
@@ -80,7 +80,7 @@ fn every_pass_is_a_label_region_in_plan_order_for_every_technique() {
         let o = Command::new(PYTHON)
             .arg(concat!(
                 env!("CARGO_MANIFEST_DIR"),
-                "/tests/renderdoc_actions.py"
+                "/tests/examples/renderdoc_actions.py"
             ))
             .arg(&rdc)
             .arg(&passes)
@@ -107,7 +107,7 @@ fn every_pass_is_a_label_region_in_plan_order_for_every_technique() {
         let o = Command::new(PYTHON)
             .arg(concat!(
                 env!("CARGO_MANIFEST_DIR"),
-                "/tests/renderdoc_actions.py"
+                "/tests/examples/renderdoc_actions.py"
             ))
             .arg(&rdc)
             .arg(&bad)

@@ -3,10 +3,8 @@
 //! ragged sizes, for every technique, under validation and synchronization
 //! validation.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use vkao::ao::*;
 use vkao::exec::*;
 use vkao::gpu::Image;

@@ -4,7 +4,7 @@
 //! stands in for a full filesystem; unlike permission bits it also stops
 //! root, who runs CI.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -3,10 +3,8 @@
 //! destroys none of them. The engine then destroys its objects itself and
 //! the validation layer reports nothing, leaks included.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use std::sync::{Arc, Mutex};
 use vkao::exec::*;
 use vkao::exec::{ComputePipeline, SpecConstants};

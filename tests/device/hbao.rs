@@ -2,10 +2,8 @@
 //! against their CPU twins for 4 and 8 directions, a plane, and the foot of
 //! a wall and a box corner against the ray tracer, in both lane modes.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use glam::Vec3;
 use vkao::ao::*;
 use vkao::exec::*;

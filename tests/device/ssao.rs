@@ -2,10 +2,8 @@
 //! normal source and every blur, under validation and synchronization
 //! validation.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
-use common::*;
 use glam::Vec3;
 use vkao::ao::*;
 use vkao::exec::*;

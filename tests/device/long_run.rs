@@ -3,9 +3,7 @@
 //! left alive at shutdown. Its own test binary, so the resident-memory
 //! reading is not shared with other tests running beside it.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use vkao::ao::*;
 use vkao::exec::*;
 use vkao::gpu::Image;
