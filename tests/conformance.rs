@@ -801,9 +801,10 @@ fn ssao(gpu: &Gpu) -> Vec<Comparison> {
             let inp = input(gpu, 20 + i as u64);
             let normals = given.then(|| Normals::new(gpu, &inp));
             let out = output_image(gpu, W, H, format);
-            let settings = SsaoSettings {
-                blur,
-                ..SsaoSettings::preset(SsaoQuality::Medium)
+            let settings = {
+                let mut s = SsaoSettings::preset(SsaoQuality::Medium);
+                s.blur = blur;
+                s
             };
             let frame = i as u32 * 3;
             let mut g = FrameGraph::new();
@@ -998,14 +999,15 @@ fn gtao(gpu: &Gpu) -> Vec<Comparison> {
         let inp = input(gpu, 40 + i as u64);
         let normals = given.then(|| Normals::new(gpu, &inp));
         let out = output_image(gpu, W, H, format);
-        let s = GtaoSettings {
-            denoise_passes: passes,
-            noise: if i % 2 == 0 {
+        let s = {
+            let mut s = GtaoSettings::preset(quality);
+            s.denoise_passes = passes;
+            s.noise = if i % 2 == 0 {
                 NoiseKind::InterleavedGradient
             } else {
                 NoiseKind::Blue
-            },
-            ..GtaoSettings::preset(quality)
+            };
+            s
         };
         let mut g = FrameGraph::new();
         let inputs = ao_inputs(&mut g, &inp, normals.as_ref(), &out, 0);
@@ -1284,10 +1286,11 @@ fn run_cacao(
     let inp = input(gpu, seed);
     let normals = given.then(|| Normals::new(gpu, &inp));
     let out = output_image(gpu, W, H, format);
-    let settings = CacaoSettings {
-        radius: 0.9,
-        half_resolution,
-        ..CacaoSettings::preset(quality)
+    let settings = {
+        let mut s = CacaoSettings::preset(quality);
+        s.radius = 0.9;
+        s.half_resolution = half_resolution;
+        s
     };
     let mut g = FrameGraph::new();
     let inputs = ao_inputs(&mut g, &inp, normals.as_ref(), &out, 0);

@@ -366,9 +366,10 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
     for (qi, quality) in CacaoQuality::ALL.into_iter().enumerate() {
         let camera = test_camera(w, h);
         let (hw, _) = TestScene::new(40 + qi as u64).render(&camera, w, h);
-        let settings = CacaoSettings {
-            radius: 0.9,
-            ..CacaoSettings::preset(quality)
+        let settings = {
+            let mut s = CacaoSettings::preset(quality);
+            s.radius = 0.9;
+            s
         };
         let shape = quality.shape();
         let gpu_out = run_chain(
@@ -509,13 +510,15 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
     let camera = test_camera(w, h);
     // Spheres on a floor: creases and contacts (high importance) next to open floor (flat).
     let (hw, _) = TestScene::new(3).render(&camera, w, h);
-    let highest = CacaoSettings {
-        radius: 0.9,
-        ..CacaoSettings::preset(CacaoQuality::Highest)
+    let highest = {
+        let mut s = CacaoSettings::preset(CacaoQuality::Highest);
+        s.radius = 0.9;
+        s
     };
-    let high = CacaoSettings {
-        radius: 0.9,
-        ..CacaoSettings::preset(CacaoQuality::High)
+    let high = {
+        let mut s = CacaoSettings::preset(CacaoQuality::High);
+        s.radius = 0.9;
+        s
     };
     let out = run_chain(
         &gpu,
@@ -756,10 +759,11 @@ fn half_resolution_mode_matches_the_reference_upsample() {
     let camera = test_camera(w, h);
     let (hw, _) = TestScene::new(77).render(&camera, w, h);
     for quality in [CacaoQuality::Low, CacaoQuality::High] {
-        let settings = CacaoSettings {
-            radius: 0.9,
-            half_resolution: true,
-            ..CacaoSettings::preset(quality)
+        let settings = {
+            let mut s = CacaoSettings::preset(quality);
+            s.radius = 0.9;
+            s.half_resolution = true;
+            s
         };
         let shape = quality.shape();
         let got = run_chain(

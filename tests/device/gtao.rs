@@ -99,13 +99,14 @@ fn every_preset_matches_the_reference_in_both_lane_modes() {
     let mut rows = Vec::new();
     for (i, quality) in GtaoQuality::ALL.into_iter().enumerate() {
         let (hw, _) = TestScene::new(60 + i as u64).render(&camera, w, h);
-        let s = GtaoSettings {
-            noise: if i % 2 == 0 {
+        let s = {
+            let mut s = GtaoSettings::preset(quality);
+            s.noise = if i % 2 == 0 {
                 NoiseKind::InterleavedGradient
             } else {
                 NoiseKind::Blue
-            },
-            ..GtaoSettings::preset(quality)
+            };
+            s
         };
         let gpu_run = run(&gpu, &gtao, &hw, camera, w, h, &s, LaneMode::Split);
         let pyramid = rg::prefilter(&camera, &hw, w, h, GTAO_MIPS, s.radius * s.falloff_range);
@@ -177,10 +178,11 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
     let wall_x = quad(Vec3::new(0.0, big, 0.0), Vec3::Z, Vec3::Y, big); // x = 0
     let wall_z = quad(Vec3::new(0.0, big, 0.0), Vec3::X, Vec3::Y, big); // z = 0
                                                                         // Raw visibility (no final power) with a radius large against the pixel footprint.
-    let s = GtaoSettings {
-        radius: 3.0,
-        final_value_power: 1.0,
-        ..GtaoSettings::preset(GtaoQuality::Ultra)
+    let s = {
+        let mut s = GtaoSettings::preset(GtaoQuality::Ultra);
+        s.radius = 3.0;
+        s.final_value_power = 1.0;
+        s
     };
     let mut mesh = vkao::scene::Mesh::new();
     mesh.append(&floor);
@@ -487,9 +489,10 @@ fn multi_bounce_brightens_as_the_fit_says_and_bent_normals_lean_away_from_occlud
         ))
         .unwrap();
     let hw = raster_by_tracing(&bvh, &camera, w, h);
-    let s = GtaoSettings {
-        radius: 3.0,
-        ..GtaoSettings::preset(GtaoQuality::High)
+    let s = {
+        let mut s = GtaoSettings::preset(GtaoQuality::High);
+        s.radius = 3.0;
+        s
     };
     let plain = run(&gpu, &gtao, &hw, camera, w, h, &s, LaneMode::Single).out;
 
@@ -512,9 +515,10 @@ fn multi_bounce_brightens_as_the_fit_says_and_bent_normals_lean_away_from_occlud
     let mut g = FrameGraph::new();
     let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
     let b = g.import_image("bent", bent.import(Access::Nothing));
-    let bounce = GtaoSettings {
-        multi_bounce_albedo: Some(0.8),
-        ..s
+    let bounce = {
+        let mut s = s;
+        s.multi_bounce_albedo = Some(0.8);
+        s
     };
     let (o, b) = gtao
         .add_with_bent_normals(&mut g, &inputs, &bounce, b)

@@ -146,11 +146,12 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
     let wall_x = quad(Vec3::new(0.0, big, 0.0), Vec3::Z, Vec3::Y, big);
     let wall_z = quad(Vec3::new(0.0, big, 0.0), Vec3::X, Vec3::Y, big);
     // No bias and a large radius: the plain horizon integral.
-    let s = HbaoSettings {
-        radius: 3.0,
-        angle_bias: 0.0,
-        steps: 12,
-        ..HbaoSettings::preset(HbaoQuality::EightDirections)
+    let s = {
+        let mut s = HbaoSettings::preset(HbaoQuality::EightDirections);
+        s.radius = 3.0;
+        s.angle_bias = 0.0;
+        s.steps = 12;
+        s
     };
     let mut m = vkao::scene::Mesh::new();
     m.append(&floor);
@@ -163,10 +164,11 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
         ))
         .unwrap();
     // The default angle bias absorbs the plane's depth-quantisation noise.
-    let plane_settings = HbaoSettings {
-        radius: 3.0,
-        steps: 12,
-        ..HbaoSettings::preset(HbaoQuality::EightDirections)
+    let plane_settings = {
+        let mut s = HbaoSettings::preset(HbaoQuality::EightDirections);
+        s.radius = 3.0;
+        s.steps = 12;
+        s
     };
     let (_, out) = run(
         &gpu,
@@ -233,9 +235,10 @@ fn the_cache_aware_deinterleaved_variant_agrees_with_the_plain_one() {
     let (w, h) = (160u32, 96u32);
     let camera = test_camera(w, h);
     let (hw, _) = TestScene::new(91).render(&camera, w, h);
-    let s = HbaoSettings {
-        radius: 1.0,
-        ..HbaoSettings::preset(HbaoQuality::EightDirections)
+    let s = {
+        let mut s = HbaoSettings::preset(HbaoQuality::EightDirections);
+        s.radius = 1.0;
+        s
     };
     let (_, plain) = run(&gpu, &hbao, &hw, camera, w, h, &s, LaneMode::Single);
     let depth = d32_depth(&gpu, &hw, w, h);

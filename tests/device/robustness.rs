@@ -147,9 +147,10 @@ fn bad_parameters_are_refused_with_their_name_and_the_accepted_range() {
     let cases: Vec<(String, &[&str])> = vec![
         (
             message(
-                SsaoSettings {
-                    radius: -1.0,
-                    ..Default::default()
+                {
+                    let mut s = SsaoSettings::default();
+                    s.radius = -1.0;
+                    s
                 }
                 .validate(),
             ),
@@ -157,9 +158,10 @@ fn bad_parameters_are_refused_with_their_name_and_the_accepted_range() {
         ),
         (
             message(
-                SsaoSettings {
-                    radius: f32::NAN,
-                    ..Default::default()
+                {
+                    let mut s = SsaoSettings::default();
+                    s.radius = f32::NAN;
+                    s
                 }
                 .validate(),
             ),
@@ -167,9 +169,10 @@ fn bad_parameters_are_refused_with_their_name_and_the_accepted_range() {
         ),
         (
             message(
-                SsaoSettings {
-                    samples: 0,
-                    ..Default::default()
+                {
+                    let mut s = SsaoSettings::default();
+                    s.samples = 0;
+                    s
                 }
                 .validate(),
             ),
@@ -177,9 +180,10 @@ fn bad_parameters_are_refused_with_their_name_and_the_accepted_range() {
         ),
         (
             message(
-                HbaoSettings {
-                    radius: f32::NAN,
-                    ..Default::default()
+                {
+                    let mut s = HbaoSettings::default();
+                    s.radius = f32::NAN;
+                    s
                 }
                 .validate(),
             ),
@@ -187,9 +191,10 @@ fn bad_parameters_are_refused_with_their_name_and_the_accepted_range() {
         ),
         (
             message(
-                HbaoSettings {
-                    steps: 0,
-                    ..Default::default()
+                {
+                    let mut s = HbaoSettings::default();
+                    s.steps = 0;
+                    s
                 }
                 .validate(),
             ),
@@ -197,9 +202,10 @@ fn bad_parameters_are_refused_with_their_name_and_the_accepted_range() {
         ),
         (
             message(
-                GtaoSettings {
-                    radius: -0.5,
-                    ..Default::default()
+                {
+                    let mut s = GtaoSettings::default();
+                    s.radius = -0.5;
+                    s
                 }
                 .validate(),
             ),
@@ -207,9 +213,10 @@ fn bad_parameters_are_refused_with_their_name_and_the_accepted_range() {
         ),
         (
             message(
-                CacaoSettings {
-                    radius: f32::INFINITY,
-                    ..Default::default()
+                {
+                    let mut s = CacaoSettings::default();
+                    s.radius = f32::INFINITY;
+                    s
                 }
                 .validate(),
             ),
@@ -777,7 +784,8 @@ fn image_descriptions_beyond_the_device_are_refused_before_vulkan_sees_them() {
     };
     let mut g = FrameGraph::new();
     let h = g.import_image("claimed", claimed);
-    g.add_pass("w", QueueClass::Graphics)
+    let _ = g
+        .add_pass("w", QueueClass::Graphics)
         .write(h, Access::ComputeStorageWrite);
     let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
     let e = message(ex.execute(g));
@@ -788,7 +796,8 @@ fn image_descriptions_beyond_the_device_are_refused_before_vulkan_sees_them() {
     claimed.desc.extent.width = limits.dimension_2d * 2;
     let mut g = FrameGraph::new();
     let h = g.import_image("claimed", claimed);
-    g.add_pass("w", QueueClass::Graphics)
+    let _ = g
+        .add_pass("w", QueueClass::Graphics)
         .write(h, Access::ComputeStorageWrite);
     let e = message(ex.execute(g));
     assert!(e.contains("maxImageDimension2D"), "{e}");

@@ -93,15 +93,16 @@ fn run_case(
         vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
     )
     .unwrap();
-    let settings = SsaoSettings {
-        blur,
-        noise,
-        normal_quality: if let Source::Rebuilt(q) = source {
+    let settings = {
+        let mut s = SsaoSettings::preset(SsaoQuality::Medium);
+        s.blur = blur;
+        s.noise = noise;
+        s.normal_quality = if let Source::Rebuilt(q) = source {
             q
         } else {
             NormalQuality::Medium
-        },
-        ..SsaoSettings::preset(SsaoQuality::Medium)
+        };
+        s
     };
     let normal_image;
     let mut given = None;

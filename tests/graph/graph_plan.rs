@@ -7,9 +7,9 @@
 use ash::vk;
 use proptest::prelude::*;
 use vkao::graph::{
-    check_plan, Access, Barrier, BarrierTarget, BufferDesc, BufferHandle, ExportState, FrameGraph,
-    ImageDesc, ImageHandle, ImportedBuffer, ImportedImage, LaneMode, Plan, QueueClass, QueueSetup,
-    Subresources, Transient,
+    check_plan, Access, Barrier, BarrierTarget, BufferDesc, BufferHandle, ExportState, FindingKind,
+    FrameGraph, ImageDesc, ImageHandle, ImportedBuffer, ImportedImage, LaneMode, Plan, QueueClass,
+    QueueSetup, Subresources, Transient,
 };
 use vkao::GraphError;
 
@@ -91,7 +91,11 @@ fn compile(g: &FrameGraph<'_>, queues: QueueSetup, mode: LaneMode) -> Plan {
     assert!(
         problems.is_empty(),
         "check_plan ({mode:?}) found problems:\n{}\n{plan}",
-        problems.join("\n")
+        problems
+            .iter()
+            .map(|p| p.to_string())
+            .collect::<Vec<_>>()
+            .join("\n")
     );
     plan
 }
@@ -1481,7 +1485,7 @@ fn the_checker_notices_a_narrowed_wait_stage() {
     assert!(
         problems
             .iter()
-            .any(|p| p.contains("c1") && p.contains("not ordered")),
+            .any(|p| p.message.contains("c1") && p.kind == FindingKind::Hazard),
         "{problems:?}"
     );
     // The stage the read runs in, or TOP_OF_PIPE (every stage, in a wait's
@@ -1495,7 +1499,7 @@ fn the_checker_notices_a_narrowed_wait_stage() {
     assert!(
         problems
             .iter()
-            .any(|p| p.contains("c1") && p.contains("not ordered")),
+            .any(|p| p.message.contains("c1") && p.kind == FindingKind::Hazard),
         "{problems:?}"
     );
     // The classic race: a layout transition whose first scope is
@@ -1511,7 +1515,7 @@ fn the_checker_notices_a_narrowed_wait_stage() {
     racing.passes[c1].barriers[t].src_stage = S::TOP_OF_PIPE;
     let problems = check_plan(&g, &racing);
     assert!(
-        problems.iter().any(|p| p.contains("not ordered")),
+        problems.iter().any(|p| p.kind == FindingKind::Hazard),
         "{problems:?}"
     );
 }
@@ -1528,7 +1532,9 @@ fn the_checker_notices_graphics_stages_on_the_compute_family() {
     widened.submissions[si].end_barriers[0].dst_stage |= S::FRAGMENT_SHADER;
     let problems = check_plan(&g, &widened);
     assert!(
-        problems.iter().any(|p| p.contains("does not support")),
+        problems
+            .iter()
+            .any(|p| p.kind == FindingKind::UnsupportedStage),
         "{problems:?}"
     );
     // The same widening on the graphics family is legal there.
@@ -1546,7 +1552,9 @@ fn the_checker_notices_graphics_stages_on_the_compute_family() {
     wait.submissions[ci].waits[0].stage = S::FRAGMENT_SHADER;
     let problems = check_plan(&g, &wait);
     assert!(
-        problems.iter().any(|p| p.contains("does not support")),
+        problems
+            .iter()
+            .any(|p| p.kind == FindingKind::UnsupportedStage),
         "{problems:?}"
     );
 }
@@ -1668,7 +1676,7 @@ fn one_subresource_in_two_layouts_in_one_pass_is_an_error() {
     {
         let mut p = g.add_pass("both", GFX);
         p.read(t, Access::ComputeSampledRead);
-        p.write_range(t, Access::ComputeStorageWrite, Subresources::mip(1));
+        let _ = p.write_range(t, Access::ComputeStorageWrite, Subresources::mip(1));
     }
     assert!(
         matches!(graph_error(&g), GraphError::BadAccess { ref pass, .. } if pass == "both"),
@@ -1767,7 +1775,7 @@ fn the_checker_notices_a_missing_barrier() {
     plan.passes[r].barriers.clear();
     let problems = check_plan(&g, &plan);
     assert!(
-        problems.iter().any(|p| p.contains("layout")),
+        problems.iter().any(|p| p.kind == FindingKind::Layout),
         "{problems:?}"
     );
 
@@ -1783,7 +1791,7 @@ fn the_checker_notices_a_missing_barrier() {
     plan.passes[r].barriers.clear();
     let problems = check_plan(&g, &plan);
     assert!(
-        problems.iter().any(|p| p.contains("not ordered")),
+        problems.iter().any(|p| p.kind == FindingKind::Hazard),
         "{problems:?}"
     );
 
@@ -1837,7 +1845,9 @@ fn the_checker_notices_a_missing_barrier() {
         *old_layout = L::UNDEFINED;
     }
     assert!(
-        check_plan(&g, &plan).iter().any(|p| p.contains("discard")),
+        check_plan(&g, &plan)
+            .iter()
+            .any(|p| p.kind == FindingKind::Contents),
         "{:?}",
         check_plan(&g, &plan)
     );
@@ -1870,7 +1880,9 @@ fn the_checker_notices_a_transition_on_the_wrong_family() {
     assert_eq!(plan.submissions[exit].lane, 0);
     plan.submissions[exit].end_barriers.push(b);
     assert!(
-        check_plan(&g, &plan).iter().any(|p| p.contains("family")),
+        check_plan(&g, &plan)
+            .iter()
+            .any(|p| p.kind == FindingKind::Ownership),
         "{:?}",
         check_plan(&g, &plan)
     );
@@ -2238,7 +2250,7 @@ proptest! {
                 Err(e) => return Err(TestCaseError::fail(format!("{mode:?} two={two}: {e}"))),
             };
             let problems = check_plan(&graph, &plan);
-            prop_assert!(problems.is_empty(), "{:?} two={}:\n{}\n{}", mode, two, problems.join("\n"), plan);
+            prop_assert!(problems.is_empty(), "{:?} two={}:\n{}\n{}", mode, two, problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("\n"), plan);
             prop_assert_eq!(plan.passes.len(), r.passes.len());
 
             for (_, b) in barriers_in_order(&plan) {
@@ -2625,7 +2637,7 @@ proptest! {
         for (queues, mode, _) in SETUPS {
             if let Ok(plan) = graph.compile(&queues, mode) {
                 let problems = check_plan(&graph, &plan);
-                prop_assert!(problems.is_empty(), "{:?}:\n{}\n{}", mode, problems.join("\n"), plan);
+                prop_assert!(problems.is_empty(), "{:?}:\n{}\n{}", mode, problems.iter().map(|p| p.to_string()).collect::<Vec<_>>().join("\n"), plan);
             }
         }
     }

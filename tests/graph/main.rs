@@ -1,4 +1,5 @@
-//! Device-free tests: frame-graph plans and their checker, normal
+//! Device-free tests: frame-graph plans and their checker, dispatch
+//! bindings checked against reflection at compile, normal
 //! reconstruction and camera conventions on the CPU reference, the ray
 //! tracer, scenes and OBJ loading, the generated shader interface and the
 //! committed SPIR-V. None of them opens a Vulkan device, so this binary runs
@@ -10,6 +11,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod bindings;
 mod graph_plan;
 mod normals_and_cameras;
 mod raytrace;

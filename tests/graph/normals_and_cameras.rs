@@ -136,9 +136,10 @@ fn conventions(aspect: f32) -> Vec<(&'static str, Mat4)> {
 fn every_camera_convention_gives_the_same_depth_and_ao() {
     let scene = TestScene::new(5);
     let view = test_camera(W, H).view();
-    let settings = SsaoSettings {
-        blur: vkao::ao::Blur::None,
-        ..SsaoSettings::preset(SsaoQuality::High)
+    let settings = {
+        let mut s = SsaoSettings::preset(SsaoQuality::High);
+        s.blur = vkao::ao::Blur::None;
+        s
     };
     let noise = vkao::reference::ssao::NoiseTexture::from_rg8(64, &vkao::ao::blue_noise_rg8(64, 7));
     let mut results: Vec<(&str, Vec<f32>, Vec<f32>)> = Vec::new();

@@ -69,7 +69,7 @@ fn graph(format: vk::Format) -> (FrameGraph<'static>, ImageHandle, ImageHandle) 
         ImportedImage {
             image: vk::Image::null(),
             desc: ImageDesc::new_2d(16, 8, format),
-            usage: vk::ImageUsageFlags::STORAGE,
+            usage: vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED,
             current: Access::Nothing,
             queue_family: 0,
         },
@@ -108,7 +108,10 @@ fn a_missing_binding_is_refused() {
     p.sampled_linear(blur_r8::binding::SRC, src);
     p.dispatch(&blur(), &[], [2, 1, 1]);
     let e = binding_error(&g);
-    assert!(e.contains("'blur'") && e.contains("was not given a resource"), "{e}");
+    assert!(
+        e.contains("'blur'") && e.contains("was not given a resource"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -127,7 +130,10 @@ fn a_slot_the_module_lacks_or_of_the_wrong_kind_is_refused() {
     p.sampled(blur_r8::binding::DST, src);
     p.dispatch(&blur(), &[], [2, 1, 1]);
     let e = binding_error(&g);
-    assert!(e.contains("but a storage image was given") || e.contains("but a sampled image was given"), "{e}");
+    assert!(
+        e.contains("but a storage image was given") || e.contains("but a sampled image was given"),
+        "{e}"
+    );
 }
 
 #[test]
