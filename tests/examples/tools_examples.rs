@@ -57,7 +57,7 @@ fn quality_scores_every_technique_against_ground_truth_and_scores_outside_images
         vkao::ao::Preset::ALL.len() - 1,
         "every preset but gtao:temporal: {json}"
     );
-    assert_eq!(baseline.len(), 15);
+    assert_eq!(baseline.len(), psnr.len());
     assert!(
         psnr.iter()
             .chain(&baseline)
