@@ -3,7 +3,8 @@
 //! that writes visibility (1 − occlusion) into the caller's output image.
 
 use crate::exec::{PipelineSet, SpecConstants};
-use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass};
+use crate::graph::{FrameGraph, ImageDesc, ImageHandle, QueueClass};
+use crate::shader::interface as iface;
 use crate::shader::interface::OutputFormat;
 use crate::shader::Module;
 use crate::{Error, Result};
@@ -60,24 +61,18 @@ fn pass(
     queue: QueueClass,
     size: (u32, u32),
 ) -> Result<ImageHandle> {
+    // Every output variant of blur.comp has blur_packed's ids and slots.
     let pipe = pipelines.get(
         module,
         &SpecConstants::new()
-            .i32(0, kind as i32)
-            .i32(1, axis as i32)
-            .i32(2, 0),
+            .i32(iface::blur_packed::spec::KIND, kind as i32)
+            .i32(iface::blur_packed::spec::AXIS, axis as i32)
+            .i32(iface::blur_packed::spec::ITERATION, 0),
     )?;
     let mut p = graph.add_pass(name, queue);
-    p.read(src, Access::ComputeSampledRead);
-    let dst = p.write(dst, Access::ComputeStorageWrite);
-    p.record(move |ctx| {
-        ctx.dispatch(
-            &pipe,
-            &[Binding::sampled_linear(0, src), Binding::storage(1, dst)],
-            &[],
-            pipe.groups_for(size.0, size.1, 1),
-        )
-    });
+    p.sampled_linear(iface::blur_packed::binding::SRC, src);
+    let dst = p.storage(iface::blur_packed::binding::DST, dst);
+    p.dispatch(&pipe, &[], pipe.groups_for(size.0, size.1, 1));
     Ok(dst)
 }
 

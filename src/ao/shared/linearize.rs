@@ -3,7 +3,8 @@
 
 use crate::ao::Camera;
 use crate::exec::{PipelineSet, SpecConstants};
-use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass};
+use crate::graph::{FrameGraph, ImageDesc, ImageHandle, QueueClass};
+use crate::shader::interface as iface;
 use crate::shader::Module;
 use crate::{Error, Gpu, Result};
 use ash::vk;
@@ -22,33 +23,6 @@ pub const DEPTH_INPUT_FORMATS: [vk::Format; 4] = [
 #[derive(Debug, Clone)]
 pub struct Linearize {
     pipelines: Arc<PipelineSet>,
-}
-
-/// Push constants of glsl/linearize.comp.
-#[repr(C)]
-#[derive(Clone, Copy)]
-struct Params {
-    row_z: [f32; 4],
-    row_w: [f32; 4],
-    inv_size: [f32; 2],
-    forward: f32,
-    sky_depth: f32,
-}
-
-impl Params {
-    fn bytes(&self) -> Vec<u8> {
-        let mut v = Vec::with_capacity(48);
-        for f in self
-            .row_z
-            .iter()
-            .chain(&self.row_w)
-            .chain(&self.inv_size)
-            .chain([&self.forward, &self.sky_depth])
-        {
-            v.extend_from_slice(&f.to_le_bytes());
-        }
-        v
-    }
 }
 
 impl Linearize {
@@ -97,25 +71,18 @@ impl Linearize {
         let (w, h) = (desc.extent.width, desc.extent.height);
         let out = graph.create_image("linear depth", ImageDesc::new_2d(w, h, format));
         let [row_z, row_w] = camera.linearize_rows();
-        let params = Params {
-            row_z: row_z.to_array(),
-            row_w: row_w.to_array(),
+        // Both variants of linearize.comp share linearize_r32f's interface.
+        let push = iface::linearize_r32f::Push {
+            inv_row_z: row_z.to_array(),
+            inv_row_w: row_w.to_array(),
             inv_size: [1.0 / w.max(1) as f32, 1.0 / h.max(1) as f32],
             forward: camera.forward_sign(),
             sky_depth: camera.sky_depth(),
         };
         let mut pass = graph.add_pass("linearize depth", queue);
-        pass.read(depth, Access::ComputeSampledRead);
-        let out = pass.write(out, Access::ComputeStorageWrite);
-        pass.record(move |ctx| {
-            let groups = pipeline.groups_for(w, h, 1);
-            ctx.dispatch(
-                &pipeline,
-                &[Binding::sampled(0, depth), Binding::storage(1, out)],
-                &params.bytes(),
-                groups,
-            )
-        });
+        pass.sampled(iface::linearize_r32f::binding::DEPTH_IN, depth);
+        let out = pass.storage(iface::linearize_r32f::binding::LINEAR_OUT, out);
+        pass.dispatch(&pipeline, push.as_bytes(), pipeline.groups_for(w, h, 1));
         Ok(out)
     }
 }
