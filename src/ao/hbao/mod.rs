@@ -7,7 +7,8 @@ pub use settings::{HbaoQuality, HbaoSettings};
 use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::Deinterleave;
 use crate::exec::{PipelineSet, SpecConstants};
-use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
+use crate::graph::{FrameGraph, ImageDesc, ImageHandle, Subresources};
+use crate::shader::interface as iface;
 use crate::shader::interface::OutputFormat;
 use crate::shader::Module;
 use crate::{Gpu, Result};
@@ -81,26 +82,20 @@ impl Hbao {
             .pipelines
             .get(module, &Self::spec(inputs, s, normal_mode))?;
         let push = Self::push(inputs, s, w, h);
-        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
         let mut p = graph.add_pass("hbao layered", inputs.queue);
-        p.read(layers, Access::ComputeSampledRead)
-            .read(depth, Access::ComputeSampledRead);
-        if let Some(n) = normals {
-            p.read(n, Access::ComputeSampledRead);
+        p.sampled(iface::hbao_layered::binding::LAYERS, layers)
+            .sampled(iface::hbao_layered::binding::DEPTH_TEX, inputs.depth);
+        if let Some(n) = inputs.normals {
+            p.sampled(iface::hbao_layered_normals::binding::NORMAL_TEX, n.image);
         }
-        let ao_layers = p.write(ao_layers, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            let mut b = vec![
-                Binding::sampled(0, depth),
-                Binding::sampled(1, layers),
-                Binding::storage_range(3, ao_layers, crate::graph::Subresources::ALL),
-            ];
-            if let Some(n) = normals {
-                b.push(Binding::sampled(2, n));
-            }
-            let g = pipe.groups_for(lw, lh, 1);
-            ctx.dispatch(&pipe, &b, &push, [g[0], g[1], 4])
-        });
+        let ao_layers = p.storage_range(
+            iface::hbao_layered::binding::AO_OUT,
+            ao_layers,
+            Subresources::ALL,
+            Subresources::ALL,
+        );
+        let g = pipe.groups_for(lw, lh, 1);
+        p.dispatch(&pipe, push.as_bytes(), [g[0], g[1], 4]);
         let raw = graph.create_image("hbao ao", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
         let raw = self.deinterleave.add_interleave_module(
             graph,
@@ -125,12 +120,13 @@ impl Hbao {
         let last = crate::ao::output_variant(Module::HbaoBlur, output)?;
         let cam = inputs.camera;
         let pzw = cam.shader_coefficients()[2];
-        let sharpness = s.blur_sharpness;
-        let push: Vec<u8> = pzw
-            .iter()
-            .chain([cam.sky_depth(), cam.forward_sign(), sharpness].iter())
-            .flat_map(|f| f.to_le_bytes())
-            .collect();
+        // Every output variant of hbao_blur.comp has hbao_blur's interface.
+        let push = iface::hbao_blur::Push {
+            pzw,
+            sky_depth: cam.sky_depth(),
+            forward: cam.forward_sign(),
+            sharpness: s.blur_sharpness,
+        };
         let depth = inputs.depth;
         let blur_pass = |g: &mut FrameGraph<'_>,
                          name: &str,
@@ -139,27 +135,15 @@ impl Hbao {
                          src: ImageHandle,
                          dst: ImageHandle|
          -> Result<ImageHandle> {
-            let pipe = self
-                .pipelines
-                .get(module, &SpecConstants::new().i32(0, axis))?;
-            let mut push = push.clone();
-            push.resize(pipe.reflection().push_constant_size as usize, 0);
+            let pipe = self.pipelines.get(
+                module,
+                &SpecConstants::new().i32(iface::hbao_blur::spec::AXIS, axis),
+            )?;
             let mut p = g.add_pass(name, inputs.queue);
-            p.read(src, Access::ComputeSampledRead)
-                .read(depth, Access::ComputeSampledRead);
-            let out = p.write(dst, Access::ComputeStorageWrite);
-            p.record(move |ctx| {
-                ctx.dispatch(
-                    &pipe,
-                    &[
-                        Binding::sampled(0, src),
-                        Binding::sampled(1, depth),
-                        Binding::storage(2, out),
-                    ],
-                    &push,
-                    pipe.groups_for(w, h, 1),
-                )
-            });
+            p.sampled(iface::hbao_blur::binding::AO_IN, src)
+                .sampled(iface::hbao_blur::binding::DEPTH_TEX, depth);
+            let out = p.storage(iface::hbao_blur::binding::DST, dst);
+            p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
             Ok(out)
         };
         let tmp = graph.create_image("hbao blur x", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
@@ -167,35 +151,38 @@ impl Hbao {
         blur_pass(graph, "hbao blur y", last, 1, tmp, inputs.output)
     }
 
+    /// Specialization of every hbao.comp variant (same ids in each).
     fn spec(inputs: &AoInputs, s: &HbaoSettings, normal_mode: i32) -> SpecConstants {
         SpecConstants::new()
-            .i32(0, s.directions as i32)
-            .i32(1, s.steps as i32)
-            .i32(2, normal_mode)
+            .i32(iface::hbao::spec::DIRECTIONS, s.directions as i32)
+            .i32(iface::hbao::spec::STEPS, s.steps as i32)
+            .i32(iface::hbao::spec::NORMAL_MODE, normal_mode)
             .bool(
-                3,
+                iface::hbao_normals::spec::WORLD_NORMALS,
                 inputs
                     .normals
                     .is_some_and(|n| n.space == NormalSpace::World),
             )
-            .bool(4, inputs.camera.is_orthographic())
+            .bool(
+                iface::hbao::spec::ORTHOGRAPHIC,
+                inputs.camera.is_orthographic(),
+            )
     }
 
-    fn push(inputs: &AoInputs, s: &HbaoSettings, w: u32, h: u32) -> Vec<u8> {
+    /// Push constants of every hbao.comp variant (same layout in each).
+    fn push(inputs: &AoInputs, s: &HbaoSettings, w: u32, h: u32) -> iface::hbao::Push {
         let cam = &inputs.camera;
         let [px, py, pzw] = cam.shader_coefficients();
         let m = cam.normal_matrix().transpose();
-        let v: Vec<f32> = [
-            [px[0], px[1], px[2], 1.0 / w as f32],
-            [py[0], py[1], py[2], 1.0 / h as f32],
+        iface::hbao::Push {
+            px: [px[0], px[1], px[2], 1.0 / w as f32],
+            py: [py[0], py[1], py[2], 1.0 / h as f32],
             pzw,
-            [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
-            [m.y_axis.x, m.y_axis.y, m.y_axis.z, s.angle_bias],
-            [m.z_axis.x, m.z_axis.y, m.z_axis.z, s.strength],
-            [0.0, cam.sky_depth(), cam.forward_sign(), 0.0],
-        ]
-        .concat();
-        v.iter().flat_map(|f| f.to_le_bytes()).collect()
+            normal_x: [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
+            normal_y: [m.y_axis.x, m.y_axis.y, m.y_axis.z, s.angle_bias],
+            normal_z: [m.z_axis.x, m.z_axis.y, m.z_axis.z, s.strength],
+            misc: [0.0, cam.sky_depth(), cam.forward_sign(), 0.0],
+        }
     }
 
     /// The horizon pass: occlusion into `out` (R8).
@@ -221,20 +208,13 @@ impl Hbao {
             .pipelines
             .get(module, &Self::spec(inputs, s, normal_mode))?;
         let push = Self::push(inputs, s, w, h);
-        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
         let mut p = graph.add_pass("hbao", inputs.queue);
-        p.read(depth, Access::ComputeSampledRead);
-        if let Some(n) = normals {
-            p.read(n, Access::ComputeSampledRead);
+        p.sampled(iface::hbao::binding::DEPTH_TEX, inputs.depth);
+        if let Some(n) = inputs.normals {
+            p.sampled(iface::hbao_normals::binding::NORMAL_TEX, n.image);
         }
-        let out = p.write(out, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            let mut b = vec![Binding::sampled(0, depth), Binding::storage(3, out)];
-            if let Some(n) = normals {
-                b.push(Binding::sampled(2, n));
-            }
-            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
-        });
+        let out = p.storage(iface::hbao::binding::AO_OUT, out);
+        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
         Ok(out)
     }
 }
