@@ -39,6 +39,15 @@ impl<'a> PassBuilder<'_, 'a> {
         self
     }
 
+    /// Samples all of `image` with nearest filtering at binding `slot` too,
+    /// declaring nothing: for an image this pass already declared with
+    /// `sampled*` that a second binding reads as well (a declared second
+    /// read would change the plan). `compile` checks the declaration.
+    pub fn sampled_again(&mut self, slot: u32, image: ImageHandle) -> &mut Self {
+        self.bind(Binding::sampled(slot, image));
+        self
+    }
+
     /// Samples `view` of `image` at binding `slot`, declaring a read of
     /// `read` (a superset of the view when other subresources must be in
     /// the same layout).

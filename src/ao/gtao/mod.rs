@@ -12,7 +12,8 @@ use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::ImportanceMap;
 use crate::ao::NoiseKind;
 use crate::exec::{PipelineSet, SpecConstants};
-use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, Subresources};
+use crate::graph::{Access, FrameGraph, ImageDesc, ImageHandle, Subresources};
+use crate::shader::interface as iface;
 use crate::shader::interface::OutputFormat;
 use crate::shader::Module;
 use crate::{Error, Gpu, Result};
@@ -83,23 +84,15 @@ impl Gtao {
                 (Module::GtaoDenoise, dst)
             };
             let pipe = self.pipelines.get(module, &SpecConstants::new())?;
-            let albedo = settings.multi_bounce_albedo.unwrap_or(-1.0);
-            let push: Vec<u8> = [settings.denoise_blur_beta, albedo]
-                .iter()
-                .flat_map(|f| f.to_le_bytes())
-                .collect();
+            // Every output variant of gtao_denoise.comp has its interface.
+            let push = iface::gtao_denoise::Push {
+                blur_beta: settings.denoise_blur_beta,
+                albedo: settings.multi_bounce_albedo.unwrap_or(-1.0),
+            };
             let mut p = graph.add_pass(&format!("gtao denoise {}", pass + 1), inputs.queue);
-            p.read(src, Access::ComputeSampledRead);
-            let out = p.write(target, Access::ComputeStorageWrite);
-            let s = src;
-            p.record(move |ctx| {
-                ctx.dispatch(
-                    &pipe,
-                    &[Binding::sampled(0, s), Binding::storage(1, out)],
-                    &push,
-                    pipe.groups_for(w, h, 1),
-                )
-            });
+            p.sampled(iface::gtao_denoise::binding::SRC, src);
+            let out = p.storage(iface::gtao_denoise::binding::DST, target);
+            p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
             if last {
                 return Ok(out);
             }
@@ -151,61 +144,43 @@ impl Gtao {
         let cam = inputs.camera;
         let [rz, rw] = cam.linearize_rows();
         let (w, h) = (desc.extent.width, desc.extent.height);
-        let falloff = settings.radius * settings.falloff_range;
-        let push: Vec<u8> = rz
-            .to_array()
-            .iter()
-            .chain(rw.to_array().iter())
-            .chain(
-                [
-                    1.0 / w as f32,
-                    1.0 / h as f32,
-                    cam.forward_sign(),
-                    cam.sky_depth(),
-                    falloff,
-                ]
-                .iter(),
-            )
-            .flat_map(|f| f.to_le_bytes())
-            .collect();
+        let push = iface::gtao_prefilter::Push {
+            inv_row_z: rz.to_array(),
+            inv_row_w: rw.to_array(),
+            inv_size: [1.0 / w as f32, 1.0 / h as f32],
+            forward: cam.forward_sign(),
+            sky_depth: cam.sky_depth(),
+            falloff: settings.radius * settings.falloff_range,
+        };
         for level in 0..desc.mip_levels {
             let first = level == 0;
-            let pipe = self
-                .pipelines
-                .get(Module::GtaoPrefilter, &SpecConstants::new().bool(0, first))?;
-            let mut push = push.clone();
-            push.resize(pipe.reflection().push_constant_size as usize, 0);
+            let pipe = self.pipelines.get(
+                Module::GtaoPrefilter,
+                &SpecConstants::new().bool(iface::gtao_prefilter::spec::FIRST_LEVEL, first),
+            )?;
             let e = desc.mip_extent(level);
             let mut p = graph.add_pass(&format!("gtao depth mip {level}"), inputs.queue);
-            let src_depth = inputs.depth;
-            let prev = mips;
             if first {
-                p.read(src_depth, Access::ComputeSampledRead);
+                p.sampled(iface::gtao_prefilter::binding::SRC, inputs.depth);
             } else {
-                p.read_range(
-                    prev,
-                    Access::ComputeSampledRead,
+                p.sampled_range(
+                    iface::gtao_prefilter::binding::SRC,
+                    mips,
+                    Subresources::mip(level - 1),
                     Subresources::mip(level - 1),
                 );
             }
-            let out = p.write_range(prev, Access::ComputeStorageWrite, Subresources::mip(level));
-            p.record(move |ctx| {
-                let src = if first {
-                    Binding::sampled(0, src_depth)
-                } else {
-                    Binding::sampled_range(0, prev, Subresources::mip(level - 1))
-                };
-                ctx.dispatch(
-                    &pipe,
-                    &[
-                        src,
-                        Binding::storage_range(1, out, Subresources::mip(level)),
-                    ],
-                    &push,
-                    pipe.groups_for(e.width, e.height, 1),
-                )
-            });
-            mips = out;
+            mips = p.storage_range(
+                iface::gtao_prefilter::binding::DST,
+                mips,
+                Subresources::mip(level),
+                Subresources::mip(level),
+            );
+            p.dispatch(
+                &pipe,
+                push.as_bytes(),
+                pipe.groups_for(e.width, e.height, 1),
+            );
         }
         Ok(mips)
     }
@@ -255,31 +230,18 @@ impl Gtao {
             &self.noise.image,
             Access::ComputeSampledRead,
         );
-        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
+        // The four variants share gtao's slots; the optional ones come from
+        // the variants that have them.
         let mut p = graph.add_pass("gtao", inputs.queue);
-        p.read(mips, Access::ComputeSampledRead)
-            .read(depth, Access::ComputeSampledRead)
-            .read(noise, Access::ComputeSampledRead);
-        if let Some(n) = normals {
-            p.read(n, Access::ComputeSampledRead);
+        p.sampled(iface::gtao::binding::DEPTH_MIPS, mips)
+            .sampled(iface::gtao::binding::DEPTH_TEX, inputs.depth)
+            .sampled(iface::gtao::binding::NOISE_TEX, noise);
+        if let Some(n) = inputs.normals {
+            p.sampled(iface::gtao_normals::binding::NORMAL_TEX, n.image);
         }
-        let out = p.write(out, Access::ComputeStorageWrite);
-        let bent = bent.map(|b| p.write(b, Access::ComputeStorageWrite));
-        p.record(move |ctx| {
-            let mut b = vec![
-                Binding::sampled(0, mips),
-                Binding::sampled(1, depth),
-                Binding::storage(3, out),
-                Binding::sampled(4, noise),
-            ];
-            if let Some(n) = normals {
-                b.push(Binding::sampled(2, n));
-            }
-            if let Some(bn) = bent {
-                b.push(Binding::storage(6, bn));
-            }
-            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
-        });
+        let out = p.storage(iface::gtao::binding::AO_OUT, out);
+        let bent = bent.map(|b| p.storage(iface::gtao_bent::binding::BENT_OUT, b));
+        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
         Ok((out, bent))
     }
 }
@@ -291,8 +253,8 @@ fn unreachable_output() -> Result<ImageHandle> {
     })
 }
 
-/// Push constants of glsl/gtao.comp.
-/// Specialization of glsl/gtao.comp.
+/// Specialization of glsl/gtao.comp (every variant has gtao's ids, and
+/// the normal-input ones WORLD_NORMALS).
 fn main_spec(
     inputs: &AoInputs,
     settings: &GtaoSettings,
@@ -301,17 +263,23 @@ fn main_spec(
     normal_mode: i32,
 ) -> SpecConstants {
     SpecConstants::new()
-        .i32(0, slices)
-        .i32(1, steps as i32)
-        .i32(2, normal_mode)
+        .i32(iface::gtao::spec::SLICES, slices)
+        .i32(iface::gtao::spec::STEPS, steps as i32)
+        .i32(iface::gtao::spec::NORMAL_MODE, normal_mode)
         .bool(
-            3,
+            iface::gtao_normals::spec::WORLD_NORMALS,
             inputs
                 .normals
                 .is_some_and(|n| n.space == NormalSpace::World),
         )
-        .bool(4, inputs.camera.is_orthographic())
-        .bool(5, settings.noise == NoiseKind::Blue)
+        .bool(
+            iface::gtao::spec::ORTHOGRAPHIC,
+            inputs.camera.is_orthographic(),
+        )
+        .bool(
+            iface::gtao::spec::BLUE_NOISE,
+            settings.noise == NoiseKind::Blue,
+        )
 }
 
 /// The depth pyramid image: five levels, fewer for tiny images.
@@ -322,6 +290,7 @@ fn pyramid(graph: &mut FrameGraph<'_>, w: u32, h: u32) -> ImageHandle {
     )
 }
 
+/// Push constants of glsl/gtao.comp (the same layout in every variant).
 /// `slice_index` / `cycle`: the temporal mode's slice of this frame and the
 /// number of slices it cycles through (0 / 1 for full-directional).
 pub(crate) fn main_push(
@@ -331,36 +300,34 @@ pub(crate) fn main_push(
     h: u32,
     slice_index: u32,
     cycle: u32,
-) -> Vec<u8> {
+) -> iface::gtao::Push {
     let cam = &inputs.camera;
     let [px, py, pzw] = cam.shader_coefficients();
     let m = cam.normal_matrix().transpose();
     let (ox, oy) = Gtao::noise_offset(inputs.frame);
-    let v: Vec<f32> = [
-        [px[0], px[1], px[2], 1.0 / w as f32],
-        [py[0], py[1], py[2], 1.0 / h as f32],
+    iface::gtao::Push {
+        px: [px[0], px[1], px[2], 1.0 / w as f32],
+        py: [py[0], py[1], py[2], 1.0 / h as f32],
         pzw,
-        [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
-        [m.y_axis.x, m.y_axis.y, m.y_axis.z, s.falloff_range],
-        [
+        normal_x: [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
+        normal_y: [m.y_axis.x, m.y_axis.y, m.y_axis.z, s.falloff_range],
+        normal_z: [
             m.z_axis.x,
             m.z_axis.y,
             m.z_axis.z,
             s.sample_distribution_power,
         ],
-        [
+        shape: [
             s.thin_occluder_compensation,
             s.final_value_power,
             s.depth_mip_sampling_offset,
             (ox + oy * 256) as f32,
         ],
-        [
+        misc: [
             slice_index as f32,
             cam.sky_depth(),
             cam.forward_sign(),
             cycle as f32,
         ],
-    ]
-    .concat();
-    v.iter().flat_map(|f| f.to_le_bytes()).collect()
+    }
 }

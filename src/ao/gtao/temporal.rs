@@ -6,7 +6,8 @@ use super::{
 };
 use crate::ao::inputs::AoInputs;
 use crate::exec::SpecConstants;
-use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, Subresources};
+use crate::graph::{Access, FrameGraph, ImageDesc, ImageHandle, Subresources};
+use crate::shader::interface as iface;
 use crate::shader::Module;
 use crate::{Error, Result};
 use ash::vk;
@@ -54,27 +55,15 @@ impl Gtao {
             "gtao slice",
             ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM),
         );
-        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
         let mut p = graph.add_pass("gtao slice", queue);
-        p.read(mips, Access::ComputeSampledRead)
-            .read(depth, Access::ComputeSampledRead)
-            .read(noise, Access::ComputeSampledRead);
-        if let Some(n) = normals {
-            p.read(n, Access::ComputeSampledRead);
+        p.sampled(iface::gtao_temporal::binding::DEPTH_MIPS, mips)
+            .sampled(iface::gtao_temporal::binding::DEPTH_TEX, inputs.depth)
+            .sampled(iface::gtao_temporal::binding::NOISE_TEX, noise);
+        if let Some(n) = inputs.normals {
+            p.sampled(iface::gtao_temporal_normals::binding::NORMAL_TEX, n.image);
         }
-        let current = p.write(current, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            let mut b = vec![
-                Binding::sampled(0, mips),
-                Binding::sampled(1, depth),
-                Binding::storage(3, current),
-                Binding::sampled(4, noise),
-            ];
-            if let Some(n) = normals {
-                b.push(Binding::sampled(2, n));
-            }
-            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
-        });
+        let current = p.storage(iface::gtao_temporal::binding::AO_OUT, current);
+        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
 
         // History: read last frame's image, write the other.
         let mut guard = self
@@ -130,46 +119,38 @@ impl Gtao {
             Module::GtaoAccumulate
         };
         let acc = self.pipelines.get(acc_module, &SpecConstants::new())?;
-        let acc_push: Vec<u8> = [
-            slices as f32,
-            settings.final_value_power,
-            GTAO_DISOCCLUSION_TOLERANCE,
-            if reset { 1.0 } else { 0.0 },
-        ]
-        .iter()
-        .flat_map(|f| f.to_le_bytes())
-        .collect();
+        // Both variants have gtao_accumulate's interface; MOTION comes from
+        // the one that has it.
+        let acc_push = iface::gtao_accumulate::Push {
+            window: slices as f32,
+            final_power: settings.final_value_power,
+            tolerance: GTAO_DISOCCLUSION_TOLERANCE,
+            reset: if reset { 1.0 } else { 0.0 },
+        };
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
         let mut p = graph.add_pass("gtao accumulate", queue);
-        p.read(current, Access::ComputeSampledRead).read_range(
-            mips,
-            Access::ComputeSampledRead,
-            Subresources::mip(0),
-        );
-        // With no history yet the shader's history binding reads `current`
-        // (ignored through `reset`), which the pass already declares.
-        let prev = if reset { None } else { Some(prev) };
-        if let Some(prv) = prev {
-            p.read(prv, Access::ComputeSampledRead);
+        p.sampled(iface::gtao_accumulate::binding::CURRENT, current)
+            .sampled_range(
+                iface::gtao_accumulate::binding::DISTANCE_TEX,
+                mips,
+                Subresources::mip(0),
+                Subresources::mip(0),
+            );
+        if reset {
+            // With no history yet the shader's history binding reads
+            // `current` (ignored through `reset`), which the pass already
+            // declares.
+            p.sampled_again(iface::gtao_accumulate::binding::HISTORY, current);
+        } else {
+            p.sampled(iface::gtao_accumulate::binding::HISTORY, prev);
         }
         if let Some(m) = motion {
-            p.read(m, Access::ComputeSampledRead);
+            p.sampled(iface::gtao_accumulate_motion::binding::MOTION, m);
         }
-        let next = p.write(next, Access::ComputeStorageWrite);
-        let raw = p.write(raw, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            let mut b = vec![
-                Binding::sampled(0, current),
-                Binding::sampled(1, prev.unwrap_or(current)),
-                Binding::storage(3, next),
-                Binding::storage(4, raw),
-                Binding::sampled_range(5, mips, Subresources::mip(0)),
-            ];
-            if let Some(m) = motion {
-                b.push(Binding::sampled(2, m));
-            }
-            ctx.dispatch(&acc, &b, &acc_push, acc.groups_for(w, h, 1))
-        });
+        // The history lives on in this node, not in the graph's handles.
+        p.storage(iface::gtao_accumulate::binding::HISTORY_OUT, next);
+        let raw = p.storage(iface::gtao_accumulate::binding::AO_OUT, raw);
+        p.dispatch(&acc, acc_push.as_bytes(), acc.groups_for(w, h, 1));
         self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))
     }
 }

@@ -5,7 +5,8 @@ use super::{main_push, pyramid, Gtao, GtaoQuality, GtaoSettings};
 use crate::ao::inputs::AoInputs;
 use crate::ao::NoiseKind;
 use crate::exec::SpecConstants;
-use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle};
+use crate::graph::{Access, FrameGraph, ImageDesc, ImageHandle};
+use crate::shader::interface as iface;
 use crate::shader::Module;
 use crate::{Error, Result};
 use ash::vk;
@@ -52,43 +53,36 @@ impl Gtao {
             });
         }
         let spec = SpecConstants::new()
-            .i32(0, slices as i32)
-            .i32(1, steps as i32)
-            .i32(2, normal_mode)
-            .bool(4, inputs.camera.is_orthographic())
-            .bool(5, settings.noise == NoiseKind::Blue);
+            .i32(iface::gtao_adaptive::spec::SLICES, slices as i32)
+            .i32(iface::gtao_adaptive::spec::STEPS, steps as i32)
+            .i32(iface::gtao_adaptive::spec::NORMAL_MODE, normal_mode)
+            .bool(
+                iface::gtao_adaptive::spec::ORTHOGRAPHIC,
+                inputs.camera.is_orthographic(),
+            )
+            .bool(
+                iface::gtao_adaptive::spec::BLUE_NOISE,
+                settings.noise == NoiseKind::Blue,
+            );
         let pipe = self.pipelines.get(Module::GtaoAdaptive, &spec)?;
+        // gtao's layout, which gtao_adaptive shares.
         let mut push = main_push(inputs, settings, w, h, 0, 1);
         // misc.w carries the adaptive limit in this variant (CACAO's default).
-        push[124..128].copy_from_slice(&0.45f32.to_le_bytes());
+        push.misc[3] = 0.45;
         let noise = graph.import_shared(
             "gtao blue noise",
             &self.noise.image,
             Access::ComputeSampledRead,
         );
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
-        let depth = inputs.depth;
         let mut p = graph.add_pass("gtao adaptive", inputs.queue);
-        p.read(mips, Access::ComputeSampledRead)
-            .read(depth, Access::ComputeSampledRead)
-            .read(noise, Access::ComputeSampledRead)
-            .read(imp, Access::ComputeSampledRead)
-            .read_buffer(counter, Access::ComputeStorageRead);
-        let raw = p.write(raw, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            let b = [
-                Binding::sampled(0, mips),
-                Binding::sampled(1, depth),
-                Binding::storage(3, raw),
-                Binding::sampled(4, noise),
-                Binding::sampled(7, imp),
-                Binding::StorageBuffer {
-                    binding: 8,
-                    buffer: counter,
-                },
-            ];
-            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(w, h, 1))
-        });
+        p.sampled(iface::gtao_adaptive::binding::DEPTH_MIPS, mips)
+            .sampled(iface::gtao_adaptive::binding::DEPTH_TEX, inputs.depth)
+            .sampled(iface::gtao_adaptive::binding::NOISE_TEX, noise)
+            .sampled(iface::gtao_adaptive::binding::IMPORTANCE_TEX, imp)
+            .storage_buffer_read(iface::gtao_adaptive::binding::LOAD_COUNTER, counter);
+        let raw = p.storage(iface::gtao_adaptive::binding::AO_OUT, raw);
+        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
         self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))
     }
 
