@@ -8,9 +8,10 @@ mod settings;
 pub use settings::{CacaoQuality, CacaoSettings, CacaoShape};
 
 use crate::ao::inputs::{AoInputs, NormalSpace};
-use crate::ao::shared::{half, read_layers, write_layers, Deinterleave, ImportanceMap};
+use crate::ao::shared::{half, Deinterleave, ImportanceMap};
 use crate::exec::{PipelineSet, SpecConstants};
-use crate::graph::{Access, Binding, FrameGraph, ImageDesc, ImageHandle, QueueClass, Subresources};
+use crate::graph::{FrameGraph, ImageDesc, ImageHandle, QueueClass, Subresources};
+use crate::shader::interface as iface;
 use crate::shader::Module;
 use crate::{Error, Gpu, Result};
 use ash::vk;
@@ -198,83 +199,82 @@ impl Cacao {
                 .pipelines
                 .get(Module::CacaoMip, &SpecConstants::new())?;
             let e = desc.mip_extent(m);
-            let push = (shape.layer_step as i32).to_le_bytes().to_vec();
+            let push = iface::cacao_mip::Push {
+                layer_step: shape.layer_step as i32,
+            };
             let count = 4u32.div_ceil(shape.layer_step);
-            let src = layers;
+            let groups = pipe.groups_for(e.width, e.height, 1);
             let mut p = graph.add_pass(&format!("cacao depth mip {m}"), queue);
-            read_layers(
-                &mut p,
-                src,
-                shape.layer_step,
+            // Every layer of the two mips (see the interleave module).
+            p.sampled_range(
+                iface::cacao_mip::binding::SRC,
+                layers,
                 Subresources::mip(m - 1),
-                Access::ComputeSampledRead,
+                Subresources::mip(m - 1),
             );
-            let dst = write_layers(&mut p, src, shape.layer_step, Subresources::mip(m));
-            p.record(move |ctx| {
-                let groups = pipe.groups_for(e.width, e.height, 1);
-                ctx.dispatch(
-                    &pipe,
-                    &[
-                        Binding::sampled_range(0, src, Subresources::mip(m - 1)),
-                        Binding::storage_range(1, dst, Subresources::mip(m)),
-                    ],
-                    &push,
-                    [groups[0], groups[1], count],
-                )
-            });
-            layers = dst;
+            layers = p.storage_range(
+                iface::cacao_mip::binding::DST,
+                layers,
+                Subresources::mip(m),
+                Subresources::mip(m),
+            );
+            p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
         }
         Ok(layers)
     }
 
-    fn ssao_push(inputs: &AoInputs, s: &CacaoSettings, w: u32, h: u32) -> Vec<u8> {
+    /// Push constants of every cacao_ssao.comp variant (base and adaptive
+    /// have the same layout).
+    fn ssao_push(inputs: &AoInputs, s: &CacaoSettings, w: u32, h: u32) -> iface::cacao_ssao::Push {
         let cam = &inputs.camera;
         let [px, py, pzw] = cam.shader_coefficients();
         let m = cam.normal_matrix().transpose();
-        let v: Vec<f32> = [
-            [px[0], px[1], px[2], 1.0 / w as f32],
-            [py[0], py[1], py[2], 1.0 / h as f32],
+        iface::cacao_ssao::Push {
+            px: [px[0], px[1], px[2], 1.0 / w as f32],
+            py: [py[0], py[1], py[2], 1.0 / h as f32],
             pzw,
-            [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
-            [
+            normal_x: [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
+            normal_y: [
                 m.y_axis.x,
                 m.y_axis.y,
                 m.y_axis.z,
                 s.horizon_angle_threshold,
             ],
-            [m.z_axis.x, m.z_axis.y, m.z_axis.z, s.shadow_strength()],
-            [
+            normal_z: [m.z_axis.x, m.z_axis.y, m.z_axis.z, s.shadow_strength()],
+            shape: [
                 s.shadow_power,
                 s.shadow_clamp,
                 s.fade_out_from,
                 s.fade_out_to,
             ],
-            [
+            misc: [
                 s.detail_shadow_strength,
                 cam.sky_depth(),
                 cam.forward_sign(),
                 s.adaptive_quality_limit,
             ],
-        ]
-        .concat();
-        v.iter().flat_map(|f| f.to_le_bytes()).collect()
+        }
     }
 
+    /// Specialization of every cacao_ssao.comp variant (same ids in each).
     fn ssao_spec(inputs: &AoInputs, s: &CacaoSettings, normal_mode: i32) -> SpecConstants {
         let shape = s.quality.shape();
         SpecConstants::new()
-            .i32(0, shape.tap_pairs as i32)
-            .i32(1, normal_mode)
-            .i32(2, shape.mips as i32)
-            .i32(3, shape.layer_step as i32)
+            .i32(iface::cacao_ssao::spec::TAP_PAIRS, shape.tap_pairs as i32)
+            .i32(iface::cacao_ssao::spec::NORMAL_MODE, normal_mode)
+            .i32(iface::cacao_ssao::spec::MIPS, shape.mips as i32)
+            .i32(iface::cacao_ssao::spec::LAYER_STEP, shape.layer_step as i32)
             .bool(
-                4,
+                iface::cacao_ssao_normals::spec::WORLD_NORMALS,
                 inputs
                     .normals
                     .is_some_and(|n| n.space == NormalSpace::World),
             )
-            .bool(5, inputs.camera.is_orthographic())
-            .i32(6, s.stride() as i32)
+            .bool(
+                iface::cacao_ssao::spec::ORTHOGRAPHIC,
+                inputs.camera.is_orthographic(),
+            )
+            .i32(iface::cacao_ssao::spec::STRIDE, s.stride() as i32)
     }
 
     /// Base SSAO node over every computed layer.
@@ -303,33 +303,22 @@ impl Cacao {
             .pipelines
             .get(module, &Self::ssao_spec(inputs, settings, normal_mode))?;
         let push = Self::ssao_push(inputs, settings, w, h);
-        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
         let count = 4u32.div_ceil(shape.layer_step);
+        let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
+        // Every layer, whatever `layer_step` (see the interleave module).
         let mut p = graph.add_pass("cacao ssao", inputs.queue);
-        read_layers(
-            &mut p,
-            layers,
-            shape.layer_step,
-            Subresources::ALL,
-            Access::ComputeSampledRead,
-        );
-        p.read(depth, Access::ComputeSampledRead);
-        if let Some(n) = normals {
-            p.read(n, Access::ComputeSampledRead);
+        p.sampled(iface::cacao_ssao::binding::LAYERS, layers)
+            .sampled(iface::cacao_ssao::binding::DEPTH_TEX, inputs.depth);
+        if let Some(n) = inputs.normals {
+            p.sampled(iface::cacao_ssao_normals::binding::NORMAL_TEX, n.image);
         }
-        let ao = write_layers(&mut p, ao, shape.layer_step, Subresources::ALL);
-        p.record(move |ctx| {
-            let mut b = vec![
-                Binding::sampled(0, layers),
-                Binding::sampled(1, depth),
-                Binding::storage_range(3, ao, Subresources::ALL),
-            ];
-            if let Some(n) = normals {
-                b.push(Binding::sampled(2, n));
-            }
-            let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
-            ctx.dispatch(&pipe, &b, &push, [groups[0], groups[1], count])
-        });
+        let ao = p.storage_range(
+            iface::cacao_ssao::binding::AO_OUT,
+            ao,
+            Subresources::ALL,
+            Subresources::ALL,
+        );
+        p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
         Ok(ao)
     }
 
@@ -370,53 +359,36 @@ impl Cacao {
             .pipelines
             .get(module, &Self::ssao_spec(inputs, settings, normal_mode))?;
         let push = Self::ssao_push(inputs, settings, w, h);
-        let (depth, normals) = (inputs.depth, inputs.normals.map(|n| n.image));
         let (imp, counter) = importance;
         let count = 4u32.div_ceil(shape.layer_step);
+        let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
+        // The three variants share cacao_adaptive's slots; the optional ones
+        // come from the variants that have them. Every layer, whatever
+        // `layer_step` (see the interleave module).
         let mut p = graph.add_pass("cacao adaptive", inputs.queue);
-        read_layers(
-            &mut p,
-            layers,
-            shape.layer_step,
-            Subresources::ALL,
-            Access::ComputeSampledRead,
-        );
-        read_layers(
-            &mut p,
-            base,
-            shape.layer_step,
-            Subresources::ALL,
-            Access::ComputeSampledRead,
-        );
-        p.read(depth, Access::ComputeSampledRead)
-            .read(imp, Access::ComputeSampledRead)
-            .read_buffer(counter, Access::ComputeStorageRead);
-        if let Some(n) = normals {
-            p.read(n, Access::ComputeSampledRead);
+        p.sampled(iface::cacao_adaptive::binding::LAYERS, layers)
+            .sampled(iface::cacao_adaptive::binding::BASE_AO, base)
+            .sampled(iface::cacao_adaptive::binding::DEPTH_TEX, inputs.depth)
+            .sampled(iface::cacao_adaptive::binding::IMPORTANCE_TEX, imp)
+            .storage_buffer_read(iface::cacao_adaptive::binding::LOAD_COUNTER, counter);
+        if let Some(n) = inputs.normals {
+            p.sampled(iface::cacao_adaptive_normals::binding::NORMAL_TEX, n.image);
         }
-        let out = write_layers(&mut p, out, shape.layer_step, Subresources::ALL);
-        let taps = taps.map(|t| write_layers(&mut p, t, shape.layer_step, Subresources::ALL));
-        p.record(move |ctx| {
-            let mut b = vec![
-                Binding::sampled(0, layers),
-                Binding::sampled(1, depth),
-                Binding::storage_range(3, out, Subresources::ALL),
-                Binding::sampled(4, imp),
-                Binding::StorageBuffer {
-                    binding: 5,
-                    buffer: counter,
-                },
-                Binding::sampled(6, base),
-            ];
-            if let Some(n) = normals {
-                b.push(Binding::sampled(2, n));
-            }
-            if let Some(t) = taps {
-                b.push(Binding::storage_range(7, t, Subresources::ALL));
-            }
-            let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
-            ctx.dispatch(&pipe, &b, &push, [groups[0], groups[1], count])
+        let out = p.storage_range(
+            iface::cacao_adaptive::binding::AO_OUT,
+            out,
+            Subresources::ALL,
+            Subresources::ALL,
+        );
+        let taps = taps.map(|t| {
+            p.storage_range(
+                iface::cacao_adaptive_debug::binding::TAPS_OUT,
+                t,
+                Subresources::ALL,
+                Subresources::ALL,
+            )
         });
+        p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
         Ok((out, taps))
     }
 
@@ -438,31 +410,21 @@ impl Cacao {
         })?;
         let pipe = self.pipelines.get(
             Module::CacaoBlur,
-            &SpecConstants::new().i32(0, layer_step as i32),
+            &SpecConstants::new().i32(iface::cacao_blur::spec::LAYER_STEP, layer_step as i32),
         )?;
-        let push = sharpness.to_le_bytes().to_vec();
+        let push = iface::cacao_blur::Push { sharpness };
         let count = 4u32.div_ceil(layer_step);
+        let groups = pipe.groups_for(d.extent.width, d.extent.height, 1);
+        // Every layer, whatever `layer_step` (see the interleave module).
         let mut p = graph.add_pass(&format!("cacao blur {}", index + 1), queue);
-        read_layers(
-            &mut p,
-            src,
-            layer_step,
+        p.sampled(iface::cacao_blur::binding::SRC, src);
+        let dst = p.storage_range(
+            iface::cacao_blur::binding::DST,
+            dst,
             Subresources::ALL,
-            Access::ComputeSampledRead,
+            Subresources::ALL,
         );
-        let dst = write_layers(&mut p, dst, layer_step, Subresources::ALL);
-        p.record(move |ctx| {
-            let groups = pipe.groups_for(d.extent.width, d.extent.height, 1);
-            ctx.dispatch(
-                &pipe,
-                &[
-                    Binding::sampled(0, src),
-                    Binding::storage_range(1, dst, Subresources::ALL),
-                ],
-                &push,
-                [groups[0], groups[1], count],
-            )
-        });
+        p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
         Ok(dst)
     }
 
@@ -478,26 +440,17 @@ impl Cacao {
         full: (u32, u32),
         queue: QueueClass,
     ) -> Result<ImageHandle> {
-        let pipe = self
-            .pipelines
-            .get(module, &SpecConstants::new().i32(0, layer_step as i32))?;
+        // Every output variant of cacao_apply.comp has cacao_apply_r8's
+        // interface.
+        let pipe = self.pipelines.get(
+            module,
+            &SpecConstants::new().i32(iface::cacao_apply_r8::spec::LAYER_STEP, layer_step as i32),
+        )?;
+        // Every layer, whatever `layer_step` (see the interleave module).
         let mut p = graph.add_pass("cacao apply", queue);
-        read_layers(
-            &mut p,
-            ao,
-            layer_step,
-            Subresources::ALL,
-            Access::ComputeSampledRead,
-        );
-        let out = p.write(output, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            ctx.dispatch(
-                &pipe,
-                &[Binding::sampled(0, ao), Binding::storage(1, out)],
-                &[],
-                pipe.groups_for(full.0, full.1, 1),
-            )
-        });
+        p.sampled(iface::cacao_apply_r8::binding::AO, ao);
+        let out = p.storage(iface::cacao_apply_r8::binding::DST, output);
+        p.dispatch(&pipe, &[], pipe.groups_for(full.0, full.1, 1));
         Ok(out)
     }
 
@@ -516,28 +469,24 @@ impl Cacao {
     ) -> Result<ImageHandle> {
         let pipe = self.pipelines.get(module, &SpecConstants::new())?;
         let cam = inputs.camera;
-        let pzw = cam.shader_coefficients()[2];
-        let mut push: Vec<u8> = pzw
-            .iter()
-            .chain([cam.sky_depth(), cam.forward_sign()].iter())
-            .flat_map(|f| f.to_le_bytes())
-            .collect();
-        push.resize(pipe.reflection().push_constant_size as usize, 0);
-        let depth = inputs.depth;
+        // Every output variant of cacao_upsample.comp has
+        // cacao_upsample_r8's interface.
+        let push = iface::cacao_upsample_r8::Push {
+            pzw: cam.shader_coefficients()[2],
+            sky_depth: cam.sky_depth(),
+            forward: cam.forward_sign(),
+        };
         let mut p = graph.add_pass("cacao upsample", queue);
-        p.read(half_vis, Access::ComputeSampledRead)
-            .read_range(layers, Access::ComputeSampledRead, Subresources::mip(0))
-            .read(depth, Access::ComputeSampledRead);
-        let out = p.write(inputs.output, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            let b = [
-                Binding::sampled(0, half_vis),
-                Binding::sampled_range(1, layers, Subresources::mip(0)),
-                Binding::sampled(2, depth),
-                Binding::storage(3, out),
-            ];
-            ctx.dispatch(&pipe, &b, &push, pipe.groups_for(full.0, full.1, 1))
-        });
+        p.sampled(iface::cacao_upsample_r8::binding::HALF_VIS, half_vis)
+            .sampled_range(
+                iface::cacao_upsample_r8::binding::LAYERS,
+                layers,
+                Subresources::mip(0),
+                Subresources::mip(0),
+            )
+            .sampled(iface::cacao_upsample_r8::binding::DEPTH_TEX, inputs.depth);
+        let out = p.storage(iface::cacao_upsample_r8::binding::DST, inputs.output);
+        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(full.0, full.1, 1));
         Ok(out)
     }
 }

@@ -2,11 +2,9 @@
 //! pixel deserves, and a load counter that scales it to a budget. CACAO's
 //! adaptive pass and adaptive GTAO share it.
 
-use super::interleave::read_layers;
 use crate::exec::{PipelineSet, SpecConstants};
-use crate::graph::{
-    Access, Binding, BufferDesc, FrameGraph, ImageDesc, ImageHandle, QueueClass, Subresources,
-};
+use crate::graph::{Access, BufferDesc, FrameGraph, ImageDesc, ImageHandle, QueueClass};
+use crate::shader::interface as iface;
 use crate::shader::Module;
 use crate::{Gpu, Result};
 use ash::vk;
@@ -56,7 +54,7 @@ impl ImportanceMap {
     ) -> Result<(ImageHandle, crate::graph::BufferHandle)> {
         let map = self.pipelines.get(
             Module::CacaoImportance,
-            &SpecConstants::new().i32(0, layer_step as i32),
+            &SpecConstants::new().i32(iface::cacao_importance::spec::LAYER_STEP, layer_step as i32),
         )?;
         let blur_a = self
             .pipelines
@@ -75,34 +73,15 @@ impl ImportanceMap {
         let counter = graph.create_buffer("cacao load counter", BufferDesc { size: 4 });
 
         let mut p = graph.add_pass("cacao importance map", queue);
-        read_layers(
-            &mut p,
-            ao,
-            layer_step,
-            Subresources::ALL,
-            Access::ComputeSampledRead,
-        );
-        let imp = p.write(imp, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            ctx.dispatch(
-                &map,
-                &[Binding::sampled(0, ao), Binding::storage(1, imp)],
-                &[],
-                map.groups_for(iw, ih, 1),
-            )
-        });
+        // Every layer of `ao` (see the interleave module).
+        p.sampled(iface::cacao_importance::binding::AO, ao);
+        let imp = p.storage(iface::cacao_importance::binding::IMPORTANCE_OUT, imp);
+        p.dispatch(&map, &[], map.groups_for(iw, ih, 1));
 
         let mut p = graph.add_pass("cacao importance blur a", queue);
-        p.read(imp, Access::ComputeSampledRead);
-        let imp_a = p.write(imp_a, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            ctx.dispatch(
-                &blur_a,
-                &[Binding::sampled(0, imp), Binding::storage(1, imp_a)],
-                &[],
-                blur_a.groups_for(iw, ih, 1),
-            )
-        });
+        p.sampled(iface::cacao_importance_a::binding::SRC, imp);
+        let imp_a = p.storage(iface::cacao_importance_a::binding::DST, imp_a);
+        p.dispatch(&blur_a, &[], blur_a.groups_for(iw, ih, 1));
 
         let mut p = graph.add_pass("cacao load counter reset", queue);
         let counter = p.write_buffer(counter, Access::TransferDst);
@@ -116,24 +95,10 @@ impl ImportanceMap {
         });
 
         let mut p = graph.add_pass("cacao importance blur b", queue);
-        p.read(imp_a, Access::ComputeSampledRead);
-        let imp_b = p.write(imp, Access::ComputeStorageWrite);
-        let counter = p.write_buffer(counter, Access::ComputeStorageReadWrite);
-        p.record(move |ctx| {
-            ctx.dispatch(
-                &blur_b,
-                &[
-                    Binding::sampled(0, imp_a),
-                    Binding::storage(1, imp_b),
-                    Binding::StorageBuffer {
-                        binding: 2,
-                        buffer: counter,
-                    },
-                ],
-                &[],
-                blur_b.groups_for(iw, ih, 1),
-            )
-        });
+        p.sampled(iface::cacao_importance_b::binding::SRC, imp_a);
+        let imp_b = p.storage(iface::cacao_importance_b::binding::DST, imp);
+        let counter = p.storage_buffer(iface::cacao_importance_b::binding::LOAD_COUNTER, counter);
+        p.dispatch(&blur_b, &[], blur_b.groups_for(iw, ih, 1));
         Ok((imp_b, counter))
     }
 }

@@ -2,10 +2,16 @@
 //! per 2×2 pixel phase) so each layer's taps hit the cache, and the inverse
 //! that writes layered AO back to full resolution. CACAO and de-interleaved
 //! HBAO share it.
+//!
+//! Layered passes declare every layer, even when the lowest preset computes
+//! only layers 0 and 3: the descriptor's view spans all four, and Vulkan
+//! requires the whole view to be in the declared layout. Layers 1 and 2
+//! keep their contents (only their layout changes).
 
 use crate::ao::inputs::AoInputs;
 use crate::exec::{PipelineSet, SpecConstants};
-use crate::graph::{Access, Binding, FrameGraph, ImageHandle, QueueClass, Subresources};
+use crate::graph::{FrameGraph, ImageHandle, QueueClass, Subresources};
+use crate::shader::interface as iface;
 use crate::shader::Module;
 use crate::{Error, Gpu, Result};
 
@@ -61,41 +67,28 @@ impl Deinterleave {
             .get(Module::CacaoPrepare, &SpecConstants::new())?;
         let cam = inputs.camera;
         let [rz, rw] = cam.linearize_rows();
-        let mut push: Vec<u8> = rz
-            .to_array()
-            .iter()
-            .chain(rw.to_array().iter())
-            .chain(
-                [
-                    1.0 / w as f32,
-                    1.0 / h as f32,
-                    cam.forward_sign(),
-                    cam.sky_depth(),
-                ]
-                .iter(),
-            )
-            .flat_map(|f| f.to_le_bytes())
-            .collect();
-        push.extend_from_slice(&(layer_step as i32).to_le_bytes());
-        push.extend_from_slice(&(stride as i32).to_le_bytes());
-        push.resize(pipe.reflection().push_constant_size as usize, 0);
-        let depth = inputs.depth;
+        let push = iface::cacao_prepare::Push {
+            inv_row_z: rz.to_array(),
+            inv_row_w: rw.to_array(),
+            inv_size: [1.0 / w as f32, 1.0 / h as f32],
+            forward: cam.forward_sign(),
+            sky_depth: cam.sky_depth(),
+            layer_step: layer_step as i32,
+            stride: stride as i32,
+        };
         let count = 4u32.div_ceil(layer_step);
+        let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
         let mut p = graph.add_pass("cacao prepare depth", queue);
-        p.read(depth, Access::ComputeSampledRead);
-        let layers = write_layers(&mut p, layers, layer_step, Subresources::mip(0));
-        p.record(move |ctx| {
-            let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
-            ctx.dispatch(
-                &pipe,
-                &[
-                    Binding::sampled(0, depth),
-                    Binding::storage_range(1, layers, Subresources::mip(0)),
-                ],
-                &push,
-                [groups[0], groups[1], count],
-            )
-        });
+        p.sampled(iface::cacao_prepare::binding::DEPTH_IN, inputs.depth);
+        // Every layer's mip 0, even when `layer_step` 3 writes only layers
+        // 0 and 3 (see the module's documentation).
+        let layers = p.storage_range(
+            iface::cacao_prepare::binding::LAYERS_OUT,
+            layers,
+            Subresources::mip(0),
+            Subresources::mip(0),
+        );
+        p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
         Ok(layers)
     }
 
@@ -126,44 +119,20 @@ impl Deinterleave {
             problem: "not an image of this graph".into(),
         })?;
         let pipe = self.pipelines.get(module, &SpecConstants::new())?;
+        // Both variants of cacao_interleave.comp have the same slots.
         let mut p = graph.add_pass("cacao interleave", queue);
-        p.read_range(layers, Access::ComputeSampledRead, Subresources::mip(0));
-        let out = p.write(output, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            ctx.dispatch(
-                &pipe,
-                &[
-                    Binding::sampled_range(0, layers, Subresources::mip(0)),
-                    Binding::storage(1, out),
-                ],
-                &[],
-                pipe.groups_for(d.extent.width, d.extent.height, 1),
-            )
-        });
+        p.sampled_range(
+            iface::cacao_interleave::binding::LAYERS_IN,
+            layers,
+            Subresources::mip(0),
+            Subresources::mip(0),
+        );
+        let out = p.storage(iface::cacao_interleave::binding::FULL_OUT, output);
+        p.dispatch(
+            &pipe,
+            &[],
+            pipe.groups_for(d.extent.width, d.extent.height, 1),
+        );
         Ok(out)
     }
-}
-
-/// Declares a read of every layer, even when the lowest preset computes only
-/// layers 0 and 3: the descriptor's view spans all four, and Vulkan requires
-/// the whole view to be in the declared layout. Layers 1 and 2 keep their
-/// contents (only their layout changes).
-pub(crate) fn read_layers(
-    p: &mut crate::graph::PassBuilder<'_, '_>,
-    image: ImageHandle,
-    _layer_step: u32,
-    range: Subresources,
-    access: Access,
-) {
-    p.read_range(image, access, range);
-}
-
-/// Declares a write of every layer (see `read_layers`).
-pub(crate) fn write_layers(
-    p: &mut crate::graph::PassBuilder<'_, '_>,
-    image: ImageHandle,
-    _layer_step: u32,
-    range: Subresources,
-) -> ImageHandle {
-    p.write_range(image, Access::ComputeStorageWrite, range)
 }

@@ -9,6 +9,6 @@ mod linearize;
 pub(crate) use blur::add_blur;
 pub use blur::Blur;
 pub use importance::ImportanceMap;
+pub(crate) use interleave::half;
 pub use interleave::Deinterleave;
-pub(crate) use interleave::{half, read_layers, write_layers};
 pub use linearize::{Linearize, DEPTH_INPUT_FORMATS};
