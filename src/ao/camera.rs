@@ -3,7 +3,7 @@
 //! whether the far plane is at infinity, and which view-space axis points
 //! forward. Nothing assumes a convention; everything is read off the matrix.
 
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 use glam::{DMat3, DVec4, Mat3, Mat4, Vec3, Vec4};
 
 /// Which way hardware depth runs.

@@ -3,10 +3,10 @@
 
 use super::Camera;
 use super::NormalEncoding;
+use crate::error::{Error, Result};
 use crate::graph::{FrameGraph, ImageDesc, ImageHandle, QueueClass};
 use crate::shader::interface::OutputFormat;
 use crate::shader::Module;
-use crate::{Error, Result};
 use ash::vk;
 
 /// The space an engine's normals are in.

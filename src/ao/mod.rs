@@ -34,11 +34,11 @@ pub(crate) fn parse_named<T: Copy>(
     all: &[T],
     name: fn(T) -> &'static str,
     what: &'static str,
-) -> crate::Result<T> {
+) -> crate::error::Result<T> {
     all.iter()
         .copied()
         .find(|&v| name(v) == s)
-        .ok_or_else(|| crate::Error::InvalidInput {
+        .ok_or_else(|| crate::error::Error::InvalidInput {
             what,
             problem: format!(
                 "'{s}' is not one of {}",

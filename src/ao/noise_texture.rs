@@ -1,9 +1,10 @@
 //! The blue-noise texture the AO passes sample, and its per-frame offset.
 
 use super::noise::{blue_noise_rg8, r2};
+use crate::error::Result;
+use crate::gpu::Gpu;
 use crate::gpu::Image;
 use crate::graph::{Access, ImageDesc};
-use crate::{Gpu, Result};
 use ash::vk;
 
 /// Per-pixel noise that rotates the sample pattern.

@@ -6,8 +6,9 @@ use super::{
     AoInputs, Blur, Cacao, CacaoQuality, CacaoSettings, Gtao, GtaoMode, GtaoQuality, GtaoSettings,
     Hbao, HbaoQuality, HbaoSettings, Ssao, SsaoQuality, SsaoSettings,
 };
+use crate::error::{Error, Result};
+use crate::gpu::Gpu;
 use crate::graph::{FrameGraph, ImageHandle};
-use crate::{Error, Gpu, Result};
 use std::sync::OnceLock;
 
 /// One of the four techniques.

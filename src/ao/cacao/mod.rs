@@ -9,11 +9,12 @@ pub use settings::{CacaoQuality, CacaoSettings, CacaoShape};
 
 use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::{half, Deinterleave, ImportanceMap};
+use crate::error::{Error, Result};
 use crate::exec::{PipelineSet, SpecConstants};
+use crate::gpu::Gpu;
 use crate::graph::{FrameGraph, ImageDesc, ImageHandle, QueueClass, Subresources};
 use crate::shader::interface as iface;
 use crate::shader::Module;
-use crate::{Error, Gpu, Result};
 use ash::vk;
 
 /// The transients of one CACAO evaluation, exposed so tests and tools can

@@ -1,7 +1,7 @@
 //! CACAO's presets and settings, FidelityFX's defaults.
 
 use crate::ao::NormalQuality;
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 /// The five FidelityFX quality presets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

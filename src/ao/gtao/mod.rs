@@ -11,12 +11,13 @@ pub use settings::{GtaoMode, GtaoQuality, GtaoSettings};
 use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::ImportanceMap;
 use crate::ao::NoiseKind;
+use crate::error::{Error, Result};
 use crate::exec::{PipelineSet, SpecConstants};
+use crate::gpu::Gpu;
 use crate::graph::{Access, FrameGraph, ImageDesc, ImageHandle, Subresources};
 use crate::shader::interface as iface;
 use crate::shader::interface::OutputFormat;
 use crate::shader::Module;
-use crate::{Error, Gpu, Result};
 use ash::vk;
 
 /// Depth pyramid levels (XeGTAO keeps five).

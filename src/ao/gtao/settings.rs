@@ -1,7 +1,7 @@
 //! GTAO's presets and settings; XeGTAO's defaults unless noted.
 
 use crate::ao::{NoiseKind, NormalQuality};
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 /// XeGTAO's presets: slices × steps per side.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -5,11 +5,11 @@ use super::{
     main_push, main_spec, pyramid, Gtao, GtaoSettings, History, GTAO_DISOCCLUSION_TOLERANCE,
 };
 use crate::ao::inputs::AoInputs;
+use crate::error::{Error, Result};
 use crate::exec::SpecConstants;
 use crate::graph::{Access, FrameGraph, ImageDesc, ImageHandle, Subresources};
 use crate::shader::interface as iface;
 use crate::shader::Module;
-use crate::{Error, Result};
 use ash::vk;
 
 impl Gtao {
@@ -148,7 +148,7 @@ impl Gtao {
             p.sampled(iface::gtao_accumulate_motion::binding::MOTION, m);
         }
         // The history lives on in this node, not in the graph's handles.
-        p.storage(iface::gtao_accumulate::binding::HISTORY_OUT, next);
+        let _history = p.storage(iface::gtao_accumulate::binding::HISTORY_OUT, next);
         let raw = p.storage(iface::gtao_accumulate::binding::AO_OUT, raw);
         p.dispatch(&acc, acc_push.as_bytes(), acc.groups_for(w, h, 1));
         self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))

@@ -4,11 +4,11 @@
 use super::{main_push, pyramid, Gtao, GtaoQuality, GtaoSettings};
 use crate::ao::inputs::AoInputs;
 use crate::ao::NoiseKind;
+use crate::error::{Error, Result};
 use crate::exec::SpecConstants;
 use crate::graph::{Access, FrameGraph, ImageDesc, ImageHandle};
 use crate::shader::interface as iface;
 use crate::shader::Module;
-use crate::{Error, Result};
 use ash::vk;
 
 impl Gtao {

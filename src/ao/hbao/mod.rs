@@ -6,12 +6,13 @@ pub use settings::{HbaoQuality, HbaoSettings};
 
 use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::Deinterleave;
+use crate::error::Result;
 use crate::exec::{PipelineSet, SpecConstants};
+use crate::gpu::Gpu;
 use crate::graph::{FrameGraph, ImageDesc, ImageHandle, Subresources};
 use crate::shader::interface as iface;
 use crate::shader::interface::OutputFormat;
 use crate::shader::Module;
-use crate::{Gpu, Result};
 use ash::vk;
 
 /// The HBAO nodes and their pipelines.

@@ -1,7 +1,7 @@
 //! HBAO's presets and settings.
 
 use crate::ao::NormalQuality;
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 /// HBAO's two presets: directions per pixel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

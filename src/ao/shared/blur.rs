@@ -2,12 +2,12 @@
 //! three (bilateral, 7×7 Gaussian, Kawase) and none. Each ends in a pass
 //! that writes visibility (1 − occlusion) into the caller's output image.
 
+use crate::error::{Error, Result};
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::graph::{FrameGraph, ImageDesc, ImageHandle, QueueClass};
 use crate::shader::interface as iface;
 use crate::shader::interface::OutputFormat;
 use crate::shader::Module;
-use crate::{Error, Result};
 use ash::vk;
 
 /// Which blur follows the AO pass.

@@ -2,11 +2,12 @@
 //! pixel deserves, and a load counter that scales it to a budget. CACAO's
 //! adaptive pass and adaptive GTAO share it.
 
+use crate::error::Result;
 use crate::exec::{PipelineSet, SpecConstants};
+use crate::gpu::Gpu;
 use crate::graph::{Access, BufferDesc, FrameGraph, ImageDesc, ImageHandle, QueueClass};
 use crate::shader::interface as iface;
 use crate::shader::Module;
-use crate::{Gpu, Result};
 use ash::vk;
 
 /// The importance-map passes and their pipelines.

@@ -9,11 +9,12 @@
 //! keep their contents (only their layout changes).
 
 use crate::ao::inputs::AoInputs;
+use crate::error::{Error, Result};
 use crate::exec::{PipelineSet, SpecConstants};
+use crate::gpu::Gpu;
 use crate::graph::{FrameGraph, ImageHandle, QueueClass, Subresources};
 use crate::shader::interface as iface;
 use crate::shader::Module;
-use crate::{Error, Gpu, Result};
 
 /// Half of `v`, rounded up: a layer's size.
 pub(crate) fn half(v: u32) -> u32 {

@@ -2,11 +2,12 @@
 //! view-space distance along the view axis, R32F or R16F. Sky gets +∞.
 
 use crate::ao::Camera;
+use crate::error::{Error, Result};
 use crate::exec::{PipelineSet, SpecConstants};
+use crate::gpu::Gpu;
 use crate::graph::{FrameGraph, ImageDesc, ImageHandle, QueueClass};
 use crate::shader::interface as iface;
 use crate::shader::Module;
-use crate::{Error, Gpu, Result};
 use ash::vk;
 use std::sync::Arc;
 

@@ -9,11 +9,12 @@ pub use settings::{SsaoQuality, SsaoSettings};
 use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::add_blur;
 use crate::ao::{NoiseKind, NoiseTexture};
+use crate::error::Result;
 use crate::exec::{PipelineSet, SpecConstants};
+use crate::gpu::Gpu;
 use crate::graph::{Access, FrameGraph, ImageDesc, ImageHandle};
 use crate::shader::interface as iface;
 use crate::shader::Module;
-use crate::{Gpu, Result};
 use ash::vk;
 
 /// The SSAO node: its pipelines and its blue-noise texture.

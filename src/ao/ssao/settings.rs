@@ -1,7 +1,7 @@
 //! URP's SSAO presets and settings.
 
 use crate::ao::{Blur, NoiseKind, NormalQuality};
-use crate::{Error, Result};
+use crate::error::{Error, Result};
 
 /// URP's three quality levels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
