@@ -28,8 +28,19 @@ use vkao::scene::{ObjOptions, Scene};
 const USAGE: &str = "usage: headless [--technique NAME|all] [--quality NAME|all] [--blur none|bilateral|gaussian|kawase]
                 [--size WxH] [--scene room|spheres|PATH.obj] [--mesh-as-is] [--out DIR]
                 [--lanes auto|single|split] [--eye x,y,z] [--target x,y,z] [--fov-y DEG]
-                [--dump-gbuffer DIR] [--frames N (1 to 10000)] [--gtao-mode full|temporal] [--json]
-techniques: ssao (qualities low, medium, high), hbao (4dir, 8dir), gtao (low, medium, high, ultra), cacao (lowest, low, medium, high, highest)";
+                [--dump-gbuffer DIR] [--frames N (1 to 10000)] [--gtao-mode full|temporal] [--json]";
+
+/// The usage text with the library's technique table.
+fn usage() -> String {
+    let techniques: Vec<String> = Technique::ALL
+        .iter()
+        .map(|t| {
+            let presets: Vec<&str> = t.presets().map(|p| p.name()).collect();
+            format!("{t} ({})", presets.join(", "))
+        })
+        .collect();
+    format!("{USAGE}\ntechniques and qualities: {}", techniques.join(", "))
+}
 
 /// Far more than any measurement needs, and far from wrapping a u32.
 const MAX_FRAMES: u32 = 10_000;
@@ -133,7 +144,7 @@ fn parse() -> Result<Args, String> {
                     }
                 }
             }
-            "--help" | "-h" => return Err(USAGE.into()),
+            "--help" | "-h" => return Err(usage()),
             other => return Err(format!("unknown flag '{other}'; see --help")),
         }
     }
