@@ -245,6 +245,12 @@ pub enum GraphError {
         /// The compute family it names.
         family: u32,
     },
+    /// A pass was given commands twice (`record` or `dispatch`).
+    #[error("pass '{pass}' was given its commands twice (record or dispatch); a pass records once: split the work into two passes")]
+    RecordedTwice {
+        /// The pass.
+        pass: String,
+    },
     /// A dispatch's bindings disagree with its module's reflection, or with
     /// what the pass declared.
     #[error("pass '{pass}' dispatches '{module}': {problem}")]

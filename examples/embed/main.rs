@@ -899,7 +899,10 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
                         | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS,
                     vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
                         | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
-                    vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                    // The layout `Access::DepthAttachmentWrite` names, which the
+                    // import below tells vkao: layout tracking across
+                    // secondary command buffers (record mode) matches names.
+                    vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL,
                 ),
             );
             barrier(
@@ -922,7 +925,7 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
                 .clear_value(vk::ClearValue::default())];
             let depth_att = vk::RenderingAttachmentInfo::default()
                 .image_view(depth.view)
-                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                .image_layout(vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL)
                 .load_op(vk::AttachmentLoadOp::CLEAR)
                 .store_op(vk::AttachmentStoreOp::STORE)
                 // Reversed-Z: the far plane is 0.

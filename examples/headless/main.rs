@@ -39,7 +39,10 @@ fn usage() -> String {
             format!("{t} ({})", presets.join(", "))
         })
         .collect();
-    format!("{USAGE}\ntechniques and qualities: {}", techniques.join(", "))
+    format!(
+        "{USAGE}\ntechniques and qualities: {}",
+        techniques.join(", ")
+    )
 }
 
 /// Far more than any measurement needs, and far from wrapping a u32.

@@ -334,7 +334,7 @@ impl Viewer {
             gbuffer,
             buffers,
             targets: None,
-            choice: Choice::new(technique, [1, 0, 2, 3], [1, 0, 1, 2]),
+            choice: Choice::new(technique, [1, 0, 2, 3], [1, 0, 0, 2]),
             orbit,
             drag: None,
             cursor: (0.0, 0.0),

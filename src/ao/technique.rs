@@ -318,13 +318,13 @@ impl AoSettings {
     }
 
     /// Steps of the technique's smoothing control, for tools with one knob
-    /// for it: SSAO's four blurs, GTAO's 0 to 3 denoise passes, CACAO's 0
+    /// for it: SSAO's four blurs, GTAO's 1 to 3 denoise passes, CACAO's 0
     /// to 4 blur passes; HBAO's one bilateral blur is fixed.
     pub fn blur_steps(&self) -> usize {
         match self {
             AoSettings::Ssao(_) => Blur::ALL.len(),
             AoSettings::Hbao(_) => 1,
-            AoSettings::Gtao(_) => 4,
+            AoSettings::Gtao(_) => 3,
             AoSettings::Cacao(_) => 5,
         }
     }
@@ -334,7 +334,7 @@ impl AoSettings {
         match self {
             AoSettings::Ssao(s) => Blur::ALL.iter().position(|&b| b == s.blur).unwrap_or(0),
             AoSettings::Hbao(_) => 0,
-            AoSettings::Gtao(s) => s.denoise_passes as usize,
+            AoSettings::Gtao(s) => s.denoise_passes.saturating_sub(1) as usize,
             AoSettings::Cacao(s) => s.blur_pass_count as usize,
         }
     }
@@ -346,7 +346,7 @@ impl AoSettings {
         match self {
             AoSettings::Ssao(s) => s.blur = Blur::ALL[step],
             AoSettings::Hbao(_) => {}
-            AoSettings::Gtao(s) => s.denoise_passes = step as u32,
+            AoSettings::Gtao(s) => s.denoise_passes = step as u32 + 1,
             AoSettings::Cacao(s) => s.blur_pass_count = step as u32,
         }
     }

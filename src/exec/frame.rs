@@ -23,7 +23,8 @@ struct Frame {
 /// [`GraphExecutor::record`]. The engine must make the submission that
 /// carries that command buffer signal [`RecordedFrame::signal`]: vkao waits
 /// on it before it reuses the frame's descriptor pools, views and
-/// transients.
+/// transients. A frame the engine will not submit goes back through
+/// [`GraphExecutor::abandon`].
 #[must_use = "the submission carrying the commands must signal `signal`, or vkao cannot reuse the frame's objects"]
 #[derive(Debug, Clone, Copy)]
 pub struct RecordedFrame {
@@ -51,7 +52,9 @@ impl GraphExecutor {
     /// (or use a device without a separate compute queue). The engine's
     /// submission must signal the returned [`RecordedFrame::signal`] and go
     /// to the queue vkao's graphics lane uses, so the frames keep their
-    /// order.
+    /// order. The plan is recorded into a secondary command buffer of
+    /// vkao's and executed from `cmd` (`vkCmdExecuteCommands`) only once
+    /// all of it recorded: on an error `cmd` holds nothing of vkao's.
     pub fn record(
         &mut self,
         graph: FrameGraph<'_>,
@@ -86,6 +89,23 @@ impl GraphExecutor {
             });
         }
         let mut frame = self.begin_frame(&mut graph, plan)?;
+        // The plan goes into a secondary command buffer of vkao's first: a
+        // pass that fails leaves the engine's buffer untouched, and only a
+        // whole frame is ever executed from it.
+        let secondary = self.secondary_command_buffer(frame.slot)?;
+        let device = self.gpu.device().clone();
+        let inheritance = vk::CommandBufferInheritanceInfo::default();
+        unsafe {
+            device.begin_command_buffer(
+                secondary,
+                &vk::CommandBufferBeginInfo::default()
+                    .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT)
+                    .inheritance_info(&inheritance),
+            )
+        }
+        .map_err(vkr("vkBeginCommandBuffer"))?;
+        self.gpu
+            .set_name(secondary, &format!("vkao frame {} recorded", self.frame));
         // The previous frame's work on this queue comes earlier in
         // submission order; this makes it happen before, so transients
         // reused from it and per-frame objects are not overwritten early
@@ -96,10 +116,15 @@ impl GraphExecutor {
             .dst_stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)
             .dst_access_mask(vk::AccessFlags2::MEMORY_READ | vk::AccessFlags2::MEMORY_WRITE);
         let dep = vk::DependencyInfo::default().memory_barriers(std::slice::from_ref(&all));
-        unsafe { self.gpu.cmd_pipeline_barrier2(cmd, &dep) };
+        unsafe { self.gpu.cmd_pipeline_barrier2(secondary, &dep) };
         if let Some(sub) = plan.submissions.first() {
-            self.record_submission(&mut frame, &mut graph, plan, sub, cmd)?;
+            if let Err(e) = self.record_submission(&mut frame, &mut graph, plan, sub, secondary) {
+                let _ = unsafe { device.end_command_buffer(secondary) };
+                return Err(e);
+            }
         }
+        unsafe { device.end_command_buffer(secondary) }.map_err(vkr("vkEndCommandBuffer"))?;
+        unsafe { device.cmd_execute_commands(cmd, &[secondary]) };
         self.values[0] += 1;
         let value = self.values[0];
         self.finish_frame(frame, Some((0, value)), true);
@@ -112,6 +137,23 @@ impl GraphExecutor {
         })
     }
 
+    /// Gives up a frame whose command buffer the engine will not submit
+    /// (it failed, or the frame was dropped): signals its value from the
+    /// host so vkao stops waiting for it. Call it only for a command buffer
+    /// that is never submitted.
+    pub fn abandon(&mut self, frame: RecordedFrame) -> Result<()> {
+        let device = self.gpu.device();
+        let now = unsafe { device.get_semaphore_counter_value(frame.signal.semaphore) }
+            .map_err(vkr("vkGetSemaphoreCounterValue"))?;
+        if now >= frame.signal.value {
+            return Ok(());
+        }
+        let info = vk::SemaphoreSignalInfo::default()
+            .semaphore(frame.signal.semaphore)
+            .value(frame.signal.value);
+        unsafe { device.signal_semaphore(&info) }.map_err(vkr("vkSignalSemaphore"))
+    }
+
     /// Runs `plan` (compiled from `graph`) as this frame. The plan is trusted:
     /// tests use this to run plans changed on purpose. Prefer `execute`.
     pub fn execute_plan_unchecked(
@@ -121,6 +163,12 @@ impl GraphExecutor {
         waits: &[ExternalWait],
         signals: &[ExternalSignal],
     ) -> Result<()> {
+        // This frame's first submission waits on the previous frame's last
+        // one on the GPU; when the engine submits that one, make sure it
+        // did, or the queue would wait forever.
+        if let (true, Some((lane, value))) = (self.previous_exit_recorded, self.previous_exit) {
+            self.wait_engine_frame(lane, value, self.frame.saturating_sub(1))?;
+        }
         let mut frame = self.begin_frame(&mut graph, plan)?;
         let si = frame.slot;
 
@@ -384,6 +432,10 @@ impl GraphExecutor {
         let si = frame.slot;
         self.slots[si].done = exit;
         self.slots[si].engine_submits = engine_submits;
+        self.slots[si].frame_number = self.frame;
+        if exit.is_some() {
+            self.previous_exit_recorded = engine_submits;
+        }
         self.slots[si].pending = Some(frame.stats);
         self.slots[si].timestamps_valid = frame.timestamps_valid;
         self.previous_exit = exit.or(self.previous_exit);

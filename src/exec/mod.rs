@@ -51,6 +51,8 @@ pub struct GraphExecutor {
     timelines: Vec<vk::Semaphore>,
     values: Vec<u64>,
     previous_exit: Option<(usize, u64)>,
+    /// Whether `previous_exit` is signalled by an engine's submission.
+    previous_exit_recorded: bool,
     pool: Vec<PoolEntry>,
     samplers: [vk::Sampler; 2],
     latest: Option<FrameStats>,
@@ -91,6 +93,7 @@ impl GraphExecutor {
             timelines: Vec::new(),
             values: vec![0; 2],
             previous_exit: None,
+            previous_exit_recorded: false,
             pool: Vec::new(),
             samplers: [vk::Sampler::null(); 2],
             latest: None,
@@ -146,6 +149,8 @@ impl GraphExecutor {
                 query_capacity: 0,
                 done: None,
                 engine_submits: false,
+                frame_number: 0,
+                secondary: vk::CommandBuffer::null(),
                 keep_alive: Vec::new(),
                 views: HashMap::new(),
                 pending: None,
@@ -241,7 +246,24 @@ impl GraphExecutor {
 
 impl Drop for GraphExecutor {
     fn drop(&mut self) {
+        // Whatever was submitted finishes here; a recorded frame whose
+        // value is still unreached then was never submitted, and nothing
+        // of its slot is in use.
+        let _ = self.gpu.wait_idle();
         for si in 0..self.slots.len() {
+            if let (true, Some((lane, value))) =
+                (self.slots[si].engine_submits, self.slots[si].done)
+            {
+                let reached = unsafe {
+                    self.gpu
+                        .device()
+                        .get_semaphore_counter_value(self.timelines[lane])
+                }
+                .is_ok_and(|v| v >= value);
+                if !reached {
+                    self.slots[si].done = None;
+                }
+            }
             let _ = self.retire_slot(si);
         }
         let device = self.gpu.device().clone();
@@ -249,7 +271,10 @@ impl Drop for GraphExecutor {
             self.destroy_entry(e);
         }
         unsafe {
-            for slot in &self.slots {
+            for slot in &mut self.slots {
+                for (_, v) in slot.views.drain() {
+                    device.destroy_image_view(v, None);
+                }
                 for &p in &slot.command_pools {
                     device.destroy_command_pool(p, None);
                 }

@@ -33,6 +33,11 @@ pub(super) struct Slot {
     pub(super) done: Option<(usize, u64)>,
     /// Whether the engine, not vkao, submits (and signals) this frame.
     pub(super) engine_submits: bool,
+    /// The frame that used the slot last.
+    pub(super) frame_number: u64,
+    /// The secondary command buffer `record` records into, allocated on
+    /// first use and reset with the graphics lane's pool.
+    pub(super) secondary: vk::CommandBuffer,
     pub(super) keep_alive: Vec<Arc<dyn Any + Send + Sync>>,
     pub(super) views: HashMap<ViewKey, vk::ImageView>,
     pub(super) pending: Option<FrameStats>,
@@ -40,6 +45,25 @@ pub(super) struct Slot {
 }
 
 impl GraphExecutor {
+    /// Waits, boundedly, for a frame the engine submits: a frame it never
+    /// submits must come back as an error naming the fix, not a hang.
+    pub(super) fn wait_engine_frame(&self, lane: usize, value: u64, frame: u64) -> Result<()> {
+        match self.wait_value(lane, value, ENGINE_SIGNAL_TIMEOUT_NS) {
+            Err(Error::Vulkan {
+                result: vk::Result::TIMEOUT,
+                ..
+            }) => Err(Error::InvalidInput {
+                what: "recorded frame",
+                problem: format!(
+                    "frame {frame} (recorded {} frames ago) was not signalled within {} s: it was not submitted, or it is still running; submit the command buffer it was recorded into with RecordedFrame::signal among its signal semaphores, or give it up with GraphExecutor::abandon",
+                    self.frame.saturating_sub(frame + 1),
+                    ENGINE_SIGNAL_TIMEOUT_NS / 1_000_000_000
+                ),
+            }),
+            other => other,
+        }
+    }
+
     fn wait_value(&self, lane: usize, value: u64, timeout_ns: u64) -> Result<()> {
         let sems = [self.timelines[lane]];
         let vals = [value];
@@ -54,29 +78,12 @@ impl GraphExecutor {
     /// its per-frame objects.
     pub(super) fn retire_slot(&mut self, si: usize) -> Result<()> {
         if let Some((lane, value)) = self.slots[si].done {
-            let engine = self.slots[si].engine_submits;
-            let timeout = if engine {
-                ENGINE_SIGNAL_TIMEOUT_NS
+            if self.slots[si].engine_submits {
+                self.wait_engine_frame(lane, value, self.slots[si].frame_number)?;
             } else {
-                u64::MAX
-            };
-            match self.wait_value(lane, value, timeout) {
-                Ok(()) => self.slots[si].done = None,
-                Err(Error::Vulkan {
-                    result: vk::Result::TIMEOUT,
-                    ..
-                }) if engine => {
-                    return Err(Error::InvalidInput {
-                        what: "recorded frame",
-                        problem: format!(
-                            "the frame recorded {} frames ago was not signalled within {} s; submit the command buffer vkao recorded into with RecordedFrame::signal among its signal semaphores",
-                            self.slots.len(),
-                            ENGINE_SIGNAL_TIMEOUT_NS / 1_000_000_000
-                        ),
-                    })
-                }
-                Err(e) => return Err(e),
+                self.wait_value(lane, value, u64::MAX)?;
             }
+            self.slots[si].done = None;
         }
         let device = self.gpu.device().clone();
         let period = self.gpu.info().timestamp_period_ns as f64;
@@ -135,6 +142,21 @@ impl GraphExecutor {
         }
         slot.used_buffers[lane] += 1;
         Ok(slot.command_buffers[lane][used])
+    }
+
+    /// The slot's secondary command buffer for `record`: the plan goes
+    /// there first, so a failure leaves the engine's buffer untouched.
+    pub(super) fn secondary_command_buffer(&mut self, si: usize) -> Result<vk::CommandBuffer> {
+        let slot = &mut self.slots[si];
+        if slot.secondary == vk::CommandBuffer::null() {
+            let info = vk::CommandBufferAllocateInfo::default()
+                .command_pool(slot.command_pools[0])
+                .level(vk::CommandBufferLevel::SECONDARY)
+                .command_buffer_count(1);
+            slot.secondary = unsafe { self.gpu.device().allocate_command_buffers(&info) }
+                .map_err(vkr("vkAllocateCommandBuffers"))?[0];
+        }
+        Ok(slot.secondary)
     }
 
     pub(super) fn ensure_queries(&mut self, si: usize, count: u32) -> Result<()> {

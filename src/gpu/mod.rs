@@ -109,6 +109,12 @@ pub struct DeviceInfo {
 /// so vkao's queue use never races the engine's (Vulkan requires queue
 /// access to be externally synchronised).
 ///
+/// Never call into vkao while holding the lock the hook takes: vkao calls
+/// the hook from `GraphExecutor::execute`, from uploads and downloads
+/// (`Image::upload`, the noise textures a technique makes the first time
+/// `Techniques::add` adds it), from `Gpu::wait_idle` and when the last
+/// clone of the `Gpu` is dropped, and a plain mutex would deadlock.
+///
 /// ```
 /// # use std::sync::{Arc, Mutex};
 /// let engine_queue = Arc::new(Mutex::new(()));
@@ -166,8 +172,8 @@ struct Shared {
     info: DeviceInfo,
     pipeline_cache: vk::PipelineCache,
     pipeline_cache_path: Option<PathBuf>,
-    /// The first pipeline-cache problem, reported once on stderr and kept
-    /// for `pipeline_cache_problem`.
+    /// The first pipeline-cache problem, kept for `pipeline_cache_problem`
+    /// (vkao prints nothing).
     cache_problem: Mutex<Option<String>>,
     queue_lock: Mutex<()>,
     engine_queue_lock: Option<QueueLock>,

@@ -195,18 +195,22 @@ pub(crate) fn check_bindings(graph: &FrameGraph<'_>) -> Result<(), GraphError> {
                 (
                     Binding::Sampled { image, .. },
                     DescriptorKind::CombinedImageSampler | DescriptorKind::SampledImage,
-                ) => (!declared(image.index).any(sampled_access)).then(|| {
-                    format!("binding {} samples an image the pass did not declare with ComputeSampledRead", rb.binding)
-                }),
+                ) => {
+                    // As the executor reads it: the pass's first read of the
+                    // image gives the layout the descriptor names.
+                    let first_read = declared(image.index).find(|a| !a.writes());
+                    (!first_read.is_some_and(sampled_access)).then(|| {
+                        format!("binding {} samples an image the pass did not first declare with ComputeSampledRead", rb.binding)
+                    })
+                }
                 (Binding::Storage { image, .. }, DescriptorKind::StorageImage) => {
                     let format = graph
                         .resources
                         .get(image.index as usize)
                         .and_then(|res| res.image_desc())
                         .map(|desc| desc.format);
-                    let storage = declared(image.index).any(|a| {
-                        a.info().layout == vk::ImageLayout::GENERAL && a.needs_storage()
-                    });
+                    let storage = declared(image.index)
+                        .any(|a| a.info().layout == vk::ImageLayout::GENERAL && a.needs_storage());
                     match (rb.storage_format, format) {
                         _ if !storage => Some(format!("binding {} is a storage image the pass did not declare with a ComputeStorage* access", rb.binding)),
                         (Some(want), Some(have)) if want != have => Some(format!(
@@ -219,7 +223,10 @@ pub(crate) fn check_bindings(graph: &FrameGraph<'_>) -> Result<(), GraphError> {
                 (Binding::StorageBuffer { buffer, .. }, DescriptorKind::StorageBuffer)
                 | (Binding::UniformBuffer { buffer, .. }, DescriptorKind::UniformBuffer) => {
                     declared(buffer.index).next().is_none().then(|| {
-                        format!("binding {} uses a buffer the pass did not declare", rb.binding)
+                        format!(
+                            "binding {} uses a buffer the pass did not declare",
+                            rb.binding
+                        )
                     })
                 }
                 (given, kind) => Some(format!(

@@ -483,7 +483,13 @@ impl<'a> PassBuilder<'_, 'a> {
         &mut self,
         f: impl FnOnce(&mut PassContext<'_>) -> crate::error::Result<()> + 'a,
     ) -> &mut Self {
-        self.graph.passes[self.pass].record = Some(Box::new(f));
+        let decl = &mut self.graph.passes[self.pass];
+        if decl.record.is_some() {
+            let pass = decl.name.clone();
+            self.graph.errors.push(GraphError::RecordedTwice { pass });
+            return self;
+        }
+        decl.record = Some(Box::new(f));
         self
     }
 }

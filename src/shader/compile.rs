@@ -165,13 +165,15 @@ impl HotReload {
             path,
             source: e,
         })?;
-        // Harness shaders are not embedded without the feature, so there is
-        // nothing of theirs to replace.
-        let entries: Vec<_> = manifest(&text)
-            .into_iter()
+        let all = manifest(&text);
+        // A listed source is a module's, not an include; harness shaders
+        // are not embedded without the feature, so nothing of theirs is
+        // replaced.
+        let is_source = |p: &PathBuf| all.iter().any(|e| self.glsl_dir.join(&e.source) == *p);
+        let entries: Vec<_> = all
+            .iter()
             .filter(|e| !e.harness || cfg!(feature = "harness"))
             .collect();
-        let is_source = |p: &PathBuf| entries.iter().any(|e| self.glsl_dir.join(&e.source) == *p);
         let everything = changed.iter().any(|p| !is_source(p));
         Ok(entries
             .iter()

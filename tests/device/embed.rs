@@ -461,3 +461,123 @@ fn an_engines_vulkan_1_2_instance_gets_the_khr_commands_or_a_clear_refusal() {
     );
     destroy(e);
 }
+
+/// Frames recorded back to back without a CPU wait between them, through a
+/// transient two passes share; then an `execute` and a `record` again on the
+/// same executor; then a recorded frame given up with `abandon`, after which
+/// the next frame runs instead of waiting forever. Every frame gives the
+/// image `execute` gives, and synchronization validation sees no hazard
+/// (the transient and the output are rewritten every frame).
+#[test]
+fn recorded_frames_chain_through_transients_and_mix_with_execute() {
+    let gpu = gpu();
+    let log = gpu.validation_log();
+    let (w, h) = (29u32, 17u32);
+    let combine = ComputePipeline::new(&gpu, "test_combine", &SpecConstants::new()).unwrap();
+    let a = r32f_input(&gpu, "a", w, h, &random_f32(3, (w * h) as usize, -1.0, 1.0));
+    let b = r32f_input(&gpu, "b", w, h, &random_f32(4, (w * h) as usize, -1.0, 1.0));
+    let out = r32f_output(&gpu, "chained out", w, h);
+    let push: Vec<u8> = [2.0f32, -1.0]
+        .iter()
+        .flat_map(|f| f.to_le_bytes())
+        .collect();
+    let frame = |g: &mut FrameGraph<'_>| {
+        let ia = g.import_image("a", a.import(Access::ComputeSampledRead));
+        let ib = g.import_image("b", b.import(Access::ComputeSampledRead));
+        let t = g.create_image("between", ImageDesc::new_2d(w, h, vk::Format::R32_SFLOAT));
+        let o = g.import_image("out", out.import(Access::Nothing));
+        let mut step = |name: &str, x: ImageHandle, dst: ImageHandle| {
+            let mut p = g.add_pass(name, QueueClass::Graphics);
+            p.read(x, Access::ComputeSampledRead)
+                .read(ib, Access::ComputeSampledRead);
+            let dst = p.write(dst, Access::ComputeStorageWrite);
+            let (pipe, push) = (combine.clone(), push.clone());
+            p.record(move |ctx| {
+                let bind = [
+                    Binding::sampled(0, x),
+                    Binding::sampled(1, ib),
+                    Binding::storage(2, dst),
+                ];
+                ctx.dispatch(&pipe, &bind, &push, pipe.groups_for(w, h, 1))
+            });
+            dst
+        };
+        let t = step("first", ia, t);
+        let o = step("second", t, o);
+        g.export_image(
+            o,
+            ExportState {
+                access: Access::TransferSrc,
+                queue_family: Some(gpu.graphics_queue().family),
+            },
+        );
+    };
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
+    let mut g = FrameGraph::new();
+    frame(&mut g);
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    let executed = out.download(Access::TransferSrc).unwrap();
+
+    let d = gpu.device();
+    let pool = unsafe {
+        d.create_command_pool(
+            &vk::CommandPoolCreateInfo::default().queue_family_index(gpu.graphics_queue().family),
+            None,
+        )
+    }
+    .unwrap();
+    let cmds = unsafe {
+        d.allocate_command_buffers(
+            &vk::CommandBufferAllocateInfo::default()
+                .command_pool(pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(7),
+        )
+    }
+    .unwrap();
+    let record = |ex: &mut GraphExecutor, cmd: vk::CommandBuffer, submit: bool| {
+        unsafe {
+            d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
+                .unwrap()
+        };
+        let mut g = FrameGraph::new();
+        frame(&mut g);
+        let recorded = ex.record(g, cmd).unwrap();
+        unsafe { d.end_command_buffer(cmd).unwrap() };
+        if submit {
+            let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+            let signals = [recorded.signal_info()];
+            let info = vk::SubmitInfo2::default()
+                .command_buffer_infos(&cmd_infos)
+                .signal_semaphore_infos(&signals);
+            gpu.submit(gpu.graphics_queue().queue, &[info], vk::Fence::null())
+                .unwrap();
+        }
+        recorded
+    };
+    // Four frames in a row: more than the executor's two slots, no waits.
+    for &cmd in &cmds[..4] {
+        let _ = record(&mut ex, cmd, true);
+    }
+    let mut g = FrameGraph::new();
+    frame(&mut g);
+    ex.execute(g).unwrap();
+    let _ = record(&mut ex, cmds[4], true);
+    ex.wait_idle().unwrap();
+    assert_eq!(out.download(Access::TransferSrc).unwrap(), executed);
+
+    // A frame the engine drops: given up, the next frame neither waits
+    // forever nor runs into its objects.
+    let dropped = record(&mut ex, cmds[5], false);
+    ex.abandon(dropped).unwrap();
+    let _ = record(&mut ex, cmds[6], true);
+    let mut g = FrameGraph::new();
+    frame(&mut g);
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    assert_eq!(out.download(Access::TransferSrc).unwrap(), executed);
+    drop(ex);
+    unsafe { d.destroy_command_pool(pool, None) };
+    assert!(log.report().is_clean(), "{}", log.report());
+}

@@ -168,3 +168,20 @@ fn a_binding_declared_after_dispatch_is_refused() {
     let e = binding_error(&g);
     assert!(e.contains("declared after dispatch()"), "{e}");
 }
+
+#[test]
+fn a_pass_given_its_commands_twice_is_refused() {
+    let (mut g, src, dst) = graph(vk::Format::R8_UNORM);
+    let mut p = g.add_pass("blur", QueueClass::Graphics);
+    p.sampled_linear(blur_r8::binding::SRC, src);
+    let _ = p.storage(blur_r8::binding::DST, dst);
+    p.dispatch(&blur(), &[], [2, 1, 1]);
+    // A second set of commands would replace the dispatch `compile` checked.
+    p.record(|_| Ok(()));
+    match compile(&g) {
+        Err(vkao::Error::Graph(vkao::GraphError::RecordedTwice { pass })) => {
+            assert_eq!(pass, "blur")
+        }
+        other => panic!("expected RecordedTwice, got {other:?}"),
+    }
+}

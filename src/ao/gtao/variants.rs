@@ -23,6 +23,13 @@ impl Gtao {
         settings: &GtaoSettings,
     ) -> Result<ImageHandle> {
         settings.validate()?;
+        // Before any pass is added: a refused call leaves the graph as it was.
+        if inputs.normals.is_some() {
+            return Err(Error::InvalidInput {
+                what: "adaptive GTAO",
+                problem: "the experiment rebuilds normals from depth; pass normals: None".into(),
+            });
+        }
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
         let mips = pyramid(graph, w, h);
@@ -46,12 +53,6 @@ impl Gtao {
             .normal_encoding
             .map(|e| e.shader_mode())
             .unwrap_or(settings.normal_quality.shader_mode());
-        if inputs.normals.is_some() {
-            return Err(Error::InvalidInput {
-                what: "adaptive GTAO",
-                problem: "the experiment rebuilds normals from depth; pass normals: None".into(),
-            });
-        }
         let spec = SpecConstants::new()
             .i32(iface::gtao_adaptive::spec::SLICES, slices as i32)
             .i32(iface::gtao_adaptive::spec::STEPS, steps as i32)
