@@ -24,7 +24,9 @@ use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::metrics::{score, Scores};
-use vkao::reference::raytrace::{trace_image_with_progress, Bvh, TraceSettings, TracedPixel};
+use vkao::reference::raytrace::{
+    trace_image_with_progress, Bvh, Falloff, TraceSettings, TracedPixel,
+};
 use vkao::scene::ObjOptions;
 
 struct Args {
@@ -40,6 +42,10 @@ struct Args {
     score_file: Option<PathBuf>,
     out: PathBuf,
     json: bool,
+    /// What an occluder at distance t counts within the radius.
+    falloff: Falloff,
+    /// Where each configuration's AO image goes (16-bit PNG), if anywhere.
+    save_ao: Option<PathBuf>,
     /// Overrides of default settings, for tuning sweeps.
     ssao_intensity: Option<f32>,
     ssao_contrast: Option<f32>,
@@ -73,6 +79,8 @@ fn parse() -> Result<Args, String> {
         score_file: None,
         out: "out/quality".into(),
         json: false,
+        falloff: Falloff::Quadratic,
+        save_ao: None,
         ssao_intensity: None,
         ssao_contrast: None,
         cacao_multiplier: None,
@@ -94,6 +102,8 @@ fn parse() -> Result<Args, String> {
             "--score" => a.score_file = Some(value()?.into()),
             "--out" => a.out = value()?.into(),
             "--json" => a.json = true,
+            "--falloff" => a.falloff = value()?.parse().map_err(|e: vkao::Error| e.to_string())?,
+            "--save-ao" => a.save_ao = Some(value()?.into()),
             "--ssao-intensity" | "--ssao-contrast" | "--cacao-multiplier" | "--cacao-power" => {
                 let v: f32 = value()?.parse().ok().filter(|v: &f32| v.is_finite() && *v > 0.0).ok_or(format!("{flag} needs a positive number"))?;
                 match flag.as_str() {
@@ -103,7 +113,7 @@ fn parse() -> Result<Args, String> {
                     _ => a.cacao_power = Some(v),
                 }
             }
-            "--help" | "-h" => return Err("usage: quality [--scene NAME|PATH.obj] [--size WxH] [--spp N] [--radius R] [--eye x,y,z] [--target x,y,z] [--fov-y DEG] [--mesh-as-is] [--score FILE] [--out DIR] [--json]".into()),
+            "--help" | "-h" => return Err("usage: quality [--scene NAME|PATH.obj] [--size WxH] [--spp N] [--radius R] [--eye x,y,z] [--target x,y,z] [--fov-y DEG] [--mesh-as-is] [--score FILE] [--out DIR] [--falloff quadratic|hard] [--save-ao DIR] [--json]".into()),
             other => return Err(format!("unknown flag '{other}'; see --help")),
         }
     }
@@ -162,6 +172,11 @@ fn cache_key(
     }
     f.bytes(&s.seed.to_le_bytes());
     f.f32s(&[s.radius]);
+    // Only the newer definition adds to the key, so quadratic ground truth
+    // cached before it existed stays valid.
+    if s.falloff != Falloff::Quadratic {
+        f.bytes(s.falloff.name().as_bytes());
+    }
     f.0
 }
 
@@ -201,6 +216,21 @@ fn load_or_trace(
     }
     vkao::fs::write_bytes_atomically(path, &bytes)?;
     Ok((px, true))
+}
+
+/// One configuration's AO as a 16-bit grey PNG (visibility 1 = 65535), the
+/// form `--score` reads back, to compare other libraries' results with.
+fn save_ao(path: &Path, ao: &[f32], w: u32, h: u32) -> vkao::Result<()> {
+    let pixels: Vec<u16> = ao
+        .iter()
+        .map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16)
+        .collect();
+    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(w, h, pixels)
+        .ok_or_else(|| vkao::Error::InvalidInput {
+            what: "AO image",
+            problem: format!("{} values for {w}x{h}", ao.len()),
+        })?;
+    cli::save_image(path, img)
 }
 
 fn heatmap(
@@ -276,6 +306,7 @@ fn run(args: Args) -> vkao::Result<()> {
         radius: args.radius,
         seed: 1,
         threads: 0,
+        falloff: args.falloff,
     };
     let show_progress = !args.json;
     let progress = |done: usize, rows: usize| {
@@ -323,11 +354,13 @@ fn run(args: Args) -> vkao::Result<()> {
             ),
         });
     }
-    std::fs::create_dir_all(&args.out).map_err(|source| vkao::Error::Io {
-        what: "creating the output folder",
-        path: args.out.clone(),
-        source,
-    })?;
+    for dir in std::iter::once(&args.out).chain(&args.save_ao) {
+        std::fs::create_dir_all(dir).map_err(|source| vkao::Error::Io {
+            what: "creating the output folder",
+            path: dir.clone(),
+            source,
+        })?;
+    }
     let gt_png = args.out.join("ground_truth.png");
     cli::save_image(
         &gt_png,
@@ -406,6 +439,9 @@ fn run(args: Args) -> vkao::Result<()> {
             .iter()
             .map(|&b| b as f32 / 255.0)
             .collect();
+        if let Some(dir) = &args.save_ao {
+            save_ao(&dir.join(format!("{technique}_{quality}.png")), &ao, w, h)?;
+        }
         heatmap(
             &args.out.join(format!("error_{technique}_{quality}.png")),
             &ao,
@@ -435,7 +471,7 @@ fn run(args: Args) -> vkao::Result<()> {
     drop(executor);
 
     if args.json {
-        let mut s = format!("{{\"scene\": {:?}, \"size\": [{w}, {h}], \"spp\": {}, \"radius\": {}, \"masked_pixels\": {masked}, \"ground_truth\": {{\"cache\": {:?}, \"traced\": {traced}}}, \"results\": [", scene.name, args.spp, args.radius, cache.display().to_string());
+        let mut s = format!("{{\"scene\": {:?}, \"size\": [{w}, {h}], \"spp\": {}, \"radius\": {}, \"falloff\": \"{}\", \"masked_pixels\": {masked}, \"ground_truth\": {{\"cache\": {:?}, \"traced\": {traced}}}, \"results\": [", scene.name, args.spp, args.radius, args.falloff.name(), cache.display().to_string());
         for (i, r) in results.iter().enumerate() {
             let _ = write!(
                 s,
@@ -454,7 +490,7 @@ fn run(args: Args) -> vkao::Result<()> {
         s.push_str("]}");
         outln!("{s}")?;
     } else {
-        outln!("scene: {}   size: {w}x{h}   spp: {}   radius: {}   scored pixels: {} (masked silhouettes/sky: {masked})", scene.name, args.spp, args.radius, baseline.pixels)?;
+        outln!("scene: {}   size: {w}x{h}   spp: {}   radius: {} ({} falloff)   scored pixels: {} (masked silhouettes/sky: {masked})", scene.name, args.spp, args.radius, args.falloff.name(), baseline.pixels)?;
         outln!(
             "ground truth: {} {}",
             if traced { "traced into" } else { "read from" },

@@ -94,6 +94,58 @@ fn quality_scores_every_technique_against_ground_truth_and_scores_outside_images
     std::fs::remove_file(&gt).ok();
 }
 
+/// The hard-cutoff ground truth (XeGTAO's definition) scores on its own
+/// cache, darker than the quadratic one; `--save-ao` writes each
+/// configuration's AO as a 16-bit PNG that `--score` reads back to the same
+/// PSNR as the configuration's own row.
+#[test]
+fn quality_offers_both_falloffs_and_saves_every_configurations_ao() {
+    let out = std::env::temp_dir().join(format!("vkao-quality-falloff-{}", std::process::id()));
+    let saved = out.join("ao");
+    let run = |extra: &[&str]| {
+        let o = Command::new(example("quality"))
+            .args(["--size", "64x40", "--spp", "16", "--json", "--out"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let quadratic = run(&[]);
+    let hard = run(&["--falloff", "hard", "--save-ao", saved.to_str().unwrap()]);
+    assert!(quadratic.contains("\"falloff\": \"quadratic\""), "{quadratic}");
+    assert!(hard.contains("\"falloff\": \"hard\""), "{hard}");
+    // Every hit within R counts fully: the trivial answer is further off.
+    let (bq, bh) = (
+        number(&quadratic, "baseline_psnr_db")[0],
+        number(&hard, "baseline_psnr_db")[0],
+    );
+    assert!(bh < bq, "hard {bh} dB vs quadratic {bq} dB for visibility 1");
+    let psnr = number(&hard, "psnr_db");
+    let files: Vec<_> = std::fs::read_dir(&saved).unwrap().collect();
+    assert_eq!(files.len(), psnr.len(), "one AO image per scored configuration");
+    let gtao = saved.join("gtao_high.png");
+    let img = image::open(&gtao).unwrap();
+    assert_eq!(img.color(), image::ColorType::L16);
+    let again = run(&["--falloff", "hard", "--score", gtao.to_str().unwrap()]);
+    let rows: Vec<&str> = hard.split("{\"technique\"").collect();
+    let own = rows
+        .iter()
+        .find(|r| r.contains("\"gtao\", \"quality\": \"high\""))
+        .map(|r| number(r, "psnr_db")[0])
+        .unwrap();
+    let external = *number(&again, "psnr_db").last().unwrap();
+    assert!((own - external).abs() < 1e-3, "saved {external} dB vs own row {own} dB");
+    let o = Command::new(example("quality"))
+        .args(["--falloff", "soft"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("quadratic, hard"));
+    std::fs::remove_dir_all(&out).ok();
+}
+
 #[test]
 fn bench_reports_ratios_to_the_floor_and_stays_within_8_bytes_per_pixel() {
     let o = Command::new(example("bench"))

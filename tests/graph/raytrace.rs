@@ -4,7 +4,7 @@
 //! Monte-Carlo error; deterministic for a seed whatever the thread count.
 
 use glam::{Mat4, Vec3};
-use vkao::reference::raytrace::{trace_image, visibility, Bvh, TraceSettings};
+use vkao::reference::raytrace::{Falloff, trace_image, visibility, Bvh, TraceSettings};
 use vkao::scene::Mesh;
 
 /// A square of side 2·half centred at `c` spanned by unit axes `u`, `v`.
@@ -37,6 +37,7 @@ fn settings(samples: u32) -> TraceSettings {
         radius: f32::INFINITY,
         seed: 7,
         threads: 1,
+        falloff: Default::default(),
     }
 }
 
@@ -136,6 +137,7 @@ fn images_are_deterministic_for_a_seed_across_thread_counts() {
         radius: 1.0,
         seed: 3,
         threads: 1,
+        falloff: Default::default(),
     };
     let a = trace_image(&bvh, &camera, 24, 16, &s);
     let b = trace_image(&bvh, &camera, 24, 16, &TraceSettings { threads: 2, ..s });
@@ -150,4 +152,52 @@ fn images_are_deterministic_for_a_seed_across_thread_counts() {
         a.iter().any(|p| p.visibility < 0.9),
         "a room's creases are occluded"
     );
+}
+
+/// The hard cutoff (a ray of length R, XeGTAO's reference) counts every hit
+/// within R fully: with the same samples it is never lighter than the
+/// quadratic falloff, equal to it with no radius, and at a wall's foot it
+/// is the radius-free 1/2 for every hit lies within R.
+#[test]
+fn the_hard_cutoff_counts_every_hit_within_the_radius() {
+    let floor = quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG);
+    let wall = quad(Vec3::new(5.0, BIG, 0.0), Vec3::Z, Vec3::Y, BIG); // x = 5
+    let bvh = scene(&[floor, wall]);
+    let quadratic = TraceSettings {
+        radius: 2.0,
+        ..settings(20_000)
+    };
+    let hard = TraceSettings {
+        falloff: Falloff::Hard,
+        ..quadratic
+    };
+    for (x, seed) in [(4.999, 2), (4.5, 3), (3.5, 4), (2.0, 5)] {
+        let p = Vec3::new(x, 0.0, 0.0);
+        let (q, h) = (
+            visibility(&bvh, p, Vec3::Y, &quadratic, seed),
+            visibility(&bvh, p, Vec3::Y, &hard, seed),
+        );
+        assert!(h <= q, "x = {x}: hard {h} above quadratic {q}");
+    }
+    // At the foot, the wall's half of the hemisphere lies within R, bar
+    // grazing rays: the hard cutoff gives the radius-free 1/2.
+    let foot = visibility(&bvh, Vec3::new(4.999, 0.0, 0.0), Vec3::Y, &hard, 2);
+    assert!((foot - 0.5).abs() < 0.02, "{foot}");
+    // Beyond the radius the wall does not count in either definition.
+    assert_eq!(visibility(&bvh, Vec3::ZERO, Vec3::Y, &hard, 1), 1.0);
+    let infinite = TraceSettings {
+        radius: f32::INFINITY,
+        ..hard
+    };
+    let unbounded = TraceSettings {
+        radius: f32::INFINITY,
+        ..quadratic
+    };
+    let p = Vec3::new(4.0, 0.0, 0.0);
+    assert_eq!(
+        visibility(&bvh, p, Vec3::Y, &infinite, 6),
+        visibility(&bvh, p, Vec3::Y, &unbounded, 6)
+    );
+    assert_eq!("hard".parse::<Falloff>().unwrap(), Falloff::Hard);
+    assert!("soft".parse::<Falloff>().is_err());
 }
