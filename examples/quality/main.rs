@@ -225,11 +225,12 @@ fn save_ao(path: &Path, ao: &[f32], w: u32, h: u32) -> vkao::Result<()> {
         .iter()
         .map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16)
         .collect();
-    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(w, h, pixels)
-        .ok_or_else(|| vkao::Error::InvalidInput {
+    let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(w, h, pixels).ok_or_else(
+        || vkao::Error::InvalidInput {
             what: "AO image",
             problem: format!("{} values for {w}x{h}", ao.len()),
-        })?;
+        },
+    )?;
     cli::save_image(path, img)
 }
 

@@ -114,17 +114,27 @@ fn quality_offers_both_falloffs_and_saves_every_configurations_ao() {
     };
     let quadratic = run(&[]);
     let hard = run(&["--falloff", "hard", "--save-ao", saved.to_str().unwrap()]);
-    assert!(quadratic.contains("\"falloff\": \"quadratic\""), "{quadratic}");
+    assert!(
+        quadratic.contains("\"falloff\": \"quadratic\""),
+        "{quadratic}"
+    );
     assert!(hard.contains("\"falloff\": \"hard\""), "{hard}");
     // Every hit within R counts fully: the trivial answer is further off.
     let (bq, bh) = (
         number(&quadratic, "baseline_psnr_db")[0],
         number(&hard, "baseline_psnr_db")[0],
     );
-    assert!(bh < bq, "hard {bh} dB vs quadratic {bq} dB for visibility 1");
+    assert!(
+        bh < bq,
+        "hard {bh} dB vs quadratic {bq} dB for visibility 1"
+    );
     let psnr = number(&hard, "psnr_db");
     let files: Vec<_> = std::fs::read_dir(&saved).unwrap().collect();
-    assert_eq!(files.len(), psnr.len(), "one AO image per scored configuration");
+    assert_eq!(
+        files.len(),
+        psnr.len(),
+        "one AO image per scored configuration"
+    );
     let gtao = saved.join("gtao_high.png");
     let img = image::open(&gtao).unwrap();
     assert_eq!(img.color(), image::ColorType::L16);
@@ -136,7 +146,10 @@ fn quality_offers_both_falloffs_and_saves_every_configurations_ao() {
         .map(|r| number(r, "psnr_db")[0])
         .unwrap();
     let external = *number(&again, "psnr_db").last().unwrap();
-    assert!((own - external).abs() < 1e-3, "saved {external} dB vs own row {own} dB");
+    assert!(
+        (own - external).abs() < 1e-3,
+        "saved {external} dB vs own row {own} dB"
+    );
     let o = Command::new(example("quality"))
         .args(["--falloff", "soft"])
         .output()

@@ -4,7 +4,7 @@
 //! Monte-Carlo error; deterministic for a seed whatever the thread count.
 
 use glam::{Mat4, Vec3};
-use vkao::reference::raytrace::{Falloff, trace_image, visibility, Bvh, TraceSettings};
+use vkao::reference::raytrace::{trace_image, visibility, Bvh, Falloff, TraceSettings};
 use vkao::scene::Mesh;
 
 /// A square of side 2·half centred at `c` spanned by unit axes `u`, `v`.
