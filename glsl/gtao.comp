@@ -101,7 +101,7 @@ void main() {
 #ifdef TEMPORAL
         imageStore(ao_out, p, vec4(1.0, 1.0, 0.0, 0.0));
 #else
-        imageStore(ao_out, p, vec4(1.0, cacao_pack_edges(vec4(0.0)), 0.0, 0.0));
+        imageStore(ao_out, p, vec4(0.5, cacao_pack_edges(vec4(0.0)), 0.0, 0.0)); // visibility 1, halved
 #endif
         return;
     }
@@ -130,7 +130,7 @@ void main() {
 #ifdef TEMPORAL
         imageStore(ao_out, p, vec4(1.0, 1.0, 0.0, 0.0));
 #else
-        imageStore(ao_out, p, vec4(1.0, edges, 0.0, 0.0));
+        imageStore(ao_out, p, vec4(0.5, edges, 0.0, 0.0)); // visibility 1, halved
 #endif
         return;
     }
@@ -236,15 +236,24 @@ void main() {
         bent += (along * t0 + v * t1) * proj_len;
 #endif
     }
+    // The paper's estimator: the mean over slices of |n̂|·(arc0 + arc1),
+    // not divided by Σ|n̂| (that lightens every surface not facing the
+    // camera). One slice's estimate may exceed 1, so it is stored halved
+    // and unclamped up to 2: the denoiser averages such estimates, and its
+    // last pass clamps and applies the final power to the mean.
 #ifdef TEMPORAL
-    imageStore(ao_out, p, weight_sum > 0.0 ? vec4(visibility, weight_sum, 0.0, 0.0) : vec4(1.0, 1.0, 0.0, 0.0));
+    // This frame's one slice, as (estimate / 2, 1): UNORM holds 1 exactly
+    // (one half it does not), so twice the accumulation's ratio of means
+    // is the mean estimate with no bias. A slice the normal is
+    // perpendicular to contributes 0, as it does to the full mean.
+    imageStore(ao_out, p, vec4(0.5 * visibility / float(slice_count), 1.0, 0.0, 0.0));
 #else
-    visibility = weight_sum > 0.0 ? visibility / weight_sum : 1.0;
-    visibility = pow(clamp(visibility, 0.0, 1.0), pc.shape.y);
-    imageStore(ao_out, p, vec4(max(visibility, 0.03), edges, 0.0, 0.0));
+    visibility = weight_sum > 0.0 ? visibility / float(slice_count) : 1.0;
+    imageStore(ao_out, p, vec4(0.5 * visibility, edges, 0.0, 0.0));
 #ifdef BENT_NORMALS
     vec3 bn = length(bent) > 1e-6 ? normalize(bent) : n;
-    imageStore(bent_out, p, vec4(bn * 0.5 + 0.5, max(visibility, 0.03)));
+    float shown = max(pow(clamp(visibility, 0.0, 1.0), pc.shape.y), 0.03);
+    imageStore(bent_out, p, vec4(bn * 0.5 + 0.5, shown));
 #endif
 #endif
 }

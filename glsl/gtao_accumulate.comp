@@ -21,7 +21,6 @@ layout(set = 0, binding = 5) uniform sampler2D distance_tex; // the depth pyrami
 
 layout(push_constant) uniform Params {
     float window;        // frames of the running mean (the slice cycle)
-    float final_power;
     float tolerance;     // relative distance change that rejects history
     float reset;         // 1 on the first frame: no history yet
 } pc;
@@ -57,7 +56,8 @@ void main() {
         }
     }
     imageStore(history_out, p, mean);
-    float vis = mean.g > 0.0 ? mean.r / mean.g : 1.0;
-    vis = max(pow(clamp(vis, 0.0, 1.0), pc.final_power), 0.03);
-    imageStore(ao_out, p, vec4(vis, edges, 0.0, 0.0));
+    // Halved and unclamped, as the full-directional pass stores it: the
+    // denoiser's last pass clamps and applies the final power.
+    float vis = mean.g > 0.0 ? 2.0 * mean.r / mean.g : 1.0;
+    imageStore(ao_out, p, vec4(0.5 * clamp(vis, 0.0, 2.0), edges, 0.0, 0.0));
 }

@@ -1,8 +1,9 @@
 #version 460
 // GTAO's edge-aware spatial denoise: a 3×3 kernel whose neighbours are
 // weighted by the centre's packed depth edges (corners by the product of the
-// two edges they lie between). Intermediate passes keep (visibility, edges);
-// the last writes the visibility into the output format.
+// two edges they lie between). Intermediate passes keep (visibility / 2,
+// edges); the last clamps, applies the final power and writes the
+// visibility into the output format.
 #include "common/cacao.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -20,8 +21,9 @@ layout(set = 0, binding = 1, rg8) uniform writeonly image2D dst;
 #endif
 
 layout(push_constant) uniform Params {
-    float blur_beta; // how strongly neighbours count against the centre
-    float albedo;    // multi-bounce albedo on the final pass; negative: off
+    float blur_beta;   // how strongly neighbours count against the centre
+    float albedo;      // multi-bounce albedo on the final pass; negative: off
+    float final_power; // applied on the final pass, to the denoised mean
 } pc;
 
 // Jimenez et al. 2016: light bouncing off nearby surfaces of albedo ρ
@@ -56,6 +58,9 @@ void main() {
     }
     float vis = sum / wsum;
 #if defined(OUT_R8) || defined(OUT_R16F) || defined(OUT_ALPHA)
+    // The horizon pass stores visibility halved and unclamped: clamp and
+    // raise to the final power only now, so neither biases the mean.
+    vis = max(pow(clamp(2.0 * vis, 0.0, 1.0), pc.final_power), 0.03);
     if (pc.albedo >= 0.0) {
         vis = multi_bounce(vis, pc.albedo);
     }

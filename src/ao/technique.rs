@@ -367,7 +367,13 @@ impl AoSettings {
         match self {
             AoSettings::Ssao(_) => &["radius", "samples", "intensity", "contrast", "blur"],
             AoSettings::Hbao(_) => &["radius", "steps", "strength", "deinterleaved"],
-            AoSettings::Gtao(_) => &["radius", "final_value_power", "denoise_passes", "mode"],
+            AoSettings::Gtao(_) => &[
+                "radius",
+                "radius_multiplier",
+                "final_value_power",
+                "denoise_passes",
+                "mode",
+            ],
             AoSettings::Cacao(_) => &[
                 "radius",
                 "shadow_multiplier",
@@ -397,6 +403,9 @@ impl AoSettings {
             (AoSettings::Hbao(s), "deinterleaved") => s.deinterleaved = parse_value(name, value)?,
             (AoSettings::Gtao(s), "final_value_power") => {
                 s.final_value_power = parse_value(name, value)?
+            }
+            (AoSettings::Gtao(s), "radius_multiplier") => {
+                s.radius_multiplier = parse_value(name, value)?
             }
             (AoSettings::Gtao(s), "mode") => {
                 s.mode = match value {

@@ -147,7 +147,7 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
                 pyr.at(0, x, y + 1),
             ];
             if dist.is_infinite() {
-                out.push([1.0, pack_edges(Vec4::ZERO)]);
+                out.push([0.5, pack_edges(Vec4::ZERO)]); // visibility 1, halved
                 continue;
             }
             let e = pack_edges(edges(dist, zs[0], zs[1], zs[2], zs[3]));
@@ -165,14 +165,14 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
                 }
                 None => reconstruct_normal(&view, s.normal_quality, x, y, view.position_at(x, y)),
             };
-            let radius = s.radius;
+            let radius = s.effective_radius();
             let falloff_range = s.falloff_range * radius;
             let falloff_mul = -1.0 / falloff_range;
             let falloff_add = (radius - falloff_range) / falloff_range + 1.0;
             let wclip = pzw[2] * c.z + pzw[3];
             let r_px = radius * px[0].abs() / wclip.abs() * 0.5 / inv.0;
             if r_px < 1.3 {
-                out.push([1.0, e]);
+                out.push([0.5, e]); // visibility 1, halved
                 continue;
             }
             let min_s = 1.3 / r_px;
@@ -263,15 +263,37 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
                 vis += proj_len * (arc0 + arc1);
                 wsum += proj_len;
             }
-            let vis = if wsum > 0.0 { vis / wsum } else { 1.0 };
-            let vis = vis.clamp(0.0, 1.0).powf(s.final_value_power).max(0.03);
-            out.push([unorm8(vis), e]);
+            // The paper's estimator, stored halved and unclamped up to 2,
+            // as glsl/gtao.comp does; `finish` clamps and raises it.
+            let vis = if wsum > 0.0 { vis / slices as f32 } else { 1.0 };
+            out.push([unorm8(0.5 * vis.min(2.0)), e]);
         }
     }
     out
 }
 
-/// One denoise pass (values as stored in RG8 or the output).
+/// The denoiser's last step on one denoised value (visibility halved, as
+/// the passes store it): clamp, the final power, the 0.03 floor and, with
+/// an albedo, the multi-bounce fit.
+pub fn finish(v: f32, s: &GtaoSettings) -> f32 {
+    let vis = (2.0 * v)
+        .clamp(0.0, 1.0)
+        .powf(s.final_value_power)
+        .max(0.03);
+    match s.multi_bounce_albedo {
+        Some(rho) => {
+            let (a, b, c) = (
+                2.0404 * rho - 0.3324,
+                -4.7951 * rho + 0.6417,
+                2.7552 * rho + 0.6903,
+            );
+            vis.max(((vis * a + b) * vis + c) * vis)
+        }
+        None => vis,
+    }
+}
+
+/// One denoise pass (values as stored in RG8; the last pass then `finish`es).
 pub fn denoise(src: &[[f32; 2]], w: u32, h: u32, blur_beta: f32) -> Vec<[f32; 2]> {
     let at = |x: i32, y: i32| {
         src[(y.clamp(0, h as i32 - 1) as u32 * w + x.clamp(0, w as i32 - 1) as u32) as usize]

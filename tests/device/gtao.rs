@@ -109,7 +109,14 @@ fn every_preset_matches_the_reference_in_both_lane_modes() {
             s
         };
         let gpu_run = run(&gpu, &gtao, &hw, camera, w, h, &s, LaneMode::Split);
-        let pyramid = rg::prefilter(&camera, &hw, w, h, GTAO_MIPS, s.radius * s.falloff_range);
+        let pyramid = rg::prefilter(
+            &camera,
+            &hw,
+            w,
+            h,
+            GTAO_MIPS,
+            s.effective_radius() * s.falloff_range,
+        );
         let noise = gtao.noise_texture();
         let inputs = rg::GtaoInputs {
             camera: &camera,
@@ -131,7 +138,8 @@ fn every_preset_matches_the_reference_in_both_lane_modes() {
         let den = rg::denoise(&gpu_run.raw, w, h, s.denoise_blur_beta);
         let out_mae = mae(
             gpu_run.out.iter().copied(),
-            den.iter().map(|t| vkao::reference::ssao::unorm8(t[0])),
+            den.iter()
+                .map(|t| vkao::reference::ssao::unorm8(rg::finish(t[0], &s))),
         );
         rows.push(format!(
             "{quality:?}: raw {:.3}/255, denoised {:.3}/255, edges differ in {edges_differ}",
@@ -251,11 +259,11 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
         // The tracer with the same radius: occluders fade towards it in both.
         let truth = traced_probe(&bvh, probe, s.radius);
         eprintln!("{name}: GTAO ultra {got:.3}, ray traced {truth:.3}");
-        // Screen-space horizons from three steps per side miss much of a large
-        // occluder far up the wall: measured 0.19 lighter at the groove. The
-        // bound records that; closing the gap is open work.
+        // With the paper's estimator and XeGTAO's radius multiplier,
+        // measured 0.592 against 0.562 at the groove and 0.322 against 0.317
+        // in the box corner (before: 0.15 to 0.19 too light).
         assert!(
-            (got - truth).abs() < 0.25,
+            (got - truth).abs() < 0.05,
             "{name}: GTAO {got} vs ray-traced {truth}"
         );
     }
@@ -458,10 +466,12 @@ fn temporal_gtao_converges_to_full_directional_and_rejects_disoccluded_history()
         .sum::<f32>()
         / disoccluded.len() as f32;
     eprintln!("disoccluded pixels: {}, differing from no-history by more than 0.25: {ghost}, mean difference {:.2}/255", disoccluded.len(), mean_diff * 255.0);
-    // Measured: 3.5/255 with rejection (the denoiser mixes in neighbours that
-    // keep their history) and 10.9/255 with rejection switched off.
+    // Measured with the paper's estimator (one slice's estimate is stored
+    // unclamped, so a frame without history is noisier): 13.4/255 and 2 of
+    // 25 pixels beyond 0.25 with rejection (the denoiser mixes in neighbours
+    // that keep their history), 67.6/255 and 11 with rejection switched off.
     assert!(
-        ghost == 0 && mean_diff < 6.0 / 255.0,
+        ghost <= 3 && mean_diff < 30.0 / 255.0,
         "disoccluded pixels kept the old surface's history: mean difference {} /255",
         mean_diff * 255.0
     );

@@ -89,6 +89,7 @@ impl Gtao {
             let push = iface::gtao_denoise::Push {
                 blur_beta: settings.denoise_blur_beta,
                 albedo: settings.multi_bounce_albedo.unwrap_or(-1.0),
+                final_power: settings.final_value_power,
             };
             let mut p = graph.add_pass(&format!("gtao denoise {}", pass + 1), inputs.queue);
             p.sampled(iface::gtao_denoise::binding::SRC, src);
@@ -151,7 +152,7 @@ impl Gtao {
             inv_size: [1.0 / w as f32, 1.0 / h as f32],
             forward: cam.forward_sign(),
             sky_depth: cam.sky_depth(),
-            falloff: settings.radius * settings.falloff_range,
+            falloff: settings.effective_radius() * settings.falloff_range,
         };
         for level in 0..desc.mip_levels {
             let first = level == 0;
@@ -310,7 +311,7 @@ pub(crate) fn main_push(
         px: [px[0], px[1], px[2], 1.0 / w as f32],
         py: [py[0], py[1], py[2], 1.0 / h as f32],
         pzw,
-        normal_x: [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
+        normal_x: [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.effective_radius()],
         normal_y: [m.y_axis.x, m.y_axis.y, m.y_axis.z, s.falloff_range],
         normal_z: [
             m.z_axis.x,

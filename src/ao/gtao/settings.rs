@@ -76,6 +76,11 @@ pub struct GtaoSettings {
     pub mode: GtaoMode,
     /// World-space radius. Default 0.5.
     pub radius: f32,
+    /// Scale of the radius the horizons are searched over: XeGTAO's
+    /// `RadiusMultiplier`, which makes its falloff-weighted horizons match
+    /// a ray-traced reference whose rays are `radius` long. Default 1.457
+    /// (XeGTAO's).
+    pub radius_multiplier: f32,
     /// Fraction of the radius over which samples fade out. Default 0.615.
     pub falloff_range: f32,
     /// Power distributing steps along a slice (more near the centre). Default 2.0.
@@ -100,12 +105,19 @@ pub struct GtaoSettings {
 }
 
 impl GtaoSettings {
+    /// The radius the horizons are searched over: `radius` scaled by
+    /// `radius_multiplier`.
+    pub fn effective_radius(&self) -> f32 {
+        self.radius * self.radius_multiplier
+    }
+
     /// A preset with the defaults.
     pub fn preset(quality: GtaoQuality) -> Self {
         Self {
             quality,
             mode: GtaoMode::Spatial,
             radius: 0.5,
+            radius_multiplier: 1.457,
             falloff_range: 0.615,
             sample_distribution_power: 2.0,
             thin_occluder_compensation: 0.0,
@@ -132,6 +144,7 @@ impl GtaoSettings {
         let bad = |what: &'static str, problem: String| Err(Error::InvalidInput { what, problem });
         for (what, v) in [
             ("GTAO radius", self.radius),
+            ("GTAO radius multiplier", self.radius_multiplier),
             (
                 "GTAO sample distribution power",
                 self.sample_distribution_power,

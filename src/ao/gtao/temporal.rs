@@ -123,7 +123,6 @@ impl Gtao {
         // the one that has it.
         let acc_push = iface::gtao_accumulate::Push {
             window: slices as f32,
-            final_power: settings.final_value_power,
             tolerance: GTAO_DISOCCLUSION_TOLERANCE,
             reset: if reset { 1.0 } else { 0.0 },
         };
