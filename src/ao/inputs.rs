@@ -87,6 +87,16 @@ pub(crate) struct CheckedInputs {
     pub output_format: OutputFormat,
 }
 
+impl CheckedInputs {
+    /// The shaders' NORMAL_MODE: the engine buffer's encoding when normals
+    /// are given, else the quality they are rebuilt from depth with.
+    pub fn normal_mode(&self, rebuilt: super::NormalQuality) -> i32 {
+        self.normal_encoding
+            .map(|e| e.shader_mode())
+            .unwrap_or(rebuilt.shader_mode())
+    }
+}
+
 fn desc(graph: &FrameGraph<'_>, h: ImageHandle, what: &'static str) -> Result<ImageDesc> {
     graph.image_desc(h).ok_or_else(|| Error::InvalidInput {
         what,

@@ -39,63 +39,6 @@ impl RecordBackend for ExecContext<'_> {
     fn pass_name(&self) -> &str {
         self.pass
     }
-    fn image(&self, h: ImageHandle) -> Result<vk::Image> {
-        self.image(h)
-    }
-    fn image_desc(&self, h: ImageHandle) -> Result<ImageDesc> {
-        self.image_desc(h)
-    }
-    fn buffer(&self, h: BufferHandle) -> Result<vk::Buffer> {
-        self.buffer(h)
-    }
-    fn keep_alive(&mut self, obj: Arc<dyn Any + Send + Sync>) {
-        self.keep_alive.push(obj);
-    }
-    fn image_view(
-        &mut self,
-        h: ImageHandle,
-        range: Subresources,
-        view_type: vk::ImageViewType,
-    ) -> Result<vk::ImageView> {
-        self.image_view(h, range, view_type)
-    }
-    fn dispatch(
-        &mut self,
-        pipeline: &dyn ComputeShader,
-        bindings: &[Binding],
-        push_constants: &[u8],
-        groups: [u32; 3],
-    ) -> Result<()> {
-        self.dispatch(pipeline, bindings, push_constants, groups)
-    }
-    fn count_shader_use(&mut self, module: &str, specialization: &str) {
-        self.gpu.shaders().count_use(module, specialization);
-    }
-}
-
-impl ExecContext<'_> {
-    fn err(&self, problem: String) -> Error {
-        Error::InvalidInput {
-            what: "pass recording",
-            problem: format!("pass '{}': {problem}", self.pass),
-        }
-    }
-
-    fn declared(&self, graph: u64, index: u32) -> Result<Vec<&AccessDecl>> {
-        if graph != self.graph_id {
-            return Err(self.err(format!("resource #{index} comes from another frame graph")));
-        }
-        let d: Vec<&AccessDecl> = self
-            .accesses
-            .iter()
-            .filter(|a| a.resource == index)
-            .collect();
-        if d.is_empty() {
-            return Err(self.err(format!("resource #{index} is used but the pass did not declare it; declare it with read()/write()")));
-        }
-        Ok(d)
-    }
-
     /// The image behind a declared handle.
     fn image(&self, h: ImageHandle) -> Result<vk::Image> {
         self.declared(h.graph, h.index)?;
@@ -104,7 +47,6 @@ impl ExecContext<'_> {
             _ => Err(self.err(format!("resource #{} is not an image", h.index))),
         }
     }
-
     /// The shape of a declared image.
     fn image_desc(&self, h: ImageHandle) -> Result<ImageDesc> {
         self.declared(h.graph, h.index)?;
@@ -113,7 +55,6 @@ impl ExecContext<'_> {
             _ => Err(self.err(format!("resource #{} is not an image", h.index))),
         }
     }
-
     /// The buffer behind a declared handle.
     fn buffer(&self, h: BufferHandle) -> Result<vk::Buffer> {
         self.declared(h.graph, h.index)?;
@@ -122,7 +63,9 @@ impl ExecContext<'_> {
             _ => Err(self.err(format!("resource #{} is not a buffer", h.index))),
         }
     }
-
+    fn keep_alive(&mut self, obj: Arc<dyn Any + Send + Sync>) {
+        self.keep_alive.push(obj);
+    }
     /// A view of part of a declared image (created once per frame and
     /// destroyed when the frame is done). Depth formats get a depth view.
     fn image_view(
@@ -174,68 +117,6 @@ impl ExecContext<'_> {
         self.views.insert(key, v);
         Ok(v)
     }
-
-    fn descriptor_set(&mut self, layout: vk::DescriptorSetLayout) -> Result<vk::DescriptorSet> {
-        loop {
-            if *self.descriptor_pool_in_use == self.descriptor_pools.len() {
-                let sizes = [
-                    vk::DescriptorPoolSize {
-                        ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                        descriptor_count: 1024,
-                    },
-                    vk::DescriptorPoolSize {
-                        ty: vk::DescriptorType::SAMPLED_IMAGE,
-                        descriptor_count: 256,
-                    },
-                    vk::DescriptorPoolSize {
-                        ty: vk::DescriptorType::SAMPLER,
-                        descriptor_count: 64,
-                    },
-                    vk::DescriptorPoolSize {
-                        ty: vk::DescriptorType::STORAGE_IMAGE,
-                        descriptor_count: 1024,
-                    },
-                    vk::DescriptorPoolSize {
-                        ty: vk::DescriptorType::STORAGE_BUFFER,
-                        descriptor_count: 256,
-                    },
-                    vk::DescriptorPoolSize {
-                        ty: vk::DescriptorType::UNIFORM_BUFFER,
-                        descriptor_count: 256,
-                    },
-                ];
-                let info = vk::DescriptorPoolCreateInfo::default()
-                    .max_sets(512)
-                    .pool_sizes(&sizes);
-                let p = unsafe { self.gpu.device().create_descriptor_pool(&info, None) }
-                    .map_err(vkr("vkCreateDescriptorPool"))?;
-                self.gpu.set_name(p, "vkao frame descriptors");
-                self.descriptor_pools.push(p);
-            }
-            let pool = self.descriptor_pools[*self.descriptor_pool_in_use];
-            let layouts = [layout];
-            let info = vk::DescriptorSetAllocateInfo::default()
-                .descriptor_pool(pool)
-                .set_layouts(&layouts);
-            match unsafe { self.gpu.device().allocate_descriptor_sets(&info) } {
-                Ok(s) => {
-                    self.gpu
-                        .set_name(s[0], &format!("{} descriptors", self.pass));
-                    return Ok(s[0]);
-                }
-                Err(vk::Result::ERROR_OUT_OF_POOL_MEMORY | vk::Result::ERROR_FRAGMENTED_POOL) => {
-                    *self.descriptor_pool_in_use += 1
-                }
-                Err(result) => {
-                    return Err(Error::Vulkan {
-                        call: "vkAllocateDescriptorSets",
-                        result,
-                    })
-                }
-            }
-        }
-    }
-
     /// Binds `bindings` to set 0 of `pipeline` (checked against its
     /// reflection and against this pass's declared accesses), pushes
     /// `push_constants` and dispatches `groups` workgroups.
@@ -427,5 +308,93 @@ impl ExecContext<'_> {
             .shaders()
             .count_use(pipeline.name(), pipeline.specialization());
         Ok(())
+    }
+    fn count_shader_use(&mut self, module: &str, specialization: &str) {
+        self.gpu.shaders().count_use(module, specialization);
+    }
+}
+
+impl ExecContext<'_> {
+    fn err(&self, problem: String) -> Error {
+        Error::InvalidInput {
+            what: "pass recording",
+            problem: format!("pass '{}': {problem}", self.pass),
+        }
+    }
+
+    fn declared(&self, graph: u64, index: u32) -> Result<Vec<&AccessDecl>> {
+        if graph != self.graph_id {
+            return Err(self.err(format!("resource #{index} comes from another frame graph")));
+        }
+        let d: Vec<&AccessDecl> = self
+            .accesses
+            .iter()
+            .filter(|a| a.resource == index)
+            .collect();
+        if d.is_empty() {
+            return Err(self.err(format!("resource #{index} is used but the pass did not declare it; declare it with read()/write()")));
+        }
+        Ok(d)
+    }
+
+    fn descriptor_set(&mut self, layout: vk::DescriptorSetLayout) -> Result<vk::DescriptorSet> {
+        loop {
+            if *self.descriptor_pool_in_use == self.descriptor_pools.len() {
+                let sizes = [
+                    vk::DescriptorPoolSize {
+                        ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                        descriptor_count: 1024,
+                    },
+                    vk::DescriptorPoolSize {
+                        ty: vk::DescriptorType::SAMPLED_IMAGE,
+                        descriptor_count: 256,
+                    },
+                    vk::DescriptorPoolSize {
+                        ty: vk::DescriptorType::SAMPLER,
+                        descriptor_count: 64,
+                    },
+                    vk::DescriptorPoolSize {
+                        ty: vk::DescriptorType::STORAGE_IMAGE,
+                        descriptor_count: 1024,
+                    },
+                    vk::DescriptorPoolSize {
+                        ty: vk::DescriptorType::STORAGE_BUFFER,
+                        descriptor_count: 256,
+                    },
+                    vk::DescriptorPoolSize {
+                        ty: vk::DescriptorType::UNIFORM_BUFFER,
+                        descriptor_count: 256,
+                    },
+                ];
+                let info = vk::DescriptorPoolCreateInfo::default()
+                    .max_sets(512)
+                    .pool_sizes(&sizes);
+                let p = unsafe { self.gpu.device().create_descriptor_pool(&info, None) }
+                    .map_err(vkr("vkCreateDescriptorPool"))?;
+                self.gpu.set_name(p, "vkao frame descriptors");
+                self.descriptor_pools.push(p);
+            }
+            let pool = self.descriptor_pools[*self.descriptor_pool_in_use];
+            let layouts = [layout];
+            let info = vk::DescriptorSetAllocateInfo::default()
+                .descriptor_pool(pool)
+                .set_layouts(&layouts);
+            match unsafe { self.gpu.device().allocate_descriptor_sets(&info) } {
+                Ok(s) => {
+                    self.gpu
+                        .set_name(s[0], &format!("{} descriptors", self.pass));
+                    return Ok(s[0]);
+                }
+                Err(vk::Result::ERROR_OUT_OF_POOL_MEMORY | vk::Result::ERROR_FRAGMENTED_POOL) => {
+                    *self.descriptor_pool_in_use += 1
+                }
+                Err(result) => {
+                    return Err(Error::Vulkan {
+                        call: "vkAllocateDescriptorSets",
+                        result,
+                    })
+                }
+            }
+        }
     }
 }

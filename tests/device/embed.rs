@@ -338,42 +338,14 @@ fn record_goes_into_the_callers_command_buffer() {
 
     // The caller's own pool and command buffer, on vkao's graphics queue.
     let d = gpu.device();
-    let pool = unsafe {
-        d.create_command_pool(
-            &vk::CommandPoolCreateInfo::default()
-                .queue_family_index(gpu.graphics_queue().family)
-                .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
-            None,
-        )
-    }
-    .unwrap();
-    let cmd = unsafe {
-        d.allocate_command_buffers(
-            &vk::CommandBufferAllocateInfo::default()
-                .command_pool(pool)
-                .level(vk::CommandBufferLevel::PRIMARY)
-                .command_buffer_count(1),
-        )
-    }
-    .unwrap()[0];
+    let (pool, cmds) = caller_command_buffers(&gpu, 1);
+    let cmd = cmds[0];
     // Three frames, more than the executor's slots, so reusing a slot
     // waits on the signal the caller's submission gave.
     for _ in 0..3 {
-        unsafe {
-            d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
-                .unwrap()
-        };
         let mut g = FrameGraph::new();
         frame(&mut g);
-        let recorded = ex.record(g, cmd).unwrap();
-        unsafe { d.end_command_buffer(cmd).unwrap() };
-        let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
-        let signals = [recorded.signal_info()];
-        let submit = vk::SubmitInfo2::default()
-            .command_buffer_infos(&cmds)
-            .signal_semaphore_infos(&signals);
-        gpu.submit(gpu.graphics_queue().queue, &[submit], vk::Fence::null())
-            .unwrap();
+        let recorded = record_into(&gpu, &mut ex, cmd, g, true);
         // The caller's command buffer is reused: wait for this frame.
         let (sems, values) = ([recorded.signal.semaphore], [recorded.signal.value]);
         let wait = vk::SemaphoreWaitInfo::default()
@@ -387,6 +359,60 @@ fn record_goes_into_the_callers_command_buffer() {
     drop(ex);
     unsafe { d.destroy_command_pool(pool, None) };
     assert!(log.report().is_clean(), "{}", log.report());
+}
+
+/// A caller's own command pool and `n` primary command buffers, on vkao's
+/// graphics queue family (each may be begun again).
+fn caller_command_buffers(gpu: &vkao::Gpu, n: u32) -> (vk::CommandPool, Vec<vk::CommandBuffer>) {
+    let d = gpu.device();
+    let pool = unsafe {
+        d.create_command_pool(
+            &vk::CommandPoolCreateInfo::default()
+                .queue_family_index(gpu.graphics_queue().family)
+                .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
+            None,
+        )
+    }
+    .unwrap();
+    let cmds = unsafe {
+        d.allocate_command_buffers(
+            &vk::CommandBufferAllocateInfo::default()
+                .command_pool(pool)
+                .level(vk::CommandBufferLevel::PRIMARY)
+                .command_buffer_count(n),
+        )
+    }
+    .unwrap();
+    (pool, cmds)
+}
+
+/// Records `graph` into the caller's `cmd` as an engine would: begins it,
+/// lets vkao record, ends it and, with `submit`, submits it on vkao's
+/// graphics queue with the frame's signal.
+fn record_into(
+    gpu: &vkao::Gpu,
+    ex: &mut GraphExecutor,
+    cmd: vk::CommandBuffer,
+    graph: FrameGraph<'_>,
+    submit: bool,
+) -> RecordedFrame {
+    let d = gpu.device();
+    unsafe {
+        d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
+            .unwrap()
+    };
+    let recorded = ex.record(graph, cmd).unwrap();
+    unsafe { d.end_command_buffer(cmd).unwrap() };
+    if submit {
+        let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
+        let signals = [recorded.signal_info()];
+        let info = vk::SubmitInfo2::default()
+            .command_buffer_infos(&cmd_infos)
+            .signal_semaphore_infos(&signals);
+        gpu.submit(gpu.graphics_queue().queue, &[info], vk::Fence::null())
+            .unwrap();
+    }
+    recorded
 }
 
 fn wrap(e: &Engine) -> vkao::Result<vkao::Gpu> {
@@ -520,41 +546,11 @@ fn recorded_frames_chain_through_transients_and_mix_with_execute() {
     let executed = out.download(Access::TransferSrc).unwrap();
 
     let d = gpu.device();
-    let pool = unsafe {
-        d.create_command_pool(
-            &vk::CommandPoolCreateInfo::default().queue_family_index(gpu.graphics_queue().family),
-            None,
-        )
-    }
-    .unwrap();
-    let cmds = unsafe {
-        d.allocate_command_buffers(
-            &vk::CommandBufferAllocateInfo::default()
-                .command_pool(pool)
-                .level(vk::CommandBufferLevel::PRIMARY)
-                .command_buffer_count(7),
-        )
-    }
-    .unwrap();
+    let (pool, cmds) = caller_command_buffers(&gpu, 7);
     let record = |ex: &mut GraphExecutor, cmd: vk::CommandBuffer, submit: bool| {
-        unsafe {
-            d.begin_command_buffer(cmd, &vk::CommandBufferBeginInfo::default())
-                .unwrap()
-        };
         let mut g = FrameGraph::new();
         frame(&mut g);
-        let recorded = ex.record(g, cmd).unwrap();
-        unsafe { d.end_command_buffer(cmd).unwrap() };
-        if submit {
-            let cmd_infos = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
-            let signals = [recorded.signal_info()];
-            let info = vk::SubmitInfo2::default()
-                .command_buffer_infos(&cmd_infos)
-                .signal_semaphore_infos(&signals);
-            gpu.submit(gpu.graphics_queue().queue, &[info], vk::Fence::null())
-                .unwrap();
-        }
-        recorded
+        record_into(&gpu, ex, cmd, g, submit)
     };
     // Four frames in a row: more than the executor's two slots, no waits.
     for &cmd in &cmds[..4] {

@@ -290,10 +290,7 @@ impl Cacao {
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
         let shape = settings.quality.shape();
-        let normal_mode = checked
-            .normal_encoding
-            .map(|e| e.shader_mode())
-            .unwrap_or(settings.normal_quality.shader_mode());
+        let normal_mode = checked.normal_mode(settings.normal_quality);
         let module = if inputs.normals.is_some() {
             Module::CacaoSsaoNormals
         } else {
@@ -339,10 +336,7 @@ impl Cacao {
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
         let shape = settings.quality.shape();
-        let normal_mode = checked
-            .normal_encoding
-            .map(|e| e.shader_mode())
-            .unwrap_or(settings.normal_quality.shader_mode());
+        let normal_mode = checked.normal_mode(settings.normal_quality);
         let module = match (inputs.normals.is_some(), taps.is_some()) {
             (false, false) => Module::CacaoAdaptive,
             (true, false) => Module::CacaoAdaptiveNormals,

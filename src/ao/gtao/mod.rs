@@ -214,10 +214,7 @@ impl Gtao {
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
         let (slices, steps) = settings.quality.slices_steps();
-        let normal_mode = checked
-            .normal_encoding
-            .map(|e| e.shader_mode())
-            .unwrap_or(settings.normal_quality.shader_mode());
+        let normal_mode = checked.normal_mode(settings.normal_quality);
         let module = match (inputs.normals.is_some(), bent.is_some()) {
             (false, false) => Module::Gtao,
             (true, false) => Module::GtaoNormals,

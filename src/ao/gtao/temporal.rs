@@ -34,10 +34,7 @@ impl Gtao {
         let mips = self.add_prefilter(graph, inputs, mips, settings)?;
 
         // This frame's slice.
-        let normal_mode = checked
-            .normal_encoding
-            .map(|e| e.shader_mode())
-            .unwrap_or(settings.normal_quality.shader_mode());
+        let normal_mode = checked.normal_mode(settings.normal_quality);
         let module = if inputs.normals.is_some() {
             Module::GtaoTemporalNormals
         } else {

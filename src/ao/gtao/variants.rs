@@ -49,10 +49,7 @@ impl Gtao {
         )?;
 
         let (slices, steps) = settings.quality.slices_steps();
-        let normal_mode = checked
-            .normal_encoding
-            .map(|e| e.shader_mode())
-            .unwrap_or(settings.normal_quality.shader_mode());
+        let normal_mode = checked.normal_mode(settings.normal_quality);
         let spec = SpecConstants::new()
             .i32(iface::gtao_adaptive::spec::SLICES, slices as i32)
             .i32(iface::gtao_adaptive::spec::STEPS, steps as i32)

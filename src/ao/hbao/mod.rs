@@ -70,10 +70,7 @@ impl Hbao {
             "hbao ao layers",
             ImageDesc::new_2d(lw, lh, vk::Format::R8_UNORM).with_layers(4),
         );
-        let normal_mode = checked
-            .normal_encoding
-            .map(|e| e.shader_mode())
-            .unwrap_or(s.normal_quality.shader_mode());
+        let normal_mode = checked.normal_mode(s.normal_quality);
         let module = if inputs.normals.is_some() {
             Module::HbaoLayeredNormals
         } else {
@@ -196,10 +193,7 @@ impl Hbao {
     ) -> Result<ImageHandle> {
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
-        let normal_mode = checked
-            .normal_encoding
-            .map(|e| e.shader_mode())
-            .unwrap_or(s.normal_quality.shader_mode());
+        let normal_mode = checked.normal_mode(s.normal_quality);
         let module = if inputs.normals.is_some() {
             Module::HbaoNormals
         } else {

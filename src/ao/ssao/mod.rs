@@ -63,10 +63,7 @@ impl Ssao {
         } else {
             Module::Ssao
         };
-        let normal_mode = checked
-            .normal_encoding
-            .map(|e| e.shader_mode())
-            .unwrap_or(settings.normal_quality.shader_mode());
+        let normal_mode = checked.normal_mode(settings.normal_quality);
         let world = inputs
             .normals
             .is_some_and(|n| n.space == NormalSpace::World);
