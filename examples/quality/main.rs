@@ -5,7 +5,11 @@
 //!
 //! cargo run --release --example quality -- [--scene NAME|PATH.obj] [--size WxH] [--spp N]
 //!     [--radius R] [--eye x,y,z] [--target x,y,z] [--fov-y DEG] [--mesh-as-is]
-//!     [--score FILE.png|FILE.exr] [--out DIR] [--json]
+//!     [--score FILE.png|FILE.exr] [--out DIR] [--falloff hard|quadratic] [--save-ao DIR]
+//!     [--set TECHNIQUE.NAME=VALUE]... [--json]
+//!
+//! GTAO is calibrated to the falloff traced (`AoSettings::calibrate_for`);
+//! `--set` overrides apply after that, to every preset of their technique.
 
 #[path = "../common/cli.rs"]
 #[macro_use]
@@ -46,11 +50,9 @@ struct Args {
     falloff: Falloff,
     /// Where each configuration's AO image goes (16-bit PNG), if anywhere.
     save_ao: Option<PathBuf>,
-    /// Overrides of default settings, for tuning sweeps.
-    ssao_intensity: Option<f32>,
-    ssao_contrast: Option<f32>,
-    cacao_multiplier: Option<f32>,
-    cacao_power: Option<f32>,
+    /// `--set technique.name=value` overrides, applied to every preset of
+    /// that technique, in the order given: for calibration sweeps.
+    overrides: Vec<(Technique, String, String)>,
 }
 
 fn vec3(flag: &str, v: &str) -> Result<Vec3, String> {
@@ -63,6 +65,26 @@ fn vec3(flag: &str, v: &str) -> Result<Vec3, String> {
         [x, y, z] if x.is_finite() && y.is_finite() && z.is_finite() => Ok(Vec3::new(x, y, z)),
         _ => Err(format!("{flag} '{v}': expected three finite numbers")),
     }
+}
+
+/// `gtao.radius_multiplier=1.0` into its technique, name and value; the
+/// name and value are checked against the technique's settings here, so a
+/// typo fails before any tracing starts.
+fn setting_override(spec: &str) -> Result<(Technique, String, String), String> {
+    let usage = || {
+        format!("--set '{spec}': expected TECHNIQUE.NAME=VALUE, e.g. gtao.radius_multiplier=1.0")
+    };
+    let (lhs, value) = spec.split_once('=').ok_or_else(usage)?;
+    let (technique, name) = lhs.split_once('.').ok_or_else(usage)?;
+    let technique: Technique = technique
+        .parse()
+        .map_err(|e: vkao::Error| format!("--set '{spec}': {e}"))?;
+    let mut probe = technique.default_preset().settings();
+    probe
+        .set(name, value)
+        .and_then(|()| probe.validate())
+        .map_err(|e| format!("--set '{spec}': {e}"))?;
+    Ok((technique, name.into(), value.into()))
 }
 
 fn parse() -> Result<Args, String> {
@@ -79,12 +101,9 @@ fn parse() -> Result<Args, String> {
         score_file: None,
         out: "out/quality".into(),
         json: false,
-        falloff: Falloff::Quadratic,
+        falloff: Falloff::Hard,
         save_ao: None,
-        ssao_intensity: None,
-        ssao_contrast: None,
-        cacao_multiplier: None,
-        cacao_power: None,
+        overrides: Vec::new(),
     };
     let mut it = cli::args()?.into_iter();
     while let Some(flag) = it.next() {
@@ -104,16 +123,8 @@ fn parse() -> Result<Args, String> {
             "--json" => a.json = true,
             "--falloff" => a.falloff = value()?.parse().map_err(|e: vkao::Error| e.to_string())?,
             "--save-ao" => a.save_ao = Some(value()?.into()),
-            "--ssao-intensity" | "--ssao-contrast" | "--cacao-multiplier" | "--cacao-power" => {
-                let v: f32 = value()?.parse().ok().filter(|v: &f32| v.is_finite() && *v > 0.0).ok_or(format!("{flag} needs a positive number"))?;
-                match flag.as_str() {
-                    "--ssao-intensity" => a.ssao_intensity = Some(v),
-                    "--ssao-contrast" => a.ssao_contrast = Some(v),
-                    "--cacao-multiplier" => a.cacao_multiplier = Some(v),
-                    _ => a.cacao_power = Some(v),
-                }
-            }
-            "--help" | "-h" => return Err("usage: quality [--scene NAME|PATH.obj] [--size WxH] [--spp N] [--radius R] [--eye x,y,z] [--target x,y,z] [--fov-y DEG] [--mesh-as-is] [--score FILE] [--out DIR] [--falloff quadratic|hard] [--save-ao DIR] [--json]".into()),
+            "--set" => a.overrides.push(setting_override(&value()?)?),
+            "--help" | "-h" => return Err("usage: quality [--scene NAME|PATH.obj] [--size WxH] [--spp N] [--radius R] [--eye x,y,z] [--target x,y,z] [--fov-y DEG] [--mesh-as-is] [--score FILE] [--out DIR] [--falloff hard|quadratic] [--save-ao DIR] [--set TECHNIQUE.NAME=VALUE]... [--json]".into()),
             other => return Err(format!("unknown flag '{other}'; see --help")),
         }
     }
@@ -387,25 +398,29 @@ fn run(args: Args) -> vkao::Result<()> {
     let techniques = Techniques::new(&gpu);
     let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto)?;
     let mut results = Vec::new();
-    // Every preset of the library's table but temporal GTAO, which needs
-    // frames to converge and is scored by its own test instead.
-    let presets = Preset::ALL.iter().filter(|p| !p.settings().is_temporal());
-    for preset in presets {
+    let gtao_final_power = GtaoSettings::calibrated_final_power(args.falloff);
+    let overrides: Vec<String> = args
+        .overrides
+        .iter()
+        .map(|(t, name, value)| format!("{}.{name}={value}", t.name()))
+        .collect();
+    for preset in Preset::ALL {
         let (technique, quality) = (preset.technique().name(), preset.name());
         let mut settings = preset.settings();
         settings.set_radius(args.radius);
-        // Each flag names a setting only one technique has.
-        for (name, value) in [
-            ("intensity", args.ssao_intensity),
-            ("contrast", args.ssao_contrast),
-            ("shadow_multiplier", args.cacao_multiplier),
-            ("shadow_power", args.cacao_power),
-        ] {
-            if let Some(v) = value.filter(|_| settings.has(name)) {
-                settings.set(name, &v.to_string())?;
-            }
+        settings.calibrate_for(args.falloff);
+        for (_, name, value) in args.overrides.iter().filter(|o| o.0 == preset.technique()) {
+            settings.set(name, value)?;
         }
-        for _frame in 0..2 {
+        // Temporal GTAO is scored after exactly one cycle through its
+        // slices (its history starts over on the first), when it holds
+        // the mean of all of them; the others run twice so the second
+        // frame finds its pipelines and resources made.
+        let frames = match &settings {
+            AoSettings::Gtao(s) if settings.is_temporal() => s.quality.slices_steps().0,
+            _ => 2,
+        };
+        for frame in 0..frames {
             let mut g = FrameGraph::new();
             let d = g.import_image("scene depth", gb.depth.import(Access::ComputeSampledRead));
             let n = g.import_image(
@@ -421,7 +436,7 @@ fn run(args: Args) -> vkao::Result<()> {
                 }),
                 camera,
                 output: o,
-                frame: 0,
+                frame: if settings.is_temporal() { frame } else { 0 },
                 queue: QueueClass::AsyncCompute,
             };
             let o = techniques.add(&mut g, &inputs, &settings)?;
@@ -472,7 +487,7 @@ fn run(args: Args) -> vkao::Result<()> {
     drop(executor);
 
     if args.json {
-        let mut s = format!("{{\"scene\": {:?}, \"size\": [{w}, {h}], \"spp\": {}, \"radius\": {}, \"falloff\": \"{}\", \"masked_pixels\": {masked}, \"ground_truth\": {{\"cache\": {:?}, \"traced\": {traced}}}, \"results\": [", scene.name, args.spp, args.radius, args.falloff.name(), cache.display().to_string());
+        let mut s = format!("{{\"scene\": {:?}, \"size\": [{w}, {h}], \"spp\": {}, \"radius\": {}, \"falloff\": \"{}\", \"gtao_final_value_power\": {gtao_final_power:?}, \"overrides\": {overrides:?}, \"masked_pixels\": {masked}, \"ground_truth\": {{\"cache\": {:?}, \"traced\": {traced}}}, \"results\": [", scene.name, args.spp, args.radius, args.falloff.name(), cache.display().to_string());
         for (i, r) in results.iter().enumerate() {
             let _ = write!(
                 s,
@@ -492,6 +507,15 @@ fn run(args: Args) -> vkao::Result<()> {
         outln!("{s}")?;
     } else {
         outln!("scene: {}   size: {w}x{h}   spp: {}   radius: {} ({} falloff)   scored pixels: {} (masked silhouettes/sky: {masked})", scene.name, args.spp, args.radius, args.falloff.name(), baseline.pixels)?;
+        outln!(
+            "gtao calibrated for the {} falloff: final value power {gtao_final_power}{}",
+            args.falloff.name(),
+            if overrides.is_empty() {
+                String::new()
+            } else {
+                format!("; then --set {}", overrides.join(" "))
+            }
+        )?;
         outln!(
             "ground truth: {} {}",
             if traced { "traced into" } else { "read from" },

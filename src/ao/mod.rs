@@ -4,6 +4,7 @@
 
 mod cacao;
 mod camera;
+mod falloff;
 mod gtao;
 mod hbao;
 mod inputs;
@@ -16,6 +17,7 @@ mod technique;
 
 pub use cacao::{Cacao, CacaoImages, CacaoQuality, CacaoSettings, CacaoShape};
 pub use camera::{Camera, DepthConvention};
+pub use falloff::Falloff;
 pub use gtao::{Gtao, GtaoMode, GtaoQuality, GtaoSettings, GTAO_DISOCCLUSION_TOLERANCE, GTAO_MIPS};
 pub use hbao::{Hbao, HbaoQuality, HbaoSettings};
 pub(crate) use inputs::output_variant;

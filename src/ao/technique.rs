@@ -3,8 +3,8 @@
 //! `ao` names a technique in code.
 
 use super::{
-    AoInputs, Blur, Cacao, CacaoQuality, CacaoSettings, Gtao, GtaoMode, GtaoQuality, GtaoSettings,
-    Hbao, HbaoQuality, HbaoSettings, Ssao, SsaoQuality, SsaoSettings,
+    AoInputs, Blur, Cacao, CacaoQuality, CacaoSettings, Falloff, Gtao, GtaoMode, GtaoQuality,
+    GtaoSettings, Hbao, HbaoQuality, HbaoSettings, Ssao, SsaoQuality, SsaoSettings,
 };
 use crate::error::{Error, Result};
 use crate::gpu::Gpu;
@@ -293,6 +293,17 @@ impl AoSettings {
             AoSettings::Hbao(s) => s.radius,
             AoSettings::Gtao(s) => s.radius,
             AoSettings::Cacao(s) => s.radius,
+        }
+    }
+
+    /// Calibrates the final contrast to `falloff`'s definition of AO where
+    /// the technique has a calibration for it: GTAO's final power
+    /// ([`GtaoSettings::calibrate_for`]); GTAO's presets as built are
+    /// calibrated to [`Falloff::Hard`]. The other techniques have one
+    /// tuning each, which this leaves as it is.
+    pub fn calibrate_for(&mut self, falloff: Falloff) {
+        if let AoSettings::Gtao(s) = self {
+            s.calibrate_for(falloff);
         }
     }
 

@@ -182,50 +182,14 @@ pub struct TraceSettings {
     pub threads: usize,
 }
 
-/// How much an occluder at distance t counts, within the radius R.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum Falloff {
-    /// 1 − (t/R)²: an occluder touching the point counts fully, one at R
-    /// not at all (vkao's definition since the first tracer).
-    #[default]
-    Quadratic,
-    /// 1 up to R, 0 beyond: a ray of length R, as XeGTAO's own ray-traced
-    /// reference defines ambient occlusion.
-    Hard,
-}
+pub use crate::ao::Falloff;
 
-impl Falloff {
-    /// Both, in the order tools list them.
-    pub const ALL: [Falloff; 2] = [Falloff::Quadratic, Falloff::Hard];
-
-    /// Its name on a command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Falloff::Quadratic => "quadratic",
-            Falloff::Hard => "hard",
-        }
-    }
-
-    /// The weight of a hit at `t` within `radius`.
-    fn weight(self, t: f32, radius: f32) -> f32 {
-        match self {
-            _ if !radius.is_finite() => 1.0,
-            Falloff::Quadratic => 1.0 - (t / radius).powi(2),
-            Falloff::Hard => 1.0,
-        }
-    }
-}
-
-impl std::str::FromStr for Falloff {
-    type Err = crate::error::Error;
-    fn from_str(s: &str) -> crate::error::Result<Self> {
-        Falloff::ALL
-            .into_iter()
-            .find(|f| f.name() == s)
-            .ok_or_else(|| crate::error::Error::InvalidInput {
-                what: "falloff",
-                problem: format!("'{s}' is not one of quadratic, hard"),
-            })
+/// The weight of a hit at `t` within `radius` under `falloff`.
+fn falloff_weight(falloff: Falloff, t: f32, radius: f32) -> f32 {
+    match falloff {
+        _ if !radius.is_finite() => 1.0,
+        Falloff::Quadratic => 1.0 - (t / radius).powi(2),
+        Falloff::Hard => 1.0,
     }
 }
 
@@ -254,7 +218,7 @@ pub fn visibility(bvh: &Bvh, p: Vec3, n: Vec3, s: &TraceSettings, rng_seed: u64)
         let z = (1.0 - u1).max(0.0).sqrt() as f32;
         let dir = (t * x + b * y + n * z).normalize();
         if let Some((dist, _)) = bvh.hit(origin, dir, 0.0, s.radius) {
-            occlusion += f64::from(s.falloff.weight(dist, s.radius).max(0.0));
+            occlusion += f64::from(falloff_weight(s.falloff, dist, s.radius).max(0.0));
         }
     }
     (1.0 - occlusion / f64::from(s.samples.max(1))) as f32

@@ -308,7 +308,7 @@ pub fn raster_by_tracing(
         radius: 1.0,
         seed: 0,
         threads: 0,
-        falloff: Default::default(),
+        falloff: vkao::ao::Falloff::Quadratic,
     };
     vkao::reference::raytrace::trace_image(bvh, camera, w, h, &s)
         .iter()
@@ -364,7 +364,7 @@ pub fn traced_probe(bvh: &vkao::reference::raytrace::Bvh, probe: glam::Vec3, rad
             radius,
             seed: 9,
             threads: 1,
-            falloff: Default::default(),
+            falloff: vkao::ao::Falloff::Quadratic,
         },
         1,
     )

@@ -50,12 +50,12 @@ fn quality_scores_every_technique_against_ground_truth_and_scores_outside_images
     }
     let psnr = number(&json, "psnr_db");
     let baseline = number(&json, "baseline_psnr_db");
-    // Every preset of the library's table but temporal GTAO, which needs
-    // frames to converge.
+    // Every preset of the library's table, temporal GTAO after one cycle
+    // through its slices.
     assert_eq!(
         psnr.len(),
-        vkao::ao::Preset::ALL.len() - 1,
-        "every preset but gtao:temporal: {json}"
+        vkao::ao::Preset::ALL.len(),
+        "every preset: {json}"
     );
     assert_eq!(baseline.len(), psnr.len());
     assert!(
@@ -94,10 +94,11 @@ fn quality_scores_every_technique_against_ground_truth_and_scores_outside_images
     std::fs::remove_file(&gt).ok();
 }
 
-/// The hard-cutoff ground truth (XeGTAO's definition) scores on its own
-/// cache, darker than the quadratic one; `--save-ao` writes each
-/// configuration's AO as a 16-bit PNG that `--score` reads back to the same
-/// PSNR as the configuration's own row.
+/// The hard-cutoff ground truth (XeGTAO's definition, the default) scores on
+/// its own cache, darker than the quadratic one, and GTAO is calibrated to
+/// the one traced; `--save-ao` writes each configuration's AO as a 16-bit
+/// PNG that `--score` reads back to the same PSNR as the configuration's own
+/// row.
 #[test]
 fn quality_offers_both_falloffs_and_saves_every_configurations_ao() {
     let out = std::env::temp_dir().join(format!("vkao-quality-falloff-{}", std::process::id()));
@@ -112,13 +113,26 @@ fn quality_offers_both_falloffs_and_saves_every_configurations_ao() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
-    let quadratic = run(&[]);
-    let hard = run(&["--falloff", "hard", "--save-ao", saved.to_str().unwrap()]);
+    let quadratic = run(&["--falloff", "quadratic"]);
+    let hard = run(&["--save-ao", saved.to_str().unwrap()]);
     assert!(
         quadratic.contains("\"falloff\": \"quadratic\""),
         "{quadratic}"
     );
     assert!(hard.contains("\"falloff\": \"hard\""), "{hard}");
+    use vkao::ao::{Falloff, GtaoSettings};
+    for (json, falloff) in [(&quadratic, Falloff::Quadratic), (&hard, Falloff::Hard)] {
+        let power = number(json, "gtao_final_value_power");
+        let calibrated = f64::from(GtaoSettings::calibrated_final_power(falloff));
+        assert!(
+            power.len() == 1 && (power[0] - calibrated).abs() < 1e-6,
+            "{json}"
+        );
+    }
+    assert_ne!(
+        GtaoSettings::calibrated_final_power(Falloff::Quadratic),
+        GtaoSettings::calibrated_final_power(Falloff::Hard)
+    );
     // Every hit within R counts fully: the trivial answer is further off.
     let (bq, bh) = (
         number(&quadratic, "baseline_psnr_db")[0],
@@ -138,7 +152,7 @@ fn quality_offers_both_falloffs_and_saves_every_configurations_ao() {
     let gtao = saved.join("gtao_high.png");
     let img = image::open(&gtao).unwrap();
     assert_eq!(img.color(), image::ColorType::L16);
-    let again = run(&["--falloff", "hard", "--score", gtao.to_str().unwrap()]);
+    let again = run(&["--score", gtao.to_str().unwrap()]);
     let rows: Vec<&str> = hard.split("{\"technique\"").collect();
     let own = rows
         .iter()
@@ -155,7 +169,70 @@ fn quality_offers_both_falloffs_and_saves_every_configurations_ao() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("quadratic, hard"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("hard, quadratic"));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// `--set` changes one technique's setting in every one of its presets and
+/// nothing else; a name or value the technique does not take fails before
+/// anything is traced, naming it.
+#[test]
+fn quality_set_overrides_one_techniques_setting_and_rejects_unknown_ones() {
+    let out = scratch("quality-set");
+    let run = |extra: &[&str]| {
+        Command::new(example("quality"))
+            .args(["--size", "48x32", "--spp", "8", "--json", "--out"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let rows = |o: &std::process::Output| -> Vec<(String, f64)> {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let json = String::from_utf8_lossy(&o.stdout).into_owned();
+        json.split("{\"technique\": ")
+            .skip(1)
+            .map(|r| {
+                (
+                    r[..r.find(',').unwrap()].to_string()
+                        + r.split("\"quality\": ")
+                            .nth(1)
+                            .unwrap()
+                            .split(',')
+                            .next()
+                            .unwrap(),
+                    number(r, "psnr_db")[0],
+                )
+            })
+            .collect()
+    };
+    let plain = rows(&run(&[]));
+    let set = run(&["--set", "gtao.radius_multiplier=0.5"]);
+    assert!(String::from_utf8_lossy(&set.stdout)
+        .contains("\"overrides\": [\"gtao.radius_multiplier=0.5\"]"));
+    let changed = rows(&set);
+    assert_eq!(plain.len(), changed.len());
+    for ((name, a), (_, b)) in plain.iter().zip(&changed) {
+        if name.starts_with("\"gtao\"") {
+            assert!(
+                (a - b).abs() > 1e-3,
+                "{name}: {a} dB unchanged by half the radius multiplier"
+            );
+        } else {
+            assert_eq!(a, b, "{name} changed by a GTAO setting");
+        }
+    }
+    for (bad, named) in [
+        ("gtao.nonsense=1", "nonsense"),
+        ("gtao.radius_multiplier=-1", "radius"),
+        ("bogus.radius=1", "bogus"),
+        ("gtao-radius", "TECHNIQUE.NAME=VALUE"),
+    ] {
+        let o = run(&["--set", bad]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains(named), "{bad}: {err}");
+    }
     std::fs::remove_dir_all(&out).ok();
 }
 

@@ -37,7 +37,7 @@ fn settings(samples: u32) -> TraceSettings {
         radius: f32::INFINITY,
         seed: 7,
         threads: 1,
-        falloff: Default::default(),
+        falloff: vkao::ao::Falloff::Quadratic,
     }
 }
 
@@ -137,7 +137,7 @@ fn images_are_deterministic_for_a_seed_across_thread_counts() {
         radius: 1.0,
         seed: 3,
         threads: 1,
-        falloff: Default::default(),
+        falloff: vkao::ao::Falloff::Quadratic,
     };
     let a = trace_image(&bvh, &camera, 24, 16, &s);
     let b = trace_image(&bvh, &camera, 24, 16, &TraceSettings { threads: 2, ..s });

@@ -1,6 +1,6 @@
 //! GTAO's presets and settings; XeGTAO's defaults unless noted.
 
-use crate::ao::{NoiseKind, NormalQuality};
+use crate::ao::{Falloff, NoiseKind, NormalQuality};
 use crate::error::{Error, Result};
 
 /// XeGTAO's presets: slices × steps per side.
@@ -87,7 +87,9 @@ pub struct GtaoSettings {
     pub sample_distribution_power: f32,
     /// How much faster thin occluders (large depth difference) fade. Default 0.
     pub thin_occluder_compensation: f32,
-    /// Power applied to the final visibility. Default 2.2.
+    /// Power applied to the final visibility: the contrast that matches a
+    /// definition of AO. Default 2.2 (XeGTAO's), calibrated to the
+    /// hard-cutoff definition; see [`GtaoSettings::calibrate_for`].
     pub final_value_power: f32,
     /// Pixels of offset below which the depth MIP 0 is used (log2 scale). Default 3.3.
     pub depth_mip_sampling_offset: f32,
@@ -111,6 +113,25 @@ impl GtaoSettings {
         self.radius * self.radius_multiplier
     }
 
+    /// The final power that matches `falloff`'s definition of AO, measured
+    /// with the quality tool on its six scenes (320x180, 64 spp, R = 0.5):
+    /// 2.2 against the hard cutoff (XeGTAO's reference and default), 1.0
+    /// against the quadratic falloff, which is lighter. The radius
+    /// multiplier is the same for both (1.457 was best or within 0.1 dB of
+    /// it for each).
+    pub fn calibrated_final_power(falloff: Falloff) -> f32 {
+        match falloff {
+            Falloff::Hard => 2.2,
+            Falloff::Quadratic => 1.0,
+        }
+    }
+
+    /// Sets the final power to the one that matches `falloff`'s definition
+    /// of AO, leaving everything else as it is.
+    pub fn calibrate_for(&mut self, falloff: Falloff) {
+        self.final_value_power = Self::calibrated_final_power(falloff);
+    }
+
     /// A preset with the defaults.
     pub fn preset(quality: GtaoQuality) -> Self {
         Self {
@@ -121,7 +142,7 @@ impl GtaoSettings {
             falloff_range: 0.615,
             sample_distribution_power: 2.0,
             thin_occluder_compensation: 0.0,
-            final_value_power: 2.2,
+            final_value_power: Self::calibrated_final_power(Falloff::Hard),
             depth_mip_sampling_offset: 3.3,
             denoise_passes: 1,
             denoise_blur_beta: 1.2,
