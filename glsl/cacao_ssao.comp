@@ -3,9 +3,13 @@
 // projected radius, obscurance max(0, n·d/|d| − h) · max(0, 1 − |d|²/R²),
 // a detail term from the four layer neighbours, distance fade, shadow
 // multiplier, power and clamp. Writes (occlusion, packed depth edges).
-// With ADAPTIVE it adds taps (up to 32 pairs) where the importance map says
-// the AO varies, scaled by the frame's load counter, and blends with the
-// base result. Rust twin: reference::cacao.
+// The taps sample a disc whose extent is that of the table's first
+// DISC_PAIRS taps, however many there are: N taps are the table's first N
+// scaled by sqrt(DISC_PAIRS / N), so more taps sample the same disc more
+// densely and every count estimates the same value. With ADAPTIVE it adds
+// taps (up to 32 pairs) where the importance map says the AO varies, scaled
+// by the frame's load counter, and blends with the base result.
+// Rust twin: reference::cacao.
 #extension GL_EXT_control_flow_attributes : require
 #include "common/vkao.glsl"
 #include "common/camera.glsl"
@@ -22,6 +26,8 @@ layout(constant_id = 5) const bool ORTHOGRAPHIC = false;
 // 1: AO at full resolution; 2: at half resolution (the layers sample every
 // other pixel and apply's result is upsampled).
 layout(constant_id = 6) const int STRIDE = 1;
+// The disc the taps sample, as the table taps that reach its edge.
+layout(constant_id = 7) const int DISC_PAIRS = 5;
 
 layout(set = 0, binding = 0) uniform sampler2DArray layers;   // view distance, R16F, MIPS levels
 layout(set = 0, binding = 1) uniform sampler2D depth_tex;     // full-resolution hardware depth
@@ -172,11 +178,8 @@ void main() {
         }
     }
 
-    vec2 sum = base_taps(q, layer, c, n, r_layer, radius, h);
     float fade = clamp((dist - pc.shape.z) / max(pc.shape.w - pc.shape.z, 1e-6), 0.0, 1.0);
-    float obs = (sum.x + detail * detail_sum) / (sum.y + detail * 4.0) * (1.0 - fade);
-    float occ = min(pow(clamp(obs * pc.normal_z.w, 0.0, 1.0), pc.shape.x), pc.shape.y);
-
+    int extra = 0;
 #ifdef ADAPTIVE
     // Importance of this pixel's 8×8 block, scaled down when the whole frame
     // is important (the load counter) so the extra work stays bounded.
@@ -186,13 +189,21 @@ void main() {
     float average = float(load_sum) / (255.0 * float(isize.x * isize.y));
     float scale = min(1.0, pc.misc.w / max(average, 1e-4));
     float effective = clamp(importance * scale, 0.0, 1.0);
-    int extra = int(round(effective * float(32 - TAP_PAIRS)));
+    extra = int(round(effective * float(32 - TAP_PAIRS)));
+#endif
+    // All the pixel's taps over the same disc: the count only changes how
+    // densely it is sampled.
+    float r_taps = r_layer * sqrt(float(DISC_PAIRS) / float(TAP_PAIRS + extra));
+    vec2 sum = base_taps(q, layer, c, n, r_taps, radius, h);
     if (extra > 0) {
-        sum += extra_taps(TAP_PAIRS + extra, q, layer, c, n, r_layer, radius, h);
-        float obs_all = (sum.x + detail * detail_sum) / (sum.y + detail * 4.0) * (1.0 - fade);
-        float occ_all = min(pow(clamp(obs_all * pc.normal_z.w, 0.0, 1.0), pc.shape.x), pc.shape.y);
+        sum += extra_taps(TAP_PAIRS + extra, q, layer, c, n, r_taps, radius, h);
+    }
+    float obs = (sum.x + detail * detail_sum) / (sum.y + detail * 4.0) * (1.0 - fade);
+    float occ = min(pow(clamp(obs * pc.normal_z.w, 0.0, 1.0), pc.shape.x), pc.shape.y);
+#ifdef ADAPTIVE
+    if (extra > 0) {
         float base = texelFetch(base_ao, ivec3(q, layer), 0).r;
-        occ = mix(base, occ_all, effective);
+        occ = mix(base, occ, effective);
     }
 #ifdef DEBUG_TAPS
     imageStore(taps_out, ivec3(q, layer), vec4(float(TAP_PAIRS + extra) / 32.0));

@@ -1232,7 +1232,7 @@ fn cacao_reference(
         normals: normals.map(|n| n.buffer()),
         settings,
     };
-    let base = ctx.ssao(&layers, shape.tap_pairs, shape.layer_step);
+    let base = ctx.ssao(&layers, shape);
     if !shape.adaptive {
         return CacaoReference {
             layers,
@@ -1244,7 +1244,7 @@ fn cacao_reference(
     let (aw, ah) = (W.div_ceil(stride), H.div_ceil(stride));
     let (lw, lh) = (aw.div_ceil(2), ah.div_ceil(2));
     let imp = rc::importance(&base, lw, lh, aw, ah, shape.layer_step);
-    let (ao, spent) = ctx.adaptive(&layers, &base, &imp, shape.tap_pairs, shape.layer_step);
+    let (ao, spent) = ctx.adaptive(&layers, &base, &imp, shape);
     CacaoReference {
         layers,
         ao,

@@ -4,7 +4,7 @@
 
 use super::normals::{decode_normal, reconstruct_normal, DepthView};
 use super::ssao::{unorm8, NormalBuffer};
-use crate::ao::{CacaoSettings, Camera};
+use crate::ao::{CacaoSettings, CacaoShape, Camera};
 use glam::{Vec2, Vec3, Vec4};
 
 /// f32 rounded through IEEE half (round to nearest even), as R16F stores it.
@@ -390,18 +390,21 @@ impl Context<'_> {
         })
     }
 
+    /// The sums of `pairs` tap pairs over the disc of `disc_pairs` table taps.
     fn taps(
         &self,
         layers: &Layers,
         t: &Texel,
         q: (i32, i32),
         l: usize,
-        range: std::ops::Range<u32>,
+        pairs: u32,
+        disc_pairs: u32,
     ) -> (f32, f32) {
         let mips = layers.mips.len();
+        let r_taps = t.r_layer * (disc_pairs as f32 / pairs as f32).sqrt();
         let (mut sum, mut count) = (0.0, 0.0);
-        for i in range {
-            let off = tap(i, l) * t.r_layer;
+        for i in 0..pairs {
+            let off = tap(i, l) * r_taps;
             let mip = if mips > 1 {
                 (off.length().max(1.0).log2().floor() as i32 - 2).clamp(0, mips as i32 - 1) as usize
             } else {
@@ -442,19 +445,21 @@ impl Context<'_> {
             .min(s.shadow_clamp)
     }
 
-    /// The base SSAO pass with `tap_pairs` pairs (stored as RG8).
-    pub fn ssao(&self, layers: &Layers, tap_pairs: u32, layer_step: u32) -> LayerAo {
+    /// The base SSAO pass of `shape` (stored as RG8).
+    pub fn ssao(&self, layers: &Layers, shape: CacaoShape) -> LayerAo {
         let mut out: LayerAo =
             std::array::from_fn(|_| vec![[f32::NAN; 2]; (layers.width * layers.height) as usize]);
-        for l in computed_layers(layer_step) {
+        let pairs = shape.tap_pairs;
+        for l in computed_layers(shape.layer_step) {
             for y in 0..layers.height as i32 {
                 for x in 0..layers.width as i32 {
                     let v = match self.texel(layers, (x, y), l) {
                         None => [0.0, pack_edges(Vec4::ZERO)],
                         Some(t) => [
-                            unorm8(
-                                self.occlusion(&t, self.taps(layers, &t, (x, y), l, 0..tap_pairs)),
-                            ),
+                            unorm8(self.occlusion(
+                                &t,
+                                self.taps(layers, &t, (x, y), l, pairs, shape.disc_pairs),
+                            )),
                             t.packed_edges,
                         ],
                     };
@@ -471,9 +476,9 @@ impl Context<'_> {
         layers: &Layers,
         base: &LayerAo,
         importance: &Importance,
-        base_pairs: u32,
-        layer_step: u32,
+        shape: CacaoShape,
     ) -> (LayerAo, [Vec<u32>; 4]) {
+        let base_pairs = shape.tap_pairs;
         let mut out: LayerAo =
             std::array::from_fn(|_| vec![[f32::NAN; 2]; (layers.width * layers.height) as usize]);
         let mut spent: [Vec<u32>; 4] =
@@ -481,7 +486,7 @@ impl Context<'_> {
         let average =
             importance.load_sum as f32 / (255.0 * (importance.width * importance.height) as f32);
         let scale = (self.settings.adaptive_quality_limit / average.max(1e-4)).min(1.0);
-        for l in computed_layers(layer_step) {
+        for l in computed_layers(shape.layer_step) {
             for y in 0..layers.height as i32 {
                 for x in 0..layers.width as i32 {
                     let idx = (y as u32 * layers.width + x as u32) as usize;
@@ -494,14 +499,12 @@ impl Context<'_> {
                         [((p.1 >> 3) as u32 * importance.width + (p.0 >> 3) as u32) as usize];
                     let effective = (imp * scale).clamp(0.0, 1.0);
                     let extra = (effective * (32 - base_pairs) as f32).round() as u32;
-                    let mut sum = self.taps(layers, &t, (x, y), l, 0..base_pairs);
+                    let all = base_pairs + extra;
+                    let sum = self.taps(layers, &t, (x, y), l, all, shape.disc_pairs);
                     let mut occ = self.occlusion(&t, sum);
                     if extra > 0 {
-                        let more = self.taps(layers, &t, (x, y), l, base_pairs..base_pairs + extra);
-                        sum = (sum.0 + more.0, sum.1 + more.1);
-                        let all = self.occlusion(&t, sum);
                         let b = base[l][idx][0];
-                        occ = b + (all - b) * effective;
+                        occ = b + (occ - b) * effective;
                     }
                     out[l][idx] = [unorm8(occ), t.packed_edges];
                     spent[l][idx] = base_pairs + extra;

@@ -394,7 +394,7 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
             normals: None,
             settings: &settings,
         };
-        let ref_base = ctx.ssao(&layers, shape.tap_pairs, shape.layer_step);
+        let ref_base = ctx.ssao(&layers, shape);
         let gpu_base = layer_ao(gpu_out.base.as_ref().unwrap(), lw, lh);
         let computed = rc::computed_layers(shape.layer_step);
         let occ = |a: &rc::LayerAo| {
@@ -435,13 +435,7 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
                 .collect();
             let ref_imp = rc::importance(&gpu_base, lw, lh, w, h, shape.layer_step);
             assert_eq!(gpu_imp, ref_imp.blurred, "{quality:?}: importance map (after blurs) differs from the reference on the GPU's own base AO");
-            let (ref_adaptive, spent) = ctx.adaptive(
-                &layers,
-                &gpu_base,
-                &ref_imp,
-                shape.tap_pairs,
-                shape.layer_step,
-            );
+            let (ref_adaptive, spent) = ctx.adaptive(&layers, &gpu_base, &ref_imp, shape);
             let taps: Vec<u32> = gpu_out
                 .taps
                 .as_ref()
@@ -583,8 +577,10 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
         mean(&lo)
     );
 
-    // Error of the AO layers (before blurs) against 32 tap pairs everywhere.
+    // Error of the AO layers (before blurs) against 32 tap pairs everywhere
+    // over the disc both presets sample.
     let shape = CacaoQuality::High.shape();
+    assert_eq!(shape.disc_pairs, CacaoQuality::Highest.shape().disc_pairs);
     let mut layers = rc::prepare(&camera, &hw, w, h, 1, 1);
     rc::mips(&mut layers, shape.mips, 1);
     let ctx = rc::Context {
@@ -594,7 +590,11 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
         normals: None,
         settings: &high,
     };
-    let truth = ctx.ssao(&layers, 32, 1);
+    let dense = CacaoShape {
+        tap_pairs: 32,
+        ..shape
+    };
+    let truth = ctx.ssao(&layers, dense);
     let occ = |a: &rc::LayerAo| {
         (0..4)
             .flat_map(|l| a[l].iter().map(|t| t[0]).collect::<Vec<_>>())
@@ -624,19 +624,14 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
         settings: &highest,
         ..ctx
     };
-    let (adaptive, _) = ctx_highest.adaptive(
-        &layers,
-        &base,
-        &ref_imp,
-        CacaoQuality::Highest.shape().tap_pairs,
-        1,
-    );
+    let (adaptive, _) =
+        ctx_highest.adaptive(&layers, &base, &ref_imp, CacaoQuality::Highest.shape());
     let (e_high, e_highest) = (
         mae(&occ(&high_base), &occ(&truth)),
         mae(&occ(&adaptive), &occ(&truth)),
     );
     eprintln!(
-        "error against 32 taps everywhere: high {:.4}, highest {:.4}",
+        "error against 32 taps everywhere over the same disc: high {:.4}, highest {:.4}",
         e_high, e_highest
     );
     assert!(
@@ -789,7 +784,7 @@ fn half_resolution_mode_matches_the_reference_upsample() {
             normals: None,
             settings: &settings,
         };
-        let mut ao = ctx.ssao(&layers, shape.tap_pairs, shape.layer_step);
+        let mut ao = ctx.ssao(&layers, shape);
         for _ in 0..settings.blur_pass_count {
             ao = rc::blur(&ao, lw, lh, settings.sharpness, shape.layer_step);
         }

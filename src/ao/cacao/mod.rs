@@ -262,6 +262,7 @@ impl Cacao {
         let shape = s.quality.shape();
         SpecConstants::new()
             .i32(iface::cacao_ssao::spec::TAP_PAIRS, shape.tap_pairs as i32)
+            .i32(iface::cacao_ssao::spec::DISC_PAIRS, shape.disc_pairs as i32)
             .i32(iface::cacao_ssao::spec::NORMAL_MODE, normal_mode)
             .i32(iface::cacao_ssao::spec::MIPS, shape.mips as i32)
             .i32(iface::cacao_ssao::spec::LAYER_STEP, shape.layer_step as i32)

@@ -93,6 +93,11 @@ impl Default for CacaoSettings {
 pub struct CacaoShape {
     /// Tap pairs of the base pass.
     pub tap_pairs: u32,
+    /// The disc every pass samples, as the number of table taps that reach
+    /// its edge: more taps (the adaptive pass's) sample the same disc more
+    /// densely, so every count estimates the same value. Highest samples
+    /// high's disc with medium's base count.
+    pub disc_pairs: u32,
     /// Depth MIP levels per layer.
     pub mips: u32,
     /// 1: all four layers; 3: layers 0 and 3.
@@ -104,15 +109,16 @@ pub struct CacaoShape {
 impl CacaoQuality {
     /// The passes' shape for this preset.
     pub fn shape(self) -> CacaoShape {
-        let (tap_pairs, mips, layer_step, adaptive) = match self {
-            CacaoQuality::Lowest => (3, 1, 3, false),
-            CacaoQuality::Low => (3, 1, 1, false),
-            CacaoQuality::Medium => (5, 4, 1, false),
-            CacaoQuality::High => (12, 4, 1, false),
-            CacaoQuality::Highest => (5, 4, 1, true),
+        let (tap_pairs, disc_pairs, mips, layer_step, adaptive) = match self {
+            CacaoQuality::Lowest => (3, 3, 1, 3, false),
+            CacaoQuality::Low => (3, 3, 1, 1, false),
+            CacaoQuality::Medium => (5, 5, 4, 1, false),
+            CacaoQuality::High => (12, 12, 4, 1, false),
+            CacaoQuality::Highest => (5, 12, 4, 1, true),
         };
         CacaoShape {
             tap_pairs,
+            disc_pairs,
             mips,
             layer_step,
             adaptive,
