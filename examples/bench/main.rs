@@ -9,6 +9,7 @@
 #[path = "../common/cli.rs"]
 #[macro_use]
 mod cli;
+mod compare;
 #[path = "../common/setup.rs"]
 mod setup;
 
@@ -22,6 +23,7 @@ use vkao::gpu::Image;
 use vkao::graph::*;
 
 const WARM_UP: u32 = 2;
+const USAGE: &str = "usage: bench [--size WxH] [--frames N (1 to 10000)] [--floor-frames N] [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique ssao|hbao|gtao|cacao|all] [--scaling] [--compare BEFORE.json] [--json]";
 /// Hours of lavapipe time at 1080p; far from wrapping `WARM_UP + frames`.
 const MAX_FRAMES: u32 = 10_000;
 
@@ -33,6 +35,12 @@ struct Args {
     scene: String,
     technique: String,
     json: bool,
+    /// Floor frames in each block measured between two techniques.
+    floor_frames: u32,
+    /// A report of an earlier run to print the change against.
+    compare: Option<std::path::PathBuf>,
+    /// Also run every technique at twice the width and height.
+    scaling: bool,
 }
 
 fn parse() -> Result<Args, String> {
@@ -44,6 +52,9 @@ fn parse() -> Result<Args, String> {
         scene: "room".into(),
         technique: "all".into(),
         json: false,
+        floor_frames: 3,
+        compare: None,
+        scaling: false,
     };
     let mut it = cli::args()?.into_iter();
     while let Some(flag) = it.next() {
@@ -62,7 +73,12 @@ fn parse() -> Result<Args, String> {
                 }
             }
             "--json" => a.json = true,
-            "--help" | "-h" => return Err("usage: bench [--size WxH] [--frames N (1 to 10000)] [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique ssao|hbao|gtao|cacao|all] [--json]".into()),
+            "--floor-frames" => {
+                a.floor_frames = cli::whole("--floor-frames", &value()?, 1..=MAX_FRAMES)?
+            }
+            "--compare" => a.compare = Some(value()?.into()),
+            "--scaling" => a.scaling = true,
+            "--help" | "-h" => return Err(USAGE.into()),
             other => return Err(format!("unknown flag '{other}'; see --help")),
         }
     }
@@ -92,30 +108,6 @@ struct Row {
     bytes_per_pixel: f64,
 }
 
-/// Runs `frames` frames of `build` after warm-up and collects per-pass times.
-fn measure(
-    executor: &mut GraphExecutor,
-    frames: u32,
-    mut build: impl FnMut(&mut FrameGraph<'_>) -> vkao::Result<()>,
-) -> vkao::Result<(Vec<FrameStats>, u64)> {
-    let mut stats = Vec::new();
-    let mut bytes = 0;
-    for frame in 0..WARM_UP + frames {
-        let mut g = FrameGraph::new();
-        build(&mut g)?;
-        executor.execute(g)?;
-        // Waiting each frame keeps frames from overlapping, so a pass's
-        // timestamps measure it alone.
-        if let Some(s) = executor.wait_idle()? {
-            bytes = s.transient_bytes;
-            if frame >= WARM_UP {
-                stats.push(s);
-            }
-        }
-    }
-    Ok((stats, bytes))
-}
-
 fn rows_from(technique: &str, quality: &str, stats: &[FrameStats], bytes: u64, pixels: f64) -> Row {
     let mut per_pass: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut order = Vec::new();
@@ -143,25 +135,63 @@ fn rows_from(technique: &str, quality: &str, stats: &[FrameStats], bytes: u64, p
     }
 }
 
-fn run(args: Args) -> vkao::Result<()> {
-    let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
-    cli::warn_about_cache("bench", &gpu);
-    let (w, h) = (args.width, args.height);
-    let scene = vkao::scene::load(&args.scene, Default::default())?;
-    let (camera, ..) = setup::engine_camera(&scene, None, None, None, w, h)?;
-    let gb = setup::GBuffer::render(&gpu, &scene, &camera, w, h)?;
+/// The floor samples of one run and the figure ratios divide by.
+struct Floor {
+    /// Every floor frame's time, in the order measured.
+    samples: Vec<f64>,
+    /// The floor frames of each measured round.
+    blocks: Vec<Vec<f64>>,
+}
+
+impl Floor {
+    /// The 10th percentile of every floor frame of the run. The floor's
+    /// noise only ever adds time, and it comes in two modes here (about 8
+    /// and about 14 ms on lavapipe, frame by frame), so its median jumps
+    /// between runs (9.1, 14.1 and 11.3 ms in three) while its low tail
+    /// holds still (minimum 7.6, 8.1, 7.8); the 10th percentile rather than
+    /// the minimum so that one odd sample cannot set it.
+    fn robust_ms(&self) -> f64 {
+        let mut v = self.samples.clone();
+        v.sort_by(|a, b| a.total_cmp(b));
+        v[(v.len() - 1) / 10]
+    }
+    fn quartiles(&self) -> (f64, f64) {
+        let mut v = self.samples.clone();
+        v.sort_by(|a, b| a.total_cmp(b));
+        let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+        (at(0.25), at(0.75))
+    }
+}
+
+/// One size's measurement: every chosen preset with the floor interleaved.
+struct Run {
+    width: u32,
+    height: u32,
+    floor: Floor,
+    rows: Vec<Row>,
+}
+
+fn measure_size(
+    gpu: &vkao::Gpu,
+    args: &Args,
+    scene: &vkao::scene::Scene,
+    (w, h): (u32, u32),
+    frames: u32,
+) -> vkao::Result<Run> {
+    let (camera, ..) = setup::engine_camera(scene, None, None, None, w, h)?;
+    let gb = setup::GBuffer::render(gpu, scene, &camera, w, h)?;
     let out = Image::new(
-        &gpu,
+        gpu,
         "ao",
         ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
         vk::ImageUsageFlags::STORAGE,
     )?;
-    let mut executor = GraphExecutor::new(&gpu, args.lanes)?;
+    let mut executor = GraphExecutor::new(gpu, args.lanes)?;
     let pixels = w as f64 * h as f64;
 
     // The floor: an R32F copy of the depth, fetched once per pixel.
     let depth_r32 = Image::new(
-        &gpu,
+        gpu,
         "floor depth",
         ImageDesc::new_2d(w, h, vk::Format::R32_SFLOAT),
         vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
@@ -172,27 +202,42 @@ fn run(args: Args) -> vkao::Result<()> {
         .flat_map(|d| d.to_le_bytes())
         .collect();
     depth_r32.upload(&values, Access::Nothing, Access::ComputeSampledRead)?;
-    let floor = ComputePipeline::new(&gpu, "floor", &SpecConstants::new())?;
-    let (floor_stats, _) = measure(&mut executor, args.frames, |g| {
-        let d = g.import_image("floor depth", depth_r32.import(Access::ComputeSampledRead));
-        let o = g.import_image("ao", out.import(Access::Nothing));
-        let pipe = floor.clone();
-        let mut p = g.add_pass("floor", QueueClass::Graphics);
-        p.read(d, Access::ComputeSampledRead);
-        let o = p.write(o, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            ctx.dispatch(
-                &pipe,
-                &[Binding::sampled(0, d), Binding::storage(1, o)],
-                &[],
-                pipe.groups_for(w, h, 1),
-            )
-        });
+    let floor_pipe = ComputePipeline::new(gpu, "floor", &SpecConstants::new())?;
+    let mut floor = Floor {
+        samples: Vec::new(),
+        blocks: Vec::new(),
+    };
+    let mut floor_round = |executor: &mut GraphExecutor, keep: bool| -> vkao::Result<()> {
+        let mut block = Vec::new();
+        for _ in 0..args.floor_frames {
+            let mut g = FrameGraph::new();
+            let d = g.import_image("floor depth", depth_r32.import(Access::ComputeSampledRead));
+            let o = g.import_image("ao", out.import(Access::Nothing));
+            let pipe = floor_pipe.clone();
+            let mut p = g.add_pass("floor", QueueClass::Graphics);
+            p.read(d, Access::ComputeSampledRead);
+            let o = p.write(o, Access::ComputeStorageWrite);
+            p.record(move |ctx| {
+                ctx.dispatch(
+                    &pipe,
+                    &[Binding::sampled(0, d), Binding::storage(1, o)],
+                    &[],
+                    pipe.groups_for(w, h, 1),
+                )
+            });
+            executor.execute(g)?;
+            if let Some(stats) = executor.wait_idle()? {
+                block.push(stats.total_gpu_ms());
+            }
+        }
+        if keep {
+            floor.samples.extend(&block);
+            floor.blocks.push(block);
+        }
         Ok(())
-    })?;
-    let floor_ms = summary(floor_stats.iter().map(|s| s.total_gpu_ms()).collect());
+    };
 
-    let techniques = Techniques::new(&gpu);
+    let techniques = Techniques::new(gpu);
     let mut rows = Vec::new();
     let inputs = |g: &mut FrameGraph<'_>| {
         let d = g.import_image("scene depth", gb.depth.import(Access::ComputeSampledRead));
@@ -213,35 +258,94 @@ fn run(args: Args) -> vkao::Result<()> {
             queue: QueueClass::AsyncCompute,
         }
     };
-    let chosen = Preset::ALL
+    let chosen: Vec<&Preset> = Preset::ALL
         .iter()
-        .filter(|p| args.technique == "all" || args.technique == p.technique().name());
-    for preset in chosen {
-        let settings = preset.settings();
-        let (stats, bytes) = measure(&mut executor, args.frames, |g| {
-            let i = inputs(g);
-            techniques.add(g, &i, &settings).map(|_| ())
-        })?;
+        .filter(|p| args.technique == "all" || args.technique == p.technique().name())
+        .collect();
+    let settings: Vec<_> = chosen.iter().map(|p| p.settings()).collect();
+    // Round robin: each round runs floor frames, then one frame of every
+    // preset. The machine's speed drifts over seconds (lavapipe shares the
+    // CPU with whatever else runs), so a preset measured in one stretch reads
+    // that stretch's speed; spread over every round, each preset and the
+    // floor sample the same stretches and their ratio holds still.
+    let mut per_preset: Vec<Vec<FrameStats>> = vec![Vec::new(); chosen.len()];
+    let mut bytes = vec![0u64; chosen.len()];
+    for round in 0..WARM_UP + frames {
+        floor_round(&mut executor, round >= WARM_UP)?;
+        for (k, s) in settings.iter().enumerate() {
+            let mut g = FrameGraph::new();
+            let i = inputs(&mut g);
+            techniques.add(&mut g, &i, s)?;
+            executor.execute(g)?;
+            // Waiting each frame keeps frames from overlapping, so a pass's
+            // timestamps measure it alone.
+            if let Some(stats) = executor.wait_idle()? {
+                bytes[k] = stats.transient_bytes;
+                if round >= WARM_UP {
+                    per_preset[k].push(stats);
+                }
+            }
+        }
+    }
+    for (k, preset) in chosen.iter().enumerate() {
         rows.push(rows_from(
             preset.technique().name(),
             preset.name(),
-            &stats,
-            bytes,
+            &per_preset[k],
+            bytes[k],
             pixels,
         ));
     }
     drop(executor);
+    Ok(Run {
+        width: w,
+        height: h,
+        floor,
+        rows,
+    })
+}
+
+/// Within this of 4× the time for 4× the pixels counts as linear.
+const SCALING_TOLERANCE: f64 = 0.4;
+
+fn run(args: Args) -> vkao::Result<()> {
+    let before = args.compare.as_deref().map(compare::load).transpose()?;
+    let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
+    cli::warn_about_cache("bench", &gpu);
+    let scene = vkao::scene::load(&args.scene, Default::default())?;
+    let main = measure_size(&gpu, &args, &scene, (args.width, args.height), args.frames)?;
+    // Twice each side: 4K from 1080p. One or two frames are enough there,
+    // where a frame is seconds long.
+    let scaled = if args.scaling {
+        let size = (args.width * 2, args.height * 2);
+        Some(measure_size(&gpu, &args, &scene, size, args.frames.min(2))?)
+    } else {
+        None
+    };
+    let scaling: Vec<Option<f64>> = main
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| scaled.as_ref().map(|s| s.rows[i].total.0 / r.total.0))
+        .collect();
 
     let report = gpu.validation_log().report();
+    let floor_ms = main.floor.robust_ms();
+    let (fmedian, fmin, fmax) = summary(main.floor.samples.clone());
+    let (q1, q3) = main.floor.quartiles();
+    let (w, h) = (main.width, main.height);
     if args.json {
-        let mut s = format!("{{\"device\": {:?}, \"size\": [{w}, {h}], \"lanes\": \"{}\", \"frames\": {}, \"floor_ms\": {:.4}, \"results\": [", gpu.info().name, format!("{:?}", args.lanes).to_lowercase(), args.frames, floor_ms.0);
-        for (i, r) in rows.iter().enumerate() {
+        let mut s = format!("{{\"device\": {:?}, \"size\": [{w}, {h}], \"lanes\": \"{}\", \"frames\": {}, \"floor_ms\": {floor_ms:.4}, \"floor\": {{\"figure\": \"10th percentile of every floor frame, one block per round before every preset's frame of that round\", \"p10_ms\": {floor_ms:.4}, \"median_ms\": {fmedian:.4}, \"min_ms\": {fmin:.4}, \"p25_ms\": {q1:.4}, \"p75_ms\": {q3:.4}, \"max_ms\": {fmax:.4}, \"samples\": {}, \"blocks\": {}}}, \"results\": [", gpu.info().name, format!("{:?}", args.lanes).to_lowercase(), args.frames, main.floor.samples.len(), main.floor.blocks.len());
+        for (i, r) in main.rows.iter().enumerate() {
             let passes: Vec<String> = r
                 .passes
                 .iter()
                 .map(|(n, ms)| format!("{{\"name\": {n:?}, \"median_ms\": {ms:.4}}}"))
                 .collect();
-            let _ = write!(s, "{}{{\"technique\": {:?}, \"quality\": {:?}, \"median_ms\": {:.4}, \"min_ms\": {:.4}, \"max_ms\": {:.4}, \"ratio_to_floor\": {:.2}, \"bytes_per_pixel\": {:.3}, \"passes\": [{}]}}", if i > 0 { ", " } else { "" }, r.technique, r.quality, r.total.0, r.total.1, r.total.2, r.total.0 / floor_ms.0, r.bytes_per_pixel, passes.join(", "));
+            let scale = scaling[i]
+                .map(|x| format!(", \"scaling_2x\": {x:.3}"))
+                .unwrap_or_default();
+            let _ = write!(s, "{}{{\"technique\": {:?}, \"quality\": {:?}, \"median_ms\": {:.4}, \"min_ms\": {:.4}, \"max_ms\": {:.4}, \"ratio_to_floor\": {:.2}, \"bytes_per_pixel\": {:.3}{scale}, \"passes\": [{}]}}", if i > 0 { ", " } else { "" }, r.technique, r.quality, r.total.0, r.total.1, r.total.2, r.total.0 / floor_ms, r.bytes_per_pixel, passes.join(", "));
         }
         let _ = write!(
             s,
@@ -259,33 +363,68 @@ fn run(args: Args) -> vkao::Result<()> {
             args.frames
         )?;
         outln!(
-            "floor pass: median {:.3} ms (min {:.3}, max {:.3})",
-            floor_ms.0,
-            floor_ms.1,
-            floor_ms.2
+            "floor pass: 10th percentile {floor_ms:.3} ms of {} frames, {} per round before each round's frame of every preset (min {fmin:.3}, quartiles {q1:.3}..{q3:.3}, median {fmedian:.3}, max {fmax:.3}); ratios divide by the 10th percentile",
+            main.floor.samples.len(),
+            args.floor_frames,
         )?;
         outln!(
-            "{:<8} {:<8} {:>10} {:>18} {:>9} {:>8}",
+            "{:<8} {:<8} {:>10} {:>18} {:>9} {:>8}{}",
             "tech",
             "quality",
             "median ms",
             "min..max ms",
             "× floor",
-            "B/pixel"
+            "B/pixel",
+            if scaled.is_some() { "  2x/1x time" } else { "" }
         )?;
-        for r in &rows {
+        for (i, r) in main.rows.iter().enumerate() {
             outln!(
-                "{:<8} {:<8} {:>10.3} {:>18} {:>9.1} {:>8.2}",
+                "{:<8} {:<8} {:>10.3} {:>18} {:>9.1} {:>8.2}{}",
                 r.technique,
                 r.quality,
                 r.total.0,
                 format!("{:.2}..{:.2}", r.total.1, r.total.2),
-                r.total.0 / floor_ms.0,
-                r.bytes_per_pixel
+                r.total.0 / floor_ms,
+                r.bytes_per_pixel,
+                scaling[i]
+                    .map(|x| format!(
+                        "  {x:>6.2}{}",
+                        if (x - 4.0).abs() > SCALING_TOLERANCE {
+                            " (not linear)"
+                        } else {
+                            ""
+                        }
+                    ))
+                    .unwrap_or_default()
             )?;
             for (n, ms) in &r.passes {
                 outln!("{:<8} {:<8}   {:<28} {:>8.3} ms", "", "", n, ms)?;
             }
+        }
+        if let Some(s) = &scaled {
+            outln!(
+                "scaling: {}x{} vs {w}x{h}, {} frames there; 4× the pixels should take 4.0 ± {SCALING_TOLERANCE} × the time",
+                s.width,
+                s.height,
+                args.frames.min(2)
+            )?;
+        }
+    }
+    if let Some(before) = &before {
+        // With --json the comparison goes to stderr, so stdout stays one
+        // JSON document that the next --compare can read.
+        let text = compare::format(before, &compare::Report::from_run(&main, floor_ms));
+        if args.json {
+            eprint!("{text}");
+        } else {
+            outln!(
+                "\ncompared with {}:",
+                args.compare
+                    .as_ref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default()
+            )?;
+            outln!("{}", text.trim_end())?;
         }
     }
     if !report.is_clean() {

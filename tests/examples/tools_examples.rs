@@ -267,6 +267,61 @@ fn bench_reports_ratios_to_the_floor_and_stays_within_8_bytes_per_pixel() {
         json.contains("\"validation\": {\"enabled\": true, \"errors\": 0, \"warnings\": 0}"),
         "{json}"
     );
+    // The floor's spread is reported, and the figure ratios divide by lies
+    // within it.
+    let (p10, lo, hi) = (
+        number(&json, "p10_ms")[0],
+        number(&json, "min_ms")[0],
+        number(&json, "max_ms")[0],
+    );
+    assert!(lo <= p10 && p10 <= hi, "{json}");
+    assert_eq!(number(&json, "floor_ms")[0], p10);
+    assert!(number(&json, "samples")[0] >= 6.0, "{json}");
+}
+
+/// `--compare` reads an earlier report and prints, per preset and per pass,
+/// the ratio before and after; `--scaling` reports each preset's time at
+/// twice the width and height; a report that is not one is refused.
+#[test]
+fn bench_compares_with_an_earlier_report_and_checks_scaling() {
+    let dir = scratch("bench-compare");
+    let before = dir.join("before.json");
+    let run = |extra: &[&str]| {
+        Command::new(example("bench"))
+            .args(["--size", "64x36", "--frames", "1", "--technique", "ssao"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = run(&["--json", "--scaling"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json = String::from_utf8_lossy(&o.stdout).into_owned();
+    let scaling = number(&json, "scaling_2x");
+    assert_eq!(scaling.len(), 3, "one per SSAO preset: {json}");
+    assert!(scaling.iter().all(|x| *x > 0.0), "{json}");
+    std::fs::write(&before, &json).unwrap();
+    let o = run(&["--compare", before.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for line in [
+        "ssao     low",
+        "ssao     medium",
+        "ssao     high",
+        "blur kawase",
+    ] {
+        assert!(text.contains(line), "{line} missing in\n{text}");
+    }
+    assert!(text.contains('%'), "{text}");
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, "{\"results\": []}").unwrap();
+    let o = run(&["--compare", bad.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("floor_ms"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// A pyramid on the loader's ground plane, its apex at `apex`: moving the
