@@ -135,18 +135,22 @@ void main() {
         float tangent = asin(clamp(sin_elevation(t), -1.0, 1.0));
         float sin_prev = sin(min(tangent + pc.normal_y.w, 1.5707963));
         float dir_ao = 0.0;
-        for (int s = 0; s < STEPS; ++s) {
+        // Unrolled (STEPS is a constant): a rolled loop costs several times
+        // more on lavapipe. Steps march outwards, so once one leaves the
+        // image every later one does too, and skipping it is the same as
+        // stopping there.
+        [[unroll]] for (int s = 0; s < STEPS; ++s) {
             vec2 off = dir * (step_px * (float(s) + noise.y + 1.0));
 #ifdef LAYERED
             ivec2 t = ivec2(round(vec2(lq) + off / GRID));
             if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, textureSize(layers, 0).xy))) {
-                break;
+                continue;
             }
             vec4 sp = sample_position(t);
 #else
             ivec2 q = ivec2(round(vec2(p) + off));
             if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, vkao_size))) {
-                break;
+                continue;
             }
             vec4 sp = vkao_position_at(q);
 #endif
