@@ -48,18 +48,16 @@ impl<'a> PassBuilder<'_, 'a> {
         self
     }
 
-    /// Samples `view` of `image` at binding `slot`, declaring a read of
-    /// `read` (a superset of the view when other subresources must be in
-    /// the same layout).
+    /// Samples `range` of `image` at binding `slot`, declaring a read of
+    /// the same range.
     pub fn sampled_range(
         &mut self,
         slot: u32,
         image: ImageHandle,
-        read: Subresources,
-        view: Subresources,
+        range: Subresources,
     ) -> &mut Self {
-        self.read_range(image, Access::ComputeSampledRead, read);
-        self.bind(Binding::sampled_range(slot, image, view));
+        self.read_range(image, Access::ComputeSampledRead, range);
+        self.bind(Binding::sampled_range(slot, image, range));
         self
     }
 
@@ -72,18 +70,17 @@ impl<'a> PassBuilder<'_, 'a> {
         written
     }
 
-    /// Writes `view` of `image` as a storage image at binding `slot`,
-    /// declaring a write of `write`; returns the new version.
+    /// Writes `range` of `image` as a storage image at binding `slot`,
+    /// declaring a write of the same range; returns the new version.
     #[must_use = "later passes must use the returned version; the old handle names the contents before this write"]
     pub fn storage_range(
         &mut self,
         slot: u32,
         image: ImageHandle,
-        write: Subresources,
-        view: Subresources,
+        range: Subresources,
     ) -> ImageHandle {
-        let written = self.write_range(image, Access::ComputeStorageWrite, write);
-        self.bind(Binding::storage_range(slot, written, view));
+        let written = self.write_range(image, Access::ComputeStorageWrite, range);
+        self.bind(Binding::storage_range(slot, written, range));
         written
     }
 

@@ -211,14 +211,8 @@ impl Cacao {
                 iface::cacao_mip::binding::SRC,
                 layers,
                 Subresources::mip(m - 1),
-                Subresources::mip(m - 1),
             );
-            layers = p.storage_range(
-                iface::cacao_mip::binding::DST,
-                layers,
-                Subresources::mip(m),
-                Subresources::mip(m),
-            );
+            layers = p.storage_range(iface::cacao_mip::binding::DST, layers, Subresources::mip(m));
             p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
         }
         Ok(layers)
@@ -311,12 +305,7 @@ impl Cacao {
         if let Some(n) = inputs.normals {
             p.sampled(iface::cacao_ssao_normals::binding::NORMAL_TEX, n.image);
         }
-        let ao = p.storage_range(
-            iface::cacao_ssao::binding::AO_OUT,
-            ao,
-            Subresources::ALL,
-            Subresources::ALL,
-        );
+        let ao = p.storage_range(iface::cacao_ssao::binding::AO_OUT, ao, Subresources::ALL);
         p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
         Ok(ao)
     }
@@ -374,13 +363,11 @@ impl Cacao {
             iface::cacao_adaptive::binding::AO_OUT,
             out,
             Subresources::ALL,
-            Subresources::ALL,
         );
         let taps = taps.map(|t| {
             p.storage_range(
                 iface::cacao_adaptive_debug::binding::TAPS_OUT,
                 t,
-                Subresources::ALL,
                 Subresources::ALL,
             )
         });
@@ -414,12 +401,7 @@ impl Cacao {
         // Every layer, whatever `layer_step` (see the interleave module).
         let mut p = graph.add_pass(&format!("cacao blur {}", index + 1), queue);
         p.sampled(iface::cacao_blur::binding::SRC, src);
-        let dst = p.storage_range(
-            iface::cacao_blur::binding::DST,
-            dst,
-            Subresources::ALL,
-            Subresources::ALL,
-        );
+        let dst = p.storage_range(iface::cacao_blur::binding::DST, dst, Subresources::ALL);
         p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
         Ok(dst)
     }
@@ -477,7 +459,6 @@ impl Cacao {
             .sampled_range(
                 iface::cacao_upsample_r8::binding::LAYERS,
                 layers,
-                Subresources::mip(0),
                 Subresources::mip(0),
             )
             .sampled(iface::cacao_upsample_r8::binding::DEPTH_TEX, inputs.depth);

@@ -169,13 +169,11 @@ impl Gtao {
                     iface::gtao_prefilter::binding::SRC,
                     mips,
                     Subresources::mip(level - 1),
-                    Subresources::mip(level - 1),
                 );
             }
             mips = p.storage_range(
                 iface::gtao_prefilter::binding::DST,
                 mips,
-                Subresources::mip(level),
                 Subresources::mip(level),
             );
             p.dispatch(

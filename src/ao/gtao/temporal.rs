@@ -130,7 +130,6 @@ impl Gtao {
                 iface::gtao_accumulate::binding::DISTANCE_TEX,
                 mips,
                 Subresources::mip(0),
-                Subresources::mip(0),
             );
         if reset {
             // With no history yet the shader's history binding reads

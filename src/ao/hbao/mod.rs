@@ -90,7 +90,6 @@ impl Hbao {
             iface::hbao_layered::binding::AO_OUT,
             ao_layers,
             Subresources::ALL,
-            Subresources::ALL,
         );
         let g = pipe.groups_for(lw, lh, 1);
         p.dispatch(&pipe, push.as_bytes(), [g[0], g[1], 4]);

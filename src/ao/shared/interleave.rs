@@ -87,7 +87,6 @@ impl Deinterleave {
             iface::cacao_prepare::binding::LAYERS_OUT,
             layers,
             Subresources::mip(0),
-            Subresources::mip(0),
         );
         p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
         Ok(layers)
@@ -125,7 +124,6 @@ impl Deinterleave {
         p.sampled_range(
             iface::cacao_interleave::binding::LAYERS_IN,
             layers,
-            Subresources::mip(0),
             Subresources::mip(0),
         );
         let out = p.storage(iface::cacao_interleave::binding::FULL_OUT, output);
