@@ -21,6 +21,7 @@ use vkao::ao::{AoInputs, NormalInput, NormalSpace, Preset, Technique, Techniques
 use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
+use vkao::shader::interface::floor::binding as floor_slots;
 
 const WARM_UP: u32 = 2;
 const USAGE: &str = "usage: bench [--size WxH] [--frames N (1 to 10000)] [--floor-frames N] [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique ssao|hbao|gtao|cacao|all] [--scaling] [--compare BEFORE.json] [--json]";
@@ -137,19 +138,17 @@ fn rows_from(technique: &str, quality: &str, stats: &[FrameStats], bytes: u64, p
 
 /// The floor samples of one run and the figure ratios divide by.
 struct Floor {
-    /// Every floor frame's time, in the order measured.
+    /// Every measured round's floor frames' times, in the order measured.
     samples: Vec<f64>,
-    /// The floor frames of each measured round.
-    blocks: Vec<Vec<f64>>,
 }
 
 impl Floor {
     /// The 10th percentile of every floor frame of the run. The floor's
     /// noise only ever adds time, and it comes in two modes here (about 8
     /// and about 14 ms on lavapipe, frame by frame), so its median jumps
-    /// between runs (9.1, 14.1 and 11.3 ms in three) while its low tail
-    /// holds still (minimum 7.6, 8.1, 7.8); the 10th percentile rather than
-    /// the minimum so that one odd sample cannot set it.
+    /// between runs (9.2, 14.3 and 12.5 ms in three) while its low tail
+    /// holds still (8.66, 8.71 and 8.36 ms); the 10th percentile rather
+    /// than the minimum so that one odd sample cannot set it.
     fn robust_ms(&self) -> f64 {
         let mut v = self.samples.clone();
         v.sort_by(|a, b| a.total_cmp(b));
@@ -205,7 +204,6 @@ fn measure_size(
     let floor_pipe = ComputePipeline::new(gpu, "floor", &SpecConstants::new())?;
     let mut floor = Floor {
         samples: Vec::new(),
-        blocks: Vec::new(),
     };
     let mut floor_round = |executor: &mut GraphExecutor, keep: bool| -> vkao::Result<()> {
         let mut block = Vec::new();
@@ -213,18 +211,10 @@ fn measure_size(
             let mut g = FrameGraph::new();
             let d = g.import_image("floor depth", depth_r32.import(Access::ComputeSampledRead));
             let o = g.import_image("ao", out.import(Access::Nothing));
-            let pipe = floor_pipe.clone();
             let mut p = g.add_pass("floor", QueueClass::Graphics);
-            p.read(d, Access::ComputeSampledRead);
-            let o = p.write(o, Access::ComputeStorageWrite);
-            p.record(move |ctx| {
-                ctx.dispatch(
-                    &pipe,
-                    &[Binding::sampled(0, d), Binding::storage(1, o)],
-                    &[],
-                    pipe.groups_for(w, h, 1),
-                )
-            });
+            p.sampled(floor_slots::DEPTH_IN, d);
+            let _ = p.storage(floor_slots::FLOOR_OUT, o);
+            p.dispatch(&floor_pipe, &[], floor_pipe.groups_for(w, h, 1));
             executor.execute(g)?;
             if let Some(stats) = executor.wait_idle()? {
                 block.push(stats.total_gpu_ms());
@@ -232,7 +222,6 @@ fn measure_size(
         }
         if keep {
             floor.samples.extend(&block);
-            floor.blocks.push(block);
         }
         Ok(())
     };
@@ -335,7 +324,7 @@ fn run(args: Args) -> vkao::Result<()> {
     let (q1, q3) = main.floor.quartiles();
     let (w, h) = (main.width, main.height);
     if args.json {
-        let mut s = format!("{{\"device\": {:?}, \"size\": [{w}, {h}], \"lanes\": \"{}\", \"frames\": {}, \"floor_ms\": {floor_ms:.4}, \"floor\": {{\"figure\": \"10th percentile of every floor frame, one block per round before every preset's frame of that round\", \"p10_ms\": {floor_ms:.4}, \"median_ms\": {fmedian:.4}, \"min_ms\": {fmin:.4}, \"p25_ms\": {q1:.4}, \"p75_ms\": {q3:.4}, \"max_ms\": {fmax:.4}, \"samples\": {}, \"blocks\": {}}}, \"results\": [", gpu.info().name, format!("{:?}", args.lanes).to_lowercase(), args.frames, main.floor.samples.len(), main.floor.blocks.len());
+        let mut s = format!("{{\"device\": {:?}, \"size\": [{w}, {h}], \"lanes\": \"{}\", \"frames\": {}, \"floor_ms\": {floor_ms:.4}, \"floor\": {{\"figure\": \"10th percentile of every floor frame, one block per round before every preset's frame of that round\", \"p10_ms\": {floor_ms:.4}, \"median_ms\": {fmedian:.4}, \"min_ms\": {fmin:.4}, \"p25_ms\": {q1:.4}, \"p75_ms\": {q3:.4}, \"max_ms\": {fmax:.4}, \"samples\": {}, \"per_round\": {}}}, \"results\": [", gpu.info().name, format!("{:?}", args.lanes).to_lowercase(), args.frames, main.floor.samples.len(), args.floor_frames);
         for (i, r) in main.rows.iter().enumerate() {
             let passes: Vec<String> = r
                 .passes

@@ -417,7 +417,7 @@ fn run(args: Args) -> vkao::Result<()> {
         // the mean of all of them; the others run twice so the second
         // frame finds its pipelines and resources made.
         let frames = match &settings {
-            AoSettings::Gtao(s) if settings.is_temporal() => s.quality.slices_steps().0,
+            AoSettings::Gtao(s) if s.mode == GtaoMode::Temporal => s.quality.slices_steps().0,
             _ => 2,
         };
         for frame in 0..frames {

@@ -187,21 +187,19 @@ fn quality_set_overrides_one_techniques_setting_and_rejects_unknown_ones() {
             .output()
             .unwrap()
     };
-    let rows = |o: &std::process::Output| -> Vec<(String, f64)> {
+    // (technique, quality, PSNR) of every configuration.
+    let rows = |o: &std::process::Output| -> Vec<(String, String, f64)> {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let json = String::from_utf8_lossy(&o.stdout).into_owned();
-        json.split("{\"technique\": ")
-            .skip(1)
+        let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        json["results"]
+            .as_array()
+            .unwrap()
+            .iter()
             .map(|r| {
                 (
-                    r[..r.find(',').unwrap()].to_string()
-                        + r.split("\"quality\": ")
-                            .nth(1)
-                            .unwrap()
-                            .split(',')
-                            .next()
-                            .unwrap(),
-                    number(r, "psnr_db")[0],
+                    r["technique"].as_str().unwrap().to_owned(),
+                    r["quality"].as_str().unwrap().to_owned(),
+                    r["psnr_db"].as_f64().unwrap(),
                 )
             })
             .collect()
@@ -212,8 +210,9 @@ fn quality_set_overrides_one_techniques_setting_and_rejects_unknown_ones() {
         .contains("\"overrides\": [\"gtao.radius_multiplier=0.5\"]"));
     let changed = rows(&set);
     assert_eq!(plain.len(), changed.len());
-    for ((name, a), (_, b)) in plain.iter().zip(&changed) {
-        if name.starts_with("\"gtao\"") {
+    for ((technique, quality, a), (.., b)) in plain.iter().zip(&changed) {
+        let name = format!("{technique} {quality}");
+        if technique == "gtao" {
             assert!(
                 (a - b).abs() > 1e-3,
                 "{name}: {a} dB unchanged by half the radius multiplier"
