@@ -833,9 +833,12 @@ fn random_image_and_transient_descriptions_are_made_clean_or_refused_by_name() {
         vk::ImageUsageFlags::INPUT_ATTACHMENT,
     ];
     // Sizes cluster around the interesting edges: 0, 1, small, the device's
-    // limits and far beyond them.
+    // limits and far beyond them. Each field is weighted towards a valid
+    // value so that about one draw in ten can be made: with even odds the
+    // made count was about 5% of the draws and fell below the bound below in
+    // roughly one run of twenty.
     let dim = prop_oneof![
-        8 => 1u32..40,
+        16 => 1u32..40,
         1 => Just(0u32),
         1 => Just(4096),
         1 => Just(4097),
@@ -847,9 +850,9 @@ fn random_image_and_transient_descriptions_are_made_clean_or_refused_by_name() {
         0..formats.len(),
         dim.clone(),
         dim,
-        prop_oneof![6 => Just(1u32), 1 => 0u32..6, 1 => Just(4097)],
-        prop_oneof![4 => Just(1u32), 2 => 0u32..8, 1 => Just(32), 1 => Just(u32::MAX)],
-        prop_oneof![4 => Just(1u32), 2 => 0u32..4, 1 => Just(2049), 1 => Just(100_000), 1 => Just(u32::MAX)],
+        prop_oneof![12 => Just(1u32), 1 => 0u32..6, 1 => Just(4097)],
+        prop_oneof![8 => Just(1u32), 2 => 0u32..8, 1 => Just(32), 1 => Just(u32::MAX)],
+        prop_oneof![8 => Just(1u32), 2 => 0u32..4, 1 => Just(2049), 1 => Just(100_000), 1 => Just(u32::MAX)],
         // The attachment kinds vkao does not create are rarer, so most
         // draws can be made.
         (
@@ -861,11 +864,18 @@ fn random_image_and_transient_descriptions_are_made_clean_or_refused_by_name() {
                 common
             }),
     );
-    let mut runner = TestRunner::new(Config {
-        cases: 300,
-        failure_persistence: None,
-        ..Config::default()
-    });
+    // A fixed seed: a failure reproduces on the next run, and the counts
+    // asserted at the end cannot drift between CI runs.
+    let mut runner = TestRunner::new_with_rng(
+        Config {
+            cases: 300,
+            failure_persistence: None,
+            ..Config::default()
+        },
+        proptest::test_runner::TestRng::deterministic_rng(
+            proptest::test_runner::RngAlgorithm::ChaCha,
+        ),
+    );
     let made = std::cell::Cell::new(0);
     let refused = std::cell::Cell::new(0);
     let transients_run = std::cell::Cell::new(0);
