@@ -61,6 +61,10 @@ pub fn load(path: &Path) -> vkao::Result<Report> {
         let ms = r["median_ms"]
             .as_f64()
             .ok_or_else(|| bad(path, "a result without median_ms"))?;
+        // Reports since the floor was paired with each frame carry their own
+        // ratio and floor; older ones divide by the run's floor_ms.
+        let own_floor = r["floor_ms"].as_f64().filter(|f| *f > 0.0).unwrap_or(floor);
+        let ratio = r["ratio_to_floor"].as_f64().unwrap_or(ms / own_floor);
         let passes = r["passes"]
             .as_array()
             .map(|ps| {
@@ -68,7 +72,7 @@ pub fn load(path: &Path) -> vkao::Result<Report> {
                     .filter_map(|p| {
                         Some((
                             p["name"].as_str()?.to_owned(),
-                            p["median_ms"].as_f64()? / floor,
+                            p["median_ms"].as_f64()? / own_floor,
                         ))
                     })
                     .collect()
@@ -77,7 +81,7 @@ pub fn load(path: &Path) -> vkao::Result<Report> {
         entries.push(Entry {
             technique: text("technique")?,
             quality: text("quality")?,
-            ratio: ms / floor,
+            ratio,
             passes,
         });
     }
@@ -85,7 +89,7 @@ pub fn load(path: &Path) -> vkao::Result<Report> {
 }
 
 impl Report {
-    pub fn from_run(run: &super::Run, floor_ms: f64) -> Report {
+    pub fn from_run(run: &super::Run) -> Report {
         Report {
             size: (u64::from(run.width), u64::from(run.height)),
             entries: run
@@ -94,11 +98,11 @@ impl Report {
                 .map(|r| Entry {
                     technique: r.technique.clone(),
                     quality: r.quality.clone(),
-                    ratio: r.total.0 / floor_ms,
+                    ratio: r.ratio,
                     passes: r
                         .passes
                         .iter()
-                        .map(|(n, ms)| (n.clone(), ms / floor_ms))
+                        .map(|(n, ms)| (n.clone(), ms / r.floor_ms))
                         .collect(),
                 })
                 .collect(),

@@ -15,7 +15,6 @@ mod setup;
 
 use ash::vk;
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::process::ExitCode;
 use vkao::ao::{AoInputs, NormalInput, NormalSpace, Preset, Technique, Techniques};
 use vkao::exec::*;
@@ -105,11 +104,24 @@ struct Row {
     technique: String,
     quality: String,
     total: (f64, f64, f64),
+    /// The median over frames of the frame's time over its own floor.
+    ratio: f64,
+    /// The median of the floors the frames were divided by.
+    floor_ms: f64,
+    samples: Vec<f64>,
+    paired_floor: Vec<f64>,
     passes: Vec<(String, f64)>,
     bytes_per_pixel: f64,
 }
 
-fn rows_from(technique: &str, quality: &str, stats: &[FrameStats], bytes: u64, pixels: f64) -> Row {
+fn rows_from(
+    technique: &str,
+    quality: &str,
+    stats: &[FrameStats],
+    paired_floor: &[f64],
+    bytes: u64,
+    pixels: f64,
+) -> Row {
     let mut per_pass: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut order = Vec::new();
     for s in stats {
@@ -127,10 +139,23 @@ fn rows_from(technique: &str, quality: &str, stats: &[FrameStats], bytes: u64, p
         .iter()
         .map(|n| (n.clone(), summary(per_pass[n].clone()).0))
         .collect();
+    let samples: Vec<f64> = stats.iter().map(|s| s.total_gpu_ms()).collect();
+    let ratio = summary(
+        samples
+            .iter()
+            .zip(paired_floor)
+            .map(|(ms, floor)| ms / floor)
+            .collect(),
+    )
+    .0;
     Row {
         technique: technique.into(),
         quality: quality.into(),
-        total: summary(stats.iter().map(|s| s.total_gpu_ms()).collect()),
+        total: summary(samples.clone()),
+        ratio,
+        floor_ms: summary(paired_floor.to_vec()).0,
+        samples,
+        paired_floor: paired_floor.to_vec(),
         passes,
         bytes_per_pixel: bytes as f64 / pixels,
     }
@@ -205,7 +230,9 @@ fn measure_size(
     let mut floor = Floor {
         samples: Vec::new(),
     };
-    let mut floor_round = |executor: &mut GraphExecutor, keep: bool| -> vkao::Result<()> {
+    // A block of floor frames right before every preset frame; the block's
+    // fastest frame is that frame's floor (the floor's noise only adds time).
+    let mut floor_block = |executor: &mut GraphExecutor, keep: bool| -> vkao::Result<f64> {
         let mut block = Vec::new();
         for _ in 0..args.floor_frames {
             let mut g = FrameGraph::new();
@@ -223,7 +250,7 @@ fn measure_size(
         if keep {
             floor.samples.extend(&block);
         }
-        Ok(())
+        Ok(block.iter().copied().fold(f64::INFINITY, f64::min))
     };
 
     let techniques = Techniques::new(gpu);
@@ -258,10 +285,11 @@ fn measure_size(
     // that stretch's speed; spread over every round, each preset and the
     // floor sample the same stretches and their ratio holds still.
     let mut per_preset: Vec<Vec<FrameStats>> = vec![Vec::new(); chosen.len()];
+    let mut paired: Vec<Vec<f64>> = vec![Vec::new(); chosen.len()];
     let mut bytes = vec![0u64; chosen.len()];
     for round in 0..WARM_UP + frames {
-        floor_round(&mut executor, round >= WARM_UP)?;
         for (k, s) in settings.iter().enumerate() {
+            let floor_ms = floor_block(&mut executor, round >= WARM_UP)?;
             let mut g = FrameGraph::new();
             let i = inputs(&mut g);
             techniques.add(&mut g, &i, s)?;
@@ -272,6 +300,7 @@ fn measure_size(
                 bytes[k] = stats.transient_bytes;
                 if round >= WARM_UP {
                     per_preset[k].push(stats);
+                    paired[k].push(floor_ms);
                 }
             }
         }
@@ -281,6 +310,7 @@ fn measure_size(
             preset.technique().name(),
             preset.name(),
             &per_preset[k],
+            &paired[k],
             bytes[k],
             pixels,
         ));
@@ -293,6 +323,9 @@ fn measure_size(
         rows,
     })
 }
+
+/// How `× floor` is computed, as the table and the JSON state it.
+const RATIO_FIGURE: &str = "each ratio is the median over frames of the frame's time over the fastest of the floor frames run just before it";
 
 /// Within this of 4× the time for 4× the pixels counts as linear.
 const SCALING_TOLERANCE: f64 = 0.4;
@@ -324,26 +357,59 @@ fn run(args: Args) -> vkao::Result<()> {
     let (q1, q3) = main.floor.quartiles();
     let (w, h) = (main.width, main.height);
     if args.json {
-        let mut s = format!("{{\"device\": {:?}, \"size\": [{w}, {h}], \"lanes\": \"{}\", \"frames\": {}, \"floor_ms\": {floor_ms:.4}, \"floor\": {{\"figure\": \"10th percentile of every floor frame, one block per round before every preset's frame of that round\", \"p10_ms\": {floor_ms:.4}, \"median_ms\": {fmedian:.4}, \"min_ms\": {fmin:.4}, \"p25_ms\": {q1:.4}, \"p75_ms\": {q3:.4}, \"max_ms\": {fmax:.4}, \"samples\": {}, \"per_round\": {}}}, \"results\": [", gpu.info().name, format!("{:?}", args.lanes).to_lowercase(), args.frames, main.floor.samples.len(), args.floor_frames);
-        for (i, r) in main.rows.iter().enumerate() {
-            let passes: Vec<String> = r
-                .passes
-                .iter()
-                .map(|(n, ms)| format!("{{\"name\": {n:?}, \"median_ms\": {ms:.4}}}"))
-                .collect();
-            let scale = scaling[i]
-                .map(|x| format!(", \"scaling_2x\": {x:.3}"))
-                .unwrap_or_default();
-            let _ = write!(s, "{}{{\"technique\": {:?}, \"quality\": {:?}, \"median_ms\": {:.4}, \"min_ms\": {:.4}, \"max_ms\": {:.4}, \"ratio_to_floor\": {:.2}, \"bytes_per_pixel\": {:.3}{scale}, \"passes\": [{}]}}", if i > 0 { ", " } else { "" }, r.technique, r.quality, r.total.0, r.total.1, r.total.2, r.total.0 / floor_ms, r.bytes_per_pixel, passes.join(", "));
-        }
-        let _ = write!(
-            s,
-            "], \"validation\": {{\"enabled\": {}, \"errors\": {}, \"warnings\": {}}}}}",
-            gpu.validation_enabled(),
-            report.errors,
-            report.warnings
-        );
-        outln!("{s}")?;
+        let results: Vec<serde_json::Value> = main
+            .rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let mut row = serde_json::json!({
+                    "technique": r.technique,
+                    "quality": r.quality,
+                    "median_ms": r.total.0,
+                    "min_ms": r.total.1,
+                    "max_ms": r.total.2,
+                    "ratio_to_floor": r.ratio,
+                    "floor_ms": r.floor_ms,
+                    "bytes_per_pixel": r.bytes_per_pixel,
+                    "samples_ms": r.samples,
+                    "paired_floor_ms": r.paired_floor,
+                    "passes": r.passes.iter().map(|(n, ms)| serde_json::json!({
+                        "name": n,
+                        "median_ms": ms,
+                        "ratio_to_floor": ms / r.floor_ms,
+                    })).collect::<Vec<_>>(),
+                });
+                if let Some(x) = scaling[i] {
+                    row["scaling_2x"] = x.into();
+                }
+                row
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "device": gpu.info().name,
+            "size": [w, h],
+            "lanes": format!("{:?}", args.lanes).to_lowercase(),
+            "frames": args.frames,
+            "floor_ms": floor_ms,
+            "floor": {
+                "figure": RATIO_FIGURE,
+                "p10_ms": floor_ms,
+                "median_ms": fmedian,
+                "min_ms": fmin,
+                "p25_ms": q1,
+                "p75_ms": q3,
+                "max_ms": fmax,
+                "samples": main.floor.samples.len(),
+                "per_preset_frame": args.floor_frames,
+            },
+            "results": results,
+            "validation": {
+                "enabled": gpu.validation_enabled(),
+                "errors": report.errors,
+                "warnings": report.warnings,
+            },
+        });
+        outln!("{doc}")?;
     } else {
         outln!(
             "device: {}   size: {w}x{h}   lanes: {:?}   frames: {} (+{WARM_UP} warm-up)",
@@ -352,7 +418,7 @@ fn run(args: Args) -> vkao::Result<()> {
             args.frames
         )?;
         outln!(
-            "floor pass: 10th percentile {floor_ms:.3} ms of {} frames, {} per round before each round's frame of every preset (min {fmin:.3}, quartiles {q1:.3}..{q3:.3}, median {fmedian:.3}, max {fmax:.3}); ratios divide by the 10th percentile",
+            "floor pass: {} frames, {} before every preset frame (min {fmin:.3}, 10th percentile {floor_ms:.3}, quartiles {q1:.3}..{q3:.3}, median {fmedian:.3}, max {fmax:.3} ms); {RATIO_FIGURE}",
             main.floor.samples.len(),
             args.floor_frames,
         )?;
@@ -373,7 +439,7 @@ fn run(args: Args) -> vkao::Result<()> {
                 r.quality,
                 r.total.0,
                 format!("{:.2}..{:.2}", r.total.1, r.total.2),
-                r.total.0 / floor_ms,
+                r.ratio,
                 r.bytes_per_pixel,
                 scaling[i]
                     .map(|x| format!(
@@ -402,7 +468,7 @@ fn run(args: Args) -> vkao::Result<()> {
     if let Some(before) = &before {
         // With --json the comparison goes to stderr, so stdout stays one
         // JSON document that the next --compare can read.
-        let text = compare::format(before, &compare::Report::from_run(&main, floor_ms));
+        let text = compare::format(before, &compare::Report::from_run(&main));
         if args.json {
             eprint!("{text}");
         } else {

@@ -250,32 +250,65 @@ fn bench_reports_ratios_to_the_floor_and_stays_within_8_bytes_per_pixel() {
         "{}\n{json}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert!(number(&json, "floor_ms")[0] > 0.0, "{json}");
-    let ratios = number(&json, "ratio_to_floor");
-    assert_eq!(ratios.len(), vkao::ao::Preset::ALL.len(), "{json}");
+    let doc: serde_json::Value = serde_json::from_str(&json).expect("bench --json is JSON");
+    let results = doc["results"].as_array().unwrap();
+    assert_eq!(results.len(), vkao::ao::Preset::ALL.len(), "{json}");
+    for r in results {
+        let f = |key: &str| r[key].as_f64().unwrap_or_else(|| panic!("{key} in {r}"));
+        let list = |key: &str| -> Vec<f64> {
+            r[key]
+                .as_array()
+                .unwrap_or_else(|| panic!("{key} in {r}"))
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        };
+        assert!(
+            f("ratio_to_floor") > 1.0,
+            "every technique costs more than the floor: {r}"
+        );
+        let bytes = f("bytes_per_pixel");
+        assert!(bytes > 0.0 && bytes <= 8.0, "transient budget: {r}");
+        // The ratio is what the report says it is: the median over frames
+        // of each frame over the floor measured just before it.
+        let (samples, floors) = (list("samples_ms"), list("paired_floor_ms"));
+        assert_eq!(samples.len(), 2, "{r}");
+        assert_eq!(floors.len(), 2, "{r}");
+        let mut ratios: Vec<f64> = samples.iter().zip(&floors).map(|(s, f)| s / f).collect();
+        ratios.sort_by(f64::total_cmp);
+        let median = 0.5 * (ratios[0] + ratios[1]);
+        assert!((f("ratio_to_floor") - median).abs() < 1e-9 * median, "{r}");
+        for p in r["passes"].as_array().unwrap() {
+            let ms = p["median_ms"].as_f64().unwrap();
+            let ratio = p["ratio_to_floor"].as_f64().unwrap();
+            assert!(
+                (ratio - ms / f("floor_ms")).abs() < 1e-9 * ratio.max(1.0),
+                "{p}"
+            );
+        }
+    }
+    let validation = &doc["validation"];
+    assert_eq!(validation["enabled"], true, "{json}");
+    assert_eq!(validation["errors"], 0, "{json}");
+    assert_eq!(validation["warnings"], 0, "{json}");
+    // The floor's spread is reported and the run's floor lies within it.
+    let floor = &doc["floor"];
+    let at = |key: &str| {
+        floor[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{key} in {floor}"))
+    };
     assert!(
-        ratios.iter().all(|r| *r > 1.0),
-        "every technique costs more than the floor: {ratios:?}"
+        at("min_ms") <= at("p10_ms") && at("p10_ms") <= at("max_ms"),
+        "{floor}"
     );
-    let bytes = number(&json, "bytes_per_pixel");
-    assert!(
-        bytes.iter().all(|b| *b > 0.0 && *b <= 8.0),
-        "transient budget: {bytes:?}"
+    assert_eq!(doc["floor_ms"].as_f64(), Some(at("p10_ms")));
+    // Three floor frames before each of two frames of every preset.
+    assert_eq!(
+        at("samples") as usize,
+        2 * 3 * vkao::ao::Preset::ALL.len(),
+        "{floor}"
     );
-    assert!(
-        json.contains("\"validation\": {\"enabled\": true, \"errors\": 0, \"warnings\": 0}"),
-        "{json}"
-    );
-    // The floor's spread is reported, and the figure ratios divide by lies
-    // within it.
-    let (p10, lo, hi) = (
-        number(&json, "p10_ms")[0],
-        number(&json, "min_ms")[0],
-        number(&json, "max_ms")[0],
-    );
-    assert!(lo <= p10 && p10 <= hi, "{json}");
-    assert_eq!(number(&json, "floor_ms")[0], p10);
-    assert!(number(&json, "samples")[0] >= 6.0, "{json}");
 }
 
 /// `--compare` reads an earlier report and prints, per preset and per pass,
@@ -295,7 +328,13 @@ fn bench_compares_with_an_earlier_report_and_checks_scaling() {
     let o = run(&["--json", "--scaling"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json = String::from_utf8_lossy(&o.stdout).into_owned();
-    let scaling = number(&json, "scaling_2x");
+    let doc: serde_json::Value = serde_json::from_str(&json).expect("bench --json is JSON");
+    let scaling: Vec<f64> = doc["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|r| r["scaling_2x"].as_f64())
+        .collect();
     assert_eq!(scaling.len(), 3, "one per SSAO preset: {json}");
     assert!(scaling.iter().all(|x| *x > 0.0), "{json}");
     std::fs::write(&before, &json).unwrap();
