@@ -5,7 +5,10 @@
 // angle bias, and each rise adds W(r)·(sin h_i − sin h_{i−1}) with
 // W(r) = 1 − r²/R², so an occluder fades in as it nears rather than popping.
 // Elevations are measured from the view plane, towards the viewer.
-// Writes occlusion (R8). Rust twin: reference::hbao.
+// Writes occlusion and the pixel's view distance (RG16F), so that the blur
+// fetches one texel per tap instead of an AO and a depth texel and a
+// division; the layered variant writes occlusion only (R8 layers), as its
+// blur rebuilds the distance from depth. Rust twin: reference::hbao.
 #extension GL_EXT_control_flow_attributes : require
 #include "common/vkao.glsl"
 #include "common/camera.glsl"
@@ -28,7 +31,7 @@ layout(set = 0, binding = 2) uniform sampler2D normal_tex;
 layout(set = 0, binding = 1) uniform sampler2DArray layers;
 layout(set = 0, binding = 3, r8) uniform writeonly image2DArray ao_out;
 #else
-layout(set = 0, binding = 3, r8) uniform writeonly image2D ao_out;
+layout(set = 0, binding = 3, rg16f) uniform writeonly image2D ao_out;
 #endif
 
 layout(push_constant) uniform Params {
@@ -79,7 +82,9 @@ vec4 sample_position(ivec2 t) {
     return vec4(vkao_view_from_ndc(vkao_cam, full * vkao_inv_size * 2.0 - 1.0, vkao_forward * z), 1.0);
 }
 #else
-#define STORE(v) imageStore(ao_out, p, v)
+// The pixel's view distance beside its occlusion (infinite for sky).
+float centre_distance = VKAO_SKY;
+#define STORE(v) imageStore(ao_out, p, vec4((v).x, centre_distance, 0.0, 0.0))
 #endif
 
 void main() {
@@ -102,6 +107,9 @@ void main() {
         STORE(vec4(0.0));
         return;
     }
+#ifndef LAYERED
+    centre_distance = vkao_forward * c.z;
+#endif
 #ifdef NORMALS_FROM_INPUT
     vec3 n = vkao_decode_normal(NORMAL_MODE, texelFetch(normal_tex, p, 0));
     if (WORLD_NORMALS) {

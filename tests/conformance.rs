@@ -29,6 +29,7 @@ use vkao::exec::{ComputePipeline, SpecConstants};
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::cacao as rc;
+use vkao::reference::cacao::f16_round;
 use vkao::reference::gtao as rg;
 use vkao::reference::normals::{decode_normal, DepthView, NormalEncoding};
 use vkao::reference::ssao::{unorm8, NormalBuffer};
@@ -283,21 +284,23 @@ impl Input {
     }
 }
 
-/// HBAO's CPU horizon pass as the GPU stores it (R8 occlusion).
+/// HBAO's CPU horizon pass as the GPU stores it (16-bit float occlusion).
 fn hbao_raw(inp: &Input, normals: Option<&Normals>, s: &HbaoSettings) -> Vec<f32> {
     let nb = normals.map(|n| n.buffer());
     vkao::reference::hbao::hbao(&inp.view(), nb.as_ref(), s)
         .iter()
-        .map(|&v| unorm8(v))
+        .map(|&v| f16_round(v))
         .collect()
 }
 
-/// HBAO's CPU blur (x into R8, then y) of `raw`, visibility as `format` stores it.
+/// HBAO's CPU blur (x into 16-bit floats, then y) of `raw`, visibility as
+/// `format` stores it. The GPU's blur reads 16-bit view distances; the
+/// reference's are exact, which the bounds absorb.
 fn hbao_blurred(inp: &Input, raw: &[f32], s: &HbaoSettings, format: vk::Format) -> Vec<f32> {
     let view = inp.view();
     let bx: Vec<f32> = vkao::reference::hbao::blur(&view, raw, 0, s.blur_sharpness)
         .iter()
-        .map(|&v| unorm8(v))
+        .map(|&v| f16_round(v))
         .collect();
     vkao::reference::hbao::blur(&view, &bx, 1, s.blur_sharpness)
         .iter()
@@ -402,6 +405,10 @@ fn channel(bytes: &[u8], format: vk::Format, channel: usize) -> Vec<f32> {
         vk::Format::R16_SFLOAT => bytes
             .chunks_exact(2)
             .map(|c| f16_to_f32(u16::from_le_bytes([c[0], c[1]])))
+            .collect(),
+        vk::Format::R16G16_SFLOAT => bytes
+            .chunks_exact(4)
+            .map(|c| f16_to_f32(u16::from_le_bytes([c[channel * 2], c[channel * 2 + 1]])))
             .collect(),
         vk::Format::R16G16B16A16_SFLOAT => bytes
             .chunks_exact(8)
@@ -866,7 +873,7 @@ fn hbao(gpu: &Gpu) -> Vec<Comparison> {
         let s = HbaoSettings::preset(q);
         let mut g = FrameGraph::new();
         let inputs = ao_inputs(&mut g, &inp, normals.as_ref(), &out, 0);
-        let raw = g.create_image("raw", ImageDesc::new_2d(W, H, vk::Format::R8_UNORM));
+        let raw = g.create_image("raw", ImageDesc::new_2d(W, H, vkao::ao::HBAO_RAW_FORMAT));
         let raw = hbao.add_main(&mut g, &inputs, &s, raw).unwrap();
         let raw_rb = grab(gpu, &mut g, raw);
         let o = hbao.add(&mut g, &inputs, &s).unwrap();
@@ -874,7 +881,7 @@ fn hbao(gpu: &Gpu) -> Vec<Comparison> {
         execute(gpu, g);
         let raw = channel(
             &raw_rb.download(Access::TransferSrc).unwrap(),
-            vk::Format::R8_UNORM,
+            vkao::ao::HBAO_RAW_FORMAT,
             0,
         );
         let want_raw = hbao_raw(&inp, normals.as_ref(), &s);

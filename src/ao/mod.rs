@@ -19,7 +19,7 @@ pub use cacao::{Cacao, CacaoImages, CacaoQuality, CacaoSettings, CacaoShape};
 pub use camera::{Camera, DepthConvention};
 pub use falloff::Falloff;
 pub use gtao::{Gtao, GtaoMode, GtaoQuality, GtaoSettings, GTAO_DISOCCLUSION_TOLERANCE, GTAO_MIPS};
-pub use hbao::{Hbao, HbaoQuality, HbaoSettings};
+pub use hbao::{Hbao, HbaoQuality, HbaoSettings, HBAO_RAW_FORMAT};
 pub(crate) use inputs::output_variant;
 pub use inputs::{normal_encoding, output_format, AoInputs, NormalInput, NormalSpace};
 pub use noise::*;

@@ -34,14 +34,14 @@ fn run(
     let raw_rb = Image::new(
         gpu,
         "raw",
-        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
+        ImageDesc::new_2d(w, h, vkao::ao::HBAO_RAW_FORMAT),
         vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::TRANSFER_SRC,
     )
     .unwrap();
     let mut ex = GraphExecutor::new(gpu, mode).unwrap();
     let mut g = FrameGraph::new();
     let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
-    let raw = g.create_image("raw", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
+    let raw = g.create_image("raw", ImageDesc::new_2d(w, h, vkao::ao::HBAO_RAW_FORMAT));
     let raw = hbao.add_main(&mut g, &inputs, s, raw).unwrap();
     copy_out(&mut g, raw, &raw_rb);
     ex.execute(g).unwrap();
@@ -58,11 +58,12 @@ fn run(
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
     drop(ex);
+    // Occlusion is the first of each texel's two 16-bit floats.
     let raw = raw_rb
         .download(Access::TransferSrc)
         .unwrap()
-        .iter()
-        .map(|&b| b as f32 / 255.0)
+        .chunks_exact(4)
+        .map(|c| f16_to_f32(u16::from_le_bytes([c[0], c[1]])))
         .collect();
     let out = out
         .download(Access::TransferSrc)
@@ -99,7 +100,7 @@ fn both_direction_counts_match_the_reference_in_both_lane_modes() {
         // The blur fed the GPU's own raw AO isolates the blur node.
         let bx: Vec<f32> = vkao::reference::hbao::blur(&view, &raw, 0, s.blur_sharpness)
             .iter()
-            .map(|&v| vkao::reference::ssao::unorm8(v))
+            .map(|&v| vkao::reference::cacao::f16_round(v))
             .collect();
         let vis: Vec<f32> = vkao::reference::hbao::blur(&view, &bx, 1, s.blur_sharpness)
             .iter()

@@ -22,6 +22,20 @@ pub struct Hbao {
     deinterleave: Deinterleave,
 }
 
+/// What the horizon pass writes: occlusion and the pixel's view distance,
+/// so that each blur tap is one texel fetch (a third of the blur's time on
+/// lavapipe went to the second fetch and the division of a depth texel).
+pub const HBAO_RAW_FORMAT: vk::Format = vk::Format::R16G16_SFLOAT;
+
+/// What the blur starts from.
+enum Raw {
+    /// [`HBAO_RAW_FORMAT`] texels of the full-resolution horizon pass.
+    WithDistance(ImageHandle),
+    /// R8 occlusion (the layered pass's, re-interleaved); the first blur
+    /// rebuilds the distance from depth.
+    Occlusion(ImageHandle),
+}
+
 impl Hbao {
     /// Pipelines are built on first use.
     pub fn new(gpu: &Gpu) -> Result<Self> {
@@ -41,9 +55,16 @@ impl Hbao {
         s.validate()?;
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
-        let raw = graph.create_image("hbao ao", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
+        let raw = graph.create_image("hbao ao", ImageDesc::new_2d(w, h, HBAO_RAW_FORMAT));
         let raw = self.add_main(graph, inputs, s, raw)?;
-        self.add_blur(graph, inputs, s, raw, checked.output_format, (w, h))
+        self.add_blur(
+            graph,
+            inputs,
+            s,
+            Raw::WithDistance(raw),
+            checked.output_format,
+            (w, h),
+        )
     }
 
     /// The cache-aware variant (what `deinterleaved` selects): the shared
@@ -101,35 +122,43 @@ impl Hbao {
             Module::CacaoInterleaveR8,
             inputs.queue,
         )?;
-        self.add_blur(graph, inputs, s, raw, checked.output_format, (w, h))
+        self.add_blur(
+            graph,
+            inputs,
+            s,
+            Raw::Occlusion(raw),
+            checked.output_format,
+            (w, h),
+        )
     }
 
-    /// The cross-bilateral blur from occlusion `raw` to the output.
+    /// The cross-bilateral blur from `raw` to the output: along x into
+    /// (occlusion, distance) texels, then along y into the output.
     fn add_blur(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
         s: &HbaoSettings,
-        raw: ImageHandle,
+        raw: Raw,
         output: OutputFormat,
         (w, h): (u32, u32),
     ) -> Result<ImageHandle> {
         let last = crate::ao::output_variant(Module::HbaoBlur, output)?;
         let cam = inputs.camera;
         let pzw = cam.shader_coefficients()[2];
-        // Every output variant of hbao_blur.comp has hbao_blur's interface.
+        // Every variant of hbao_blur.comp has hbao_blur's push block.
         let push = iface::hbao_blur::Push {
             pzw,
             sky_depth: cam.sky_depth(),
             forward: cam.forward_sign(),
             sharpness: s.blur_sharpness,
         };
-        let depth = inputs.depth;
         let blur_pass = |g: &mut FrameGraph<'_>,
                          name: &str,
                          module: Module,
                          axis: i32,
                          src: ImageHandle,
+                         depth: Option<ImageHandle>,
                          dst: ImageHandle|
          -> Result<ImageHandle> {
             let pipe = self.pipelines.get(
@@ -137,15 +166,21 @@ impl Hbao {
                 &SpecConstants::new().i32(iface::hbao_blur::spec::AXIS, axis),
             )?;
             let mut p = g.add_pass(name, inputs.queue);
-            p.sampled(iface::hbao_blur::binding::AO_IN, src)
-                .sampled(iface::hbao_blur::binding::DEPTH_TEX, depth);
+            p.sampled(iface::hbao_blur::binding::AO_IN, src);
+            if let Some(depth) = depth {
+                p.sampled(iface::hbao_blur_from_depth::binding::DEPTH_TEX, depth);
+            }
             let out = p.storage(iface::hbao_blur::binding::DST, dst);
             p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
             Ok(out)
         };
-        let tmp = graph.create_image("hbao blur x", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
-        let tmp = blur_pass(graph, "hbao blur x", Module::HbaoBlur, 0, raw, tmp)?;
-        blur_pass(graph, "hbao blur y", last, 1, tmp, inputs.output)
+        let (first, src, depth) = match raw {
+            Raw::WithDistance(raw) => (Module::HbaoBlur, raw, None),
+            Raw::Occlusion(raw) => (Module::HbaoBlurFromDepth, raw, Some(inputs.depth)),
+        };
+        let tmp = graph.create_image("hbao blur x", ImageDesc::new_2d(w, h, HBAO_RAW_FORMAT));
+        let tmp = blur_pass(graph, "hbao blur x", first, 0, src, depth, tmp)?;
+        blur_pass(graph, "hbao blur y", last, 1, tmp, None, inputs.output)
     }
 
     /// Specialization of every hbao.comp variant (same ids in each).
@@ -182,7 +217,9 @@ impl Hbao {
         }
     }
 
-    /// The horizon pass: occlusion into `out` (R8).
+    /// The horizon pass: occlusion and view distance into `out`
+    /// ([`HBAO_RAW_FORMAT`]: red occlusion, green the pixel's view distance,
+    /// infinite for sky), what the blur reads.
     pub fn add_main(
         &self,
         graph: &mut FrameGraph<'_>,
