@@ -128,10 +128,20 @@ void main() {
         return;
     }
     vec2 noise = vec2(vkao_ign(vec2(p)), vkao_ign(vec2(p) + vec2(5.588238)));
+    // Direction d is the noise direction turned by d·TAU/DIRECTIONS, a
+    // constant rotation, so one cos/sin pair serves every direction.
+    float noise_angle = noise.x * TAU / float(DIRECTIONS);
+    vec2 dir0 = vec2(cos(noise_angle), sin(noise_angle));
+    // sin(min(asin(x) + bias, π/2)) without the asin and the sin, per
+    // direction: x·cos(bias) + sqrt(1 − x²)·sin(bias), or 1 once
+    // x ≥ cos(bias) (the bias is in [0, π/2)).
+    float bias_cos = cos(pc.normal_y.w);
+    float bias_sin = sin(pc.normal_y.w);
     float ao = 0.0;
     [[unroll]] for (int d = 0; d < DIRECTIONS; ++d) {
-        float angle = (float(d) + noise.x) * TAU / float(DIRECTIONS);
-        vec2 dir = vec2(cos(angle), sin(angle));
+        float turn = float(d) * TAU / float(DIRECTIONS);
+        vec2 rot = vec2(cos(turn), sin(turn));
+        vec2 dir = vec2(dir0.x * rot.x - dir0.y * rot.y, dir0.x * rot.y + dir0.y * rot.x);
         // The surface tangent along this screen direction: where the ray of
         // the next pixel meets the tangent plane, so it follows the samples
         // even under perspective.
@@ -140,8 +150,10 @@ void main() {
         vec3 rb = vkao_view_from_ndc(vkao_cam, ndc_q, 2.0 * c.z);
         float denom = dot(n, rb - ra);
         vec3 t = abs(denom) > 1e-9 ? ra + (rb - ra) * (dot(n, c.xyz - ra) / denom) - c.xyz : vec3(0.0, 0.0, -vkao_forward);
-        float tangent = asin(clamp(sin_elevation(t), -1.0, 1.0));
-        float sin_prev = sin(min(tangent + pc.normal_y.w, 1.5707963));
+        float sin_tangent = clamp(sin_elevation(t), -1.0, 1.0);
+        float sin_prev = sin_tangent >= bias_cos
+            ? 1.0
+            : sin_tangent * bias_cos + sqrt(1.0 - sin_tangent * sin_tangent) * bias_sin;
         float dir_ao = 0.0;
         // Unrolled (STEPS is a constant): a rolled loop costs several times
         // more on lavapipe. Steps march outwards, so once one leaves the
@@ -170,7 +182,7 @@ void main() {
             if (r2 >= radius * radius) {
                 continue;
             }
-            float sin_h = sin_elevation(v);
+            float sin_h = -vkao_forward * v.z * inversesqrt(r2);
             if (sin_h > sin_prev) {
                 dir_ao += (1.0 - r2 / (radius * radius)) * (sin_h - sin_prev);
                 sin_prev = sin_h;
