@@ -81,10 +81,16 @@ float obscurance(vec3 c, vec3 n, vec3 s, float radius, float h) {
     return max(0.0, dot(n, d) * inversesqrt(len2) - h) * max(0.0, 1.0 - len2 / (radius * radius));
 }
 
-// One tap pair's obscurance sum and count.
-vec2 tap_pair(vec2 off, ivec2 q, int layer, vec3 c, vec3 n, float radius, float h) {
+// One tap pair's obscurance sum and count. `reach` is |off|, which the
+// callers know from the table, so the MIP level is three comparisons: level
+// k is taken from a reach of 2^(k+2) texels on, i.e.
+// clamp(floor(log2(max(reach, 1))) − 2, 0, MIPS − 1) without the log2.
+vec2 tap_pair(vec2 off, float reach, ivec2 q, int layer, vec3 c, vec3 n, float radius, float h) {
     ivec2 lsize = textureSize(layers, 0).xy;
-    int mip = MIPS > 1 ? clamp(int(floor(log2(max(length(off), 1.0)))) - 2, 0, MIPS - 1) : 0;
+    int mip = 0;
+    [[unroll]] for (int k = 1; k < MIPS; ++k) {
+        mip += reach >= float(4 << k) ? 1 : 0;
+    }
     vec2 sum = vec2(0.0);
     [[unroll]] for (int side = 0; side < 2; ++side) {
         vec2 t = vec2(q) + (side == 0 ? off : -off);
@@ -105,7 +111,7 @@ vec2 tap_pair(vec2 off, ivec2 q, int layer, vec3 c, vec3 n, float radius, float 
 vec2 base_taps(ivec2 q, int layer, vec3 c, vec3 n, float r_layer, float radius, float h) {
     vec2 sum = vec2(0.0);
     [[unroll]] for (int i = 0; i < TAP_PAIRS; ++i) {
-        sum += tap_pair(cacao_tap(i, layer) * r_layer, q, layer, c, n, radius, h);
+        sum += tap_pair(cacao_tap(i, layer) * r_layer, length(CACAO_TAPS[i]) * r_layer, q, layer, c, n, radius, h);
     }
     return sum;
 }
@@ -121,7 +127,7 @@ vec2 extra_taps(int end, ivec2 q, int layer, vec3 c, vec3 n, float r_layer, floa
         vec2 t = r * vec2(cos(a), sin(a));
         int rot = layer & 3;
         t = rot == 0 ? t : rot == 1 ? vec2(-t.y, t.x) : rot == 2 ? -t : vec2(t.y, -t.x);
-        sum += tap_pair(t * r_layer, q, layer, c, n, radius, h);
+        sum += tap_pair(t * r_layer, r * r_layer, q, layer, c, n, radius, h);
     }
     return sum;
 }
