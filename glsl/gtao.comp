@@ -148,6 +148,16 @@ void main() {
     float weight_sum = 0.0;
     vec2 inv_p = vec2(1.0 / pc.px.x, 1.0 / pc.py.x);
     int top_mip = textureQueryLevels(depth_mips) - 1;
+    // A step's MIP level is clamp(int(log2(max(|offset|, 1)) − offset_bias),
+    // 0, top_mip): level k from |offset| ≥ 2^(k + bias) on. Comparing the
+    // squared offset against these squared thresholds takes the length
+    // and log2 out of every step; levels past the pyramid never match.
+    // vkao::ao::GTAO_MIPS − 1 (a compile-time assertion there keeps them in step).
+    const int MAX_LEVELS = 4;
+    float level_from_sq[MAX_LEVELS];
+    [[unroll]] for (int k = 1; k <= MAX_LEVELS; ++k) {
+        level_from_sq[k - 1] = k <= top_mip ? exp2(2.0 * (float(k) + pc.shape.z)) : VKAO_SKY;
+    }
     // The step distances do not depend on the slice.
     float step_s[STEPS];
     [[unroll]] for (int step = 0; step < STEPS; ++step) {
@@ -191,8 +201,11 @@ void main() {
         float hc1 = low1;
         [[unroll]] for (int step = 0; step < STEPS; ++step) {
             vec2 offset = round(step_s[step] * omega * r_px);
-            float len_px = length(offset);
-            int mip = clamp(int(log2(max(len_px, 1.0)) - pc.shape.z), 0, top_mip);
+            float len_sq = max(dot(offset, offset), 1.0);
+            int mip = 0;
+            [[unroll]] for (int k = 0; k < MAX_LEVELS; ++k) {
+                mip += len_sq >= level_from_sq[k] ? 1 : 0;
+            }
             ivec2 mip_lim = max((vkao_size >> mip) - 1, ivec2(0));
             for (int side = 0; side < 2; ++side) {
                 vec2 sp = vec2(p) + (side == 0 ? offset : -offset);

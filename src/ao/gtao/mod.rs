@@ -22,6 +22,8 @@ use ash::vk;
 
 /// Depth pyramid levels (XeGTAO keeps five).
 pub const GTAO_MIPS: u32 = 5;
+// gtao.comp compares each step against MAX_LEVELS = 4 level thresholds.
+const _: () = assert!(GTAO_MIPS - 1 <= 4, "raise MAX_LEVELS in glsl/gtao.comp");
 
 /// The GTAO nodes, their pipelines and noise.
 #[derive(Debug)]
