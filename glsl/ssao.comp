@@ -87,12 +87,19 @@ void main() {
     }
 
     float ao = 0.0;
+    // Sample s's azimuth is TAU·fract(noise.y + (s + 1)·R2_STEP.y): the
+    // noise azimuth turned by the constant (s + 1)·TAU·R2_STEP.y (the fract
+    // drops whole turns), so one cos/sin pair per pixel serves every sample.
+    float theta0 = noise.y * TAU;
+    vec2 azimuth0 = vec2(cos(theta0), sin(theta0));
     [[unroll]] for (int s = 0; s < SAMPLE_COUNT; ++s) {
         vec2 r = fract(noise + float(s + 1) * R2_STEP);
         float u = r.x * 2.0 - 1.0;
-        float theta = r.y * TAU;
+        float turn = float(s + 1) * TAU * R2_STEP.y;
+        vec2 rot = vec2(cos(turn), sin(turn));
+        vec2 azimuth = vec2(azimuth0.x * rot.x - azimuth0.y * rot.y, azimuth0.x * rot.y + azimuth0.y * rot.x);
         float ring = sqrt(max(1.0 - u * u, 0.0));
-        vec3 v = vec3(ring * cos(theta), ring * sin(theta), u);
+        vec3 v = vec3(ring * azimuth, u);
         v = dot(v, n) < 0.0 ? -v : v;
         v *= sqrt(float(s + 1) / float(SAMPLE_COUNT)) * radius;
 
