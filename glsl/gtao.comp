@@ -168,18 +168,28 @@ void main() {
     float average = float(load_sum) / (255.0 * float(isize.x * isize.y));
     float effective = clamp(texelFetch(importance_tex, p >> 2, 0).r * min(1.0, pc.misc.w / max(average, 1e-4)), 0.0, 1.0);
     int slice_count = 1 + int(round(effective * float(SLICES - 1)));
+    // Slice k's angle is (k + noise.x) / slice_count · π: the first slice's
+    // direction turned k times by π / slice_count.
+    vec2 slice_dir = vec2(cos(noise.x / float(slice_count) * PI), sin(noise.x / float(slice_count) * PI));
+    vec2 slice_turn = vec2(cos(PI / float(slice_count)), sin(PI / float(slice_count)));
     for (int slice = 0; slice < slice_count; ++slice) {
-        float phi = (float(slice) + noise.x) / float(slice_count) * PI;
 #else
     int slice_count = SLICES;
 #ifdef BENT_NORMALS
     vec3 bent = vec3(0.0);
 #endif
+    // Slice k's angle is (k + noise.x + frame slice) / (SLICES · cycle) · π
+    // (temporal mode walks the full-directional slice set one per frame):
+    // the first slice's direction turned k times by π / (SLICES · cycle),
+    // so two cos/sin pairs per pixel serve every slice.
+    float slice_step = PI / (float(SLICES) * pc.misc.w);
+    float first_angle = (noise.x + pc.misc.x) * slice_step;
+    vec2 slice_dir = vec2(cos(first_angle), sin(first_angle));
+    vec2 slice_turn = vec2(cos(slice_step), sin(slice_step));
     [[unroll]] for (int slice = 0; slice < SLICES; ++slice) {
-        // Temporal mode walks the full-directional slice set one per frame.
-        float phi = (float(slice) + noise.x + pc.misc.x) / (float(SLICES) * pc.misc.w) * PI;
 #endif
-        vec2 omega = vec2(cos(phi), -sin(phi));
+        vec2 omega = vec2(slice_dir.x, -slice_dir.y);
+        slice_dir = vec2(slice_dir.x * slice_turn.x - slice_dir.y * slice_turn.y, slice_dir.x * slice_turn.y + slice_dir.y * slice_turn.x);
         // The view-space direction of the screen direction omega: the signs of
         // P00 and P11 say which way view x and y run on screen.
         vec3 dir = vec3(omega.x * sign(pc.px.x), omega.y * sign(pc.py.x), 0.0);
@@ -193,7 +203,8 @@ void main() {
         float sign_n = sign(dot(ortho_dir, proj_n));
         float cos_n = clamp(dot(proj_n, v) / proj_len, -1.0, 1.0);
         float n_angle = sign_n * acos(cos_n);
-        float sin_n = sin(n_angle);
+        // sin(±acos(c)) = ±sqrt(1 − c²).
+        float sin_n = sign_n * sqrt(max(1.0 - cos_n * cos_n, 0.0));
         // cos(n ± π/2) = ∓sin(n)
         float low0 = -sin_n;
         float low1 = sin_n;
@@ -231,12 +242,21 @@ void main() {
                 }
             }
         }
-        float h0 = -acos(clamp(hc1, -1.0, 1.0));
-        float h1 = acos(clamp(hc0, -1.0, 1.0));
+        float x0 = clamp(hc1, -1.0, 1.0);
+        float x1 = clamp(hc0, -1.0, 1.0);
+        float h0 = -acos(x0);
+        float h1 = acos(x1);
+        // cos(2h − n) from cos h and sin h (h0 = −acos(x0): cos x0, sin
+        // −sqrt(1 − x0²)); where the clamp to n ± π/2 below bites,
+        // cos(2h − n) = cos(n ± π) = −cos n.
+        float s0 = -sqrt(max(1.0 - x0 * x0, 0.0));
+        float s1 = sqrt(max(1.0 - x1 * x1, 0.0));
+        float cos_2h0_n = abs(h0 - n_angle) > HALF_PI ? -cos_n : (2.0 * x0 * x0 - 1.0) * cos_n + 2.0 * x0 * s0 * sin_n;
+        float cos_2h1_n = abs(h1 - n_angle) > HALF_PI ? -cos_n : (2.0 * x1 * x1 - 1.0) * cos_n + 2.0 * x1 * s1 * sin_n;
         h0 = n_angle + clamp(h0 - n_angle, -HALF_PI, HALF_PI);
         h1 = n_angle + clamp(h1 - n_angle, -HALF_PI, HALF_PI);
-        float arc0 = (cos_n + 2.0 * h0 * sin_n - cos(2.0 * h0 - n_angle)) * 0.25;
-        float arc1 = (cos_n + 2.0 * h1 * sin_n - cos(2.0 * h1 - n_angle)) * 0.25;
+        float arc0 = (cos_n + 2.0 * h0 * sin_n - cos_2h0_n) * 0.25;
+        float arc1 = (cos_n + 2.0 * h1 * sin_n - cos_2h1_n) * 0.25;
         visibility += proj_len * (arc0 + arc1);
         weight_sum += proj_len;
 #ifdef BENT_NORMALS
