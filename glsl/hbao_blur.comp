@@ -2,49 +2,50 @@
 // HBAO's cross-bilateral blur: a separable Gaussian (9 taps per axis) whose
 // weights also fall with the view-distance difference to the centre,
 // exp(−(Δz · sharpness / z)²), so AO does not bleed across depth edges.
-// It reads (occlusion, view distance) texels (RG16F, what the horizon pass
-// writes), one fetch per tap; with FROM_DEPTH it reads R8 occlusion and
-// rebuilds the distance from depth (after the layered horizon pass, whose
-// layers hold no distance). OUT_PACKED writes (occlusion, distance) for the
-// second axis; the other outputs write visibility.
+// The view distance of a tap comes ready-made, never rebuilt from depth
+// (that cost a depth fetch and a division per tap):
+//   DIST_PACKED: the green channel of the input itself (the horizon pass's
+//                RG16F (occlusion, distance)), one fetch per tap;
+//   DIST_IMAGE:  the green channel of `distance_in` (that same RG16F image)
+//                beside R8 occlusion;
+//   DIST_LAYERS: the de-interleaved view-distance layers (CACAO's prepare
+//                node) beside R8 occlusion.
+// Without an OUT_* define it writes occlusion (R8) for the second axis; the
+// OUT_* variants write visibility.
 #extension GL_EXT_control_flow_attributes : require
 #include "common/vkao.glsl"
-#include "common/camera.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
 layout(constant_id = 0) const int AXIS = 0;
 
 layout(set = 0, binding = 0) uniform sampler2D ao_in;
-#ifdef FROM_DEPTH
-layout(set = 0, binding = 1) uniform sampler2D depth_tex;
+#if defined(DIST_IMAGE)
+layout(set = 0, binding = 1) uniform sampler2D distance_in;
+#elif defined(DIST_LAYERS)
+layout(set = 0, binding = 1) uniform sampler2DArray distance_in;
 #endif
-#if defined(OUT_PACKED)
-layout(set = 0, binding = 2, rg16f) uniform writeonly image2D dst;
-#elif defined(OUT_R8)
-layout(set = 0, binding = 2, r8) uniform writeonly image2D dst;
-#elif defined(OUT_R16F)
+#if defined(OUT_R16F)
 layout(set = 0, binding = 2, r16f) uniform writeonly image2D dst;
 #elif defined(OUT_ALPHA)
 layout(set = 0, binding = 2, rgba8) uniform writeonly image2D dst;
+#else
+layout(set = 0, binding = 2, r8) uniform writeonly image2D dst;
 #endif
 
 layout(push_constant) uniform Params {
-    vec4 pzw;
-    float sky_depth;
-    float forward;
     float sharpness;
 } pc;
 
 // (occlusion, view distance) of texel q.
 vec2 texel_at(ivec2 q) {
-#ifdef FROM_DEPTH
-    float d = texelFetch(depth_tex, q, 0).r;
-    bool sky = vkao_depth_is_sky(d, pc.sky_depth);
-    float z = sky ? VKAO_SKY : pc.forward * vkao_view_z(VkaoCamera(vec4(0.0), vec4(0.0), pc.pzw), d);
-    return vec2(texelFetch(ao_in, q, 0).r, z);
-#else
+#if defined(DIST_PACKED)
     return texelFetch(ao_in, q, 0).rg;
+#elif defined(DIST_IMAGE)
+    return vec2(texelFetch(ao_in, q, 0).r, texelFetch(distance_in, q, 0).g);
+#else
+    int layer = (q.x & 1) + 2 * (q.y & 1);
+    return vec2(texelFetch(ao_in, q, 0).r, texelFetch(distance_in, ivec3(q >> 1, layer), 0).r);
 #endif
 }
 
@@ -69,11 +70,11 @@ void main() {
         wsum += w;
     }
     float ao = sum / wsum;
-#if defined(OUT_PACKED)
-    imageStore(dst, p, vec4(ao, z0, 0.0, 0.0));
-#elif defined(OUT_ALPHA)
+#if defined(OUT_ALPHA)
     imageStore(dst, p, vec4(0.0, 0.0, 0.0, 1.0 - ao));
-#else
+#elif defined(OUT_R8) || defined(OUT_R16F)
     imageStore(dst, p, vec4(1.0 - ao));
+#else
+    imageStore(dst, p, vec4(ao));
 #endif
 }

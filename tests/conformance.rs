@@ -293,14 +293,14 @@ fn hbao_raw(inp: &Input, normals: Option<&Normals>, s: &HbaoSettings) -> Vec<f32
         .collect()
 }
 
-/// HBAO's CPU blur (x into 16-bit floats, then y) of `raw`, visibility as
-/// `format` stores it. The GPU's blur reads 16-bit view distances; the
-/// reference's are exact, which the bounds absorb.
+/// HBAO's CPU blur (x into R8, then y) of `raw`, visibility as `format`
+/// stores it. The GPU's blur reads 16-bit view distances; the reference's
+/// are exact, which the bounds absorb.
 fn hbao_blurred(inp: &Input, raw: &[f32], s: &HbaoSettings, format: vk::Format) -> Vec<f32> {
     let view = inp.view();
     let bx: Vec<f32> = vkao::reference::hbao::blur(&view, raw, 0, s.blur_sharpness)
         .iter()
-        .map(|&v| f16_round(v))
+        .map(|&v| unorm8(v))
         .collect();
     vkao::reference::hbao::blur(&view, &bx, 1, s.blur_sharpness)
         .iter()
@@ -908,12 +908,16 @@ fn hbao(gpu: &Gpu) -> Vec<Comparison> {
 
 fn hbao_deinterleaved(gpu: &Gpu) -> Vec<Comparison> {
     let hbao = Hbao::new(gpu).unwrap();
-    [false, true]
+    // Every output format, so that each of the layered blur's output
+    // variants is compared; engine normals on every other one.
+    OUTPUT_FORMATS
         .into_iter()
-        .map(|given| {
-            let inp = input(gpu, 35 + given as u64);
+        .enumerate()
+        .map(|(i, format)| {
+            let given = i % 2 == 1;
+            let inp = input(gpu, 35 + i as u64);
             let normals = given.then(|| Normals::new(gpu, &inp));
-            let out = output_image(gpu, W, H, vk::Format::R8_UNORM);
+            let out = output_image(gpu, W, H, format);
             let s = HbaoSettings::preset(HbaoQuality::FourDirections);
             let mut g = FrameGraph::new();
             let inputs = ao_inputs(&mut g, &inp, normals.as_ref(), &out, 0);
@@ -921,13 +925,14 @@ fn hbao_deinterleaved(gpu: &Gpu) -> Vec<Comparison> {
             export_for_readback(&mut g, o);
             execute(gpu, g);
             let raw = hbao_raw(&inp, normals.as_ref(), &s);
-            let want = hbao_blurred(&inp, &raw, &s, vk::Format::R8_UNORM);
+            let want = hbao_blurred(&inp, &raw, &s, format);
             // Each layer marches a 2×-coarser grid, so it is close to the
             // full-resolution reference, not equal to it.
             Comparison::abs(
                 format!(
-                    "visibility vs the full-resolution reference, {}",
-                    normals_name(given)
+                    "visibility vs the full-resolution reference, {}, {}",
+                    normals_name(given),
+                    format_name(format)
                 ),
                 &visibility(&out),
                 &want,

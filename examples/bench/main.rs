@@ -112,6 +112,9 @@ struct Row {
     paired_floor: Vec<f64>,
     passes: Vec<(String, f64)>,
     bytes_per_pixel: f64,
+    /// With --scaling: the median over frames of the time at twice the
+    /// width and height over the time of the frame just before it.
+    scaling_2x: Option<f64>,
 }
 
 fn rows_from(
@@ -158,6 +161,7 @@ fn rows_from(
         paired_floor: paired_floor.to_vec(),
         passes,
         bytes_per_pixel: bytes as f64 / pixels,
+        scaling_2x: None,
     }
 }
 
@@ -195,21 +199,67 @@ struct Run {
     rows: Vec<Row>,
 }
 
-fn measure_size(
+/// What a frame at one size needs: the camera, the G-buffer it reads and
+/// the image it writes.
+struct Target {
+    camera: vkao::ao::Camera,
+    gb: setup::GBuffer,
+    out: Image,
+}
+
+impl Target {
+    fn new(gpu: &vkao::Gpu, scene: &vkao::scene::Scene, (w, h): (u32, u32)) -> vkao::Result<Self> {
+        let (camera, ..) = setup::engine_camera(scene, None, None, None, w, h)?;
+        let gb = setup::GBuffer::render(gpu, scene, &camera, w, h)?;
+        let out = Image::new(
+            gpu,
+            "ao",
+            ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
+            vk::ImageUsageFlags::STORAGE,
+        )?;
+        Ok(Self { camera, gb, out })
+    }
+
+    fn inputs(&self, g: &mut FrameGraph<'_>) -> AoInputs {
+        let d = g.import_image(
+            "scene depth",
+            self.gb.depth.import(Access::ComputeSampledRead),
+        );
+        let n = g.import_image(
+            "scene normals",
+            self.gb.normals.import(Access::ComputeSampledRead),
+        );
+        let o = g.import_image("ao", self.out.import(Access::Nothing));
+        AoInputs {
+            depth: d,
+            normals: Some(NormalInput {
+                image: n,
+                space: NormalSpace::View,
+            }),
+            camera: self.camera,
+            output: o,
+            frame: 0,
+            queue: QueueClass::AsyncCompute,
+        }
+    }
+}
+
+/// Every chosen preset at `size` with the floor interleaved, and with
+/// `scaled_frames` > 0 each of the first that many measured frames followed
+/// by the same preset at twice the width and height.
+fn measure(
     gpu: &vkao::Gpu,
     args: &Args,
     scene: &vkao::scene::Scene,
     (w, h): (u32, u32),
-    frames: u32,
+    scaled_frames: u32,
 ) -> vkao::Result<Run> {
-    let (camera, ..) = setup::engine_camera(scene, None, None, None, w, h)?;
-    let gb = setup::GBuffer::render(gpu, scene, &camera, w, h)?;
-    let out = Image::new(
-        gpu,
-        "ao",
-        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
-        vk::ImageUsageFlags::STORAGE,
-    )?;
+    let main = Target::new(gpu, scene, (w, h))?;
+    let scaled = if scaled_frames > 0 {
+        Some(Target::new(gpu, scene, (w * 2, h * 2))?)
+    } else {
+        None
+    };
     let mut executor = GraphExecutor::new(gpu, args.lanes)?;
     let pixels = w as f64 * h as f64;
 
@@ -220,7 +270,8 @@ fn measure_size(
         ImageDesc::new_2d(w, h, vk::Format::R32_SFLOAT),
         vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
     )?;
-    let values: Vec<u8> = gb
+    let values: Vec<u8> = main
+        .gb
         .depth_values()?
         .iter()
         .flat_map(|d| d.to_le_bytes())
@@ -237,7 +288,7 @@ fn measure_size(
         for _ in 0..args.floor_frames {
             let mut g = FrameGraph::new();
             let d = g.import_image("floor depth", depth_r32.import(Access::ComputeSampledRead));
-            let o = g.import_image("ao", out.import(Access::Nothing));
+            let o = g.import_image("ao", main.out.import(Access::Nothing));
             let mut p = g.add_pass("floor", QueueClass::Graphics);
             p.sampled(floor_slots::DEPTH_IN, d);
             let _ = p.storage(floor_slots::FLOOR_OUT, o);
@@ -254,66 +305,69 @@ fn measure_size(
     };
 
     let techniques = Techniques::new(gpu);
-    let mut rows = Vec::new();
-    let inputs = |g: &mut FrameGraph<'_>| {
-        let d = g.import_image("scene depth", gb.depth.import(Access::ComputeSampledRead));
-        let n = g.import_image(
-            "scene normals",
-            gb.normals.import(Access::ComputeSampledRead),
-        );
-        let o = g.import_image("ao", out.import(Access::Nothing));
-        AoInputs {
-            depth: d,
-            normals: Some(NormalInput {
-                image: n,
-                space: NormalSpace::View,
-            }),
-            camera,
-            output: o,
-            frame: 0,
-            queue: QueueClass::AsyncCompute,
-        }
+    // One frame of `s` at `target`; waiting for it keeps frames from
+    // overlapping, so a pass's timestamps measure it alone.
+    let frame = |executor: &mut GraphExecutor,
+                 target: &Target,
+                 s: &vkao::ao::AoSettings|
+     -> vkao::Result<Option<FrameStats>> {
+        let mut g = FrameGraph::new();
+        let i = target.inputs(&mut g);
+        techniques.add(&mut g, &i, s)?;
+        executor.execute(g)?;
+        executor.wait_idle()
     };
     let chosen: Vec<&Preset> = Preset::ALL
         .iter()
         .filter(|p| args.technique == "all" || args.technique == p.technique().name())
         .collect();
     let settings: Vec<_> = chosen.iter().map(|p| p.settings()).collect();
-    // Round robin: each round runs floor frames, then one frame of every
-    // preset. The machine's speed drifts over seconds (lavapipe shares the
-    // CPU with whatever else runs), so a preset measured in one stretch reads
-    // that stretch's speed; spread over every round, each preset and the
-    // floor sample the same stretches and their ratio holds still.
+    // Round robin: each round runs one frame of every preset, each right
+    // after its own floor frames (and, for the scaling check, right before
+    // the same preset at twice the size). The machine's speed drifts over
+    // seconds (lavapipe shares the CPU with whatever else runs), so only
+    // what is measured side by side compares.
     let mut per_preset: Vec<Vec<FrameStats>> = vec![Vec::new(); chosen.len()];
     let mut paired: Vec<Vec<f64>> = vec![Vec::new(); chosen.len()];
+    let mut scale_ratios: Vec<Vec<f64>> = vec![Vec::new(); chosen.len()];
     let mut bytes = vec![0u64; chosen.len()];
-    for round in 0..WARM_UP + frames {
+    for round in 0..WARM_UP + args.frames {
+        let measured = round >= WARM_UP;
         for (k, s) in settings.iter().enumerate() {
-            let floor_ms = floor_block(&mut executor, round >= WARM_UP)?;
-            let mut g = FrameGraph::new();
-            let i = inputs(&mut g);
-            techniques.add(&mut g, &i, s)?;
-            executor.execute(g)?;
-            // Waiting each frame keeps frames from overlapping, so a pass's
-            // timestamps measure it alone.
-            if let Some(stats) = executor.wait_idle()? {
-                bytes[k] = stats.transient_bytes;
-                if round >= WARM_UP {
-                    per_preset[k].push(stats);
-                    paired[k].push(floor_ms);
+            let floor_ms = floor_block(&mut executor, measured)?;
+            let Some(stats) = frame(&mut executor, &main, s)? else {
+                continue;
+            };
+            bytes[k] = stats.transient_bytes;
+            if let Some(big) = &scaled {
+                if round < WARM_UP + scaled_frames {
+                    if let Some(big_stats) = frame(&mut executor, big, s)? {
+                        if measured {
+                            scale_ratios[k].push(big_stats.total_gpu_ms() / stats.total_gpu_ms());
+                        }
+                    }
                 }
+            }
+            if measured {
+                per_preset[k].push(stats);
+                paired[k].push(floor_ms);
             }
         }
     }
+    let mut rows = Vec::new();
     for (k, preset) in chosen.iter().enumerate() {
-        rows.push(rows_from(
+        let mut row = rows_from(
             preset.technique().name(),
             preset.name(),
             &per_preset[k],
             &paired[k],
             bytes[k],
             pixels,
-        ));
+        );
+        if !scale_ratios[k].is_empty() {
+            row.scaling_2x = Some(summary(scale_ratios[k].clone()).0);
+        }
+        rows.push(row);
     }
     drop(executor);
     Ok(Run {
@@ -335,21 +389,16 @@ fn run(args: Args) -> vkao::Result<()> {
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
     cli::warn_about_cache("bench", &gpu);
     let scene = vkao::scene::load(&args.scene, Default::default())?;
-    let main = measure_size(&gpu, &args, &scene, (args.width, args.height), args.frames)?;
-    // Twice each side: 4K from 1080p. One or two frames are enough there,
-    // where a frame is seconds long.
-    let scaled = if args.scaling {
-        let size = (args.width * 2, args.height * 2);
-        Some(measure_size(&gpu, &args, &scene, size, args.frames.min(2))?)
-    } else {
-        None
-    };
-    let scaling: Vec<Option<f64>> = main
-        .rows
-        .iter()
-        .enumerate()
-        .map(|(i, r)| scaled.as_ref().map(|s| s.rows[i].total.0 / r.total.0))
-        .collect();
+    // Twice each side: 4K from 1080p, after every measured frame.
+    let scaled_frames = if args.scaling { args.frames } else { 0 };
+    let main = measure(
+        &gpu,
+        &args,
+        &scene,
+        (args.width, args.height),
+        scaled_frames,
+    )?;
+    let scaling: Vec<Option<f64>> = main.rows.iter().map(|r| r.scaling_2x).collect();
 
     let report = gpu.validation_log().report();
     let floor_ms = main.floor.robust_ms();
@@ -430,7 +479,7 @@ fn run(args: Args) -> vkao::Result<()> {
             "min..max ms",
             "× floor",
             "B/pixel",
-            if scaled.is_some() { "  2x/1x time" } else { "" }
+            if args.scaling { "  2x/1x time" } else { "" }
         )?;
         for (i, r) in main.rows.iter().enumerate() {
             outln!(
@@ -456,12 +505,11 @@ fn run(args: Args) -> vkao::Result<()> {
                 outln!("{:<8} {:<8}   {:<28} {:>8.3} ms", "", "", n, ms)?;
             }
         }
-        if let Some(s) = &scaled {
+        if args.scaling {
             outln!(
-                "scaling: {}x{} vs {w}x{h}, {} frames there; 4× the pixels should take 4.0 ± {SCALING_TOLERANCE} × the time",
-                s.width,
-                s.height,
-                args.frames.min(2)
+                "scaling: {}x{} vs {w}x{h}, the first {scaled_frames} frames of every preset each followed by the same preset at twice the size; 4× the pixels should take 4.0 ± {SCALING_TOLERANCE} × the time",
+                w * 2,
+                h * 2,
             )?;
         }
     }

@@ -100,7 +100,7 @@ fn both_direction_counts_match_the_reference_in_both_lane_modes() {
         // The blur fed the GPU's own raw AO isolates the blur node.
         let bx: Vec<f32> = vkao::reference::hbao::blur(&view, &raw, 0, s.blur_sharpness)
             .iter()
-            .map(|&v| vkao::reference::cacao::f16_round(v))
+            .map(|&v| vkao::reference::ssao::unorm8(v))
             .collect();
         let vis: Vec<f32> = vkao::reference::hbao::blur(&view, &bx, 1, s.blur_sharpness)
             .iter()

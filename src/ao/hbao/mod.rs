@@ -23,17 +23,20 @@ pub struct Hbao {
 }
 
 /// What the horizon pass writes: occlusion and the pixel's view distance,
-/// so that each blur tap is one texel fetch (a third of the blur's time on
-/// lavapipe went to the second fetch and the division of a depth texel).
+/// so that the blur reads every tap's distance ready-made instead of a
+/// depth texel and a division (half of the blur's time on lavapipe).
 pub const HBAO_RAW_FORMAT: vk::Format = vk::Format::R16G16_SFLOAT;
 
 /// What the blur starts from.
 enum Raw {
     /// [`HBAO_RAW_FORMAT`] texels of the full-resolution horizon pass.
     WithDistance(ImageHandle),
-    /// R8 occlusion (the layered pass's, re-interleaved); the first blur
-    /// rebuilds the distance from depth.
-    Occlusion(ImageHandle),
+    /// R8 occlusion (the layered pass's, re-interleaved) and the
+    /// de-interleaved view distances it was computed from.
+    Layered {
+        occlusion: ImageHandle,
+        layers: ImageHandle,
+    },
 }
 
 impl Hbao {
@@ -122,18 +125,16 @@ impl Hbao {
             Module::CacaoInterleaveR8,
             inputs.queue,
         )?;
-        self.add_blur(
-            graph,
-            inputs,
-            s,
-            Raw::Occlusion(raw),
-            checked.output_format,
-            (w, h),
-        )
+        let raw = Raw::Layered {
+            occlusion: raw,
+            layers,
+        };
+        self.add_blur(graph, inputs, s, raw, checked.output_format, (w, h))
     }
 
-    /// The cross-bilateral blur from `raw` to the output: along x into
-    /// (occlusion, distance) texels, then along y into the output.
+    /// The cross-bilateral blur from `raw` to the output: along x into R8
+    /// occlusion, then along y into the output, every tap's view distance
+    /// read ready-made (from `raw` itself or from the de-interleaved layers).
     fn add_blur(
         &self,
         graph: &mut FrameGraph<'_>,
@@ -143,14 +144,8 @@ impl Hbao {
         output: OutputFormat,
         (w, h): (u32, u32),
     ) -> Result<ImageHandle> {
-        let last = crate::ao::output_variant(Module::HbaoBlur, output)?;
-        let cam = inputs.camera;
-        let pzw = cam.shader_coefficients()[2];
         // Every variant of hbao_blur.comp has hbao_blur's push block.
         let push = iface::hbao_blur::Push {
-            pzw,
-            sky_depth: cam.sky_depth(),
-            forward: cam.forward_sign(),
             sharpness: s.blur_sharpness,
         };
         let blur_pass = |g: &mut FrameGraph<'_>,
@@ -158,7 +153,7 @@ impl Hbao {
                          module: Module,
                          axis: i32,
                          src: ImageHandle,
-                         depth: Option<ImageHandle>,
+                         distance: Option<(u32, ImageHandle)>,
                          dst: ImageHandle|
          -> Result<ImageHandle> {
             let pipe = self.pipelines.get(
@@ -167,20 +162,44 @@ impl Hbao {
             )?;
             let mut p = g.add_pass(name, inputs.queue);
             p.sampled(iface::hbao_blur::binding::AO_IN, src);
-            if let Some(depth) = depth {
-                p.sampled(iface::hbao_blur_from_depth::binding::DEPTH_TEX, depth);
+            if let Some((slot, image)) = distance {
+                p.sampled(slot, image);
             }
             let out = p.storage(iface::hbao_blur::binding::DST, dst);
             p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
             Ok(out)
         };
-        let (first, src, depth) = match raw {
-            Raw::WithDistance(raw) => (Module::HbaoBlur, raw, None),
-            Raw::Occlusion(raw) => (Module::HbaoBlurFromDepth, raw, Some(inputs.depth)),
+        let tmp = graph.create_image("hbao blur x", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
+        let (tmp, last, distance) = match raw {
+            Raw::WithDistance(raw) => {
+                let tmp = blur_pass(graph, "hbao blur x", Module::HbaoBlur, 0, raw, None, tmp)?;
+                let last = crate::ao::output_variant(Module::HbaoBlurR8, output)?;
+                (tmp, last, (iface::hbao_blur_r8::binding::DISTANCE_IN, raw))
+            }
+            Raw::Layered { occlusion, layers } => {
+                let distance = (iface::hbao_blur_layers::binding::DISTANCE_IN, layers);
+                let first = Module::HbaoBlurLayers;
+                let tmp = blur_pass(
+                    graph,
+                    "hbao blur x",
+                    first,
+                    0,
+                    occlusion,
+                    Some(distance),
+                    tmp,
+                )?;
+                (tmp, crate::ao::output_variant(first, output)?, distance)
+            }
         };
-        let tmp = graph.create_image("hbao blur x", ImageDesc::new_2d(w, h, HBAO_RAW_FORMAT));
-        let tmp = blur_pass(graph, "hbao blur x", first, 0, src, depth, tmp)?;
-        blur_pass(graph, "hbao blur y", last, 1, tmp, None, inputs.output)
+        blur_pass(
+            graph,
+            "hbao blur y",
+            last,
+            1,
+            tmp,
+            Some(distance),
+            inputs.output,
+        )
     }
 
     /// Specialization of every hbao.comp variant (same ids in each).
