@@ -1,10 +1,12 @@
 //! The benchmark: for every technique and preset, the median and spread of
-//! per-pass GPU timestamps over N frames after warm-up, the floor pass (one
-//! R32F fetch, one R8 store per pixel) measured in the same run, each
-//! technique's ratio to it, and transient bytes per output pixel.
+//! per-pass GPU timestamps over N frames after warm-up, each frame's ratio
+//! to the floor pass (one R32F fetch, one R8 store per pixel) run just
+//! before it, and transient bytes per output pixel; optionally the change
+//! against an earlier report and the time at twice the size.
 //!
-//! cargo run --release --example bench -- [--size WxH] [--frames N (1 to 10000)] [--lanes auto|single|split]
-//!     [--scene NAME|PATH.obj] [--technique NAME|all] [--json]
+//! cargo run --release --example bench -- [--size WxH] [--frames N (1 to 10000)] [--floor-frames N]
+//!     [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique NAME|all] [--scaling]
+//!     [--compare BEFORE.json] [--json]
 
 #[path = "../common/cli.rs"]
 #[macro_use]
