@@ -145,7 +145,15 @@ fn output_variants_are_found_within_their_family() {
         Some(Module::HbaoBlurR16f),
         Some(Module::HbaoBlurAlpha),
     ];
-    assert_eq!(family(Module::HbaoBlur), hbao_blur);
+    assert_eq!(family(Module::HbaoBlurR8), hbao_blur);
+    // The layered blur's distances come from other defines: its own family.
+    let hbao_blur_layers = [
+        Some(Module::HbaoBlurLayersR8),
+        Some(Module::HbaoBlurLayersR16f),
+        Some(Module::HbaoBlurLayersAlpha),
+    ];
+    assert_eq!(family(Module::HbaoBlurLayers), hbao_blur_layers);
+    assert_eq!(family(Module::HbaoBlurLayersAlpha), hbao_blur_layers);
     let upsample = [
         Some(Module::CacaoUpsampleR8),
         Some(Module::CacaoUpsampleR16f),
@@ -160,6 +168,9 @@ fn output_variants_are_found_within_their_family() {
         Module::LinearizeR32f,
         Module::CacaoInterleave,
         Module::CacaoInterleaveR8,
+        // The x blur reads packed (occlusion, distance) texels and only
+        // ever writes occlusion for the y blur.
+        Module::HbaoBlur,
     ] {
         assert_eq!(family(m), [None; 3], "{m:?}");
     }
