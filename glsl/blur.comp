@@ -1,7 +1,8 @@
 #version 460
 // Blur passes over the packed AO texel (r = occlusion, gba = normal), shared
 // by every technique. KIND selects the filter; the OUT_* define selects what
-// is written: the packed texel for a following pass, or the final
+// is written: the packed texel for a following pass (or, OCCLUSION_R8, the
+// occlusion alone for one that reads only red), or the final
 // visibility (1 − occlusion) in R8 / R16F red or RGBA8 alpha. Rust twin:
 // reference::blur.
 //   KIND 0: none (resolve only)
@@ -23,7 +24,7 @@ layout(constant_id = 2) const int ITERATION = 0;
 
 layout(set = 0, binding = 0) uniform sampler2D src; // bilinear, clamped
 
-#if defined(OUT_R8)
+#if defined(OUT_R8) || defined(OCCLUSION_R8)
 layout(set = 0, binding = 1, r8) uniform writeonly image2D dst;
 #elif defined(OUT_R16F)
 layout(set = 0, binding = 1, r16f) uniform writeonly image2D dst;
@@ -38,6 +39,10 @@ float normal_weight(vec3 n0, vec4 t) {
 void store(ivec2 p, float occlusion, vec3 n) {
 #if defined(OUT_PACKED)
     imageStore(dst, p, vkao_pack_ao(occlusion, n));
+#elif defined(OCCLUSION_R8)
+    // Occlusion alone, for a following pass that reads only red (the
+    // Gaussian's second axis): a quarter of the packed texel's memory.
+    imageStore(dst, p, vec4(occlusion));
 #elif defined(OUT_ALPHA)
     imageStore(dst, p, vec4(0.0, 0.0, 0.0, 1.0 - occlusion));
 #else

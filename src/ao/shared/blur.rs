@@ -128,12 +128,18 @@ pub(crate) fn add_blur(
             size,
         ),
         Blur::Gaussian => {
-            let t = temp(graph, "blur gaussian x");
+            // The second axis reads only occlusion, so the first writes
+            // R8: 5 bytes per pixel instead of 8 (which row padding pushed
+            // over the budget at sizes such as 1366x768).
+            let t = graph.create_image(
+                "blur gaussian x",
+                ImageDesc::new_2d(size.0, size.1, vk::Format::R8_UNORM),
+            );
             let t = pass(
                 graph,
                 pipelines,
                 "blur gaussian x",
-                Module::BlurPacked,
+                Module::BlurOcclusion,
                 3,
                 0,
                 raw,
