@@ -167,29 +167,41 @@ fn rows_from(
     }
 }
 
-/// The floor samples of one run and the figure ratios divide by.
+/// Every floor frame of one run. Ratios divide by each frame's own paired
+/// floor; the run-wide spread is reported beside them.
 struct Floor {
-    /// Every measured round's floor frames' times, in the order measured.
+    /// Every measured floor frame's time, in the order measured.
     samples: Vec<f64>,
 }
 
+/// The run-wide floor's spread, in milliseconds.
+struct FloorSpread {
+    min: f64,
+    /// The index (n − 1) / 10 of the sorted samples: the floor's noise only
+    /// ever adds time and is bimodal (about 8 and 14 ms on lavapipe), so
+    /// its low tail holds still between runs while its median jumps; the
+    /// 10th percentile rather than the minimum so that one odd sample
+    /// cannot set it.
+    p10: f64,
+    p25: f64,
+    median: f64,
+    p75: f64,
+    max: f64,
+}
+
 impl Floor {
-    /// The 10th percentile of every floor frame of the run. The floor's
-    /// noise only ever adds time, and it comes in two modes here (about 8
-    /// and about 14 ms on lavapipe, frame by frame), so its median jumps
-    /// between runs (9.2, 14.3 and 12.5 ms in three) while its low tail
-    /// holds still (8.66, 8.71 and 8.36 ms); the 10th percentile rather
-    /// than the minimum so that one odd sample cannot set it.
-    fn robust_ms(&self) -> f64 {
-        let mut v = self.samples.clone();
-        v.sort_by(|a, b| a.total_cmp(b));
-        v[(v.len() - 1) / 10]
-    }
-    fn quartiles(&self) -> (f64, f64) {
+    fn spread(&self) -> FloorSpread {
         let mut v = self.samples.clone();
         v.sort_by(|a, b| a.total_cmp(b));
         let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-        (at(0.25), at(0.75))
+        FloorSpread {
+            min: v[0],
+            p10: v[(v.len() - 1) / 10],
+            p25: at(0.25),
+            median: summary(v.clone()).0,
+            p75: at(0.75),
+            max: v[v.len() - 1],
+        }
     }
 }
 
@@ -247,17 +259,16 @@ impl Target {
 }
 
 /// Every chosen preset at `size` with the floor interleaved, and with
-/// `scaled_frames` > 0 each of the first that many measured frames followed
-/// by the same preset at twice the width and height.
+/// `--scaling` every frame followed by the same preset at twice the width
+/// and height.
 fn measure(
     gpu: &vkao::Gpu,
     args: &Args,
     scene: &vkao::scene::Scene,
     (w, h): (u32, u32),
-    scaled_frames: u32,
 ) -> vkao::Result<Run> {
     let main = Target::new(gpu, scene, (w, h))?;
-    let scaled = if scaled_frames > 0 {
+    let scaled = if args.scaling {
         Some(Target::new(gpu, scene, (w * 2, h * 2))?)
     } else {
         None
@@ -342,11 +353,9 @@ fn measure(
             };
             bytes[k] = stats.transient_bytes;
             if let Some(big) = &scaled {
-                if round < WARM_UP + scaled_frames {
-                    if let Some(big_stats) = frame(&mut executor, big, s)? {
-                        if measured {
-                            scale_ratios[k].push(big_stats.total_gpu_ms() / stats.total_gpu_ms());
-                        }
+                if let Some(big_stats) = frame(&mut executor, big, s)? {
+                    if measured {
+                        scale_ratios[k].push(big_stats.total_gpu_ms() / stats.total_gpu_ms());
                     }
                 }
             }
@@ -392,27 +401,23 @@ fn run(args: Args) -> vkao::Result<()> {
     cli::warn_about_cache("bench", &gpu);
     let scene = vkao::scene::load(&args.scene, Default::default())?;
     // Twice each side: 4K from 1080p, after every measured frame.
-    let scaled_frames = if args.scaling { args.frames } else { 0 };
-    let main = measure(
-        &gpu,
-        &args,
-        &scene,
-        (args.width, args.height),
-        scaled_frames,
-    )?;
-    let scaling: Vec<Option<f64>> = main.rows.iter().map(|r| r.scaling_2x).collect();
+    let main = measure(&gpu, &args, &scene, (args.width, args.height))?;
 
     let report = gpu.validation_log().report();
-    let floor_ms = main.floor.robust_ms();
-    let (fmedian, fmin, fmax) = summary(main.floor.samples.clone());
-    let (q1, q3) = main.floor.quartiles();
+    let FloorSpread {
+        min: fmin,
+        p10: floor_ms,
+        p25: q1,
+        median: fmedian,
+        p75: q3,
+        max: fmax,
+    } = main.floor.spread();
     let (w, h) = (main.width, main.height);
     if args.json {
         let results: Vec<serde_json::Value> = main
             .rows
             .iter()
-            .enumerate()
-            .map(|(i, r)| {
+            .map(|r| {
                 let mut row = serde_json::json!({
                     "technique": r.technique,
                     "quality": r.quality,
@@ -430,7 +435,7 @@ fn run(args: Args) -> vkao::Result<()> {
                         "ratio_to_floor": ms / r.floor_ms,
                     })).collect::<Vec<_>>(),
                 });
-                if let Some(x) = scaling[i] {
+                if let Some(x) = r.scaling_2x {
                     row["scaling_2x"] = x.into();
                 }
                 row
@@ -483,7 +488,7 @@ fn run(args: Args) -> vkao::Result<()> {
             "B/pixel",
             if args.scaling { "  2x/1x time" } else { "" }
         )?;
-        for (i, r) in main.rows.iter().enumerate() {
+        for r in &main.rows {
             outln!(
                 "{:<8} {:<8} {:>10.3} {:>18} {:>9.1} {:>8.2}{}",
                 r.technique,
@@ -492,7 +497,7 @@ fn run(args: Args) -> vkao::Result<()> {
                 format!("{:.2}..{:.2}", r.total.1, r.total.2),
                 r.ratio,
                 r.bytes_per_pixel,
-                scaling[i]
+                r.scaling_2x
                     .map(|x| format!(
                         "  {x:>6.2}{}",
                         if (x - 4.0).abs() > SCALING_TOLERANCE {
@@ -509,7 +514,7 @@ fn run(args: Args) -> vkao::Result<()> {
         }
         if args.scaling {
             outln!(
-                "scaling: {}x{} vs {w}x{h}, the first {scaled_frames} frames of every preset each followed by the same preset at twice the size; 4× the pixels should take 4.0 ± {SCALING_TOLERANCE} × the time",
+                "scaling: {}x{} vs {w}x{h}, every frame followed by the same preset at twice the size; 4× the pixels should take 4.0 ± {SCALING_TOLERANCE} × the time",
                 w * 2,
                 h * 2,
             )?;
