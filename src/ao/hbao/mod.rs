@@ -170,34 +170,36 @@ impl Hbao {
             Ok(out)
         };
         let tmp = graph.create_image("hbao blur x", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
-        let (tmp, last, distance) = match raw {
-            Raw::WithDistance(raw) => {
-                let tmp = blur_pass(graph, "hbao blur x", Module::HbaoBlur, 0, raw, None, tmp)?;
-                let last = crate::ao::output_variant(Module::HbaoBlurR8, output)?;
-                (tmp, last, (iface::hbao_blur_r8::binding::DISTANCE_IN, raw))
-            }
+        // The x blur's module and distances (none: they are in its input),
+        // and the y blur's module and distances.
+        let (first, src, x_distance, last, y_distance) = match raw {
+            Raw::WithDistance(raw) => (
+                Module::HbaoBlur,
+                raw,
+                None,
+                crate::ao::output_variant(Module::HbaoBlurR8, output)?,
+                (iface::hbao_blur_r8::binding::DISTANCE_IN, raw),
+            ),
             Raw::Layered { occlusion, layers } => {
                 let distance = (iface::hbao_blur_layers::binding::DISTANCE_IN, layers);
-                let first = Module::HbaoBlurLayers;
-                let tmp = blur_pass(
-                    graph,
-                    "hbao blur x",
-                    first,
-                    0,
+                let last = crate::ao::output_variant(Module::HbaoBlurLayers, output)?;
+                (
+                    Module::HbaoBlurLayers,
                     occlusion,
                     Some(distance),
-                    tmp,
-                )?;
-                (tmp, crate::ao::output_variant(first, output)?, distance)
+                    last,
+                    distance,
+                )
             }
         };
+        let tmp = blur_pass(graph, "hbao blur x", first, 0, src, x_distance, tmp)?;
         blur_pass(
             graph,
             "hbao blur y",
             last,
             1,
             tmp,
-            Some(distance),
+            Some(y_distance),
             inputs.output,
         )
     }
