@@ -189,7 +189,7 @@ void main() {
     [[unroll]] for (int slice = 0; slice < SLICES; ++slice) {
 #endif
         vec2 omega = vec2(slice_dir.x, -slice_dir.y);
-        slice_dir = vec2(slice_dir.x * slice_turn.x - slice_dir.y * slice_turn.y, slice_dir.x * slice_turn.y + slice_dir.y * slice_turn.x);
+        slice_dir = vkao_rotate(slice_dir, slice_turn);
         // The view-space direction of the screen direction omega: the signs of
         // P00 and P11 say which way view x and y run on screen.
         vec3 dir = vec3(omega.x * sign(pc.px.x), omega.y * sign(pc.py.x), 0.0);

@@ -6,9 +6,10 @@
 // W(r) = 1 − r²/R², so an occluder fades in as it nears rather than popping.
 // Elevations are measured from the view plane, towards the viewer.
 // Writes occlusion and the pixel's view distance (RG16F), so that the blur
-// fetches one texel per tap instead of an AO and a depth texel and a
-// division; the layered variant writes occlusion only (R8 layers), as its
-// blur rebuilds the distance from depth. Rust twin: reference::hbao.
+// reads each tap's distance instead of a depth texel and a division; the
+// layered variant writes occlusion only (R8 layers), as its blur reads the
+// distances from the de-interleaved layers it marched. Rust twin:
+// reference::hbao.
 #extension GL_EXT_control_flow_attributes : require
 #include "common/vkao.glsl"
 #include "common/camera.glsl"
@@ -141,7 +142,7 @@ void main() {
     [[unroll]] for (int d = 0; d < DIRECTIONS; ++d) {
         float turn = float(d) * TAU / float(DIRECTIONS);
         vec2 rot = vec2(cos(turn), sin(turn));
-        vec2 dir = vec2(dir0.x * rot.x - dir0.y * rot.y, dir0.x * rot.y + dir0.y * rot.x);
+        vec2 dir = vkao_rotate(dir0, rot);
         // The surface tangent along this screen direction: where the ray of
         // the next pixel meets the tangent plane, so it follows the samples
         // even under perspective.

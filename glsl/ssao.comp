@@ -97,7 +97,7 @@ void main() {
         float u = r.x * 2.0 - 1.0;
         float turn = float(s + 1) * TAU * R2_STEP.y;
         vec2 rot = vec2(cos(turn), sin(turn));
-        vec2 azimuth = vec2(azimuth0.x * rot.x - azimuth0.y * rot.y, azimuth0.x * rot.y + azimuth0.y * rot.x);
+        vec2 azimuth = vkao_rotate(azimuth0, rot);
         float ring = sqrt(max(1.0 - u * u, 0.0));
         vec3 v = vec3(ring * azimuth, u);
         v = dot(v, n) < 0.0 ? -v : v;

@@ -6,6 +6,13 @@
 // it without knowing the depth convention.
 #define VKAO_SKY uintBitsToFloat(0x7f800000u)
 
+// v turned by the angle whose (cos, sin) is `turn`: a sequence of evenly
+// spaced directions from one cos/sin pair and constant turns, instead of a
+// cos and a sin per direction (each a long polynomial on lavapipe).
+vec2 vkao_rotate(vec2 v, vec2 turn) {
+    return vec2(v.x * turn.x - v.y * turn.y, v.x * turn.y + v.y * turn.x);
+}
+
 // NDC of the centre of pixel p, Vulkan convention (y down, origin top-left).
 vec2 vkao_pixel_ndc(ivec2 p, vec2 inv_size) {
     return (vec2(p) + 0.5) * inv_size * 2.0 - 1.0;
