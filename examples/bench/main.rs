@@ -8,6 +8,8 @@
 //!     [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique NAME|all] [--scaling]
 //!     [--compare BEFORE.json] [--json]
 
+#[path = "../common/args.rs"]
+mod args;
 #[path = "../common/cli.rs"]
 #[macro_use]
 mod cli;
@@ -18,73 +20,47 @@ mod setup;
 use ash::vk;
 use std::collections::BTreeMap;
 use std::process::ExitCode;
-use vkao::ao::{AoInputs, NormalInput, NormalSpace, Preset, Technique, Techniques};
+use vkao::ao::{AoInputs, NormalInput, NormalSpace, Preset, Techniques};
 use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::shader::interface::floor::binding as floor_slots;
 
 const WARM_UP: u32 = 2;
-const USAGE: &str = "usage: bench [--size WxH] [--frames N (1 to 10000)] [--floor-frames N] [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique ssao|hbao|gtao|cacao|all] [--scaling] [--compare BEFORE.json] [--json]";
-/// Hours of lavapipe time at 1080p; far from wrapping `WARM_UP + frames`.
-const MAX_FRAMES: u32 = 10_000;
 
+/// Per-pass GPU times of every technique and preset, as ratios to a floor
+/// pass measured just before each frame, and transient bytes per pixel.
+#[derive(clap::Parser, Debug)]
+#[command(after_help = args::table())]
 struct Args {
-    width: u32,
-    height: u32,
+    /// Output size.
+    #[arg(long, value_name = "WxH", default_value = "1920x1080", value_parser = args::size)]
+    size: args::Size,
+    /// Measured frames per preset, after two warm-up frames.
+    #[arg(long, value_name = "N", default_value_t = 10, value_parser = args::frames)]
     frames: u32,
-    lanes: LaneMode,
-    scene: String,
-    technique: String,
-    json: bool,
-    /// Floor frames in each block measured between two techniques.
+    /// Floor frames before each measured frame; the fastest is its floor.
+    #[arg(long, value_name = "N", default_value_t = 3, value_parser = args::frames)]
     floor_frames: u32,
-    /// A report of an earlier run to print the change against.
-    compare: Option<std::path::PathBuf>,
-    /// Also run every technique at twice the width and height.
+    #[command(flatten)]
+    lanes: args::LaneArgs,
+    /// A built-in scene (room, spheres) or the path of an OBJ file.
+    #[arg(long, value_name = "NAME|PATH.obj", default_value = "room")]
+    scene: String,
+    /// What to measure: all, a technique (every preset), or
+    /// technique:preset, several joined by commas.
+    #[arg(long, value_name = "SPEC", default_value = "all", value_parser = args::selection)]
+    technique: args::Selection,
+    /// Also run each preset at twice the width and height, right after
+    /// each measured frame, and report the time ratio.
+    #[arg(long)]
     scaling: bool,
-}
-
-fn parse() -> Result<Args, String> {
-    let mut a = Args {
-        width: 1920,
-        height: 1080,
-        frames: 10,
-        lanes: LaneMode::Auto,
-        scene: "room".into(),
-        technique: "all".into(),
-        json: false,
-        floor_frames: 3,
-        compare: None,
-        scaling: false,
-    };
-    let mut it = cli::args()?.into_iter();
-    while let Some(flag) = it.next() {
-        let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
-        match flag.as_str() {
-            "--size" => (a.width, a.height) = cli::size("--size", &value()?, 1..=16384)?,
-            "--frames" => a.frames = cli::whole("--frames", &value()?, 1..=MAX_FRAMES)?,
-            "--lanes" => a.lanes = value()?.parse().map_err(|e: vkao::Error| e.to_string())?,
-            "--scene" => a.scene = value()?,
-            "--technique" => {
-                a.technique = value()?;
-                if a.technique != "all" {
-                    a.technique
-                        .parse::<Technique>()
-                        .map_err(|e| format!("{e} (or all)"))?;
-                }
-            }
-            "--json" => a.json = true,
-            "--floor-frames" => {
-                a.floor_frames = cli::whole("--floor-frames", &value()?, 1..=MAX_FRAMES)?
-            }
-            "--compare" => a.compare = Some(value()?.into()),
-            "--scaling" => a.scaling = true,
-            "--help" | "-h" => return Err(USAGE.into()),
-            other => return Err(format!("unknown flag '{other}'; see --help")),
-        }
-    }
-    Ok(a)
+    /// An earlier `--json` report: print the change per preset and pass.
+    #[arg(long, value_name = "BEFORE.json")]
+    compare: Option<std::path::PathBuf>,
+    /// Print the report as JSON on stdout instead of a table.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Median and (min, max) of samples.
@@ -273,7 +249,7 @@ fn measure(
     } else {
         None
     };
-    let mut executor = GraphExecutor::new(gpu, args.lanes)?;
+    let mut executor = GraphExecutor::new(gpu, args.lanes.lanes)?;
     let pixels = w as f64 * h as f64;
 
     // The floor: an R32F copy of the depth, fetched once per pixel.
@@ -332,7 +308,7 @@ fn measure(
     };
     let chosen: Vec<&Preset> = Preset::ALL
         .iter()
-        .filter(|p| args.technique == "all" || args.technique == p.technique().name())
+        .filter(|p| args.technique.0.contains(p))
         .collect();
     let settings: Vec<_> = chosen.iter().map(|p| p.settings()).collect();
     // Round robin: each round runs one frame of every preset, each right
@@ -401,7 +377,7 @@ fn run(args: Args) -> vkao::Result<()> {
     cli::warn_about_cache("bench", &gpu);
     let scene = vkao::scene::load(&args.scene, Default::default())?;
     // Twice each side: 4K from 1080p, after every measured frame.
-    let main = measure(&gpu, &args, &scene, (args.width, args.height))?;
+    let main = measure(&gpu, &args, &scene, args.size.pair())?;
 
     let report = gpu.validation_log().report();
     let FloorSpread {
@@ -444,7 +420,7 @@ fn run(args: Args) -> vkao::Result<()> {
         let doc = serde_json::json!({
             "device": gpu.info().name,
             "size": [w, h],
-            "lanes": format!("{:?}", args.lanes).to_lowercase(),
+            "lanes": format!("{:?}", args.lanes.lanes).to_lowercase(),
             "frames": args.frames,
             "floor_ms": floor_ms,
             "floor": {
@@ -470,7 +446,7 @@ fn run(args: Args) -> vkao::Result<()> {
         outln!(
             "device: {}   size: {w}x{h}   lanes: {:?}   frames: {} (+{WARM_UP} warm-up)",
             gpu.info().name,
-            args.lanes,
+            args.lanes.lanes,
             args.frames
         )?;
         outln!(
@@ -548,8 +524,8 @@ fn run(args: Args) -> vkao::Result<()> {
 }
 
 fn main() -> ExitCode {
-    match parse() {
+    match args::parse::<Args>("bench") {
         Ok(args) => cli::exit("bench", run(args)),
-        Err(e) => cli::usage_error("bench", e),
+        Err(status) => status,
     }
 }
