@@ -21,6 +21,7 @@ mod common;
 use ash::vk;
 use common::*;
 use glam::Vec3;
+use serde_json::json;
 use std::cell::RefCell;
 use std::fmt::Write as _;
 use vkao::ao::*;
@@ -142,16 +143,15 @@ impl Comparison {
         }
     }
 
-    fn bound_json(&self) -> String {
+    fn bound_json(&self) -> serde_json::Value {
         match self.bound {
-            Bound::Max(t) => format!("{{\"max\": {}}}", json_num(t)),
-            Bound::Outliers { over, share } => format!(
-                "{{\"over\": {}, \"allowed_share\": {}, \"share\": {}}}",
-                json_num(over),
-                json_num(share),
-                json_num(self.outlier_share)
-            ),
-            Bound::MeanOnly => "null".into(),
+            Bound::Max(t) => json!({"max": json_num(t)}),
+            Bound::Outliers { over, share } => json!({
+                "over": json_num(over),
+                "allowed_share": json_num(share),
+                "share": json_num(self.outlier_share),
+            }),
+            Bound::MeanOnly => serde_json::Value::Null,
         }
     }
 }
@@ -1521,28 +1521,9 @@ fn entry_point(bytes: &[u8]) -> (String, &'static str) {
     ("?".into(), "?")
 }
 
-fn json_str(s: &str) -> String {
-    let mut o = String::from("\"");
-    for c in s.chars() {
-        match c {
-            '"' => o.push_str("\\\""),
-            '\\' => o.push_str("\\\\"),
-            c if (c as u32) < 0x20 => {
-                let _ = write!(o, "\\u{:04x}", c as u32);
-            }
-            c => o.push(c),
-        }
-    }
-    o.push('"');
-    o
-}
-
-fn json_num(v: f32) -> String {
-    if v.is_finite() {
-        format!("{v:e}")
-    } else {
-        "null".into()
-    }
+/// JSON has no NaN or infinity: an error that is not finite is null.
+fn json_num(v: f32) -> Option<f32> {
+    v.is_finite().then_some(v)
 }
 
 fn xml(s: &str) -> String {
@@ -1716,73 +1697,76 @@ fn print_summary(gpu: &Gpu, results: &[CaseResult], rows: &[ModuleRow]) {
     }
 }
 
-fn comparison_json(case: &str, k: &Comparison) -> String {
-    format!(
-        "{{\"case\": {}, \"compared\": {}, \"max_error\": {}, \"mean_error\": {}, \"tolerance_mean\": {}, \"bound\": {}, \"pass\": {}}}",
-        json_str(case),
-        json_str(&k.compared),
-        json_num(k.max),
-        json_num(k.mean),
-        json_num(k.tol_mean),
-        k.bound_json(),
-        k.pass()
-    )
+fn comparison_json(case: &str, k: &Comparison) -> serde_json::Value {
+    json!({
+        "case": case,
+        "compared": k.compared,
+        "max_error": json_num(k.max),
+        "mean_error": json_num(k.mean),
+        "tolerance_mean": json_num(k.tol_mean),
+        "bound": k.bound_json(),
+        "pass": k.pass(),
+    })
 }
 
 fn report_json(gpu: &Gpu, results: &[CaseResult], rows: &[ModuleRow]) -> String {
     let info = gpu.info();
-    let cases: Vec<String> = results
+    let cases: Vec<serde_json::Value> = results
         .iter()
         .map(|r| {
             let mut modules: Vec<&str> = r.used.iter().map(|u| u.module.as_str()).collect();
             modules.dedup();
-            format!(
-                "    {{\"case\": {}, \"pass\": {}, \"problem\": {}, \"comparisons\": {}, \"modules\": [{}]}}",
-                json_str(r.name),
-                r.pass(),
-                r.problem.as_deref().map(json_str).unwrap_or("null".into()),
-                r.comparisons.len(),
-                modules.iter().map(|m| json_str(m)).collect::<Vec<_>>().join(", ")
-            )
+            json!({
+                "case": r.name,
+                "pass": r.pass(),
+                "problem": r.problem,
+                "comparisons": r.comparisons.len(),
+                "modules": modules,
+            })
         })
         .collect();
-    let modules: Vec<String> = rows
+    let modules: Vec<serde_json::Value> = rows
         .iter()
         .map(|m| {
-            format!(
-                "    {{\"module\": {}, \"entry_point\": {}, \"stage\": {}, \"defines\": {}, \"specializations\": [{}], \"max_error\": {}, \"mean_error\": {}, \"pass\": {}, \"problems\": [{}], \"comparisons\": [\n      {}\n    ]}}",
-                json_str(m.module),
-                json_str(&m.entry),
-                json_str(m.stage),
-                json_str(&m.defines),
-                m.specializations.iter().map(|s| json_str(s)).collect::<Vec<_>>().join(", "),
-                json_num(m.worst(|c| c.max)),
-                json_num(m.worst(|c| c.mean)),
-                m.pass(),
-                m.broken
+            json!({
+                "module": m.module,
+                "entry_point": m.entry,
+                "stage": m.stage,
+                "defines": m.defines,
+                "specializations": m.specializations,
+                "max_error": json_num(m.worst(|c| c.max)),
+                "mean_error": json_num(m.worst(|c| c.mean)),
+                "pass": m.pass(),
+                "problems": m
+                    .broken
                     .iter()
-                    .map(|r| json_str(&format!("{}: {}", r.name, r.problem.as_deref().unwrap_or(""))))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                m.checks
+                    .map(|r| format!("{}: {}", r.name, r.problem.as_deref().unwrap_or("")))
+                    .collect::<Vec<_>>(),
+                "comparisons": m
+                    .checks
                     .iter()
                     .map(|(r, c)| comparison_json(r.name, c))
-                    .collect::<Vec<_>>()
-                    .join(",\n      ")
-            )
+                    .collect::<Vec<_>>(),
+            })
         })
         .collect();
-    format!(
-        "{{\n  \"device\": {},\n  \"api_version\": \"{}.{}.{}\",\n  \"modules_total\": {},\n  \"modules_passed\": {},\n  \"cases\": [\n{}\n  ],\n  \"modules\": [\n{}\n  ]\n}}\n",
-        json_str(&info.name),
-        vk::api_version_major(info.api_version),
-        vk::api_version_minor(info.api_version),
-        vk::api_version_patch(info.api_version),
-        rows.len(),
-        rows.iter().filter(|m| m.pass()).count(),
-        cases.join(",\n"),
-        modules.join(",\n")
-    )
+    let report = json!({
+        "device": info.name,
+        "api_version": format!(
+            "{}.{}.{}",
+            vk::api_version_major(info.api_version),
+            vk::api_version_minor(info.api_version),
+            vk::api_version_patch(info.api_version)
+        ),
+        "modules_total": rows.len(),
+        "modules_passed": rows.iter().filter(|m| m.pass()).count(),
+        "cases": cases,
+        "modules": modules,
+    });
+    // Serialising a Value cannot fail.
+    let mut text = serde_json::to_string_pretty(&report).unwrap_or_default();
+    text.push('\n');
+    text
 }
 
 fn report_junit(gpu: &Gpu, results: &[CaseResult], rows: &[ModuleRow]) -> String {
