@@ -63,6 +63,23 @@ struct Args {
     json: bool,
 }
 
+/// Frames done out of `total`, on stderr while it is a terminal; a run
+/// whose stderr goes to a file or a pipe stays quiet.
+fn progress_bar(total: u64) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(total);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{prefix} [{bar:30}] {pos}/{len} frames, {elapsed} (eta {eta}) {msg}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix("bench");
+    bar
+}
+
 /// Median and (min, max) of samples.
 fn summary(mut v: Vec<f64>) -> (f64, f64, f64) {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -320,9 +337,12 @@ fn measure(
     let mut paired: Vec<Vec<f64>> = vec![Vec::new(); chosen.len()];
     let mut scale_ratios: Vec<Vec<f64>> = vec![Vec::new(); chosen.len()];
     let mut bytes = vec![0u64; chosen.len()];
+    let progress = progress_bar(u64::from(WARM_UP + args.frames) * settings.len() as u64);
     for round in 0..WARM_UP + args.frames {
         let measured = round >= WARM_UP;
         for (k, s) in settings.iter().enumerate() {
+            progress.set_message(format!("{}:{}", chosen[k].technique(), chosen[k].name()));
+            progress.inc(1);
             let floor_ms = floor_block(&mut executor, measured)?;
             let Some(stats) = frame(&mut executor, &main, s)? else {
                 continue;
@@ -341,6 +361,7 @@ fn measure(
             }
         }
     }
+    progress.finish_and_clear();
     let mut rows = Vec::new();
     for (k, preset) in chosen.iter().enumerate() {
         let mut row = rows_from(
@@ -420,6 +441,7 @@ fn run(args: Args) -> vkao::Result<()> {
         let doc = serde_json::json!({
             "device": gpu.info().name,
             "size": [w, h],
+            "scene": args.scene,
             "lanes": format!("{:?}", args.lanes.lanes).to_lowercase(),
             "frames": args.frames,
             "floor_ms": floor_ms,
