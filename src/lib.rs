@@ -54,6 +54,8 @@
 
 pub mod ao;
 pub mod base;
+#[cfg(feature = "harness")]
+pub mod conformance;
 mod error;
 pub mod exec;
 pub mod fs;
