@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! cargo build --release --example capture
-//! renderdoccmd capture -w -c /tmp/vkao target/release/examples/capture --technique gtao
+//! renderdoccmd capture -w -c /tmp/vkao target/release/examples/capture --technique gtao:high
 //! ```
 //!
 //! It renders the scene's G-buffer and two warm-up frames outside the capture,
@@ -15,6 +15,8 @@
 //! pass names, in plan order, are also written beside the capture
 //! (`<capture>.passes.txt`) so a script can check the action tree against them.
 
+#[path = "../common/args.rs"]
+mod args;
 #[path = "../common/cli.rs"]
 #[macro_use]
 mod cli;
@@ -28,46 +30,34 @@ use vkao::ao::*;
 use vkao::exec::*;
 use vkao::graph::*;
 
-const USAGE: &str =
-    "usage: capture [--technique ssao|hbao|gtao|cacao] [--quality PRESET (e.g. 8dir, high)] [--scene NAME] [--size WxH]
-  run it under RenderDoc: renderdoccmd capture -w -c /tmp/vkao <this program> [options]";
-
+/// Captures exactly one AO frame in RenderDoc through its in-application
+/// API. Run it under RenderDoc: renderdoccmd capture -w -c /tmp/vkao
+/// <this program> [options].
+#[derive(clap::Parser, Debug)]
+#[command(after_help = args::table())]
 struct Args {
-    technique: String,
-    quality: Option<String>,
+    /// The preset to capture: technique:preset, or a technique alone for
+    /// its default preset.
+    #[arg(long, value_name = "TECHNIQUE[:PRESET]", default_value = "gtao", value_parser = args::one_preset)]
+    technique: Preset,
+    /// A built-in scene (room, spheres).
+    #[arg(long, value_name = "NAME", default_value = "room", value_parser = builtin_scene)]
     scene: String,
-    size: (u32, u32),
+    /// Output size.
+    #[arg(long, value_name = "WxH", default_value = "640x360", value_parser = args::size)]
+    size: args::Size,
 }
 
-fn parse_args() -> Result<Args, String> {
-    let mut a = Args {
-        technique: "gtao".into(),
-        quality: None,
-        scene: "room".into(),
-        size: (640, 360),
-    };
-    let mut it = cli::args()?.into_iter();
-    while let Some(flag) = it.next() {
-        let mut value = || it.next().ok_or(format!("{flag} needs a value\n{USAGE}"));
-        match flag.as_str() {
-            "--technique" => a.technique = value()?,
-            "--quality" => a.quality = Some(value()?),
-            "--scene" => a.scene = value()?,
-            "--size" => a.size = cli::size("--size", &value()?, 1..=16384)?,
-            "-h" | "--help" => return Err(USAGE.into()),
-            other => return Err(format!("unknown option {other}\n{USAGE}")),
-        }
+/// `--scene`: the capture renders built-in scenes only.
+fn builtin_scene(value: &str) -> Result<String, String> {
+    if vkao::scene::BUILTIN.contains(&value) {
+        Ok(value.to_owned())
+    } else {
+        Err(format!(
+            "expected a built-in scene: {}",
+            vkao::scene::BUILTIN.join(", ")
+        ))
     }
-    Ok(a)
-}
-
-/// The chosen technique at the chosen (or its default) preset.
-fn settings(a: &Args) -> Result<AoSettings, String> {
-    let spec = match &a.quality {
-        Some(q) => format!("{}:{q}", a.technique),
-        None => a.technique.clone(),
-    };
-    spec.parse().map_err(|e: vkao::Error| e.to_string())
 }
 
 /// One AO frame on the G-buffer into `out`, left readable by shaders.
@@ -112,7 +102,7 @@ fn run(a: &Args) -> Result<(), String> {
         format!("RenderDoc is not attached ({err}); start this program under it: renderdoccmd capture -w -c /tmp/vkao <program> [options]")
     })?;
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default()).map_err(e)?;
-    let (w, h) = a.size;
+    let (w, h) = a.size.pair();
     let scene = vkao::scene::builtin(&a.scene).map_err(e)?;
     let (camera, ..) = setup::engine_camera(&scene, None, None, None, w, h).map_err(e)?;
     let gbuffer = setup::GBuffer::render(&gpu, &scene, &camera, w, h).map_err(e)?;
@@ -123,7 +113,7 @@ fn run(a: &Args) -> Result<(), String> {
         ash::vk::ImageUsageFlags::STORAGE | ash::vk::ImageUsageFlags::SAMPLED,
     )
     .map_err(e)?;
-    let settings = settings(a)?;
+    let settings = a.technique.settings();
     let techniques = Techniques::new(&gpu);
     let mut ex = GraphExecutor::new(&gpu, LaneMode::Auto).map_err(e)?;
     // Warm-up, one frame per frame slot: pipelines, transients, command
@@ -170,8 +160,8 @@ fn run(a: &Args) -> Result<(), String> {
 }
 
 fn main() -> ExitCode {
-    match parse_args() {
+    match args::parse::<Args>("capture") {
         Ok(args) => cli::exit("capture", run(&args)),
-        Err(e) => cli::usage_error("capture", e),
+        Err(status) => status,
     }
 }

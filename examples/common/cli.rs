@@ -1,7 +1,7 @@
 //! Command-line plumbing shared by the examples, so that no user input and
 //! no state of stdout makes one panic or report a result it did not deliver:
-//! arguments that are not UTF-8, a stdout that is closed or full, counts
-//! that would wrap, and image files that must be written whole or not at all.
+//! a stdout that is closed or full, and image files that must be written
+//! whole or not at all. The command line itself is args.rs's.
 //!
 //! Exit statuses: 0 success, 1 the run failed, 2 the command line is wrong.
 //! A stdout closed by its reader (`headless | head -1`) is not a failure of
@@ -15,7 +15,6 @@
 #![allow(dead_code, unused_macros)]
 
 use std::io::Write;
-use std::ops::RangeInclusive;
 use std::path::Path;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -23,23 +22,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Set when a write to stdout found the reader gone; later lines have no
 /// one to go to.
 static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
-
-/// The arguments after the program name. `std::env::args` panics on one
-/// that is not UTF-8; this names it instead.
-pub fn args() -> Result<Vec<String>, String> {
-    std::env::args_os()
-        .skip(1)
-        .enumerate()
-        .map(|(i, a)| {
-            a.into_string().map_err(|a| {
-                format!(
-                    "argument {} ({a:?}) is not valid UTF-8; flags and paths must be UTF-8 text (rename the file or pass a UTF-8 path to it)",
-                    i + 1
-                )
-            })
-        })
-        .collect()
-}
 
 /// One line to stdout. `println!` panics when stdout is full or closed;
 /// this returns the error, so the run can stop and say so. A reader that
@@ -85,12 +67,6 @@ pub fn warn_about_cache(tool: &str, gpu: &vkao::Gpu) {
     }
 }
 
-/// The exit status for a command line that was refused.
-pub fn usage_error(tool: &str, message: impl std::fmt::Display) -> ExitCode {
-    complain(tool, message);
-    ExitCode::from(2)
-}
-
 /// The exit status for a run's result, reporting its error.
 pub fn exit(tool: &str, result: Result<(), impl std::fmt::Display>) -> ExitCode {
     match result {
@@ -100,37 +76,6 @@ pub fn exit(tool: &str, result: Result<(), impl std::fmt::Display>) -> ExitCode 
             ExitCode::FAILURE
         }
     }
-}
-
-/// A whole number within `range`, with the range in the message: parsing
-/// alone accepts 4294967295, which later arithmetic wraps.
-pub fn whole(flag: &str, value: &str, range: RangeInclusive<u32>) -> Result<u32, String> {
-    value
-        .trim()
-        .parse::<u32>()
-        .ok()
-        .filter(|n| range.contains(n))
-        .ok_or_else(|| {
-            format!(
-                "{flag} '{value}': needs a whole number from {} to {}",
-                range.start(),
-                range.end()
-            )
-        })
-}
-
-/// `WxH` with each side within `side`.
-pub fn size(flag: &str, value: &str, side: RangeInclusive<u32>) -> Result<(u32, u32), String> {
-    let problem = || {
-        format!(
-            "{flag} '{value}': expected WxH, e.g. 1280x720, each side a whole number from {} to {}",
-            side.start(),
-            side.end()
-        )
-    };
-    let (w, h) = value.split_once('x').ok_or_else(problem)?;
-    let side = |s: &str| whole(flag, s, side.clone()).map_err(|_| problem());
-    Ok((side(w)?, side(h)?))
 }
 
 /// Encodes `image` in the format its extension names and writes it through

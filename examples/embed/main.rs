@@ -12,8 +12,10 @@
 //! everything down itself at the end and the layer reports nothing, leaks
 //! included.
 //!
-//! `cargo run --release --example embed -- [--technique gtao] [--frames 3] [--out lit.png]`
+//! `cargo run --release --example embed -- [--technique gtao:high] [--mode submit|record] [--frames 3] [--out lit.png]`
 
+#[path = "../common/args.rs"]
+mod args;
 #[path = "../common/cli.rs"]
 #[macro_use]
 mod cli;
@@ -649,7 +651,7 @@ fn lighting_pipeline(
 }
 
 /// How vkao's work reaches the queue.
-#[derive(Clone, Copy, PartialEq)]
+#[derive(Clone, Copy, PartialEq, Debug, clap::ValueEnum)]
 enum Mode {
     /// vkao submits its own command buffers between the engine's two
     /// submissions, joined by the engine's timeline semaphore.
@@ -659,49 +661,32 @@ enum Mode {
     Record,
 }
 
+/// vkao inside an engine it does not own: the engine's own instance,
+/// device, queue, allocator, G-buffer and lighting passes, vkao's AO
+/// between them, under the validation layer; exits non-zero on any message.
+#[derive(clap::Parser, Debug)]
+#[command(after_help = args::table())]
 struct Args {
-    technique: String,
-    frames: u32,
-    out: Option<std::path::PathBuf>,
+    /// The AO between the engine's passes: technique:preset, or a technique
+    /// alone for its default preset.
+    #[arg(long, value_name = "TECHNIQUE[:PRESET]", default_value = "gtao", value_parser = args::one_preset)]
+    technique: Preset,
+    /// How vkao's work reaches the queue.
+    #[arg(long, value_enum, value_name = "submit|record", default_value_t = Mode::Submit)]
     mode: Mode,
-}
-
-fn parse_args() -> Res<Args> {
-    let mut a = Args {
-        technique: "gtao".into(),
-        frames: 3,
-        out: None,
-        mode: Mode::Submit,
-    };
-    let mut it = cli::args()?.into_iter();
-    while let Some(flag) = it.next() {
-        let mut value = || it.next().ok_or(format!("{flag} needs a value"));
-        match flag.as_str() {
-            "--technique" => a.technique = value()?,
-            // An engine demo, not a benchmark: a few frames show the hand-over.
-            "--frames" => a.frames = cli::whole("--frames", &value()?, 1..=10_000)?,
-            "--out" => a.out = Some(value()?.into()),
-            "--mode" => {
-                a.mode = match value()?.as_str() {
-                    "submit" => Mode::Submit,
-                    "record" => Mode::Record,
-                    other => return Err(format!("--mode {other}: expected submit or record")),
-                }
-            }
-            other => {
-                return Err(format!(
-                    "unknown option {other}; usage: embed [--technique TECHNIQUE[:PRESET]] [--mode submit|record] [--frames N (1 to 10000)] [--out FILE.png]"
-                ))
-            }
-        }
-    }
-    Ok(a)
+    /// Frames to run, 1 to 10000 (an engine demo, not a benchmark: a few
+    /// frames show the hand-over).
+    #[arg(long, value_name = "N", default_value_t = 3, value_parser = args::frames)]
+    frames: u32,
+    /// Save the engine's lit picture of the last frame.
+    #[arg(long, value_name = "FILE.png")]
+    out: Option<std::path::PathBuf>,
 }
 
 fn main() -> std::process::ExitCode {
-    match parse_args() {
+    match args::parse::<Args>("embed") {
         Ok(args) => cli::exit("embed", run(&args)),
-        Err(e) => cli::usage_error("embed", e),
+        Err(status) => status,
     }
 }
 
@@ -853,10 +838,7 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
         })
         .map_err(|e| e.to_string())?;
         let techniques = Techniques::new(&gpu);
-        let settings: AoSettings = args
-            .technique
-            .parse()
-            .map_err(|e: vkao::Error| format!("--technique: {e}"))?;
+        let settings = args.technique.settings();
         // Recording into one command buffer needs a one-lane plan.
         let lanes = match args.mode {
             Mode::Submit => LaneMode::Auto,

@@ -4,6 +4,8 @@
 //!
 //! cargo run --release --example headless -- --help
 
+#[path = "../common/args.rs"]
+mod args;
 #[path = "../common/cli.rs"]
 #[macro_use]
 mod cli;
@@ -15,163 +17,128 @@ mod setup;
 
 use ash::vk;
 use glam::{Mat4, Vec3};
-use std::fmt::Write as _;
+use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use vkao::ao::{AoInputs, Blur, Camera, NormalSpace, Preset, Technique, Techniques};
+use vkao::ao::{AoInputs, AoSettings, Blur, Camera, NormalSpace, Preset, Technique, Techniques};
 use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::scene::gbuffer::GBufferPass;
 use vkao::scene::{ObjOptions, Scene};
 
-const USAGE: &str = "usage: headless [--technique NAME|all] [--quality NAME|all] [--blur none|bilateral|gaussian|kawase]
-                [--size WxH] [--scene room|spheres|PATH.obj] [--mesh-as-is] [--out DIR]
-                [--lanes auto|single|split] [--eye x,y,z] [--target x,y,z] [--fov-y DEG]
-                [--dump-gbuffer DIR] [--frames N (1 to 10000)] [--gtao-mode full|temporal] [--json]";
-
-/// The usage text with the library's technique table.
-fn usage() -> String {
-    let techniques: Vec<String> = Technique::ALL
-        .iter()
-        .map(|t| {
-            let presets: Vec<&str> = t.presets().map(|p| p.name()).collect();
-            format!("{t} ({})", presets.join(", "))
-        })
-        .collect();
-    format!(
-        "{USAGE}\ntechniques and qualities: {}",
-        techniques.join(", ")
-    )
-}
-
-/// Far more than any measurement needs, and far from wrapping a u32.
-const MAX_FRAMES: u32 = 10_000;
-
+/// Renders a scene's G-buffer on the graphics lane, runs the selected AO
+/// presets on the async-compute lane, writes each AO image and a labelled
+/// contact sheet, and prints per-pass GPU times.
+#[derive(clap::Parser, Debug)]
+#[command(after_help = args::table())]
 struct Args {
-    techniques: Vec<Technique>,
-    quality: Option<String>,
+    /// What to run: all, a technique (every preset), or technique:preset,
+    /// several joined by commas.
+    #[arg(long, value_name = "SPEC", default_value = "all", value_parser = args::selection)]
+    technique: args::Selection,
+    /// SSAO's blur instead of each preset's own (SSAO only).
+    #[arg(long, value_name = "none|bilateral|gaussian|kawase", value_parser = blur)]
     blur: Option<Blur>,
-    width: u32,
-    height: u32,
-    scene: String,
-    as_is: bool,
-    out: PathBuf,
-    lanes: LaneMode,
-    eye: Option<Vec3>,
-    target: Option<Vec3>,
-    fov_y: Option<f32>,
-    dump: Option<PathBuf>,
+    /// temporal: every GTAO preset takes one slice a frame, accumulated
+    /// over --frames; full: each preset's own mode (the default).
+    #[arg(long, value_name = "full|temporal", value_parser = gtao_temporal)]
+    gtao_mode: Option<bool>,
+    /// Output size.
+    #[arg(long, value_name = "WxH", default_value = "1280x720", value_parser = args::size)]
+    size: args::Size,
+    #[command(flatten)]
+    scene: args::SceneArgs,
+    #[command(flatten)]
+    camera: args::CameraArgs,
+    #[command(flatten)]
+    lanes: args::LaneArgs,
+    /// Frames per preset; the last one's timestamps are reported, after
+    /// pipelines and transients are warm.
+    #[arg(long, value_name = "N", default_value_t = 3, value_parser = args::frames)]
     frames: u32,
+    /// The folder for the AO images and the contact sheet.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    out: PathBuf,
+    /// Also write depth.exr, linear_depth.exr, normals.exr and camera.json
+    /// (matrices, near/far, convention) into DIR.
+    #[arg(long, value_name = "DIR")]
+    dump_gbuffer: Option<PathBuf>,
+    /// Print the results as one JSON object on stdout instead of a table.
+    #[arg(long)]
     json: bool,
-    /// GTAO temporal mode (one slice per frame, accumulated over --frames).
-    gtao_temporal: bool,
 }
 
-fn vec3(flag: &str, v: &str) -> Result<Vec3, String> {
-    let parts: Vec<f32> = v
-        .split(',')
-        .map(|p| p.trim().parse::<f32>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| format!("{flag} '{v}': expected x,y,z numbers"))?;
-    match parts[..] {
-        [x, y, z] if x.is_finite() && y.is_finite() && z.is_finite() => Ok(Vec3::new(x, y, z)),
-        _ => Err(format!("{flag} '{v}': expected three finite numbers x,y,z")),
+/// `--blur`, by the library's names.
+fn blur(value: &str) -> Result<Blur, String> {
+    value.parse().map_err(|e: vkao::Error| e.to_string())
+}
+
+/// `--gtao-mode full|temporal`: whether GTAO runs temporal.
+fn gtao_temporal(value: &str) -> Result<bool, String> {
+    match value {
+        "full" => Ok(false),
+        "temporal" => Ok(true),
+        _ => Err("expected full or temporal".into()),
     }
 }
 
-fn parse() -> Result<Args, String> {
-    let mut a = Args {
-        techniques: Technique::ALL.to_vec(),
-        quality: None,
-        blur: None,
-        width: 1280,
-        height: 720,
-        scene: "room".into(),
-        as_is: false,
-        out: "out".into(),
-        lanes: LaneMode::Auto,
-        eye: None,
-        target: None,
-        fov_y: None,
-        dump: None,
-        frames: 3,
-        json: false,
-        gtao_temporal: false,
-    };
-    let mut it = cli::args()?.into_iter();
-    while let Some(flag) = it.next() {
-        let mut value = || {
-            it.next()
-                .ok_or_else(|| format!("{flag} needs a value; see --help"))
-        };
-        match flag.as_str() {
-            "--technique" => {
-                let v = value()?;
-                a.techniques = if v == "all" {
-                    Technique::ALL.to_vec()
-                } else {
-                    vec![v
-                        .parse()
-                        .map_err(|e: vkao::Error| format!("{e} (or all)"))?]
-                }
+/// Refuses flags that do not apply to the selection.
+fn check(args: &Args) -> Result<(), String> {
+    if args.blur.is_some() {
+        args.technique.only(Technique::Ssao, "--blur")?;
+    }
+    if args.gtao_mode.is_some() {
+        args.technique.needs(Technique::Gtao, "--gtao-mode")?;
+    }
+    Ok(())
+}
+
+/// One preset to run, with the settings the flags changed and the files
+/// its AO goes to.
+struct Job {
+    preset: Preset,
+    settings: AoSettings,
+    images: Vec<PathBuf>,
+}
+
+/// Every selected preset in the table's order, its settings and its file
+/// names: `<technique>.png` for a technique's only selected preset, else
+/// `<technique>_<preset>.png`, and `<technique>.png` for its default preset
+/// as well.
+fn jobs(args: &Args) -> vkao::Result<Vec<Job>> {
+    let mut jobs = Vec::new();
+    for technique in args.technique.techniques() {
+        let chosen: Vec<Preset> = technique
+            .presets()
+            .filter(|p| args.technique.0.contains(p))
+            .collect();
+        for &preset in &chosen {
+            let mut settings = preset.settings();
+            if let Some(b) = args.blur {
+                settings.set("blur", b.name())?;
             }
-            "--quality" => a.quality = Some(value()?),
-            "--blur" => a.blur = Some(value()?.parse().map_err(|e: vkao::Error| e.to_string())?),
-            "--size" => (a.width, a.height) = cli::size("--size", &value()?, 1..=16384)?,
-            "--scene" => a.scene = value()?,
-            "--mesh-as-is" => a.as_is = true,
-            "--out" => a.out = value()?.into(),
-            "--lanes" => a.lanes = value()?.parse().map_err(|e: vkao::Error| e.to_string())?,
-            "--eye" => a.eye = Some(vec3("--eye", &value()?)?),
-            "--target" => a.target = Some(vec3("--target", &value()?)?),
-            "--fov-y" => {
-                let v = value()?;
-                let f: f32 = v
-                    .parse()
-                    .map_err(|_| format!("--fov-y '{v}': not a number"))?;
-                if !(1.0..=170.0).contains(&f) {
-                    return Err(format!("--fov-y '{v}': must be between 1 and 170 degrees"));
-                }
-                a.fov_y = Some(f);
+            if args.gtao_mode == Some(true) && settings.has("mode") {
+                settings.set("mode", "temporal")?;
             }
-            "--dump-gbuffer" => a.dump = Some(value()?.into()),
-            "--frames" => a.frames = cli::whole("--frames", &value()?, 1..=MAX_FRAMES)?,
-            "--json" => a.json = true,
-            "--gtao-mode" => {
-                a.gtao_temporal = match value()?.as_str() {
-                    "full" => false,
-                    "temporal" => true,
-                    other => {
-                        return Err(format!("--gtao-mode '{other}': expected full or temporal"))
-                    }
-                }
-            }
-            "--help" | "-h" => return Err(usage()),
-            other => return Err(format!("unknown flag '{other}'; see --help")),
+            let images = if chosen.len() == 1 {
+                vec![args.out.join(format!("{technique}.png"))]
+            } else if preset == technique.default_preset() {
+                vec![
+                    args.out.join(format!("{technique}_{}.png", preset.name())),
+                    args.out.join(format!("{technique}.png")),
+                ]
+            } else {
+                vec![args.out.join(format!("{technique}_{}.png", preset.name()))]
+            };
+            jobs.push(Job {
+                preset,
+                settings,
+                images,
+            });
         }
     }
-    Ok(a)
-}
-
-/// The presets to run for a technique: one, or all of the table's.
-fn presets(technique: Technique, requested: Option<&str>) -> Result<Vec<Preset>, String> {
-    match requested {
-        None | Some("all") => Ok(technique.presets().collect()),
-        Some(q) => format!("{technique}:{q}")
-            .parse::<Preset>()
-            .map(|p| vec![p])
-            .map_err(|_| {
-                format!(
-                    "'{q}' is not a quality of {technique}; it has {}",
-                    technique
-                        .presets()
-                        .map(|p| p.name())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            }),
-    }
+    Ok(jobs)
 }
 
 struct Run {
@@ -299,6 +266,15 @@ fn contact_sheet(
     cli::save_image(path, sheet)
 }
 
+/// `v` as the JSON number that prints as `v` does (`0.1`, not the
+/// `0.10000000149011612` of widening it to f64), and reads back as the same
+/// f32; a non-finite `v` becomes null.
+fn short(v: f32) -> serde_json::Value {
+    v.to_string()
+        .parse::<f64>()
+        .map_or(serde_json::Value::Null, Into::into)
+}
+
 #[allow(clippy::too_many_arguments)] // one call site; a struct would only rename the list
 fn dump_gbuffer(
     dir: &Path,
@@ -334,44 +310,49 @@ fn dump_gbuffer(
         "normals.exr",
         normals.iter().flat_map(|n| [n[0], n[1], n[2]]).collect(),
     )?;
-    let m = |m: Mat4| {
-        format!(
-            "[{}]",
-            m.to_cols_array()
-                .iter()
-                .map(|v| format!("{v}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )
-    };
-    let json = format!(
-        "{{\n  \"width\": {w}, \"height\": {h},\n  \"view\": {},\n  \"projection\": {},\n  \"matrix_layout\": \"column-major, clip = projection * view * world; Vulkan NDC (y down, depth 0..1)\",\n  \"near\": {}, \"far\": {},\n  \"convention\": \"{}\",\n  \"fov_y_degrees\": {fov},\n  \"eye\": [{}, {}, {}], \"target\": [{}, {}, {}],\n  \"depth\": \"depth.exr: hardware depth; linear_depth.exr: distance along the view axis, inf for sky\",\n  \"normals\": \"normals.exr: view-space normals, zero for sky\"\n}}\n",
-        m(camera.view()),
-        m(camera.projection()),
-        camera.near(),
-        if camera.far().is_finite() { format!("{}", camera.far()) } else { "null".into() },
-        match camera.convention() {
+    let m = |m: Mat4| m.to_cols_array().map(short);
+    let json = json!({
+        "width": w,
+        "height": h,
+        "view": m(camera.view()),
+        "projection": m(camera.projection()),
+        "matrix_layout": "column-major, clip = projection * view * world; Vulkan NDC (y down, depth 0..1)",
+        "near": short(camera.near()),
+        // JSON has no infinity: an infinite far plane is null.
+        "far": short(camera.far()),
+        "convention": match camera.convention() {
             vkao::ao::DepthConvention::Standard => "standard",
             vkao::ao::DepthConvention::ReversedZ => "reversed-z",
         },
-        eye.x, eye.y, eye.z, target.x, target.y, target.z
-    );
-    vkao::fs::write_bytes_atomically(&dir.join("camera.json"), json.as_bytes())
+        "fov_y_degrees": short(fov),
+        "eye": eye.to_array().map(short),
+        "target": target.to_array().map(short),
+        "depth": "depth.exr: hardware depth; linear_depth.exr: distance along the view axis, inf for sky",
+        "normals": "normals.exr: view-space normals, zero for sky",
+    });
+    let text = serde_json::to_string_pretty(&json).map_err(|e| vkao::Error::InvalidInput {
+        what: "camera.json",
+        problem: e.to_string(),
+    })? + "\n";
+    vkao::fs::write_bytes_atomically(&dir.join("camera.json"), text.as_bytes())
 }
 
 fn run(args: Args) -> vkao::Result<()> {
+    // Everything the command line decides is checked before the first
+    // file is written: the settings, the scene and the camera.
+    let jobs = jobs(&args)?;
     let scene = vkao::scene::load(
-        &args.scene,
+        &args.scene.scene,
         ObjOptions {
-            as_is: args.as_is,
+            as_is: args.scene.mesh_as_is,
             ..Default::default()
         },
     )?;
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
     cli::warn_about_cache("headless", &gpu);
-    let (w, h) = (args.width, args.height);
-    let (camera, eye, target, fov) =
-        setup::engine_camera(&scene, args.eye, args.target, args.fov_y, w, h)?;
+    let (w, h) = args.size.pair();
+    let c = &args.camera;
+    let (camera, eye, target, fov) = setup::engine_camera(&scene, c.eye, c.target, c.fov_y, w, h)?;
 
     let gbuffer = GBufferPass::new(&gpu)?;
     let buffers = gbuffer.upload(&scene.mesh)?;
@@ -404,103 +385,79 @@ fn run(args: Args) -> vkao::Result<()> {
         source,
     })?;
 
-    let mut executor = GraphExecutor::new(&gpu, args.lanes)?;
+    let mut executor = GraphExecutor::new(&gpu, args.lanes.lanes)?;
     let mut runs = Vec::new();
     let mut gbuffer_stats = None;
-    for technique in &args.techniques {
-        let technique = *technique;
-        let qs = presets(technique, args.quality.as_deref()).map_err(|problem| {
-            vkao::Error::InvalidInput {
-                what: "quality",
-                problem,
-            }
-        })?;
-        for preset in &qs {
-            let quality = preset.name();
-            let mut settings = preset.settings();
-            if let Some(b) = args.blur.filter(|_| settings.has("blur")) {
-                settings.set("blur", b.name())?;
-            }
-            if args.gtao_temporal && settings.has("mode") {
-                settings.set("mode", "temporal")?;
-            }
-            // Several frames: the last one's timestamps are reported, after
-            // pipelines and transients are warm.
-            for frame in 0..args.frames {
-                let mut g = FrameGraph::new();
-                let d = g.import_image("scene depth", depth.import(Access::Nothing));
-                let n = g.import_image("scene normals", normals.import(Access::Nothing));
-                let (d, n) = gbuffer.add(&mut g, &buffers, &camera, d, n, NormalSpace::View)?;
-                let o = g.import_image("ambient occlusion", ao.import(Access::Nothing));
-                let inputs = AoInputs {
-                    depth: d,
-                    normals: Some(vkao::ao::NormalInput {
-                        image: n,
-                        space: NormalSpace::View,
-                    }),
-                    camera,
-                    output: o,
-                    frame,
-                    queue: QueueClass::AsyncCompute,
-                };
-                let o = techniques.add(&mut g, &inputs, &settings)?;
-                let graphics = Some(gpu.graphics_queue().family);
-                g.export_image(
-                    o,
-                    ExportState {
-                        access: Access::TransferSrc,
-                        queue_family: graphics,
-                    },
-                );
-                g.export_image(
-                    d,
-                    ExportState {
-                        access: Access::TransferSrc,
-                        queue_family: graphics,
-                    },
-                );
-                g.export_image(
-                    n,
-                    ExportState {
-                        access: Access::TransferSrc,
-                        queue_family: graphics,
-                    },
-                );
-                executor.execute(g)?;
-            }
-            let mut stats = executor.wait_idle()?.unwrap_or_default();
-            let (g_passes, ao_passes): (Vec<_>, Vec<_>) =
-                stats.passes.drain(..).partition(|p| p.name == "gbuffer");
-            gbuffer_stats = g_passes.into_iter().next().or(gbuffer_stats);
-            stats.passes = ao_passes;
-            let visibility: Vec<f32> = ao
-                .download(Access::TransferSrc)?
-                .iter()
-                .map(|&b| b as f32 / 255.0)
-                .collect();
-            let name = if qs.len() > 1 {
-                format!("{technique}_{quality}.png")
-            } else {
-                format!("{technique}.png")
+    for job in jobs {
+        let Job {
+            preset,
+            settings,
+            images,
+        } = job;
+        // Several frames: the last one's timestamps are reported, after
+        // pipelines and transients are warm.
+        for frame in 0..args.frames {
+            let mut g = FrameGraph::new();
+            let d = g.import_image("scene depth", depth.import(Access::Nothing));
+            let n = g.import_image("scene normals", normals.import(Access::Nothing));
+            let (d, n) = gbuffer.add(&mut g, &buffers, &camera, d, n, NormalSpace::View)?;
+            let o = g.import_image("ambient occlusion", ao.import(Access::Nothing));
+            let inputs = AoInputs {
+                depth: d,
+                normals: Some(vkao::ao::NormalInput {
+                    image: n,
+                    space: NormalSpace::View,
+                }),
+                camera,
+                output: o,
+                frame,
+                queue: QueueClass::AsyncCompute,
             };
-            let image = args.out.join(name);
-            save_gray(&image, w, h, &visibility)?;
-            if qs.len() > 1 && *preset == technique.default_preset() {
-                save_gray(
-                    &args.out.join(format!("{technique}.png")),
-                    w,
-                    h,
-                    &visibility,
-                )?;
-            }
-            runs.push(Run {
-                technique: technique.name().into(),
-                quality: quality.into(),
-                stats,
-                image,
-                visibility,
-            });
+            let o = techniques.add(&mut g, &inputs, &settings)?;
+            let graphics = Some(gpu.graphics_queue().family);
+            g.export_image(
+                o,
+                ExportState {
+                    access: Access::TransferSrc,
+                    queue_family: graphics,
+                },
+            );
+            g.export_image(
+                d,
+                ExportState {
+                    access: Access::TransferSrc,
+                    queue_family: graphics,
+                },
+            );
+            g.export_image(
+                n,
+                ExportState {
+                    access: Access::TransferSrc,
+                    queue_family: graphics,
+                },
+            );
+            executor.execute(g)?;
         }
+        let mut stats = executor.wait_idle()?.unwrap_or_default();
+        let (g_passes, ao_passes): (Vec<_>, Vec<_>) =
+            stats.passes.drain(..).partition(|p| p.name == "gbuffer");
+        gbuffer_stats = g_passes.into_iter().next().or(gbuffer_stats);
+        stats.passes = ao_passes;
+        let visibility: Vec<f32> = ao
+            .download(Access::TransferSrc)?
+            .iter()
+            .map(|&b| b as f32 / 255.0)
+            .collect();
+        for image in &images {
+            save_gray(image, w, h, &visibility)?;
+        }
+        runs.push(Run {
+            technique: preset.technique().name().into(),
+            quality: preset.name().into(),
+            image: images[0].clone(),
+            stats,
+            visibility,
+        });
     }
     drop(executor);
     let depth_values: Vec<f32> = depth
@@ -517,7 +474,7 @@ fn run(args: Args) -> vkao::Result<()> {
         .collect();
     let sheet = args.out.join("contact_sheet.png");
     contact_sheet(&sheet, &normal_values, &runs, w, h)?;
-    if let Some(dir) = &args.dump {
+    if let Some(dir) = &args.dump_gbuffer {
         dump_gbuffer(
             dir,
             &camera,
@@ -567,37 +524,59 @@ fn print_results(
     sheet: &Path,
     report: &vkao::gpu::ValidationReport,
 ) -> vkao::Result<()> {
-    let (w, h) = (args.width, args.height);
+    let (w, h) = args.size.pair();
     if args.json {
-        let mut s = format!("{{\"device\": {:?}, \"size\": [{w}, {h}], \"lanes\": \"{}\", \"scene\": {:?}, \"gbuffer_ms\": {}, \"techniques\": [", gpu.info().name, format!("{:?}", args.lanes).to_lowercase(), scene.name, ms(gbuffer.and_then(|g| g.gpu_ms)));
-        for (i, r) in runs.iter().enumerate() {
-            let passes: Vec<String> = r
-                .stats
-                .passes
-                .iter()
-                .map(|p| {
-                    format!(
-                        "{{\"name\": {:?}, \"queue\": \"{}\", \"gpu_ms\": {}}}",
-                        p.name,
-                        if p.queue == QueueClass::Graphics {
-                            "graphics"
-                        } else {
-                            "async_compute"
-                        },
-                        ms(p.gpu_ms)
-                    )
+        let techniques: Vec<serde_json::Value> = runs
+            .iter()
+            .map(|r| {
+                let passes: Vec<serde_json::Value> = r
+                    .stats
+                    .passes
+                    .iter()
+                    .map(|p| {
+                        json!({
+                            "name": p.name,
+                            "queue": if p.queue == QueueClass::Graphics {
+                                "graphics"
+                            } else {
+                                "async_compute"
+                            },
+                            "gpu_ms": p.gpu_ms,
+                        })
+                    })
+                    .collect();
+                json!({
+                    "name": r.technique,
+                    "quality": r.quality,
+                    "gpu_ms": r.stats.total_gpu_ms(),
+                    "passes": passes,
+                    "transient_bytes": r.stats.transient_bytes,
+                    "image": r.image.to_string_lossy(),
                 })
-                .collect();
-            let _ = write!(s, "{}{{\"name\": {:?}, \"quality\": {:?}, \"gpu_ms\": {:.4}, \"passes\": [{}], \"transient_bytes\": {}, \"image\": {:?}}}", if i > 0 { ", " } else { "" }, r.technique, r.quality, r.stats.total_gpu_ms(), passes.join(", "), r.stats.transient_bytes, r.image.display().to_string());
-        }
-        let _ = write!(s, "], \"contact_sheet\": {:?}, \"validation\": {{\"enabled\": {}, \"errors\": {}, \"warnings\": {}}}}}", sheet.display().to_string(), gpu.validation_enabled(), report.errors, report.warnings);
-        return outln!("{s}");
+            })
+            .collect();
+        let doc = json!({
+            "device": gpu.info().name,
+            "size": [w, h],
+            "lanes": format!("{:?}", args.lanes.lanes).to_lowercase(),
+            "scene": scene.name,
+            "gbuffer_ms": gbuffer.and_then(|g| g.gpu_ms),
+            "techniques": techniques,
+            "contact_sheet": sheet.to_string_lossy(),
+            "validation": {
+                "enabled": gpu.validation_enabled(),
+                "errors": report.errors,
+                "warnings": report.warnings,
+            },
+        });
+        // One line, as bench prints its report.
+        return outln!("{doc}");
     }
     outln!(
         "device: {}   scene: {}   size: {w}x{h}   lanes: {:?}   frames: {}",
         gpu.info().name,
         scene.name,
-        args.lanes,
+        args.lanes.lanes,
         args.frames
     )?;
     if let Some(g) = gbuffer {
@@ -646,8 +625,11 @@ fn print_results(
 }
 
 fn main() -> ExitCode {
-    match parse() {
-        Ok(args) => cli::exit("headless", run(args)),
-        Err(e) => cli::usage_error("headless", e),
+    match args::parse::<Args>("headless") {
+        Ok(args) => match check(&args) {
+            Ok(()) => cli::exit("headless", run(args)),
+            Err(problem) => args::usage_error("headless", problem),
+        },
+        Err(status) => status,
     }
 }

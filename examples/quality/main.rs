@@ -3,24 +3,30 @@
 //! radius, scored against it (PSNR, mean absolute error, SSIM) beside the
 //! score of the trivial answer (visibility 1), with an error heatmap each.
 //!
-//! cargo run --release --example quality -- [--scene NAME|PATH.obj] [--size WxH] [--spp N]
-//!     [--radius R] [--eye x,y,z] [--target x,y,z] [--fov-y DEG] [--mesh-as-is]
+//! cargo run --release --example quality -- [--scene NAME|PATH.obj] [--mesh-as-is] [--size WxH]
+//!     [--spp N] [--radius R] [--eye X,Y,Z] [--target X,Y,Z] [--fov-y DEGREES]
 //!     [--score FILE.png|FILE.exr] [--out DIR] [--falloff hard|quadratic] [--save-ao DIR]
 //!     [--set TECHNIQUE.NAME=VALUE]... [--json]
 //!
 //! GTAO is calibrated to the falloff traced (`AoSettings::calibrate_for`);
 //! `--set` overrides apply after that, to every preset of their technique.
 
+#[path = "../common/args.rs"]
+mod args;
 #[path = "../common/cli.rs"]
 #[macro_use]
 mod cli;
+#[path = "../common/font.rs"]
+mod font;
+mod plot;
 #[path = "../common/setup.rs"]
 mod setup;
+#[path = "../common/sheet.rs"]
+mod sheet;
 
 use ash::vk;
-use glam::Vec3;
-use std::fmt::Write as _;
-use std::io::Write as _;
+use std::io::{IsTerminal as _, Write as _};
+use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use vkao::ao::*;
@@ -33,102 +39,123 @@ use vkao::reference::raytrace::{
 };
 use vkao::scene::ObjOptions;
 
+/// Ray-traced ground-truth AO for a scene (cached on disk), and every
+/// technique at every preset on the same G-buffer with the same radius,
+/// scored against it (PSNR, mean absolute error, SSIM) beside the score of
+/// the trivial answer (visibility 1), with an error heatmap each.
+#[derive(clap::Parser, Debug)]
+#[command(after_help = args::table())]
 struct Args {
-    scene: String,
-    width: u32,
-    height: u32,
+    #[command(flatten)]
+    scene: args::SceneArgs,
+    /// Image size, each side from 8 (one SSIM window) to 8192 (64 Mpixels
+    /// of tracing).
+    #[arg(long, value_name = "WxH", default_value = "320x180", value_parser = traced_size)]
+    size: args::Size,
+    /// Ground-truth rays per pixel.
+    #[arg(long, value_name = "N", default_value_t = 64, value_parser = spp)]
     spp: u32,
+    /// AO radius in world units, for the tracer and every technique.
+    #[arg(long, value_name = "R", default_value_t = 0.5, value_parser = radius, allow_hyphen_values = true)]
     radius: f32,
-    eye: Option<Vec3>,
-    target: Option<Vec3>,
-    fov_y: Option<f32>,
-    as_is: bool,
-    score_file: Option<PathBuf>,
+    #[command(flatten)]
+    camera: args::CameraArgs,
+    /// An AO image made by another implementation (PNG or EXR, same size
+    /// and camera; see headless --dump-gbuffer) to score beside the presets.
+    #[arg(long, value_name = "FILE.png|FILE.exr")]
+    score: Option<PathBuf>,
+    /// Where the ground truth, the heatmaps and the ground-truth cache go.
+    #[arg(long, value_name = "DIR", default_value = "out/quality")]
     out: PathBuf,
-    json: bool,
-    /// What an occluder at distance t counts within the radius.
+    /// What an occluder within the radius counts: hard (every hit fully)
+    /// or quadratic (1 - (t/R)^2). GTAO is calibrated to the one traced.
+    #[arg(long, value_name = "hard|quadratic", default_value = "hard", value_parser = falloff)]
     falloff: Falloff,
-    /// Where each configuration's AO image goes (16-bit PNG), if anywhere.
+    /// Also write each configuration's AO as a 16-bit grey PNG into DIR,
+    /// the form --score reads back.
+    #[arg(long, value_name = "DIR")]
     save_ao: Option<PathBuf>,
-    /// `--set technique.name=value` overrides, applied to every preset of
-    /// that technique, in the order given: for calibration sweeps.
-    overrides: Vec<(Technique, String, String)>,
+    /// Change one setting of every preset of one technique, after the
+    /// calibration (repeatable, applied in order), e.g.
+    /// gtao.radius_multiplier=1.2.
+    #[arg(long = "set", value_name = "TECHNIQUE.NAME=VALUE", value_parser = setting_override)]
+    overrides: Vec<Override>,
+    /// Print the report as JSON on stdout instead of a table.
+    #[arg(long)]
+    json: bool,
 }
 
-fn vec3(flag: &str, v: &str) -> Result<Vec3, String> {
-    let p: Vec<f32> = v
-        .split(',')
-        .map(|s| s.trim().parse())
-        .collect::<Result<_, _>>()
-        .map_err(|_| format!("{flag} '{v}': expected x,y,z"))?;
-    match p[..] {
-        [x, y, z] if x.is_finite() && y.is_finite() && z.is_finite() => Ok(Vec3::new(x, y, z)),
-        _ => Err(format!("{flag} '{v}': expected three finite numbers")),
+/// Image sides the tool traces: at least one 8x8 SSIM window, at most 64
+/// Mpixels of tracing.
+const TRACED_SIDE: RangeInclusive<u32> = 8..=8192;
+
+/// `--size WxH`, each side within [`TRACED_SIDE`] (narrower than
+/// [`args::SIDE`], which `args::size` checks).
+fn traced_size(value: &str) -> Result<args::Size, String> {
+    let problem = || {
+        format!(
+            "expected WxH, e.g. 320x180, each side a whole number from {} to {}",
+            TRACED_SIDE.start(),
+            TRACED_SIDE.end()
+        )
+    };
+    let size = args::size(value).map_err(|_| problem())?;
+    if TRACED_SIDE.contains(&size.width) && TRACED_SIDE.contains(&size.height) {
+        Ok(size)
+    } else {
+        Err(problem())
+    }
+}
+
+fn spp(value: &str) -> Result<u32, String> {
+    args::whole_in(value, 1..=65536)
+}
+
+fn radius(value: &str) -> Result<f32, String> {
+    value
+        .trim()
+        .parse::<f32>()
+        .ok()
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .ok_or_else(|| "needs a positive number".into())
+}
+
+fn falloff(value: &str) -> Result<Falloff, String> {
+    value.parse().map_err(|e: vkao::Error| e.to_string())
+}
+
+/// One `--set technique.name=value`.
+#[derive(Debug, Clone)]
+struct Override {
+    technique: Technique,
+    name: String,
+    value: String,
+}
+
+impl std::fmt::Display for Override {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}.{}={}", self.technique.name(), self.name, self.value)
     }
 }
 
 /// `gtao.radius_multiplier=1.0` into its technique, name and value; the
 /// name and value are checked against the technique's settings here, so a
 /// typo fails before any tracing starts.
-fn setting_override(spec: &str) -> Result<(Technique, String, String), String> {
-    let usage = || {
-        format!("--set '{spec}': expected TECHNIQUE.NAME=VALUE, e.g. gtao.radius_multiplier=1.0")
-    };
+fn setting_override(spec: &str) -> Result<Override, String> {
+    let usage = || "expected TECHNIQUE.NAME=VALUE, e.g. gtao.radius_multiplier=1.0".to_owned();
     let (lhs, value) = spec.split_once('=').ok_or_else(usage)?;
     let (technique, name) = lhs.split_once('.').ok_or_else(usage)?;
-    let technique: Technique = technique
-        .parse()
-        .map_err(|e: vkao::Error| format!("--set '{spec}': {e}"))?;
+    let technique: Technique = technique.parse().map_err(|e: vkao::Error| e.to_string())?;
     let mut probe = technique.default_preset().settings();
     probe
         .set(name, value)
         .and_then(|()| probe.validate())
-        .map_err(|e| format!("--set '{spec}': {e}"))?;
-    Ok((technique, name.into(), value.into()))
-}
-
-fn parse() -> Result<Args, String> {
-    let mut a = Args {
-        scene: "room".into(),
-        width: 320,
-        height: 180,
-        spp: 64,
-        radius: 0.5,
-        eye: None,
-        target: None,
-        fov_y: None,
-        as_is: false,
-        score_file: None,
-        out: "out/quality".into(),
-        json: false,
-        falloff: Falloff::Hard,
-        save_ao: None,
-        overrides: Vec::new(),
-    };
-    let mut it = cli::args()?.into_iter();
-    while let Some(flag) = it.next() {
-        let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
-        match flag.as_str() {
-            "--scene" => a.scene = value()?,
-            // At least one 8x8 SSIM window; at most 64 Mpixels of tracing.
-            "--size" => (a.width, a.height) = cli::size("--size", &value()?, 8..=8192)?,
-            "--spp" => a.spp = cli::whole("--spp", &value()?, 1..=65536)?,
-            "--radius" => a.radius = value()?.parse().ok().filter(|r: &f32| r.is_finite() && *r > 0.0).ok_or("--radius needs a positive number")?,
-            "--eye" => a.eye = Some(vec3("--eye", &value()?)?),
-            "--target" => a.target = Some(vec3("--target", &value()?)?),
-            "--fov-y" => a.fov_y = Some(value()?.parse().ok().filter(|f| (1.0..=170.0).contains(f)).ok_or("--fov-y needs degrees between 1 and 170")?),
-            "--mesh-as-is" => a.as_is = true,
-            "--score" => a.score_file = Some(value()?.into()),
-            "--out" => a.out = value()?.into(),
-            "--json" => a.json = true,
-            "--falloff" => a.falloff = value()?.parse().map_err(|e: vkao::Error| e.to_string())?,
-            "--save-ao" => a.save_ao = Some(value()?.into()),
-            "--set" => a.overrides.push(setting_override(&value()?)?),
-            "--help" | "-h" => return Err("usage: quality [--scene NAME|PATH.obj] [--size WxH] [--spp N] [--radius R] [--eye x,y,z] [--target x,y,z] [--fov-y DEG] [--mesh-as-is] [--score FILE] [--out DIR] [--falloff hard|quadratic] [--save-ao DIR] [--set TECHNIQUE.NAME=VALUE]... [--json]".into()),
-            other => return Err(format!("unknown flag '{other}'; see --help")),
-        }
-    }
-    Ok(a)
+        .map_err(|e| e.to_string())?;
+    Ok(Override {
+        technique,
+        name: name.into(),
+        value: value.into(),
+    })
 }
 
 /// Bump when `trace_image` changes what it computes, so ground truth cached
@@ -191,14 +218,16 @@ fn cache_key(
     f.0
 }
 
-/// The ground truth from the cache at `path` if it is there, else traced and
-/// cached; the flag says whether it was traced.
+const MAGIC: &[u8; 8] = b"VKAOGT1\n";
+
+/// The ground truth from the cache at `path` if it is there, else traced;
+/// the flag says whether it was traced (and so is to be [`store`]d once the
+/// run is known to be able to score it).
 fn load_or_trace(
     path: &Path,
     trace: impl FnOnce() -> Vec<TracedPixel>,
     count: usize,
-) -> vkao::Result<(Vec<TracedPixel>, bool)> {
-    const MAGIC: &[u8; 8] = b"VKAOGT1\n";
+) -> (Vec<TracedPixel>, bool) {
     if let Ok(bytes) = std::fs::read(path) {
         if bytes.len() == 8 + count * 8 && &bytes[..8] == MAGIC {
             let f =
@@ -209,12 +238,16 @@ fn load_or_trace(
                     depth: f(12 + i * 8),
                 })
                 .collect();
-            return Ok((px, false));
+            return (px, false);
         }
     }
-    let px = trace();
+    (trace(), true)
+}
+
+/// Caches traced ground truth at `path`, for [`load_or_trace`].
+fn store(path: &Path, px: &[TracedPixel]) -> vkao::Result<()> {
     let mut bytes = MAGIC.to_vec();
-    for p in &px {
+    for p in px {
         bytes.extend_from_slice(&p.visibility.to_le_bytes());
         bytes.extend_from_slice(&p.depth.to_le_bytes());
     }
@@ -225,8 +258,7 @@ fn load_or_trace(
             source,
         })?;
     }
-    vkao::fs::write_bytes_atomically(path, &bytes)?;
-    Ok((px, true))
+    vkao::fs::write_bytes_atomically(path, &bytes)
 }
 
 /// One configuration's AO as a 16-bit grey PNG (visibility 1 = 65535), the
@@ -245,28 +277,22 @@ fn save_ao(path: &Path, ao: &[f32], w: u32, h: u32) -> vkao::Result<()> {
     cli::save_image(path, img)
 }
 
-fn heatmap(
-    path: &Path,
-    ao: &[f32],
-    truth: &[f32],
-    keep: &[bool],
-    w: u32,
-    h: u32,
-) -> vkao::Result<()> {
-    let mut img = image::RgbImage::new(w, h);
+/// `ao`'s signed error against the truth as a tile of the error sheet.
+fn error_tile(ao: &[f32], truth: &[f32], keep: &[bool], w: u32, lines: Vec<String>) -> sheet::Tile {
+    let mut image = image::RgbImage::new(w, (ao.len() as u32).div_ceil(w.max(1)));
     for i in 0..ao.len() {
-        let rgb = if !keep[i] {
-            [20, 30, 90]
+        let rgb = if keep[i] {
+            sheet::signed_error(ao[i] - truth[i], ERROR_FULL)
         } else {
-            // |error| 0 → black, 0.25 → red, 0.5 → yellow, ≥ 0.75 → white.
-            let e = ((ao[i] - truth[i]).abs() / 0.25).min(3.0);
-            let c = |v: f32| (v.clamp(0.0, 1.0) * 255.0) as u8;
-            [c(e), c(e - 1.0), c(e - 2.0)]
+            sheet::MASKED
         };
-        img.put_pixel(i as u32 % w, i as u32 / w, image::Rgb(rgb));
+        image.put_pixel(i as u32 % w, i as u32 / w, rgb);
     }
-    cli::save_image(path, img)
+    sheet::Tile { lines, image }
 }
+
+/// The error at which the sheet's colours saturate.
+const ERROR_FULL: f32 = 0.25;
 
 struct Result1 {
     technique: String,
@@ -278,19 +304,20 @@ struct Result1 {
 
 fn run(args: Args) -> vkao::Result<()> {
     let scene = vkao::scene::load(
-        &args.scene,
+        &args.scene.scene,
         ObjOptions {
-            as_is: args.as_is,
+            as_is: args.scene.mesh_as_is,
             ..Default::default()
         },
     )?;
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
     cli::warn_about_cache("quality", &gpu);
-    let (w, h) = (args.width, args.height);
+    let (w, h) = args.size.pair();
+    let cam = &args.camera;
     let (camera, eye, target, fov) =
-        setup::engine_camera(&scene, args.eye, args.target, args.fov_y, w, h)?;
+        setup::engine_camera(&scene, cam.eye, cam.target, cam.fov_y, w, h)?;
     // Read the image to score before writing anything: it may live in --out.
-    let external = match &args.score_file {
+    let external = match &args.score {
         None => None,
         Some(file) => {
             let img = image::open(file).map_err(|e| vkao::Error::Io {
@@ -320,7 +347,8 @@ fn run(args: Args) -> vkao::Result<()> {
         threads: 0,
         falloff: args.falloff,
     };
-    let show_progress = !args.json;
+    // Progress is for a person watching; a log or a pipe gets none.
+    let show_progress = std::io::stderr().is_terminal();
     let progress = |done: usize, rows: usize| {
         if show_progress && (done % 8 == 0 || done == rows) {
             let filled = done * 40 / rows;
@@ -344,7 +372,7 @@ fn run(args: Args) -> vkao::Result<()> {
         &cache,
         || trace_image_with_progress(&Bvh::new(&scene.mesh), &camera, w, h, &settings, &progress),
         (w * h) as usize,
-    )?;
+    );
 
     // Silhouettes, where the raster and the tracer see different surfaces, are not scored.
     let linear = vkao::reference::linearize_depth(&camera, &depth, w, h);
@@ -365,6 +393,9 @@ fn run(args: Args) -> vkao::Result<()> {
                 "no pixel could be scored: all {w}x{h} pixels are sky or masked silhouettes from eye {eye} looking at {target} (fov {fov} degrees); aim --eye/--target at the scene or widen --fov-y"
             ),
         });
+    }
+    if traced {
+        store(&cache, &truth)?;
     }
     for dir in std::iter::once(&args.out).chain(&args.save_ao) {
         std::fs::create_dir_all(dir).map_err(|source| vkao::Error::Io {
@@ -398,19 +429,20 @@ fn run(args: Args) -> vkao::Result<()> {
     let techniques = Techniques::new(&gpu);
     let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto)?;
     let mut results = Vec::new();
+    let mut tiles: Vec<(String, sheet::Tile)> = Vec::new();
     let gtao_final_power = GtaoSettings::calibrated_final_power(args.falloff);
-    let overrides: Vec<String> = args
-        .overrides
-        .iter()
-        .map(|(t, name, value)| format!("{}.{name}={value}", t.name()))
-        .collect();
+    let overrides: Vec<String> = args.overrides.iter().map(Override::to_string).collect();
     for preset in Preset::ALL {
         let (technique, quality) = (preset.technique().name(), preset.name());
         let mut settings = preset.settings();
         settings.set_radius(args.radius);
         settings.calibrate_for(args.falloff);
-        for (_, name, value) in args.overrides.iter().filter(|o| o.0 == preset.technique()) {
-            settings.set(name, value)?;
+        for o in args
+            .overrides
+            .iter()
+            .filter(|o| o.technique == preset.technique())
+        {
+            settings.set(&o.name, &o.value)?;
         }
         // Temporal GTAO is scored after exactly one cycle through its
         // slices (its history starts over on the first), when it holds
@@ -458,53 +490,110 @@ fn run(args: Args) -> vkao::Result<()> {
         if let Some(dir) = &args.save_ao {
             save_ao(&dir.join(format!("{technique}_{quality}.png")), &ao, w, h)?;
         }
-        heatmap(
-            &args.out.join(format!("error_{technique}_{quality}.png")),
-            &ao,
-            &gt,
-            &keep,
-            w,
-            h,
-        )?;
+        let scores = score(&ao, &gt, &keep, w, h);
+        tiles.push((
+            technique.to_uppercase(),
+            error_tile(
+                &ao,
+                &gt,
+                &keep,
+                w,
+                vec![quality.to_uppercase(), format!("{:.2} DB", scores.psnr_db)],
+            ),
+        ));
         results.push(Result1 {
             technique: technique.into(),
             quality: quality.into(),
-            scores: score(&ao, &gt, &keep, w, h),
+            scores,
             baseline,
             gpu_ms: Some(stats.total_gpu_ms()),
         });
     }
     if let Some((name, ao)) = &external {
-        heatmap(&args.out.join("error_external.png"), ao, &gt, &keep, w, h)?;
+        let scores = score(ao, &gt, &keep, w, h);
+        tiles.push((
+            "EXTERNAL".into(),
+            error_tile(
+                ao,
+                &gt,
+                &keep,
+                w,
+                vec![name.to_uppercase(), format!("{:.2} DB", scores.psnr_db)],
+            ),
+        ));
         results.push(Result1 {
             technique: "external".into(),
             quality: name.clone(),
-            scores: score(ao, &gt, &keep, w, h),
+            scores,
             baseline,
             gpu_ms: None,
         });
     }
     drop(executor);
+    let tile_w = sheet::tile_width(w);
+    let rows = sheet::rows_by(tiles);
+    let legend = sheet::error_legend(ERROR_FULL, tile_w * 2);
+    let error_sheet = args.out.join("error_sheet.png");
+    cli::save_image(&error_sheet, sheet::grid(&rows, tile_w, Some(&legend)))?;
+    let points: Vec<plot::Point> = results
+        .iter()
+        .filter_map(|r| {
+            r.gpu_ms.map(|gpu_ms| plot::Point {
+                technique: r.technique.clone(),
+                preset: r.quality.clone(),
+                gpu_ms,
+                psnr_db: r.scores.psnr_db,
+            })
+        })
+        .collect();
+    let plot_path = args.out.join("quality_vs_cost.svg");
+    let title = format!(
+        "{}: quality against cost at {w}x{h} ({} spp ground truth, {} falloff)",
+        scene.name,
+        args.spp,
+        args.falloff.name()
+    );
+    vkao::fs::write_bytes_atomically(
+        &plot_path,
+        plot::svg(&title, &points, baseline.psnr_db).as_bytes(),
+    )?;
 
     if args.json {
-        let mut s = format!("{{\"scene\": {:?}, \"size\": [{w}, {h}], \"spp\": {}, \"radius\": {}, \"falloff\": \"{}\", \"gtao_final_value_power\": {gtao_final_power:?}, \"overrides\": {overrides:?}, \"masked_pixels\": {masked}, \"ground_truth\": {{\"cache\": {:?}, \"traced\": {traced}}}, \"results\": [", scene.name, args.spp, args.radius, args.falloff.name(), cache.display().to_string());
-        for (i, r) in results.iter().enumerate() {
-            let _ = write!(
-                s,
-                "{}{{\"technique\": {:?}, \"quality\": {:?}, \"psnr_db\": {:.3}, \"mae\": {:.5}, \"ssim\": {:.4}, \"gpu_ms\": {}, \"baseline_psnr_db\": {:.3}, \"baseline_mae\": {:.5}}}",
-                if i > 0 { ", " } else { "" },
-                r.technique,
-                r.quality,
-                r.scores.psnr_db,
-                r.scores.mae,
-                r.scores.ssim,
-                r.gpu_ms.map(|t| format!("{t:.3}")).unwrap_or_else(|| "null".into()),
-                r.baseline.psnr_db,
-                r.baseline.mae
-            );
-        }
-        s.push_str("]}");
-        outln!("{s}")?;
+        let results: Vec<serde_json::Value> = results
+            .iter()
+            .map(|r| {
+                serde_json::json!({
+                    "technique": r.technique,
+                    "quality": r.quality,
+                    "psnr_db": fixed(r.scores.psnr_db, 3),
+                    "mae": fixed(r.scores.mae, 5),
+                    "ssim": fixed(r.scores.ssim, 4),
+                    "gpu_ms": r.gpu_ms.map(|t| fixed(t, 3)),
+                    "baseline_psnr_db": fixed(r.baseline.psnr_db, 3),
+                    "baseline_mae": fixed(r.baseline.mae, 5),
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "scene": scene.name,
+            "size": [w, h],
+            "spp": args.spp,
+            "radius": shortest(args.radius),
+            "falloff": args.falloff.name(),
+            "gtao_final_value_power": shortest(gtao_final_power),
+            "overrides": overrides,
+            "masked_pixels": masked,
+            "ground_truth": {
+                "cache": cache.display().to_string(),
+                "traced": traced,
+            },
+            "error_sheet": error_sheet.display().to_string(),
+            "quality_vs_cost": plot_path.display().to_string(),
+            "results": results,
+        });
+        // Serialising a `Value` cannot fail: its keys are strings.
+        let text = serde_json::to_string_pretty(&doc).unwrap_or_default();
+        outln!("{text}")?;
     } else {
         outln!("scene: {}   size: {w}x{h}   spp: {}   radius: {} ({} falloff)   scored pixels: {} (masked silhouettes/sky: {masked})", scene.name, args.spp, args.radius, args.falloff.name(), baseline.pixels)?;
         outln!(
@@ -552,17 +641,45 @@ fn run(args: Args) -> vkao::Result<()> {
             )?;
         }
         outln!(
-            "ground truth: {}   heatmaps: {}/error_*.png",
+            "ground truth: {}   error sheet: {}   quality against cost: {}",
             gt_png.display(),
-            args.out.display()
+            error_sheet.display(),
+            plot_path.display()
         )?;
     }
     Ok(())
 }
 
+/// `v` as the f64 nearest its shortest decimal form: the f32 widened as it
+/// is would print as 2.200000047683716, not the 2.2 it was set to.
+fn shortest(v: f32) -> f64 {
+    v.to_string().parse().unwrap_or(f64::from(v))
+}
+
+/// `v` rounded to `decimals` places, as the report has always given it.
+fn fixed(v: f64, decimals: i32) -> f64 {
+    let scale = 10f64.powi(decimals);
+    (v * scale).round() / scale
+}
+
 fn main() -> ExitCode {
-    match parse() {
-        Ok(args) => cli::exit("quality", run(args)),
-        Err(e) => cli::usage_error("quality", e),
+    match args::parse::<Args>("quality") {
+        Ok(args) => match refused(&args) {
+            Some(problem) => args::usage_error("quality", problem),
+            None => cli::exit("quality", run(args)),
+        },
+        Err(status) => status,
     }
+}
+
+/// A flag given that does not apply to the rest of the command line.
+fn refused(args: &Args) -> Option<String> {
+    let scene = &args.scene.scene;
+    // `vkao::scene::load` reads a name ending in .obj as a file; any other
+    // is a built-in scene, which has no mesh to keep as it is.
+    (args.scene.mesh_as_is && !scene.to_ascii_lowercase().ends_with(".obj")).then(|| {
+        format!(
+            "--mesh-as-is applies to an OBJ file, and --scene '{scene}' is a built-in scene (drop --mesh-as-is, or pass --scene PATH.obj)"
+        )
+    })
 }

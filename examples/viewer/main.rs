@@ -16,6 +16,8 @@
 //! and exits (CI runs it under Xvfb); `--resize-at K:WxH` asks the window
 //! for a new size at frame K; `--keys tpml` presses one key per frame.
 
+#[path = "../common/args.rs"]
+mod args;
 #[path = "../common/cli.rs"]
 #[macro_use]
 mod cli;
@@ -44,78 +46,81 @@ fn err(e: impl std::fmt::Display) -> String {
     e.to_string()
 }
 
-const USAGE: &str =
-    "usage: viewer [--scene NAME|PATH.obj] [--size WxH] [--technique ssao|hbao|gtao|cacao]
-              [--frames N --screenshot FILE.png] [--resize-at FRAME:WxH] [--keys tpbml...]
-  N: 1 to 1000000, FRAME: 0 to 1000000";
-
+/// A window showing a scene's G-buffer, one AO technique and a lighting
+/// pass, one vkao frame graph per frame. Mouse: drag to orbit, wheel to
+/// zoom. Keys: T technique, P preset, B blur / denoise passes, M view (AO,
+/// composite, split), L lane mode, Esc quit.
+#[derive(clap::Parser, Debug)]
+#[command(after_help = args::table())]
 struct Args {
+    /// A built-in scene (room, spheres) or the path of an OBJ file.
+    #[arg(long, value_name = "NAME|PATH.obj", default_value = "room")]
     scene: String,
-    size: (u32, u32),
-    technique: usize,
+    /// The window's size.
+    #[arg(long, value_name = "WxH", default_value = "960x540", value_parser = args::size)]
+    size: args::Size,
+    /// The technique to start with, at the viewer's starting preset for it,
+    /// or technique:preset to start at that preset.
+    #[arg(long, value_name = "TECHNIQUE[:PRESET]", default_value = "gtao", value_parser = start)]
+    technique: Start,
+    /// Render N frames (1 to 1000000), save the last with --screenshot and
+    /// exit.
+    #[arg(long, value_name = "N", value_parser = frame_count)]
     frames: Option<u64>,
+    /// Where --frames saves the last frame.
+    #[arg(long, value_name = "FILE.png")]
     screenshot: Option<std::path::PathBuf>,
-    resize_at: Option<(u64, (u32, u32))>,
+    /// Ask the window for a new size at frame FRAME (0 to 1000000).
+    #[arg(long, value_name = "FRAME:WxH", value_parser = resize_at)]
+    resize_at: Option<(u64, args::Size)>,
     /// Keys pressed by script, one per frame (tests drive the switches so).
-    keys: Vec<char>,
+    #[arg(
+        long,
+        value_name = "tpbml...",
+        default_value = "",
+        hide_default_value = true
+    )]
+    keys: String,
 }
 
 /// About nine hours at 30 frames per second: any scripted run fits.
 const MAX_FRAMES: u32 = 1_000_000;
 
-fn size_arg(flag: &str, v: &str) -> Res<(u32, u32)> {
-    cli::size(flag, v, 1..=16384)
+/// `--technique`: the technique to start with and, where named, its preset.
+#[derive(Debug, Clone, Copy)]
+struct Start {
+    technique: Technique,
+    preset: Option<Preset>,
 }
 
-fn parse_args() -> Res<Args> {
-    let mut a = Args {
-        scene: "room".into(),
-        size: (960, 540),
-        technique: 2,
-        frames: None,
-        screenshot: None,
-        resize_at: None,
-        keys: Vec::new(),
-    };
-    let mut it = cli::args()?.into_iter();
-    while let Some(flag) = it.next() {
-        let mut value = || it.next().ok_or(format!("{flag} needs a value\n{USAGE}"));
-        match flag.as_str() {
-            "--scene" => a.scene = value()?,
-            "--size" => a.size = size_arg("--size", &value()?)?,
-            "--technique" => {
-                let v = value()?;
-                let technique: Technique = v.parse().map_err(|e| format!("--technique: {e}"))?;
-                a.technique = Technique::ALL
-                    .iter()
-                    .position(|&t| t == technique)
-                    .ok_or(format!(
-                        "--technique {v}: expected one of the library's techniques"
-                    ))?
-            }
-            "--frames" => {
-                a.frames = Some(cli::whole("--frames", &value()?, 1..=MAX_FRAMES)?.into())
-            }
-            "--screenshot" => a.screenshot = Some(value()?.into()),
-            "--resize-at" => {
-                let v = value()?;
-                let (k, s) = v
-                    .split_once(':')
-                    .ok_or(format!("--resize-at {v}: expected FRAME:WxH"))?;
-                a.resize_at = Some((
-                    cli::whole("--resize-at FRAME", k, 0..=MAX_FRAMES)?.into(),
-                    size_arg("--resize-at", s)?,
-                ));
-            }
-            "--keys" => a.keys = value()?.chars().collect(),
-            "-h" | "--help" => return Err(USAGE.into()),
-            other => return Err(format!("unknown option {other}\n{USAGE}")),
-        }
+fn start(value: &str) -> Result<Start, String> {
+    if value.contains(':') {
+        let preset = args::one_preset(value)?;
+        Ok(Start {
+            technique: preset.technique(),
+            preset: Some(preset),
+        })
+    } else {
+        let technique = value.parse().map_err(|e: vkao::Error| e.to_string())?;
+        Ok(Start {
+            technique,
+            preset: None,
+        })
     }
-    if a.screenshot.is_some() && a.frames.is_none() {
-        return Err("--screenshot needs --frames N".into());
-    }
-    Ok(a)
+}
+
+/// `--frames`, 1 to [`MAX_FRAMES`].
+fn frame_count(value: &str) -> Result<u64, String> {
+    args::whole_in(value, 1..=MAX_FRAMES).map(u64::from)
+}
+
+/// `--resize-at FRAME:WxH`, FRAME from 0 to [`MAX_FRAMES`].
+fn resize_at(value: &str) -> Result<(u64, args::Size), String> {
+    let (k, s) = value
+        .split_once(':')
+        .ok_or("expected FRAME:WxH, e.g. 9:256x160")?;
+    let k = args::whole_in(k, 0..=MAX_FRAMES).map_err(|e| format!("FRAME {e}"))?;
+    Ok((k.into(), args::size(s)?))
 }
 
 const VIEWS: [&str; 3] = ["composite", "ao", "split"];
@@ -297,15 +302,7 @@ impl Viewer {
             .map_err(err)?;
             gpu.set_name(*s, &format!("viewer acquire {i}"));
         }
-        let scene = if args.scene.ends_with(".obj") {
-            vkao::scene::load_obj(
-                std::path::Path::new(&args.scene),
-                vkao::scene::ObjOptions::default(),
-            )
-        } else {
-            vkao::scene::builtin(&args.scene)
-        }
-        .map_err(err)?;
+        let scene = vkao::scene::load(&args.scene, Default::default()).map_err(err)?;
         let gbuffer = vkao::scene::gbuffer::GBufferPass::new(&gpu).map_err(err)?;
         let buffers = gbuffer.upload(&scene.mesh).map_err(err)?;
         let offset = scene.camera.eye - scene.camera.target;
@@ -315,7 +312,18 @@ impl Viewer {
             pitch: (offset.y / offset.length()).asin(),
             distance: offset.length(),
         };
-        let technique = args.technique;
+        let technique = Technique::ALL
+            .iter()
+            .position(|&t| t == args.technique.technique)
+            .ok_or("the technique is not in the library's table")?;
+        // The preset each technique starts at, unless --technique named one.
+        let mut preset = [1, 0, 2, 3];
+        if let Some(p) = args.technique.preset {
+            preset[technique] = Choice::presets(technique)
+                .iter()
+                .position(|&q| q == p)
+                .ok_or("the preset is not in the library's table")?;
+        }
         Ok(Viewer {
             techniques: Techniques::new(&gpu),
             lighting: PipelineSet::new(&gpu),
@@ -334,7 +342,7 @@ impl Viewer {
             gbuffer,
             buffers,
             targets: None,
-            choice: Choice::new(technique, [1, 0, 2, 3], [1, 0, 0, 2]),
+            choice: Choice::new(technique, preset, [1, 0, 0, 2]),
             orbit,
             drag: None,
             cursor: (0.0, 0.0),
@@ -484,11 +492,12 @@ impl Viewer {
         // after an out-of-date swapchain does not press its key twice).
         if self.scripted_up_to != Some(self.frame) {
             self.scripted_up_to = Some(self.frame);
-            if let Some(&c) = self.args.keys.get(self.frame as usize) {
+            if let Some(c) = self.args.keys.chars().nth(self.frame as usize) {
                 self.key(&Key::Character(c.to_string().into()));
             }
-            if let Some((k, (w, h))) = self.args.resize_at {
+            if let Some((k, size)) = self.args.resize_at {
                 if self.frame == k {
+                    let (w, h) = size.pair();
                     let _ = self.window.request_inner_size(PhysicalSize::new(w, h));
                 }
             }
@@ -842,7 +851,7 @@ impl ApplicationHandler for App {
         };
         let attrs = Window::default_attributes()
             .with_title("vkao viewer")
-            .with_inner_size(PhysicalSize::new(args.size.0, args.size.1));
+            .with_inner_size(PhysicalSize::new(args.size.width, args.size.height));
         let made = el
             .create_window(attrs)
             .map_err(err)
@@ -902,10 +911,13 @@ impl ApplicationHandler for App {
 }
 
 fn main() -> std::process::ExitCode {
-    let args = match parse_args() {
+    let args = match args::parse::<Args>("viewer") {
         Ok(a) => a,
-        Err(e) => return cli::usage_error("viewer", e),
+        Err(status) => return status,
     };
+    if args.screenshot.is_some() && args.frames.is_none() {
+        return args::usage_error("viewer", "--screenshot needs --frames N");
+    }
     let mut app = App {
         args: Some(args),
         viewer: None,

@@ -9,6 +9,7 @@ use vkao::graph::ImageDesc;
 use vkao::{Gpu, GpuConfig};
 
 /// The suite's inputs and plumbing, which the device tests use too.
+#[allow(unused_imports)] // not every test binary uses all of it
 pub use vkao::conformance::support::*;
 
 /// A validated context; panics (the test fails) if none can be made.

@@ -577,3 +577,41 @@ fn recorded_frames_chain_through_transients_and_mix_with_execute() {
     unsafe { d.destroy_command_pool(pool, None) };
     assert!(log.report().is_clean(), "{}", log.report());
 }
+
+/// The embedding example's command line: help to stdout with status 0
+/// (it used to call `--help` an unknown option), and a refused value one
+/// line with status 2 before the engine starts or `--out` is written.
+#[test]
+fn the_embedding_example_checks_its_command_line_first() {
+    let exe = example_binary("embed");
+    let help = std::process::Command::new(&exe)
+        .arg("--help")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&help.stdout);
+    assert_eq!(help.status.code(), Some(0), "{text}");
+    assert!(text.contains("submit") && text.contains("record"), "{text}");
+    let out = std::env::temp_dir().join(format!("vkao-embed-refused-{}.png", std::process::id()));
+    for (flag, value, needle) in [
+        ("--mode", "both", "submit|record"),
+        ("--frames", "10001", "1 to 10000"),
+        ("--technique", "ssao:ultra", "not a preset of ssao"),
+    ] {
+        let o = std::process::Command::new(&exe)
+            .args([flag, value, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}: {stderr}");
+        assert!(
+            stderr.starts_with("embed: ") && stderr.contains(needle) && stderr.lines().count() == 1,
+            "{flag} {value}: {stderr}"
+        );
+        assert!(
+            !out.exists(),
+            "a refused command line wrote {}",
+            out.display()
+        );
+    }
+}

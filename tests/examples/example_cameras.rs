@@ -136,8 +136,10 @@ fn an_eye_inside_a_large_scene_sees_it() {
         ]
         .concat(),
     );
-    assert!(
-        stdout.contains("\"validation\": {\"enabled\": true, \"errors\": 0, \"warnings\": 0}"),
+    let report: serde_json::Value = serde_json::from_str(&stdout).expect("headless --json is JSON");
+    assert_eq!(
+        report["validation"],
+        serde_json::json!({"enabled": true, "errors": 0, "warnings": 0}),
         "{stdout}"
     );
     let depth = depth(&dump);

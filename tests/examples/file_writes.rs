@@ -47,7 +47,7 @@ fn headless_on_a_full_disk_fails_naming_the_file_and_leaves_no_partial_file() {
     let headless = common::example_binary("headless");
     let out = scratch("full");
     let o = limited(0, &headless)
-        .args(["--size", "64x40", "--technique", "ssao", "--quality", "low"])
+        .args(["--size", "64x40", "--technique", "ssao:low"])
         .args(["--frames", "1", "--out"])
         .arg(&out)
         .output()
@@ -75,7 +75,7 @@ fn a_disk_filling_up_part_way_keeps_the_files_written_and_names_the_first_that_f
     let dump = out.join("gbuffer");
     // 24 KiB: the AO pictures fit, the 31 KiB float EXRs do not.
     let o = limited(48, &headless)
-        .args(["--size", "64x40", "--technique", "ssao", "--quality", "low"])
+        .args(["--size", "64x40", "--technique", "ssao:low"])
         .args(["--frames", "1", "--out"])
         .arg(&out)
         .arg("--dump-gbuffer")

@@ -44,14 +44,26 @@ fn headless_runs_clean_under_validation_in_single_and_split_mode() {
             o.status,
             String::from_utf8_lossy(&o.stderr)
         );
-        assert!(
-            stdout.contains("\"validation\": {\"enabled\": true, \"errors\": 0, \"warnings\": 0}"),
+        let report: serde_json::Value =
+            serde_json::from_str(&stdout).expect("headless --json is one JSON document");
+        assert_eq!(
+            report["validation"],
+            serde_json::json!({"enabled": true, "errors": 0, "warnings": 0}),
             "{lanes}: {stdout}"
         );
-        assert!(
-            stdout.contains(&format!("\"lanes\": \"{lanes}\"")),
-            "{stdout}"
-        );
+        assert_eq!(report["lanes"], lanes, "{stdout}");
+        assert_eq!(report["size"], serde_json::json!([160, 96]), "{stdout}");
+        let ran: Vec<(&str, &str)> = report["techniques"]
+            .as_array()
+            .expect("techniques is an array")
+            .iter()
+            .map(|r| {
+                (
+                    r["name"].as_str().unwrap_or_default(),
+                    r["quality"].as_str().unwrap_or_default(),
+                )
+            })
+            .collect();
         let runs = [
             ("ssao", "low"),
             ("ssao", "medium"),
@@ -66,11 +78,8 @@ fn headless_runs_clean_under_validation_in_single_and_split_mode() {
             ("cacao", "high"),
             ("cacao", "highest"),
         ];
-        for (t, q) in runs {
-            assert!(
-                stdout.contains(&format!("\"name\": \"{t}\", \"quality\": \"{q}\"")),
-                "{stdout}"
-            );
+        for run in runs {
+            assert!(ran.contains(&run), "{run:?} did not run: {stdout}");
         }
         for f in [
             "ssao.png",
@@ -129,18 +138,38 @@ fn bad_input_is_one_line_and_a_failing_exit() {
             "file.obj",
         ),
         (vec!["--scene".into(), bad_obj.display().to_string()], "bad"),
-        (vec!["--quality".into(), "ultra".into()], "not a quality"),
+        (
+            vec!["--technique".into(), "ssao:ultra".into()],
+            "is not a preset of ssao",
+        ),
         (vec!["--lanes".into(), "sideways".into()], "lane mode"),
+        // Flags that do not apply to the selection are refused, not ignored.
+        (
+            vec!["--blur".into(), "kawase".into()],
+            "--blur applies to ssao only",
+        ),
+        (
+            vec![
+                "--technique".into(),
+                "ssao".into(),
+                "--gtao-mode".into(),
+                "temporal".into(),
+            ],
+            "--gtao-mode applies to gtao",
+        ),
     ];
+    let out = out_dir("bad");
     for (args, needle) in cases {
         let o = Command::new(headless())
             .args(&args)
             .arg("--out")
-            .arg(out_dir("bad"))
+            .arg(&out)
             .output()
             .unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{args:?} must fail");
+        // Every refusal comes before the first write.
+        assert!(!out.exists(), "{args:?} created {}", out.display());
         assert_eq!(
             stderr.trim().lines().count(),
             1,
@@ -150,4 +179,41 @@ fn bad_input_is_one_line_and_a_failing_exit() {
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
     std::fs::remove_file(&bad_obj).ok();
+}
+
+#[test]
+fn json_paths_round_trip_even_with_quotes_and_control_characters() {
+    let out = out_dir("json\u{1}\"q\\");
+    let o = Command::new(headless())
+        .args([
+            "--technique",
+            "ssao:low",
+            "--size",
+            "32x24",
+            "--frames",
+            "1",
+        ])
+        .arg("--json")
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "exit {:?}\n{stdout}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_str(&stdout).expect("valid JSON");
+    let sheet = out.join("contact_sheet.png");
+    assert_eq!(report["contact_sheet"], sheet.to_str().unwrap(), "{stdout}");
+    let image = out.join("ssao.png");
+    assert_eq!(
+        report["techniques"][0]["image"],
+        image.to_str().unwrap(),
+        "{stdout}"
+    );
+    assert!(image.exists() && sheet.exists());
+    std::fs::remove_dir_all(&out).ok();
 }

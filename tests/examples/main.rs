@@ -11,6 +11,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod cli_conventions;
 mod example_cameras;
 mod file_writes;
 mod headless_example;

@@ -133,3 +133,33 @@ fn without_renderdoc_the_example_says_how_to_start_it() {
         "expected one line naming renderdoccmd, got:\n{stderr}"
     );
 }
+
+/// The command line is checked before RenderDoc is looked for: help goes
+/// to stdout with status 0, and a refused flag (the old `--quality`, now
+/// part of `--technique technique:preset`) is one line with status 2.
+#[test]
+fn the_capture_checks_its_command_line_first() {
+    let exe = common::example_binary("capture");
+    let help = Command::new(&exe).arg("--help").output().unwrap();
+    let text = String::from_utf8_lossy(&help.stdout);
+    assert_eq!(help.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("TECHNIQUE[:PRESET]") && text.contains("renderdoccmd"),
+        "{text}"
+    );
+    for (args, needle) in [
+        (&["--quality", "high"][..], "--quality"),
+        (&["--technique", "gtao:nope"][..], "not a preset of gtao"),
+        (&["--scene", "bunny.obj"][..], "built-in scene"),
+    ] {
+        let o = Command::new(&exe).args(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.starts_with("capture: ")
+                && stderr.contains(needle)
+                && stderr.lines().count() == 1,
+            "{args:?}: {stderr}"
+        );
+    }
+}

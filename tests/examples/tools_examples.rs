@@ -40,14 +40,11 @@ fn quality_scores_every_technique_against_ground_truth_and_scores_outside_images
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     let json = run(&[]);
-    for key in [
-        "\"scene\": \"room\"",
-        "\"size\": [64, 40]",
-        "\"spp\": 16",
-        "\"masked_pixels\"",
-    ] {
+    for key in ["\"scene\": \"room\"", "\"spp\": 16", "\"masked_pixels\""] {
         assert!(json.contains(key), "{key} missing in {json}");
     }
+    let doc: serde_json::Value = serde_json::from_str(&json).expect("quality --json is JSON");
+    assert_eq!(doc["size"], serde_json::json!([64, 40]), "{json}");
     let psnr = number(&json, "psnr_db");
     let baseline = number(&json, "baseline_psnr_db");
     // Every preset of the library's table, temporal GTAO after one cycle
@@ -67,7 +64,38 @@ fn quality_scores_every_technique_against_ground_truth_and_scores_outside_images
     assert!(number(&json, "ssim")
         .iter()
         .all(|v| (0.0..=1.0).contains(v)));
-    assert!(out.join("ground_truth.png").exists() && out.join("error_ssao_medium.png").exists());
+    assert!(out.join("ground_truth.png").exists());
+    // One error sheet: a row per technique, a tile per preset, and the
+    // legend; the plot has a point (with its hover title) per preset.
+    let sheet = image::open(out.join("error_sheet.png")).unwrap();
+    let most_presets = vkao::ao::Technique::ALL
+        .iter()
+        .map(|t| t.presets().count() as u32)
+        .max()
+        .unwrap();
+    assert!(
+        sheet.width() >= most_presets * 160,
+        "{}x{}",
+        sheet.width(),
+        sheet.height()
+    );
+    assert!(
+        sheet.height() >= 4 * 100,
+        "{}x{}",
+        sheet.width(),
+        sheet.height()
+    );
+    let plot = std::fs::read_to_string(out.join("quality_vs_cost.svg")).unwrap();
+    assert!(plot.starts_with("<svg") && plot.trim_end().ends_with("</svg>"));
+    assert_eq!(
+        plot.matches("<title>").count(),
+        vkao::ao::Preset::ALL.len(),
+        "{plot}"
+    );
+    assert_eq!(
+        doc["error_sheet"].as_str(),
+        out.join("error_sheet.png").to_str()
+    );
     // The ground truth scored as an outside image: only 8-bit rounding separates them.
     let gt = std::env::temp_dir().join(format!("vkao-gt-{}.png", std::process::id()));
     std::fs::copy(out.join("ground_truth.png"), &gt).unwrap();
@@ -153,11 +181,13 @@ fn quality_offers_both_falloffs_and_saves_every_configurations_ao() {
     let img = image::open(&gtao).unwrap();
     assert_eq!(img.color(), image::ColorType::L16);
     let again = run(&["--score", gtao.to_str().unwrap()]);
-    let rows: Vec<&str> = hard.split("{\"technique\"").collect();
-    let own = rows
+    let doc: serde_json::Value = serde_json::from_str(&hard).expect("quality --json is JSON");
+    let own = doc["results"]
+        .as_array()
+        .unwrap()
         .iter()
-        .find(|r| r.contains("\"gtao\", \"quality\": \"high\""))
-        .map(|r| number(r, "psnr_db")[0])
+        .find(|r| r["technique"] == "gtao" && r["quality"] == "high")
+        .and_then(|r| r["psnr_db"].as_f64())
         .unwrap();
     let external = *number(&again, "psnr_db").last().unwrap();
     assert!(
@@ -206,8 +236,11 @@ fn quality_set_overrides_one_techniques_setting_and_rejects_unknown_ones() {
     };
     let plain = rows(&run(&[]));
     let set = run(&["--set", "gtao.radius_multiplier=0.5"]);
-    assert!(String::from_utf8_lossy(&set.stdout)
-        .contains("\"overrides\": [\"gtao.radius_multiplier=0.5\"]"));
+    let doc: serde_json::Value = serde_json::from_slice(&set.stdout).unwrap();
+    assert_eq!(
+        doc["overrides"],
+        serde_json::json!(["gtao.radius_multiplier=0.5"])
+    );
     let changed = rows(&set);
     assert_eq!(plain.len(), changed.len());
     for ((technique, quality, a), (.., b)) in plain.iter().zip(&changed) {
@@ -482,7 +515,8 @@ fn counts_outside_their_range_are_usage_errors_naming_the_range() {
 fn a_non_utf8_argument_is_a_usage_error_naming_it() {
     use std::os::unix::ffi::OsStrExt;
     let bad = std::ffi::OsStr::from_bytes(b"ro\xffom.obj");
-    for tool in ["headless", "quality", "bench"] {
+    // clap's tools: --scene is text (a name or a path), refused in one line.
+    for tool in ["quality", "bench", "headless"] {
         let o = Command::new(example(tool))
             .arg("--scene")
             .arg(bad)
@@ -491,11 +525,33 @@ fn a_non_utf8_argument_is_a_usage_error_naming_it() {
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{tool}: {stderr}");
         assert!(
-            stderr.contains("argument 2") && stderr.contains("ro\\xFFom.obj"),
+            stderr.starts_with(&format!("{tool}: "))
+                && stderr.contains("UTF-8")
+                && stderr.trim_end().ends_with("see --help")
+                && stderr.lines().count() == 1,
             "{tool}: {stderr}"
         );
-        assert!(!stderr.contains("panicked"), "{tool}: {stderr}");
+        assert!(o.stdout.is_empty(), "{tool}: {stderr}");
     }
+    // A path that is not UTF-8 is still a path: the file is looked for
+    // (and here not found), before anything is written.
+    let dir = scratch("non-utf8-path");
+    let out = dir.join(std::ffi::OsStr::from_bytes(b"o\xffut"));
+    let o = Command::new(example("quality"))
+        .args(["--size", "16x16", "--spp", "1", "--out"])
+        .arg(&out)
+        .arg("--score")
+        .arg(dir.join(std::ffi::OsStr::from_bytes(b"a\xffo.png")))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("reading the image to score") && stderr.contains("a\u{FFFD}o.png"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "nothing may be written: {stderr}");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Small, quick runs of each tool that print results, writing under `dir`,
@@ -503,7 +559,7 @@ fn a_non_utf8_argument_is_a_usage_error_naming_it() {
 fn quick_runs(dir: &std::path::Path) -> Vec<(&'static str, Command, Vec<PathBuf>)> {
     let mut headless = Command::new(example("headless"));
     headless
-        .args(["--size", "32x24", "--technique", "ssao", "--quality", "low"])
+        .args(["--size", "32x24", "--technique", "ssao:low"])
         .args(["--frames", "1", "--out"])
         .arg(dir.join("headless"));
     let mut bench = Command::new(example("bench"));
@@ -532,7 +588,7 @@ fn quick_runs(dir: &std::path::Path) -> Vec<(&'static str, Command, Vec<PathBuf>
             quality,
             vec![
                 dir.join("quality/ground_truth.png"),
-                dir.join("quality/error_ssao_medium.png"),
+                dir.join("quality/error_sheet.png"),
             ],
         ),
         ("embed", embed, vec![dir.join("embed.png")]),

@@ -66,3 +66,45 @@ fn the_viewer_switches_everything_and_survives_a_resize_under_validation() {
     assert!(hi - lo > 40, "the picture is flat ({lo}..{hi})");
     let _ = std::fs::remove_file(&shot);
 }
+
+/// The command line is checked before any window opens (no X server
+/// needed): help goes to stdout with status 0, a refused flag is one line
+/// on stderr with status 2, and a screenshot needs a frame count.
+#[test]
+fn the_viewer_checks_its_command_line_before_it_opens_a_window() {
+    let exe = common::example_binary("viewer");
+    let help = Command::new(&exe).arg("--help").output().unwrap();
+    let text = String::from_utf8_lossy(&help.stdout);
+    assert_eq!(help.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("--resize-at") && text.contains("gtao:"),
+        "{text}"
+    );
+    let shot = std::env::temp_dir().join(format!("vkao-viewer-refused-{}.png", std::process::id()));
+    let shot_arg = shot.to_string_lossy().into_owned();
+    for (args, needle) in [
+        (vec!["--frames", "1000001"], "1 to 1000000"),
+        (vec!["--resize-at", "9"], "FRAME:WxH"),
+        (vec!["--technique", "hbao:x"], "not a preset of hbao"),
+        (
+            vec!["--screenshot", shot_arg.as_str()],
+            "--screenshot needs --frames",
+        ),
+    ] {
+        let o = Command::new(&exe).args(&args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.starts_with("viewer: ")
+                && stderr.contains(needle)
+                && stderr.lines().count() == 1,
+            "{args:?}: {stderr}"
+        );
+        assert!(o.stdout.is_empty(), "{args:?}");
+    }
+    assert!(
+        !shot.exists(),
+        "a refused command line wrote {}",
+        shot.display()
+    );
+}
