@@ -14,6 +14,8 @@ mod args;
 #[macro_use]
 mod cli;
 mod compare;
+#[path = "../common/progress.rs"]
+mod progress;
 #[path = "../common/setup.rs"]
 mod setup;
 
@@ -61,23 +63,6 @@ struct Args {
     /// Print the report as JSON on stdout instead of a table.
     #[arg(long)]
     json: bool,
-}
-
-/// Frames done out of `total`, on stderr while it is a terminal; a run
-/// whose stderr goes to a file or a pipe stays quiet.
-fn progress_bar(total: u64) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(total);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{prefix} [{bar:30}] {pos}/{len} frames, {elapsed} (eta {eta}) {msg}",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar.set_prefix("bench");
-    bar
 }
 
 /// Median and (min, max) of samples.
@@ -337,7 +322,11 @@ fn measure(
     let mut paired: Vec<Vec<f64>> = vec![Vec::new(); chosen.len()];
     let mut scale_ratios: Vec<Vec<f64>> = vec![Vec::new(); chosen.len()];
     let mut bytes = vec![0u64; chosen.len()];
-    let progress = progress_bar(u64::from(WARM_UP + args.frames) * settings.len() as u64);
+    let progress = progress::bar(
+        "bench",
+        u64::from(WARM_UP + args.frames) * settings.len() as u64,
+        "frames",
+    );
     for round in 0..WARM_UP + args.frames {
         let measured = round >= WARM_UP;
         for (k, s) in settings.iter().enumerate() {

@@ -14,6 +14,8 @@ mod font;
 #[path = "../common/setup.rs"]
 #[allow(dead_code)]
 mod setup;
+#[path = "../common/sheet.rs"]
+mod sheet;
 
 use ash::vk;
 use glam::{Mat4, Vec3};
@@ -204,17 +206,9 @@ fn shade(
     img
 }
 
-fn half(img: &image::RgbImage) -> image::RgbImage {
-    image::imageops::resize(
-        img,
-        (img.width() / 2).max(1),
-        (img.height() / 2).max(1),
-        image::imageops::FilterType::Triangle,
-    )
-}
-
-/// Row 1: the scene shaded without AO, then with each run's AO. Row 2: the
-/// view-space normals, then each run's AO alone.
+/// A labelled grid (examples/common/sheet.rs): the scene without AO and its
+/// normals on top, then two rows per technique, its AO alone and the scene
+/// lit with it, a column per preset, each tile named with its GPU time.
 fn contact_sheet(
     path: &Path,
     normals: &[[f32; 4]],
@@ -222,7 +216,7 @@ fn contact_sheet(
     w: u32,
     h: u32,
 ) -> vkao::Result<()> {
-    let gray = |values: &mut dyn Iterator<Item = [f32; 3]>| {
+    let picture = |values: &mut dyn Iterator<Item = [f32; 3]>| {
         let mut img = image::RgbImage::new(w, h);
         for (i, v) in values.enumerate() {
             img.put_pixel(
@@ -231,39 +225,54 @@ fn contact_sheet(
                 image::Rgb(v.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8)),
             );
         }
-        half(&img)
+        img
     };
-    let mut top: Vec<(String, image::RgbImage)> =
-        vec![("NO AO".into(), half(&shade(normals, None, w, h, 0.0)))];
-    let mut bottom: Vec<(String, image::RgbImage)> = vec![(
-        "NORMALS".into(),
-        gray(
-            &mut normals
-                .iter()
-                .map(|n| [n[0] * 0.5 + 0.5, n[1] * 0.5 + 0.5, n[2] * 0.5 + 0.5]),
-        ),
-    )];
+    let tile = |lines: Vec<String>, image| sheet::Tile { lines, image };
+    let mut rows = vec![sheet::Row {
+        title: "SCENE".into(),
+        tiles: vec![
+            tile(vec!["NO AO".into()], shade(normals, None, w, h, 0.0)),
+            tile(
+                vec!["NORMALS".into()],
+                picture(
+                    &mut normals
+                        .iter()
+                        .map(|n| [n[0] * 0.5 + 0.5, n[1] * 0.5 + 0.5, n[2] * 0.5 + 0.5]),
+                ),
+            ),
+        ],
+    }];
+    let mut technique_rows: Vec<(String, Vec<sheet::Tile>, Vec<sheet::Tile>)> = Vec::new();
     for r in runs {
-        top.push((
-            format!("{} {}", r.technique, r.quality),
-            half(&shade(normals, Some(&r.visibility), w, h, 0.25)),
-        ));
-        bottom.push((
-            format!("{} {} AO", r.technique, r.quality),
-            gray(&mut r.visibility.iter().map(|&v| [v, v, v])),
-        ));
-    }
-    let (tw, th) = (top[0].1.width(), top[0].1.height());
-    let mut sheet = image::RgbImage::new(top.len() as u32 * tw, 2 * th);
-    let scale = (tw / 200).clamp(1, 4);
-    for (row, tiles) in [top, bottom].iter().enumerate() {
-        for (i, (name, tile)) in tiles.iter().enumerate() {
-            let (x, y) = (i as u32 * tw, row as u32 * th);
-            image::imageops::replace(&mut sheet, tile, x as i64, y as i64);
-            font::label(&mut sheet, x + 4, y + 4, scale, name);
+        let lines = vec![
+            r.quality.to_uppercase(),
+            format!("{:.1} MS", r.stats.total_gpu_ms()),
+        ];
+        let ao = tile(
+            lines.clone(),
+            picture(&mut r.visibility.iter().map(|&v| [v, v, v])),
+        );
+        let lit = tile(lines, shade(normals, Some(&r.visibility), w, h, 0.25));
+        match technique_rows.iter_mut().find(|(t, ..)| *t == r.technique) {
+            Some((_, aos, lits)) => {
+                aos.push(ao);
+                lits.push(lit);
+            }
+            None => technique_rows.push((r.technique.clone(), vec![ao], vec![lit])),
         }
     }
-    cli::save_image(path, sheet)
+    for (technique, aos, lits) in technique_rows {
+        let name = technique.to_uppercase();
+        rows.push(sheet::Row {
+            title: format!("{name} AO"),
+            tiles: aos,
+        });
+        rows.push(sheet::Row {
+            title: format!("{name} LIT"),
+            tiles: lits,
+        });
+    }
+    cli::save_image(path, sheet::grid(&rows, sheet::tile_width(w), None))
 }
 
 /// `v` as the JSON number that prints as `v` does (`0.1`, not the

@@ -19,13 +19,14 @@ mod cli;
 #[path = "../common/font.rs"]
 mod font;
 mod plot;
+#[path = "../common/progress.rs"]
+mod progress;
 #[path = "../common/setup.rs"]
 mod setup;
 #[path = "../common/sheet.rs"]
 mod sheet;
 
 use ash::vk;
-use std::io::{IsTerminal as _, Write as _};
 use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -347,23 +348,8 @@ fn run(args: Args) -> vkao::Result<()> {
         threads: 0,
         falloff: args.falloff,
     };
-    // Progress is for a person watching; a log or a pipe gets none.
-    let show_progress = std::io::stderr().is_terminal();
-    let progress = |done: usize, rows: usize| {
-        if show_progress && (done % 8 == 0 || done == rows) {
-            let filled = done * 40 / rows;
-            // `eprint!` would panic on a closed stderr; progress nobody
-            // sees is no reason to lose the trace.
-            let _ = write!(
-                std::io::stderr(),
-                "\rground truth [{}{}] {:3}%{}",
-                "#".repeat(filled),
-                " ".repeat(40 - filled),
-                done * 100 / rows,
-                if done == rows { "\n" } else { "" }
-            );
-        }
-    };
+    let tracing = progress::bar("ground truth", u64::from(h), "rows");
+    let progress = |done: usize, _rows: usize| tracing.set_position(done as u64);
     let cache = args.out.join("cache").join(format!(
         "gt-{:016x}.bin",
         cache_key(&scene.mesh, &camera, (w, h), &settings)
@@ -373,6 +359,7 @@ fn run(args: Args) -> vkao::Result<()> {
         || trace_image_with_progress(&Bvh::new(&scene.mesh), &camera, w, h, &settings, &progress),
         (w * h) as usize,
     );
+    tracing.finish_and_clear();
 
     // Silhouettes, where the raster and the tracer see different surfaces, are not scored.
     let linear = vkao::reference::linearize_depth(&camera, &depth, w, h);
@@ -432,8 +419,11 @@ fn run(args: Args) -> vkao::Result<()> {
     let mut tiles: Vec<(String, sheet::Tile)> = Vec::new();
     let gtao_final_power = GtaoSettings::calibrated_final_power(args.falloff);
     let overrides: Vec<String> = args.overrides.iter().map(Override::to_string).collect();
+    let scoring = progress::bar("scoring", Preset::ALL.len() as u64, "presets");
     for preset in Preset::ALL {
         let (technique, quality) = (preset.technique().name(), preset.name());
+        scoring.set_message(format!("{technique}:{quality}"));
+        scoring.inc(1);
         let mut settings = preset.settings();
         settings.set_radius(args.radius);
         settings.calibrate_for(args.falloff);
@@ -529,6 +519,7 @@ fn run(args: Args) -> vkao::Result<()> {
             gpu_ms: None,
         });
     }
+    scoring.finish_and_clear();
     drop(executor);
     let tile_w = sheet::tile_width(w);
     let rows = sheet::rows_by(tiles);
