@@ -12,6 +12,7 @@
 mod common;
 
 mod cli_conventions;
+mod conformance_runner;
 mod example_cameras;
 mod file_writes;
 mod headless_example;
