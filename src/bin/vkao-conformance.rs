@@ -10,13 +10,16 @@
 //! Exit status: 0 every module passed, 1 some did not or the run failed,
 //! 2 the command line was wrong.
 
-use clap::Parser;
+// The examples' command-line convention, shared with them.
+#[path = "../../examples/common/args.rs"]
+mod args;
+
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Runs the SPIR-V conformance suite on a device and writes report.json and junit.xml.
-#[derive(Parser, Debug)]
+#[derive(clap::Parser, Debug)]
 #[command(name = "vkao-conformance", version)]
 struct Args {
     /// Run on the device whose name contains NAME (case-insensitive);
@@ -64,31 +67,19 @@ fn run(args: Args) -> vkao::Result<bool> {
 }
 
 fn main() -> ExitCode {
-    let args = match Args::try_parse() {
+    let args = match args::parse::<Args>("vkao-conformance") {
         Ok(a) => a,
-        Err(e) if e.use_stderr() => {
-            let text = e.render().to_string();
-            let line = text.lines().next().unwrap_or("invalid command line");
-            let _ = writeln!(
-                std::io::stderr(),
-                "vkao-conformance: {}; see --help",
-                line.strip_prefix("error: ").unwrap_or(line)
-            );
-            return ExitCode::from(2);
-        }
-        Err(e) => {
-            let _ = write!(std::io::stdout(), "{}", e.render());
-            return ExitCode::SUCCESS;
-        }
+        Err(status) => return status,
     };
     if let Some(f) = &args.filter {
         if !vkao::shader::module_names().any(|m| m.contains(f.as_str())) {
-            let _ = writeln!(
-                std::io::stderr(),
-                "vkao-conformance: --filter '{f}' matches no module (the modules: {}); see --help",
-                vkao::shader::module_names().collect::<Vec<_>>().join(", ")
+            return args::usage_error(
+                "vkao-conformance",
+                format_args!(
+                    "--filter '{f}' matches no module (the modules: {})",
+                    vkao::shader::module_names().collect::<Vec<_>>().join(", ")
+                ),
             );
-            return ExitCode::from(2);
         }
     }
     match run(args) {

@@ -7,6 +7,10 @@
 //! remaining lines but not the work, like the examples: stopping at the
 //! closed pipe would leave modules unwritten behind a status of 0.
 
+// The examples' command-line convention, shared with them.
+#[path = "../../examples/common/args.rs"]
+mod args;
+
 use std::io::Write;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -15,7 +19,17 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// one to go to.
 static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
+/// Regenerates spirv/ from glsl/ (the modules glsl/modules.txt lists): writes
+/// every module whole or not at all, removes .spv files no longer listed,
+/// and prints what changed.
+#[derive(clap::Parser, Debug)]
+#[command(name = "vkao-shaders", version)]
+struct Args {}
+
 fn main() -> ExitCode {
+    if let Err(status) = args::parse::<Args>("vkao-shaders") {
+        return status;
+    }
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure(e)) => {

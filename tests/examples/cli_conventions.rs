@@ -185,3 +185,60 @@ fn bench_json_parses_and_carries_a_scene_path_with_odd_characters() {
     assert_eq!(doc["results"].as_array().map(Vec::len), Some(1), "{doc}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn quality_json_parses_and_carries_an_output_folder_with_odd_characters() {
+    let dir = empty_dir("quality-json");
+    let out = dir.join("odd \"dir\\\u{1} é");
+    let o = Command::new(common::example_binary("quality"))
+        .args(["--size", "16x16", "--spp", "1", "--json", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).expect("quality --json parses");
+    let sheet = out.join("error_sheet.png");
+    assert_eq!(doc["error_sheet"].as_str(), sheet.to_str(), "{doc}");
+    assert!(sheet.exists() && out.join("quality_vs_cost.svg").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_flag_is_never_taken_as_the_value_of_the_flag_before_it() {
+    // `--out --json` used to make a folder named "--json".
+    let dir = empty_dir("flag-as-value");
+    for tool in ["headless", "quality"] {
+        let o = Command::new(common::example_binary(tool))
+            .args(["--out", "--json"])
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{tool}: {stderr}");
+        assert!(stderr.contains("--out"), "{tool}: {stderr}");
+        assert!(entries(&dir).is_empty(), "{tool} wrote {:?}", entries(&dir));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[cfg(feature = "shaderc")]
+#[test]
+fn vkao_shaders_prints_help_instead_of_regenerating() {
+    let o = Command::new(env!("CARGO_BIN_EXE_vkao-shaders"))
+        .arg("--help")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{stdout}");
+    assert!(
+        stdout.contains("Usage: vkao-shaders") && !stdout.contains("module(s)"),
+        "{stdout}"
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_vkao-shaders"))
+        .arg("--bogus")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+}
