@@ -73,9 +73,10 @@ fn a_disk_filling_up_part_way_keeps_the_files_written_and_names_the_first_that_f
     let headless = common::example_binary("headless");
     let out = scratch("part");
     let dump = out.join("gbuffer");
-    // 24 KiB: the AO pictures fit, the 31 KiB float EXRs do not.
-    let o = limited(48, &headless)
-        .args(["--size", "64x40", "--technique", "ssao:low"])
+    // 64 KiB a file: the AO pictures fit (the contact sheet, its tiles at
+    // least 160 pixels wide, about 30 KiB), the 120 KiB float EXRs do not.
+    let o = limited(128, &headless)
+        .args(["--size", "128x80", "--technique", "ssao:low"])
         .args(["--frames", "1", "--out"])
         .arg(&out)
         .arg("--dump-gbuffer")
