@@ -255,3 +255,26 @@ pub fn assert_snapshot(name: &str, actual: &str) {
         );
     }
 }
+
+/// Runs `exe` with `args` and asserts the examples' usage-error convention:
+/// status 2, nothing on stdout, and one line on stderr that starts with
+/// `tool: ` and contains `needle`. Returns that line.
+pub fn assert_refused<S: AsRef<std::ffi::OsStr>>(
+    exe: &std::path::Path,
+    tool: &str,
+    args: &[S],
+    needle: &str,
+) -> String {
+    let o = std::process::Command::new(exe).args(args).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    let shown: Vec<_> = args.iter().map(|a| a.as_ref().to_string_lossy()).collect();
+    assert_eq!(o.status.code(), Some(2), "{tool} {shown:?}: {stderr}");
+    assert!(
+        stderr.starts_with(&format!("{tool}: "))
+            && stderr.contains(needle)
+            && stderr.lines().count() == 1,
+        "{tool} {shown:?}: expected one line naming '{needle}', got {stderr}"
+    );
+    assert!(o.stdout.is_empty(), "{tool} {shown:?} printed results");
+    stderr
+}

@@ -597,17 +597,13 @@ fn the_embedding_example_checks_its_command_line_first() {
         ("--frames", "10001", "1 to 10000"),
         ("--technique", "ssao:ultra", "not a preset of ssao"),
     ] {
-        let o = std::process::Command::new(&exe)
-            .args([flag, value, "--out"])
-            .arg(&out)
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{flag} {value}: {stderr}");
-        assert!(
-            stderr.starts_with("embed: ") && stderr.contains(needle) && stderr.lines().count() == 1,
-            "{flag} {value}: {stderr}"
-        );
+        let args = [
+            std::ffi::OsStr::new(flag),
+            value.as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ];
+        assert_refused(&exe, "embed", &args, needle);
         assert!(
             !out.exists(),
             "a refused command line wrote {}",

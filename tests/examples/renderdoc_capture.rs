@@ -152,14 +152,6 @@ fn the_capture_checks_its_command_line_first() {
         (&["--technique", "gtao:nope"][..], "not a preset of gtao"),
         (&["--scene", "bunny.obj"][..], "built-in scene"),
     ] {
-        let o = Command::new(&exe).args(args).output().unwrap();
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(
-            stderr.starts_with("capture: ")
-                && stderr.contains(needle)
-                && stderr.lines().count() == 1,
-            "{args:?}: {stderr}"
-        );
+        common::assert_refused(&exe, "capture", args, needle);
     }
 }

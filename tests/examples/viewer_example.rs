@@ -91,16 +91,7 @@ fn the_viewer_checks_its_command_line_before_it_opens_a_window() {
             "--screenshot needs --frames",
         ),
     ] {
-        let o = Command::new(&exe).args(&args).output().unwrap();
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(
-            stderr.starts_with("viewer: ")
-                && stderr.contains(needle)
-                && stderr.lines().count() == 1,
-            "{args:?}: {stderr}"
-        );
-        assert!(o.stdout.is_empty(), "{args:?}");
+        common::assert_refused(&exe, "viewer", &args, needle);
     }
     assert!(
         !shot.exists(),
