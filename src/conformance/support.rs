@@ -167,31 +167,9 @@ pub fn test_camera(w: u32, h: u32) -> crate::ao::Camera {
         .unwrap()
 }
 
-/// IEEE half from f32 (round to nearest even), for RGBA16F uploads.
-pub fn f32_to_f16(v: f32) -> u16 {
-    let b = v.to_bits();
-    let sign = ((b >> 16) & 0x8000) as u16;
-    let exp = ((b >> 23) & 0xff) as i32 - 127 + 15;
-    let man = b & 0x7f_ffff;
-    if exp <= 0 {
-        if exp < -10 {
-            return sign;
-        }
-        let m = (man | 0x80_0000) >> (1 - exp);
-        return sign | ((m + 0x1000) >> 13) as u16;
-    }
-    if exp >= 31 {
-        return sign | 0x7c00;
-    }
-    let h = ((exp as u32) << 10) | (man >> 13);
-    let round = man & 0x1fff;
-    let h = if round > 0x1000 || (round == 0x1000 && (h & 1) == 1) {
-        h + 1
-    } else {
-        h
-    };
-    sign | h as u16
-}
+/// IEEE half bits of an f32, for RGBA16F uploads: the reference's own
+/// conversion, so uploads round as the CPU twins do.
+pub use crate::reference::cacao::f32_to_f16;
 
 /// Copies an image (often a transient) into the caller's image, all layers
 /// of mip 0, and exports it for readback.
