@@ -141,7 +141,14 @@ void main() {
     }
     float radius = pc.normal_x.w;
     float h = pc.normal_y.w;
-    float dist = texelFetch(layers, ivec3(q, layer), 0).r;
+    // The centre and its four layer neighbours from two gathers of level 0
+    // at the centre's top-left and bottom-right corners (the sampler clamps
+    // to the edge, as clamped fetches would). Gather order: (i0, j1),
+    // (i1, j1), (i1, j0), (i0, j0).
+    vec2 inv_lsize = 1.0 / vec2(lsize);
+    vec4 tl = textureGather(layers, vec3(vec2(q) * inv_lsize, float(layer)), 0);     // (-1,0) (0,0) (0,-1) (-1,-1)
+    vec4 br = textureGather(layers, vec3(vec2(q + 1) * inv_lsize, float(layer)), 0); // (0,1) (1,1) (1,0) (0,0)
+    float dist = tl.y;
     ivec2 ao_size = (vkao_size + STRIDE - 1) / STRIDE;
     ivec2 p_ao = cacao_full_pixel(q, layer, ao_size);
     ivec2 p = min(p_ao * STRIDE, vkao_size - 1);
@@ -163,10 +170,10 @@ void main() {
 #endif
 
     // Edges against the layer's own neighbours (two full-resolution pixels away).
-    float zl = texelFetch(layers, ivec3(clamp(q + ivec2(-1, 0), ivec2(0), lsize - 1), layer), 0).r;
-    float zr = texelFetch(layers, ivec3(clamp(q + ivec2(1, 0), ivec2(0), lsize - 1), layer), 0).r;
-    float zt = texelFetch(layers, ivec3(clamp(q + ivec2(0, -1), ivec2(0), lsize - 1), layer), 0).r;
-    float zb = texelFetch(layers, ivec3(clamp(q + ivec2(0, 1), ivec2(0), lsize - 1), layer), 0).r;
+    float zl = tl.x;
+    float zr = br.z;
+    float zt = tl.z;
+    float zb = br.x;
     vec4 edges = cacao_edges(dist, zl, zr, zt, zb);
 
     // Projected radius in layer texels.

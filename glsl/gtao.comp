@@ -91,12 +91,18 @@ void main() {
     if (any(greaterThanEqual(p, vkao_size))) {
         return;
     }
-    float dist = texelFetch(depth_mips, p, 0).r;
     ivec2 lim = vkao_size - 1;
-    float zl = texelFetch(depth_mips, clamp(p + ivec2(-1, 0), ivec2(0), lim), 0).r;
-    float zr = texelFetch(depth_mips, clamp(p + ivec2(1, 0), ivec2(0), lim), 0).r;
-    float zt = texelFetch(depth_mips, clamp(p + ivec2(0, -1), ivec2(0), lim), 0).r;
-    float zb = texelFetch(depth_mips, clamp(p + ivec2(0, 1), ivec2(0), lim), 0).r;
+    // The centre and its four neighbours from two gathers of level 0 at the
+    // centre's top-left and bottom-right corners (the sampler clamps to the
+    // edge, as clamped fetches would). Gather order: (i0, j1), (i1, j1),
+    // (i1, j0), (i0, j0).
+    vec4 tl = textureGather(depth_mips, vec2(p) * vkao_inv_size, 0);     // (-1,0) (0,0) (0,-1) (-1,-1)
+    vec4 br = textureGather(depth_mips, vec2(p + 1) * vkao_inv_size, 0); // (0,1) (1,1) (1,0) (0,0)
+    float dist = tl.y;
+    float zl = tl.x;
+    float zr = br.z;
+    float zt = tl.z;
+    float zb = br.x;
     if (isinf(dist)) {
 #ifdef TEMPORAL
         imageStore(ao_out, p, vec4(1.0, 1.0, 0.0, 0.0));
