@@ -4,9 +4,7 @@
 //! before it, and transient bytes per output pixel; optionally the change
 //! against an earlier report and the time at twice the size.
 //!
-//! cargo run --release --example bench -- [--size WxH] [--frames N (1 to 10000)] [--floor-frames N]
-//!     [--lanes auto|single|split] [--scene NAME|PATH.obj] [--technique NAME|all] [--scaling]
-//!     [--compare BEFORE.json] [--json]
+//! cargo run --release --example bench -- --help
 
 #[path = "../common/args.rs"]
 mod args;
@@ -21,6 +19,7 @@ mod setup;
 
 use ash::vk;
 use std::collections::BTreeMap;
+use std::io::Write as _;
 use std::process::ExitCode;
 use vkao::ao::{AoInputs, NormalInput, NormalSpace, Preset, Techniques};
 use vkao::exec::*;
@@ -512,7 +511,8 @@ fn run(args: Args) -> vkao::Result<()> {
         // JSON document that the next --compare can read.
         let text = compare::format(before, &compare::Report::from_run(&main));
         if args.json {
-            eprint!("{text}");
+            // Nowhere left to report a stderr that cannot be written.
+            let _ = write!(std::io::stderr(), "{text}");
         } else {
             outln!(
                 "\ncompared with {}:",

@@ -30,17 +30,9 @@ pub const FRAMES: RangeInclusive<u32> = 1..=10_000;
 /// status to end with: 0 after printing help or the version to stdout, 2
 /// after one line on stderr naming what was wrong.
 pub fn parse<T: clap::Parser>(tool: &'static str) -> Result<T, ExitCode> {
-    parse_from(tool, std::env::args_os())
-}
-
-/// [`parse`] over given arguments (the first is the program name).
-pub fn parse_from<T: clap::Parser>(
-    tool: &'static str,
-    args: impl IntoIterator<Item = std::ffi::OsString>,
-) -> Result<T, ExitCode> {
     let command = T::command().name(tool).color(clap::ColorChoice::Never);
     let parsed = command
-        .try_get_matches_from(args)
+        .try_get_matches()
         .and_then(|m| T::from_arg_matches(&m));
     parsed.map_err(|e| match e.kind() {
         ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
@@ -88,15 +80,21 @@ impl std::fmt::Display for Size {
 
 /// `--size WxH`, each side within [`SIDE`].
 pub fn size(value: &str) -> Result<Size, String> {
+    size_within(value, SIDE)
+}
+
+/// `WxH` with each side within `side`, for a tool whose sides are bounded
+/// more tightly than [`SIDE`].
+pub fn size_within(value: &str, side: RangeInclusive<u32>) -> Result<Size, String> {
     let problem = || {
         format!(
             "expected WxH, e.g. 1280x720, each side a whole number from {} to {}",
-            SIDE.start(),
-            SIDE.end()
+            side.start(),
+            side.end()
         )
     };
     let (w, h) = value.split_once('x').ok_or_else(problem)?;
-    let side = |s: &str| whole_in(s, SIDE).map_err(|_| problem());
+    let side = |s: &str| whole_in(s, side.clone()).map_err(|_| problem());
     Ok(Size {
         width: side(w)?,
         height: side(h)?,
@@ -160,10 +158,6 @@ pub fn lanes(value: &str) -> Result<LaneMode, String> {
 pub struct Selection(pub Vec<Preset>);
 
 impl Selection {
-    pub fn all() -> Selection {
-        Selection(Preset::ALL.to_vec())
-    }
-
     /// The techniques selected, in the table's order.
     pub fn techniques(&self) -> Vec<Technique> {
         Technique::ALL
@@ -194,14 +188,6 @@ impl Selection {
             Err(format!(
                 "{flag} applies to {technique}, which the selection does not include (drop {flag}, or add {technique} to --technique)"
             ))
-        }
-    }
-
-    /// The one technique of the selection, for tools that run one.
-    pub fn one_technique(&self, flag: &str) -> Result<Technique, String> {
-        match self.techniques()[..] {
-            [t] => Ok(t),
-            _ => Err(format!("{flag} must name one technique here")),
         }
     }
 }
@@ -257,6 +243,21 @@ pub struct SceneArgs {
     /// Load the OBJ as it is, without recentring and rescaling it.
     #[arg(long)]
     pub mesh_as_is: bool,
+}
+
+impl SceneArgs {
+    /// Refuses `--mesh-as-is` with a built-in scene, which has no mesh to
+    /// keep as it is (`vkao::scene::load` reads a name ending in .obj as a
+    /// file; any other is a built-in scene).
+    pub fn check(&self) -> Result<(), String> {
+        if self.mesh_as_is && !self.scene.to_ascii_lowercase().ends_with(".obj") {
+            return Err(format!(
+                "--mesh-as-is applies to an OBJ file, and --scene '{}' is a built-in scene (drop --mesh-as-is, or pass --scene PATH.obj)",
+                self.scene
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A camera placed by hand instead of the scene's own.

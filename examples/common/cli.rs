@@ -78,6 +78,17 @@ pub fn exit(tool: &str, result: Result<(), impl std::fmt::Display>) -> ExitCode 
     }
 }
 
+/// `v` as the JSON number that prints as `v` does (`0.1`, not the
+/// `0.10000000149011612` of widening it to f64), and reads back as the same
+/// f32; JSON has no infinity or NaN, so a non-finite `v` becomes null.
+pub fn json_f32(v: f32) -> serde_json::Value {
+    v.to_string()
+        .parse::<f64>()
+        .ok()
+        .filter(|f| f.is_finite())
+        .map_or(serde_json::Value::Null, Into::into)
+}
+
 /// Encodes `image` in the format its extension names and writes it through
 /// [`vkao::fs::write_atomically`], so a failed write leaves no file behind.
 pub fn save_image(path: &Path, image: impl Into<image::DynamicImage>) -> vkao::Result<()> {

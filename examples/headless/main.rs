@@ -87,6 +87,7 @@ fn gtao_temporal(value: &str) -> Result<bool, String> {
 
 /// Refuses flags that do not apply to the selection.
 fn check(args: &Args) -> Result<(), String> {
+    args.scene.check()?;
     if args.blur.is_some() {
         args.technique.only(Technique::Ssao, "--blur")?;
     }
@@ -242,46 +243,30 @@ fn contact_sheet(
             ),
         ],
     }];
-    let mut technique_rows: Vec<(String, Vec<sheet::Tile>, Vec<sheet::Tile>)> = Vec::new();
+    let (mut aos, mut lits) = (Vec::new(), Vec::new());
     for r in runs {
         let lines = vec![
             r.quality.to_uppercase(),
             format!("{:.1} MS", r.stats.total_gpu_ms()),
         ];
-        let ao = tile(
-            lines.clone(),
-            picture(&mut r.visibility.iter().map(|&v| [v, v, v])),
-        );
-        let lit = tile(lines, shade(normals, Some(&r.visibility), w, h, 0.25));
-        match technique_rows.iter_mut().find(|(t, ..)| *t == r.technique) {
-            Some((_, aos, lits)) => {
-                aos.push(ao);
-                lits.push(lit);
-            }
-            None => technique_rows.push((r.technique.clone(), vec![ao], vec![lit])),
-        }
+        let name = r.technique.to_uppercase();
+        aos.push((
+            format!("{name} AO"),
+            tile(
+                lines.clone(),
+                picture(&mut r.visibility.iter().map(|&v| [v, v, v])),
+            ),
+        ));
+        lits.push((
+            format!("{name} LIT"),
+            tile(lines, shade(normals, Some(&r.visibility), w, h, 0.25)),
+        ));
     }
-    for (technique, aos, lits) in technique_rows {
-        let name = technique.to_uppercase();
-        rows.push(sheet::Row {
-            title: format!("{name} AO"),
-            tiles: aos,
-        });
-        rows.push(sheet::Row {
-            title: format!("{name} LIT"),
-            tiles: lits,
-        });
+    for (ao_row, lit_row) in sheet::rows_by(aos).into_iter().zip(sheet::rows_by(lits)) {
+        rows.push(ao_row);
+        rows.push(lit_row);
     }
     cli::save_image(path, sheet::grid(&rows, sheet::tile_width(w), None))
-}
-
-/// `v` as the JSON number that prints as `v` does (`0.1`, not the
-/// `0.10000000149011612` of widening it to f64), and reads back as the same
-/// f32; a non-finite `v` becomes null.
-fn short(v: f32) -> serde_json::Value {
-    v.to_string()
-        .parse::<f64>()
-        .map_or(serde_json::Value::Null, Into::into)
 }
 
 #[allow(clippy::too_many_arguments)] // one call site; a struct would only rename the list
@@ -319,23 +304,23 @@ fn dump_gbuffer(
         "normals.exr",
         normals.iter().flat_map(|n| [n[0], n[1], n[2]]).collect(),
     )?;
-    let m = |m: Mat4| m.to_cols_array().map(short);
+    let m = |m: Mat4| m.to_cols_array().map(cli::json_f32);
     let json = json!({
         "width": w,
         "height": h,
         "view": m(camera.view()),
         "projection": m(camera.projection()),
         "matrix_layout": "column-major, clip = projection * view * world; Vulkan NDC (y down, depth 0..1)",
-        "near": short(camera.near()),
+        "near": cli::json_f32(camera.near()),
         // JSON has no infinity: an infinite far plane is null.
-        "far": short(camera.far()),
+        "far": cli::json_f32(camera.far()),
         "convention": match camera.convention() {
             vkao::ao::DepthConvention::Standard => "standard",
             vkao::ao::DepthConvention::ReversedZ => "reversed-z",
         },
-        "fov_y_degrees": short(fov),
-        "eye": eye.to_array().map(short),
-        "target": target.to_array().map(short),
+        "fov_y_degrees": cli::json_f32(fov),
+        "eye": eye.to_array().map(cli::json_f32),
+        "target": target.to_array().map(cli::json_f32),
         "depth": "depth.exr: hardware depth; linear_depth.exr: distance along the view axis, inf for sky",
         "normals": "normals.exr: view-space normals, zero for sky",
     });

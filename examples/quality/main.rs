@@ -1,7 +1,8 @@
 //! The quality tool: ray-traced ground-truth AO for a scene (cached on
 //! disk), every technique at every preset on the same G-buffer with the same
 //! radius, scored against it (PSNR, mean absolute error, SSIM) beside the
-//! score of the trivial answer (visibility 1), with an error heatmap each.
+//! score of the trivial answer (visibility 1), with a signed-error sheet of
+//! every preset and a quality-against-cost plot.
 //!
 //! cargo run --release --example quality -- [--scene NAME|PATH.obj] [--mesh-as-is] [--size WxH]
 //!     [--spp N] [--radius R] [--eye X,Y,Z] [--target X,Y,Z] [--fov-y DEGREES]
@@ -43,7 +44,8 @@ use vkao::scene::ObjOptions;
 /// Ray-traced ground-truth AO for a scene (cached on disk), and every
 /// technique at every preset on the same G-buffer with the same radius,
 /// scored against it (PSNR, mean absolute error, SSIM) beside the score of
-/// the trivial answer (visibility 1), with an error heatmap each.
+/// the trivial answer (visibility 1), with a signed-error sheet of every
+/// preset and a quality-against-cost plot.
 #[derive(clap::Parser, Debug)]
 #[command(after_help = args::table())]
 struct Args {
@@ -65,7 +67,8 @@ struct Args {
     /// and camera; see headless --dump-gbuffer) to score beside the presets.
     #[arg(long, value_name = "FILE.png|FILE.exr")]
     score: Option<PathBuf>,
-    /// Where the ground truth, the heatmaps and the ground-truth cache go.
+    /// Where the ground truth, the error sheet, the plot and the
+    /// ground-truth cache go.
     #[arg(long, value_name = "DIR", default_value = "out/quality")]
     out: PathBuf,
     /// What an occluder within the radius counts: hard (every hit fully)
@@ -90,22 +93,9 @@ struct Args {
 /// Mpixels of tracing.
 const TRACED_SIDE: RangeInclusive<u32> = 8..=8192;
 
-/// `--size WxH`, each side within [`TRACED_SIDE`] (narrower than
-/// [`args::SIDE`], which `args::size` checks).
+/// `--size WxH`, each side within [`TRACED_SIDE`].
 fn traced_size(value: &str) -> Result<args::Size, String> {
-    let problem = || {
-        format!(
-            "expected WxH, e.g. 320x180, each side a whole number from {} to {}",
-            TRACED_SIDE.start(),
-            TRACED_SIDE.end()
-        )
-    };
-    let size = args::size(value).map_err(|_| problem())?;
-    if TRACED_SIDE.contains(&size.width) && TRACED_SIDE.contains(&size.height) {
-        Ok(size)
-    } else {
-        Err(problem())
-    }
+    args::size_within(value, TRACED_SIDE)
 }
 
 fn spp(value: &str) -> Result<u32, String> {
@@ -569,9 +559,9 @@ fn run(args: Args) -> vkao::Result<()> {
             "scene": scene.name,
             "size": [w, h],
             "spp": args.spp,
-            "radius": shortest(args.radius),
+            "radius": cli::json_f32(args.radius),
             "falloff": args.falloff.name(),
-            "gtao_final_value_power": shortest(gtao_final_power),
+            "gtao_final_value_power": cli::json_f32(gtao_final_power),
             "overrides": overrides,
             "masked_pixels": masked,
             "ground_truth": {
@@ -641,12 +631,6 @@ fn run(args: Args) -> vkao::Result<()> {
     Ok(())
 }
 
-/// `v` as the f64 nearest its shortest decimal form: the f32 widened as it
-/// is would print as 2.200000047683716, not the 2.2 it was set to.
-fn shortest(v: f32) -> f64 {
-    v.to_string().parse().unwrap_or(f64::from(v))
-}
-
 /// `v` rounded to `decimals` places, as the report has always given it.
 fn fixed(v: f64, decimals: i32) -> f64 {
     let scale = 10f64.powi(decimals);
@@ -655,22 +639,10 @@ fn fixed(v: f64, decimals: i32) -> f64 {
 
 fn main() -> ExitCode {
     match args::parse::<Args>("quality") {
-        Ok(args) => match refused(&args) {
-            Some(problem) => args::usage_error("quality", problem),
-            None => cli::exit("quality", run(args)),
+        Ok(args) => match args.scene.check() {
+            Err(problem) => args::usage_error("quality", problem),
+            Ok(()) => cli::exit("quality", run(args)),
         },
         Err(status) => status,
     }
-}
-
-/// A flag given that does not apply to the rest of the command line.
-fn refused(args: &Args) -> Option<String> {
-    let scene = &args.scene.scene;
-    // `vkao::scene::load` reads a name ending in .obj as a file; any other
-    // is a built-in scene, which has no mesh to keep as it is.
-    (args.scene.mesh_as_is && !scene.to_ascii_lowercase().ends_with(".obj")).then(|| {
-        format!(
-            "--mesh-as-is applies to an OBJ file, and --scene '{scene}' is a built-in scene (drop --mesh-as-is, or pass --scene PATH.obj)"
-        )
-    })
 }

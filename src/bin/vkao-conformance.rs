@@ -42,15 +42,12 @@ fn say(text: std::fmt::Arguments) {
     let _ = writeln!(std::io::stdout(), "{text}");
 }
 
-fn run(args: Args) -> vkao::Result<bool> {
+fn run(args: Args, options: &vkao::conformance::Options) -> vkao::Result<bool> {
     let gpu = vkao::Gpu::new(&vkao::GpuConfig {
         device: args.device,
         ..vkao::GpuConfig::validated()
     })?;
-    let options = vkao::conformance::Options {
-        filter: args.filter,
-    };
-    let report = vkao::conformance::run(&gpu, &options)?;
+    let report = vkao::conformance::run(&gpu, options)?;
     if !args.quiet {
         say(format_args!("{}", report.summary.trim_end()));
     }
@@ -67,22 +64,17 @@ fn run(args: Args) -> vkao::Result<bool> {
 }
 
 fn main() -> ExitCode {
-    let args = match args::parse::<Args>("vkao-conformance") {
+    let mut args = match args::parse::<Args>("vkao-conformance") {
         Ok(a) => a,
         Err(status) => return status,
     };
-    if let Some(f) = &args.filter {
-        if !vkao::shader::module_names().any(|m| m.contains(f.as_str())) {
-            return args::usage_error(
-                "vkao-conformance",
-                format_args!(
-                    "--filter '{f}' matches no module (the modules: {})",
-                    vkao::shader::module_names().collect::<Vec<_>>().join(", ")
-                ),
-            );
-        }
+    let options = vkao::conformance::Options {
+        filter: args.filter.take(),
+    };
+    if let Err(e) = options.check() {
+        return args::usage_error("vkao-conformance", format_args!("--filter: {e}"));
     }
-    match run(args) {
+    match run(args, &options) {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::FAILURE,
         Err(e) => {

@@ -30,6 +30,24 @@ pub struct Options {
     pub filter: Option<String>,
 }
 
+impl Options {
+    /// Refuses a filter that matches no module, naming the modules, before
+    /// any device work.
+    pub fn check(&self) -> crate::Result<()> {
+        let filter = self.filter.as_deref().unwrap_or("");
+        if crate::shader::module_names().any(|m| m.contains(filter)) {
+            return Ok(());
+        }
+        Err(crate::Error::InvalidInput {
+            what: "conformance filter",
+            problem: format!(
+                "no module's name contains '{filter}'; the modules are {}",
+                crate::shader::module_names().collect::<Vec<_>>().join(", ")
+            ),
+        })
+    }
+}
+
 /// A finished run.
 #[derive(Debug, Clone)]
 pub struct Report {

@@ -1871,13 +1871,8 @@ pub fn run(gpu: &Gpu, options: &Options) -> crate::Result<Report> {
             "the device was made without validation, and the suite counts validation messages as failures (make it with GpuConfig::validated())".into(),
         ));
     }
+    options.check()?;
     let filter = options.filter.as_deref().unwrap_or("");
-    if !crate::shader::module_names().any(|m| m.contains(filter)) {
-        return Err(refused(format!(
-            "no module's name contains '{filter}'; the modules are {}",
-            crate::shader::module_names().collect::<Vec<_>>().join(", ")
-        )));
-    }
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self_check(gpu)))
         .map_err(|p| refused(panic_text(p)))?;
     let results: Vec<CaseResult> = CASES

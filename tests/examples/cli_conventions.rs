@@ -204,6 +204,27 @@ fn quality_json_parses_and_carries_an_output_folder_with_odd_characters() {
 }
 
 #[test]
+fn mesh_as_is_with_a_built_in_scene_is_refused_before_anything_is_written() {
+    let dir = empty_dir("as-is");
+    for tool in ["headless", "quality"] {
+        let o = Command::new(common::example_binary(tool))
+            .args(["--scene", "room", "--mesh-as-is", "--out"])
+            .arg(dir.join(tool))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{tool}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{tool}: {stderr}");
+        assert!(
+            stderr.contains("--mesh-as-is") && stderr.contains("'room'"),
+            "{tool}: {stderr}"
+        );
+        assert!(entries(&dir).is_empty(), "{tool} wrote {:?}", entries(&dir));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn a_flag_is_never_taken_as_the_value_of_the_flag_before_it() {
     // `--out --json` used to make a folder named "--json".
     let dir = empty_dir("flag-as-value");
