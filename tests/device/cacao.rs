@@ -92,8 +92,7 @@ fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
                     .add_interleave(&mut g, l, dummy, QueueClass::AsyncCompute)
                     .unwrap();
                 export_for_readback(&mut g, b);
-                let lin = g.import_image("linear", linear.import(Access::Nothing));
-                let mut lp_graph_lin = linearize
+                let lp_graph_lin = linearize
                     .add(
                         &mut g,
                         &camera,
@@ -102,44 +101,7 @@ fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
                         QueueClass::Graphics,
                     )
                     .unwrap();
-                lp_graph_lin = {
-                    let mut p = g.add_pass("copy linear", QueueClass::Graphics);
-                    p.read(lp_graph_lin, Access::TransferSrc);
-                    let lin = p.write(lin, Access::TransferDst);
-                    let src = lp_graph_lin;
-                    p.record(move |ctx| {
-                        let (s, t) = (ctx.image(src)?, ctx.image(lin)?);
-                        let layers = vk::ImageSubresourceLayers {
-                            aspect_mask: vk::ImageAspectFlags::COLOR,
-                            mip_level: 0,
-                            base_array_layer: 0,
-                            layer_count: 1,
-                        };
-                        let region = vk::ImageCopy {
-                            src_subresource: layers,
-                            dst_subresource: layers,
-                            extent: vk::Extent3D {
-                                width: w,
-                                height: h,
-                                depth: 1,
-                            },
-                            ..Default::default()
-                        };
-                        unsafe {
-                            ctx.device().cmd_copy_image(
-                                ctx.command_buffer(),
-                                s,
-                                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                                t,
-                                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                                &[region],
-                            )
-                        };
-                        Ok(())
-                    });
-                    lin
-                };
-                export_for_readback(&mut g, lp_graph_lin);
+                copy_out(&mut g, lp_graph_lin, &linear);
             }
             ex.execute(g).unwrap();
             ex.wait_idle().unwrap();
