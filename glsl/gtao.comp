@@ -71,6 +71,9 @@ float vkao_depth_at(ivec2 q) {
 #include "common/normals.glsl"
 
 const float PI = 3.14159265359;
+// Largest far / near ratio of the four depths around a tap that is still
+// interpolated (reference::gtao::INTERPOLATION_SPREAD).
+const float GTAO_INTERPOLATION_SPREAD = 1.25;
 const float HALF_PI = 1.57079632679;
 
 vec3 position_at(vec2 pixel_centre, float dist) {
@@ -91,7 +94,6 @@ void main() {
     if (any(greaterThanEqual(p, vkao_size))) {
         return;
     }
-    ivec2 lim = vkao_size - 1;
     // The centre and its four neighbours from two gathers of level 0 at the
     // centre's top-left and bottom-right corners (the sampler clamps to the
     // edge, as clamped fetches would). Gather order: (i0, j1), (i1, j1),
@@ -153,6 +155,11 @@ void main() {
     float visibility = 0.0;
     float weight_sum = 0.0;
     vec2 inv_p = vec2(1.0 / pc.px.x, 1.0 / pc.py.x);
+    // Two unit vectors perpendicular to v, from which each slice's direction
+    // is turned (v is never along view x inside a frustum narrower than 180°).
+    vec3 slice_x = normalize(vec3(1.0, 0.0, 0.0) - v * v.x);
+    vec3 slice_y = cross(v, slice_x);
+    vec2 size_f = vec2(vkao_size);
     int top_mip = textureQueryLevels(depth_mips) - 1;
     // A step's MIP level is clamp(int(log2(max(|offset|, 1)) − offset_bias),
     // 0, top_mip): level k from |offset| ≥ 2^(k + bias) on. Comparing the
@@ -194,7 +201,15 @@ void main() {
     vec2 slice_turn = vec2(cos(slice_step), sin(slice_step));
     [[unroll]] for (int slice = 0; slice < SLICES; ++slice) {
 #endif
-        vec2 omega = vec2(slice_dir.x, -slice_dir.y);
+        // The paper's slices are uniform in angle around the view vector,
+        // not on screen: away from the image centre, equal screen angles
+        // bunch the slices around v, which biased an open plane dark where
+        // it faces the camera and light at grazing angles. So the slice
+        // angle picks a direction perpendicular to v, and the march follows
+        // that direction's image on screen.
+        vec3 slice_3d = slice_x * slice_dir.x - slice_y * slice_dir.y;
+        vec3 towards = ORTHOGRAPHIC ? slice_3d : slice_3d - c * (slice_3d.z / c.z);
+        vec2 omega = normalize(vec2(towards.x * sign(pc.px.x), towards.y * sign(pc.py.x)));
         slice_dir = vkao_rotate(slice_dir, slice_turn);
         // The view-space direction of the screen direction omega: the signs of
         // P00 and P11 say which way view x and y run on screen.
@@ -217,7 +232,10 @@ void main() {
         float hc0 = low0;
         float hc1 = low1;
         [[unroll]] for (int step = 0; step < STEPS; ++step) {
-            vec2 offset = round(step_s[step] * omega * r_px);
+            // Not rounded to whole pixels: a rounded offset leaves the slice,
+            // and on a plane seen at an angle a tap beside the slice can lie
+            // above its horizon (an open plane came out 1-2% dark).
+            vec2 offset = step_s[step] * omega * r_px;
             float len_sq = max(dot(offset, offset), 1.0);
             int mip = 0;
             [[unroll]] for (int k = 0; k < MAX_LEVELS; ++k) {
@@ -225,19 +243,46 @@ void main() {
             }
             ivec2 mip_lim = max((vkao_size >> mip) - 1, ivec2(0));
             for (int side = 0; side < 2; ++side) {
-                vec2 sp = vec2(p) + (side == 0 ? offset : -offset);
-                ivec2 sq = clamp(ivec2(sp), ivec2(0), lim);
-                // Clamped onto the centre itself at an image edge: no horizon
-                // there (and a zero delta has no direction).
-                if (sq == p) {
+                // The tap point itself, in pixel-centre coordinates; off
+                // screen there is nothing to see.
+                vec2 sp = vec2(p) + 0.5 + (side == 0 ? offset : -offset);
+                if (any(lessThan(sp, vec2(0.0))) || any(greaterThanEqual(sp, size_f))) {
                     continue;
                 }
-                ivec2 mq = min(sq >> mip, mip_lim);
-                float sz = texelFetch(depth_mips, mq, mip).r;
-                if (isinf(sz)) {
-                    continue;
+                vec2 at = sp;
+                float sz;
+                bool interpolated = false;
+                if (mip == 0) {
+                    // On a plane 1 / z is linear on screen, so interpolating
+                    // it between the four texel centres around the point puts
+                    // the tap on the surface; across a depth edge (a spread
+                    // of more than 25%) it would float between the two
+                    // surfaces, so there the nearest texel's own point is used.
+                    // Gathered at the corner the four share, so that the
+                    // sampler's rounding cannot pick another quad.
+                    vec2 base = floor(sp - 0.5);
+                    vec4 g = textureGather(depth_mips, (base + 1.0) * vkao_inv_size, 0); // (i0,j1) (i1,j1) (i1,j0) (i0,j0)
+                    float lo = min(min(g.x, g.y), min(g.z, g.w));
+                    float hi = max(max(g.x, g.y), max(g.z, g.w));
+                    if (!isinf(hi) && hi <= lo * GTAO_INTERPOLATION_SPREAD) {
+                        vec2 t = sp - 0.5 - base;
+                        vec4 iz = 1.0 / g;
+                        float upper = mix(iz.w, iz.z, t.x);
+                        float lower = mix(iz.x, iz.y, t.x);
+                        sz = 1.0 / mix(upper, lower, t.y);
+                        interpolated = true;
+                    }
                 }
-                vec3 delta = tap_position(vec2(sq) + 0.5, sz, inv_p) - c;
+                if (!interpolated) {
+                    ivec2 sq = ivec2(sp);
+                    ivec2 mq = min(sq >> mip, mip_lim);
+                    sz = texelFetch(depth_mips, mq, mip).r;
+                    if (isinf(sz)) {
+                        continue;
+                    }
+                    at = mip == 0 ? vec2(sq) + 0.5 : sp;
+                }
+                vec3 delta = tap_position(at, sz, inv_p) - c;
                 float fall_len = length(vec3(delta.xy, delta.z * (1.0 + pc.shape.x)));
                 float hor = dot(delta, v) * inversesqrt(dot(delta, delta));
                 float wgt = clamp(fall_len * falloff_mul + falloff_add, 0.0, 1.0);

@@ -1089,7 +1089,13 @@ fn gtao_bent(gpu: &Gpu) -> Vec<Comparison> {
                 &visibility(&bent),
                 &want,
                 UNIT,
-                Bound::Max(16.0 * UNIT),
+                // A tap whose four depths sit at the interpolation guard's
+                // 25% spread can take the other branch on the device than
+                // in the twin (one texel of 3072 measured at 28/255).
+                Bound::Outliers {
+                    over: 16.0 * UNIT,
+                    share: 0.005,
+                },
             )
         })
         .collect()
@@ -1164,11 +1170,14 @@ fn gtao_temporal(gpu: &Gpu) -> Vec<Comparison> {
                 // frame 0's: with the paper's estimator one slice's value
                 // varies with its angle on tilted surfaces (the weighted
                 // form cancelled that), so the means differ by that
-                // sampling; measured 4.5/255 with engine normals.
+                // sampling; measured 4.1/255 with engine normals, 6.8% of
+                // texels over 16/255 since slices are uniform around the
+                // view vector (their estimates spread more on a tilted
+                // surface than screen-uniform slices did).
                 6.0 * UNIT,
                 Bound::Outliers {
                     over: 16.0 * UNIT,
-                    share: 0.06,
+                    share: 0.08,
                 },
             )
         })

@@ -191,9 +191,20 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
                 ),
             };
             let (mut vis, mut wsum) = (0.0f32, 0.0f32);
+            let slice_x = (Vec3::X - v * v.x).normalize();
+            let slice_y = v.cross(slice_x);
             for slice in 0..slices {
                 let phi = (slice as f32 + noise.x) / slices as f32 * PI;
-                let omega = Vec2::new(phi.cos(), -phi.sin());
+                // Uniform in angle around v, marched along that direction's
+                // image on screen, as glsl/gtao.comp does.
+                let slice_3d = slice_x * phi.cos() - slice_y * phi.sin();
+                let towards = if cam.is_orthographic() {
+                    slice_3d
+                } else {
+                    slice_3d - c * (slice_3d.z / c.z)
+                };
+                let omega =
+                    Vec2::new(towards.x * px[0].signum(), towards.y * py[0].signum()).normalize();
                 let dir = Vec3::new(omega.x * px[0].signum(), omega.y * py[0].signum(), 0.0);
                 let ortho = dir - dir.dot(v) * v;
                 let axis = ortho.cross(v).normalize();
@@ -212,32 +223,21 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
                 for step in 0..steps {
                     let t = (step as f32 + noise.y) / steps as f32;
                     let t = t.powf(s.sample_distribution_power) + min_s;
-                    let offset = (omega * (t * r_px)).round();
+                    let offset = omega * (t * r_px);
                     let len_px = offset.length();
                     let mip = ((len_px.max(1.0).log2() - s.depth_mip_sampling_offset) as i32)
                         .clamp(0, pyr.levels.len() as i32 - 1)
                         as usize;
                     for side in 0..2 {
-                        let sp = Vec2::new(x as f32, y as f32)
+                        let sp = Vec2::new(x as f32 + 0.5, y as f32 + 0.5)
                             + if side == 0 { offset } else { -offset };
-                        let sq = (
-                            (sp.x as i32).clamp(0, w as i32 - 1),
-                            (sp.y as i32).clamp(0, h as i32 - 1),
-                        );
-                        if sq == (x, y) {
+                        if sp.x < 0.0 || sp.y < 0.0 || sp.x >= w as f32 || sp.y >= h as f32 {
                             continue;
                         }
-                        let (mw, mh) = pyr.size(mip);
-                        let mq = (
-                            (sq.0 >> mip).min(mw as i32 - 1),
-                            (sq.1 >> mip).min(mh as i32 - 1),
-                        );
-                        let sz = pyr.at(mip, mq.0, mq.1);
-                        if sz.is_infinite() {
+                        let Some((at, sz)) = tap_depth(pyr, mip, sp) else {
                             continue;
-                        }
-                        let delta =
-                            position_at(Vec2::new(sq.0 as f32 + 0.5, sq.1 as f32 + 0.5), sz) - c;
+                        };
+                        let delta = position_at(at, sz) - c;
                         let d_len = delta.length();
                         let fall_len = Vec3::new(
                             delta.x,
@@ -270,6 +270,53 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
         }
     }
     out
+}
+
+/// Largest far / near ratio of the four depths around a tap that is still
+/// interpolated (glsl/gtao.comp's GTAO_INTERPOLATION_SPREAD).
+pub const INTERPOLATION_SPREAD: f32 = 1.25;
+
+/// Where a tap at pixel-centre coordinates `sp` lands and its view
+/// distance: at level 0, 1 / z interpolated between the four texel centres
+/// around it (exact on a plane) unless they straddle a depth edge; there,
+/// and at coarser levels, the texel under it. `None` for the sky.
+fn tap_depth(pyr: &Pyramid, mip: usize, sp: Vec2) -> Option<(Vec2, f32)> {
+    if mip == 0 {
+        let base = (sp - 0.5).floor();
+        let (bx, by) = (base.x as i32, base.y as i32);
+        // (i0, j0), (i1, j0), (i0, j1), (i1, j1); the sampler clamps to the edge.
+        let z = [
+            pyr.at(0, bx, by),
+            pyr.at(0, bx + 1, by),
+            pyr.at(0, bx, by + 1),
+            pyr.at(0, bx + 1, by + 1),
+        ];
+        let lo = z.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = z.iter().copied().fold(0.0, f32::max);
+        if hi.is_finite() && hi <= lo * INTERPOLATION_SPREAD {
+            let t = sp - 0.5 - base;
+            let iz = z.map(|v| 1.0 / v);
+            let upper = iz[0] + (iz[1] - iz[0]) * t.x;
+            let lower = iz[2] + (iz[3] - iz[2]) * t.x;
+            return Some((sp, 1.0 / (upper + (lower - upper) * t.y)));
+        }
+    }
+    let (sx, sy) = (sp.x as i32, sp.y as i32);
+    let (mw, mh) = pyr.size(mip);
+    let sz = pyr.at(
+        mip,
+        (sx >> mip).min(mw as i32 - 1),
+        (sy >> mip).min(mh as i32 - 1),
+    );
+    if sz.is_infinite() {
+        return None;
+    }
+    let at = if mip == 0 {
+        Vec2::new(sx as f32 + 0.5, sy as f32 + 0.5)
+    } else {
+        sp
+    };
+    Some((at, sz))
 }
 
 /// The denoiser's last step on one denoised value (visibility halved, as

@@ -88,8 +88,9 @@ pub struct GtaoSettings {
     /// How much faster thin occluders (large depth difference) fade. Default 0.
     pub thin_occluder_compensation: f32,
     /// Power applied to the final visibility: the contrast that matches a
-    /// definition of AO. Default 2.2 (XeGTAO's), calibrated to the
-    /// hard-cutoff definition; see [`GtaoSettings::calibrate_for`].
+    /// definition of AO. Default 1.4, calibrated to the hard-cutoff
+    /// definition (XeGTAO's default, 2.2, over-darkens once open ground is
+    /// unbiased); see [`GtaoSettings::calibrate_for`].
     pub final_value_power: f32,
     /// Pixels of offset below which the depth MIP 0 is used (log2 scale). Default 3.3.
     pub depth_mip_sampling_offset: f32,
@@ -113,15 +114,15 @@ impl GtaoSettings {
         self.radius * self.radius_multiplier
     }
 
-    /// The final power that matches `falloff`'s definition of AO, measured
-    /// with the quality tool on its six scenes (320x180, 64 spp, R = 0.5):
-    /// 2.2 against the hard cutoff (XeGTAO's reference and default), 1.0
+    /// The final power that matches `falloff`'s definition of AO, fitted
+    /// with the quality tool over all eleven shared scenes (320x180, 64 spp,
+    /// R = 0.5) and checked by leaving each scene out in turn (README, GTAO):
+    /// 1.4 against the hard cutoff (XeGTAO's reference), 1.0
     /// against the quadratic falloff, which is lighter. The radius
-    /// multiplier is the same for both (1.457 was best or within 0.1 dB of
-    /// it for each).
+    /// multiplier is the same for both.
     pub fn calibrated_final_power(falloff: Falloff) -> f32 {
         match falloff {
-            Falloff::Hard => 2.2,
+            Falloff::Hard => 1.4,
             Falloff::Quadratic => 1.0,
         }
     }
