@@ -381,6 +381,10 @@ impl AoSettings {
             AoSettings::Gtao(_) => &[
                 "radius",
                 "radius_multiplier",
+                "falloff_range",
+                "sample_distribution_power",
+                "thin_occluder_compensation",
+                "depth_mip_sampling_offset",
                 "final_value_power",
                 "denoise_passes",
                 "mode",
@@ -417,6 +421,16 @@ impl AoSettings {
             }
             (AoSettings::Gtao(s), "radius_multiplier") => {
                 s.radius_multiplier = parse_value(name, value)?
+            }
+            (AoSettings::Gtao(s), "falloff_range") => s.falloff_range = parse_value(name, value)?,
+            (AoSettings::Gtao(s), "sample_distribution_power") => {
+                s.sample_distribution_power = parse_value(name, value)?
+            }
+            (AoSettings::Gtao(s), "thin_occluder_compensation") => {
+                s.thin_occluder_compensation = parse_value(name, value)?
+            }
+            (AoSettings::Gtao(s), "depth_mip_sampling_offset") => {
+                s.depth_mip_sampling_offset = parse_value(name, value)?
             }
             (AoSettings::Gtao(s), "mode") => {
                 s.mode = match value {
