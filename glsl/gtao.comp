@@ -211,17 +211,16 @@ void main() {
         vec3 towards = ORTHOGRAPHIC ? slice_3d : slice_3d - c * (slice_3d.z / c.z);
         vec2 omega = normalize(vec2(towards.x * sign(pc.px.x), towards.y * sign(pc.py.x)));
         slice_dir = vkao_rotate(slice_dir, slice_turn);
-        // The view-space direction of the screen direction omega: the signs of
-        // P00 and P11 say which way view x and y run on screen.
-        vec3 dir = vec3(omega.x * sign(pc.px.x), omega.y * sign(pc.py.x), 0.0);
-        vec3 ortho_dir = dir - dot(dir, v) * v;
-        vec3 axis = normalize(cross(ortho_dir, v));
+        // slice_3d is the slice's direction perpendicular to v (the march's
+        // image on screen projected back off v), and both are unit and
+        // perpendicular, so the slice plane's normal needs no normalising.
+        vec3 axis = cross(slice_3d, v);
         vec3 proj_n = n - axis * dot(n, axis);
         float proj_len = length(proj_n);
         if (proj_len < 1e-4) {
             continue;
         }
-        float sign_n = sign(dot(ortho_dir, proj_n));
+        float sign_n = sign(dot(slice_3d, proj_n));
         float cos_n = clamp(dot(proj_n, v) / proj_len, -1.0, 1.0);
         float n_angle = sign_n * acos(cos_n);
         // sin(±acos(c)) = ±sqrt(1 − c²).
@@ -251,7 +250,6 @@ void main() {
                 }
                 vec2 at = sp;
                 float sz;
-                bool interpolated = false;
                 if (mip == 0) {
                     // On a plane 1 / z is linear on screen, so interpolating
                     // it between the four texel centres around the point puts
@@ -264,23 +262,24 @@ void main() {
                     vec4 g = textureGather(depth_mips, (base + 1.0) * vkao_inv_size, 0); // (i0,j1) (i1,j1) (i1,j0) (i0,j0)
                     float lo = min(min(g.x, g.y), min(g.z, g.w));
                     float hi = max(max(g.x, g.y), max(g.z, g.w));
+                    vec2 t = sp - 0.5 - base;
                     if (!isinf(hi) && hi <= lo * GTAO_INTERPOLATION_SPREAD) {
-                        vec2 t = sp - 0.5 - base;
                         vec4 iz = 1.0 / g;
                         float upper = mix(iz.w, iz.z, t.x);
                         float lower = mix(iz.x, iz.y, t.x);
                         sz = 1.0 / mix(upper, lower, t.y);
-                        interpolated = true;
+                    } else {
+                        // The gathered texel under the point (t ≥ 0.5 on an
+                        // axis: the second of the pair), at its own centre.
+                        bvec2 second = greaterThanEqual(t, vec2(0.5));
+                        sz = second.y ? (second.x ? g.y : g.x) : (second.x ? g.z : g.w);
+                        at = base + vec2(second) + 0.5;
                     }
+                } else {
+                    sz = texelFetch(depth_mips, min(ivec2(sp) >> mip, mip_lim), mip).r;
                 }
-                if (!interpolated) {
-                    ivec2 sq = ivec2(sp);
-                    ivec2 mq = min(sq >> mip, mip_lim);
-                    sz = texelFetch(depth_mips, mq, mip).r;
-                    if (isinf(sz)) {
-                        continue;
-                    }
-                    at = mip == 0 ? vec2(sq) + 0.5 : sp;
+                if (isinf(sz)) {
+                    continue;
                 }
                 vec3 delta = tap_position(at, sz, inv_p) - c;
                 float fall_len = length(vec3(delta.xy, delta.z * (1.0 + pc.shape.x)));
@@ -316,8 +315,7 @@ void main() {
         // that frame's -z axis becomes the view vector.
         float t0 = (6.0 * sin(h0 - n_angle) - sin(3.0 * h0 - n_angle) + 6.0 * sin(h1 - n_angle) - sin(3.0 * h1 - n_angle) + 16.0 * sin(n_angle) - 3.0 * (sin(h0 + n_angle) + sin(h1 + n_angle))) / 12.0;
         float t1 = (-cos(3.0 * h0 - n_angle) - cos(3.0 * h1 - n_angle) + 8.0 * cos(n_angle) - 3.0 * (cos(h0 + n_angle) + cos(h1 + n_angle))) / 12.0;
-        vec3 along = normalize(ortho_dir);
-        bent += (along * t0 + v * t1) * proj_len;
+        bent += (slice_3d * t0 + v * t1) * proj_len;
 #endif
     }
     // The paper's estimator: the mean over slices of |n̂|·(arc0 + arc1),

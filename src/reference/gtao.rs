@@ -205,15 +205,15 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
                 };
                 let omega =
                     Vec2::new(towards.x * px[0].signum(), towards.y * py[0].signum()).normalize();
-                let dir = Vec3::new(omega.x * px[0].signum(), omega.y * py[0].signum(), 0.0);
-                let ortho = dir - dir.dot(v) * v;
-                let axis = ortho.cross(v).normalize();
+                // Unit and perpendicular to v, so their cross is the unit
+                // normal of the slice plane.
+                let axis = slice_3d.cross(v);
                 let proj_n = n - axis * n.dot(axis);
                 let proj_len = proj_n.length();
                 if proj_len < 1e-4 {
                     continue;
                 }
-                let sign_n = ortho.dot(proj_n).signum();
+                let sign_n = slice_3d.dot(proj_n).signum();
                 let cos_n = (proj_n.dot(v) / proj_len).clamp(-1.0, 1.0);
                 let n_angle = sign_n * cos_n.acos();
                 // cos(n ± π/2) = ∓sin(n), as the shader computes them.
@@ -293,30 +293,26 @@ fn tap_depth(pyr: &Pyramid, mip: usize, sp: Vec2) -> Option<(Vec2, f32)> {
         ];
         let lo = z.iter().copied().fold(f32::INFINITY, f32::min);
         let hi = z.iter().copied().fold(0.0, f32::max);
+        let t = sp - 0.5 - base;
         if hi.is_finite() && hi <= lo * INTERPOLATION_SPREAD {
-            let t = sp - 0.5 - base;
             let iz = z.map(|v| 1.0 / v);
             let upper = iz[0] + (iz[1] - iz[0]) * t.x;
             let lower = iz[2] + (iz[3] - iz[2]) * t.x;
             return Some((sp, 1.0 / (upper + (lower - upper) * t.y)));
         }
+        // The texel under the point, at its own centre.
+        let (second_x, second_y) = (t.x >= 0.5, t.y >= 0.5);
+        let sz = z[usize::from(second_x) + 2 * usize::from(second_y)];
+        let at = base + Vec2::new(f32::from(u8::from(second_x)), f32::from(u8::from(second_y)));
+        return (!sz.is_infinite()).then_some((at + 0.5, sz));
     }
-    let (sx, sy) = (sp.x as i32, sp.y as i32);
     let (mw, mh) = pyr.size(mip);
     let sz = pyr.at(
         mip,
-        (sx >> mip).min(mw as i32 - 1),
-        (sy >> mip).min(mh as i32 - 1),
+        ((sp.x as i32) >> mip).min(mw as i32 - 1),
+        ((sp.y as i32) >> mip).min(mh as i32 - 1),
     );
-    if sz.is_infinite() {
-        return None;
-    }
-    let at = if mip == 0 {
-        Vec2::new(sx as f32 + 0.5, sy as f32 + 0.5)
-    } else {
-        sp
-    };
-    Some((at, sz))
+    (!sz.is_infinite()).then_some((sp, sz))
 }
 
 /// The denoiser's last step on one denoised value (visibility halved, as
