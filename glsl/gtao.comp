@@ -71,7 +71,7 @@ float vkao_depth_at(ivec2 q) {
 #include "common/normals.glsl"
 
 const float PI = 3.14159265359;
-// Largest far / near ratio of the four depths around a tap that is still
+// Largest far / near ratio of the two depths around a tap that is still
 // interpolated (reference::gtao::INTERPOLATION_SPREAD).
 const float GTAO_INTERPOLATION_SPREAD = 1.25;
 const float HALF_PI = 1.57079632679;
@@ -160,6 +160,7 @@ void main() {
     vec3 slice_x = normalize(vec3(1.0, 0.0, 0.0) - v * v.x);
     vec3 slice_y = cross(v, slice_x);
     vec2 size_f = vec2(vkao_size);
+    vec2 centre = vec2(p) + 0.5;
     int top_mip = textureQueryLevels(depth_mips) - 1;
     // A step's MIP level is clamp(int(log2(max(|offset|, 1)) − offset_bias),
     // 0, top_mip): level k from |offset| ≥ 2^(k + bias) on. Comparing the
@@ -210,6 +211,9 @@ void main() {
         vec3 slice_3d = slice_x * slice_dir.x - slice_y * slice_dir.y;
         vec3 towards = ORTHOGRAPHIC ? slice_3d : slice_3d - c * (slice_3d.z / c.z);
         vec2 omega = normalize(vec2(towards.x * sign(pc.px.x), towards.y * sign(pc.py.x)));
+        // The march's major screen axis, and the slice's slope against it.
+        bool x_major = abs(omega.x) >= abs(omega.y);
+        float slope = x_major ? omega.y / omega.x : omega.x / omega.y;
         slice_dir = vkao_rotate(slice_dir, slice_turn);
         // slice_3d is the slice's direction perpendicular to v (the march's
         // image on screen projected back off v), and both are unit and
@@ -244,36 +248,37 @@ void main() {
             for (int side = 0; side < 2; ++side) {
                 // The tap point itself, in pixel-centre coordinates; off
                 // screen there is nothing to see.
-                vec2 sp = vec2(p) + 0.5 + (side == 0 ? offset : -offset);
+                vec2 sp = centre + (side == 0 ? offset : -offset);
                 if (any(lessThan(sp, vec2(0.0))) || any(greaterThanEqual(sp, size_f))) {
                     continue;
                 }
                 vec2 at = sp;
                 float sz;
-                if (mip == 0) {
-                    // On a plane 1 / z is linear on screen, so interpolating
-                    // it between the four texel centres around the point puts
-                    // the tap on the surface; across a depth edge (a spread
-                    // of more than 25%) it would float between the two
-                    // surfaces, so there the nearest texel's own point is used.
-                    // Gathered at the corner the four share, so that the
-                    // sampler's rounding cannot pick another quad.
-                    vec2 base = floor(sp - 0.5);
-                    vec4 g = textureGather(depth_mips, (base + 1.0) * vkao_inv_size, 0); // (i0,j1) (i1,j1) (i1,j0) (i0,j0)
-                    float lo = min(min(g.x, g.y), min(g.z, g.w));
-                    float hi = max(max(g.x, g.y), max(g.z, g.w));
-                    vec2 t = sp - 0.5 - base;
-                    if (!isinf(hi) && hi <= lo * GTAO_INTERPOLATION_SPREAD) {
-                        vec4 iz = 1.0 / g;
-                        float upper = mix(iz.w, iz.z, t.x);
-                        float lower = mix(iz.x, iz.y, t.x);
-                        sz = 1.0 / mix(upper, lower, t.y);
+                if (step == 0) {
+                    // The nearest tap, a pixel or two out, where half a
+                    // pixel of depth mismatch tilts its horizon most: at
+                    // the centre of the pixel column (row, for a mostly
+                    // vertical slice) the point is in, exactly on the slice,
+                    // with the depth interpolated between the two pixels of
+                    // that column around it (on a plane's surface). Across a
+                    // depth edge (a spread of more than 25%) it would float
+                    // between the two surfaces, so there the nearer pixel's
+                    // own point is used. Farther taps read the texel under
+                    // the point: a second fetch each cost a third more time.
+                    float major = floor(x_major ? sp.x : sp.y) + 0.5;
+                    float minor = (x_major ? centre.y : centre.x) + (major - (x_major ? centre.x : centre.y)) * slope;
+                    float first = floor(minor - 0.5);
+                    float t = minor - 0.5 - first;
+                    ivec2 q0 = ivec2(x_major ? vec2(major, first) : vec2(first, major));
+                    ivec2 q1 = q0 + (x_major ? ivec2(0, 1) : ivec2(1, 0));
+                    float z0 = texelFetch(depth_mips, clamp(q0 >> mip, ivec2(0), mip_lim), mip).r;
+                    float z1 = texelFetch(depth_mips, clamp(q1 >> mip, ivec2(0), mip_lim), mip).r;
+                    if (!isinf(max(z0, z1)) && max(z0, z1) <= min(z0, z1) * GTAO_INTERPOLATION_SPREAD) {
+                        sz = mix(z0, z1, t);
+                        at = x_major ? vec2(major, minor) : vec2(minor, major);
                     } else {
-                        // The gathered texel under the point (t ≥ 0.5 on an
-                        // axis: the second of the pair), at its own centre.
-                        bvec2 second = greaterThanEqual(t, vec2(0.5));
-                        sz = second.y ? (second.x ? g.y : g.x) : (second.x ? g.z : g.w);
-                        at = base + vec2(second) + 0.5;
+                        sz = t < 0.5 ? z0 : z1;
+                        at = vec2(t < 0.5 ? q0 : q1) + 0.5;
                     }
                 } else {
                     sz = texelFetch(depth_mips, min(ivec2(sp) >> mip, mip_lim), mip).r;

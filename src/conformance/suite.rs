@@ -935,6 +935,19 @@ fn gtao_reference(
     s: &GtaoSettings,
     frame: u32,
 ) -> (rg::Pyramid, Vec<[f32; 2]>) {
+    gtao_reference_with(gtao, inp, normals, s, frame, rg::gtao)
+}
+
+/// [`gtao_reference`] with the twin's main pass given: `rg::gtao_unstored`
+/// for what the shader holds before its RG8 store.
+fn gtao_reference_with(
+    gtao: &Gtao,
+    inp: &Input,
+    normals: Option<&Normals>,
+    s: &GtaoSettings,
+    frame: u32,
+    main_pass: fn(&rg::GtaoInputs<'_>, &GtaoSettings) -> Vec<[f32; 2]>,
+) -> (rg::Pyramid, Vec<[f32; 2]>) {
     let pyramid = rg::prefilter(
         &inp.camera,
         &inp.hw,
@@ -944,7 +957,7 @@ fn gtao_reference(
         s.effective_radius() * s.falloff_range,
     );
     let noise = gtao.noise_texture();
-    let raw = rg::gtao(
+    let raw = main_pass(
         &rg::GtaoInputs {
             camera: &inp.camera,
             depth: &inp.hw,
@@ -1077,9 +1090,12 @@ fn gtao_bent(gpu: &Gpu) -> Vec<Comparison> {
             export_for_readback(&mut g, o);
             export_for_readback(&mut g, b);
             execute(gpu, g);
-            let (_, want) = gtao_reference(&gtao, &inp, normals.as_ref(), &s, 0);
             // The alpha is the pixel's visibility as shown: clamped and
-            // raised to the final power (the twin's raw value is halved).
+            // raised to the final power from the value the shader holds,
+            // not the 8-bit one it stores (the twin's raw value is halved);
+            // powering the stored value put the mean 0.9/255 off at 2.2.
+            let (_, want) =
+                gtao_reference_with(&gtao, &inp, normals.as_ref(), &s, 0, rg::gtao_unstored);
             let want: Vec<f32> = want.iter().map(|t| unorm8(rg::finish(t[0], &s))).collect();
             Comparison::abs(
                 format!(
@@ -1088,14 +1104,10 @@ fn gtao_bent(gpu: &Gpu) -> Vec<Comparison> {
                 ),
                 &visibility(&bent),
                 &want,
-                UNIT,
-                // A tap whose four depths sit at the interpolation guard's
-                // 25% spread can take the other branch on the device than
-                // in the twin (one texel of 3072 measured at 28/255).
-                Bound::Outliers {
-                    over: 16.0 * UNIT,
-                    share: 0.005,
-                },
+                // Measured 0.07/255 mean and 3/255 at most: a quarter of a
+                // step and twice the worst texel.
+                0.25 * UNIT,
+                Bound::Max(6.0 * UNIT),
             )
         })
         .collect()
@@ -1170,10 +1182,9 @@ fn gtao_temporal(gpu: &Gpu) -> Vec<Comparison> {
                 // frame 0's: with the paper's estimator one slice's value
                 // varies with its angle on tilted surfaces (the weighted
                 // form cancelled that), so the means differ by that
-                // sampling; measured 4.1/255 with engine normals, 6.8% of
+                // sampling; measured 4.1/255 with engine normals, 7.1% of
                 // texels over 16/255 since slices are uniform around the
-                // view vector (their estimates spread more on a tilted
-                // surface than screen-uniform slices did).
+                // view vector (5.2% before).
                 6.0 * UNIT,
                 Bound::Outliers {
                     over: 16.0 * UNIT,

@@ -117,6 +117,16 @@ pub struct GtaoInputs<'a> {
 
 /// The main pass: (visibility, packed edges) per pixel, as RG8 stores them.
 pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
+    let mut out = gtao_unstored(inp, s);
+    for texel in &mut out {
+        texel[0] = unorm8(texel[0]);
+    }
+    out
+}
+
+/// The main pass before its RG8 store: the halved visibility as the shader
+/// holds it when it writes the bent-normal image's alpha.
+pub fn gtao_unstored(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
     let cam = inp.camera;
     let (w, h) = (inp.pyramid.width, inp.pyramid.height);
     let (slices, steps) = s.quality.slices_steps();
@@ -229,12 +239,13 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
                         .clamp(0, pyr.levels.len() as i32 - 1)
                         as usize;
                     for side in 0..2 {
-                        let sp = Vec2::new(x as f32 + 0.5, y as f32 + 0.5)
-                            + if side == 0 { offset } else { -offset };
+                        let centre = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                        let sp = centre + if side == 0 { offset } else { -offset };
                         if sp.x < 0.0 || sp.y < 0.0 || sp.x >= w as f32 || sp.y >= h as f32 {
                             continue;
                         }
-                        let Some((at, sz)) = tap_depth(pyr, mip, sp) else {
+                        let Some((at, sz)) = tap_depth(pyr, mip, step == 0, sp, centre, omega)
+                        else {
                             continue;
                         };
                         let delta = position_at(at, sz) - c;
@@ -266,53 +277,77 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
             // The paper's estimator, stored halved and unclamped up to 2,
             // as glsl/gtao.comp does; `finish` clamps and raises it.
             let vis = if wsum > 0.0 { vis / slices as f32 } else { 1.0 };
-            out.push([unorm8(0.5 * vis.min(2.0)), e]);
+            out.push([0.5 * vis.min(2.0), e]);
         }
     }
     out
 }
 
-/// Largest far / near ratio of the four depths around a tap that is still
+/// Largest far / near ratio of the two depths around a tap that is still
 /// interpolated (glsl/gtao.comp's GTAO_INTERPOLATION_SPREAD).
 pub const INTERPOLATION_SPREAD: f32 = 1.25;
 
-/// Where a tap at pixel-centre coordinates `sp` lands and its view
-/// distance: at level 0, 1 / z interpolated between the four texel centres
-/// around it (exact on a plane) unless they straddle a depth edge; there,
-/// and at coarser levels, the texel under it. `None` for the sky.
-fn tap_depth(pyr: &Pyramid, mip: usize, sp: Vec2) -> Option<(Vec2, f32)> {
-    if mip == 0 {
-        let base = (sp - 0.5).floor();
-        let (bx, by) = (base.x as i32, base.y as i32);
-        // (i0, j0), (i1, j0), (i0, j1), (i1, j1); the sampler clamps to the edge.
-        let z = [
-            pyr.at(0, bx, by),
-            pyr.at(0, bx + 1, by),
-            pyr.at(0, bx, by + 1),
-            pyr.at(0, bx + 1, by + 1),
-        ];
-        let lo = z.iter().copied().fold(f32::INFINITY, f32::min);
-        let hi = z.iter().copied().fold(0.0, f32::max);
-        let t = sp - 0.5 - base;
-        if hi.is_finite() && hi <= lo * INTERPOLATION_SPREAD {
-            let iz = z.map(|v| 1.0 / v);
-            let upper = iz[0] + (iz[1] - iz[0]) * t.x;
-            let lower = iz[2] + (iz[3] - iz[2]) * t.x;
-            return Some((sp, 1.0 / (upper + (lower - upper) * t.y)));
-        }
-        // The texel under the point, at its own centre.
-        let (second_x, second_y) = (t.x >= 0.5, t.y >= 0.5);
-        let sz = z[usize::from(second_x) + 2 * usize::from(second_y)];
-        let at = base + Vec2::new(f32::from(u8::from(second_x)), f32::from(u8::from(second_y)));
-        return (!sz.is_infinite()).then_some((at + 0.5, sz));
-    }
+/// Where a tap at pixel-centre coordinates `sp` on the slice through
+/// `centre` with screen direction `omega` lands, and its view distance,
+/// as glsl/gtao.comp finds them. The nearest tap (`first_step`): at the
+/// centre of the pixel column (row, for a mostly vertical slice) the point
+/// is in, exactly on the slice, the depth interpolated between the two
+/// pixels of that column around it, unless they straddle a depth edge;
+/// there the nearer pixel's own point. Farther taps: the point itself with
+/// the depth of the texel under it. `None` for the sky.
+fn tap_depth(
+    pyr: &Pyramid,
+    mip: usize,
+    first_step: bool,
+    sp: Vec2,
+    centre: Vec2,
+    omega: Vec2,
+) -> Option<(Vec2, f32)> {
     let (mw, mh) = pyr.size(mip);
-    let sz = pyr.at(
-        mip,
-        ((sp.x as i32) >> mip).min(mw as i32 - 1),
-        ((sp.y as i32) >> mip).min(mh as i32 - 1),
-    );
-    (!sz.is_infinite()).then_some((sp, sz))
+    let texel = |x: i32, y: i32| {
+        pyr.at(
+            mip,
+            (x >> mip).clamp(0, mw as i32 - 1),
+            (y >> mip).clamp(0, mh as i32 - 1),
+        )
+    };
+    if !first_step {
+        let sz = texel(sp.x as i32, sp.y as i32);
+        return (!sz.is_infinite()).then_some((sp, sz));
+    }
+    let x_major = omega.x.abs() >= omega.y.abs();
+    let (u, cu, cw, slope) = if x_major {
+        (sp.x, centre.x, centre.y, omega.y / omega.x)
+    } else {
+        (sp.y, centre.y, centre.x, omega.x / omega.y)
+    };
+    let major = u.floor() + 0.5;
+    let minor = cw + (major - cu) * slope;
+    let first = (minor - 0.5).floor();
+    let t = minor - 0.5 - first;
+    let (q0, q1) = if x_major {
+        (
+            (major as i32, first as i32),
+            (major as i32, first as i32 + 1),
+        )
+    } else {
+        (
+            (first as i32, major as i32),
+            (first as i32 + 1, major as i32),
+        )
+    };
+    let (z0, z1) = (texel(q0.0, q0.1), texel(q1.0, q1.1));
+    let (lo, hi) = (z0.min(z1), z0.max(z1));
+    if hi.is_finite() && hi <= lo * INTERPOLATION_SPREAD {
+        let at = if x_major {
+            Vec2::new(major, minor)
+        } else {
+            Vec2::new(minor, major)
+        };
+        return Some((at, z0 + (z1 - z0) * t));
+    }
+    let (q, z) = if t < 0.5 { (q0, z0) } else { (q1, z1) };
+    (!z.is_infinite()).then_some((Vec2::new(q.0 as f32 + 0.5, q.1 as f32 + 0.5), z))
 }
 
 /// The denoiser's last step on one denoised value (visibility halved, as

@@ -437,9 +437,8 @@ fn temporal_gtao_converges_to_full_directional_and_rejects_disoccluded_history()
         e1 * 255.0,
         e * 255.0
     );
-    // Measured 0.51/255: the running mean's UNORM8 stores, one per frame.
     assert!(
-        e < 0.6 / 255.0,
+        e < 0.5 / 255.0,
         "after {slices} frames the temporal result differs by {} /255",
         e * 255.0
     );
