@@ -299,11 +299,13 @@ fn an_open_plane_is_unoccluded_at_every_elevation_with_the_default_settings() {
     // slices came out 0.973 where the plane faces the camera and 1.024 at
     // 5°), and taps rounded to whole pixels, which leave the slice and on a
     // plane seen at an angle lie above its horizon. Through the final power
-    // that was 0.942 (looking straight down) to 0.992. What is left is the
-    // 16-bit working depth and the 8-bit stores' rounding, 0.1-0.3% on the
-    // CPU twin; the bound leaves twice that. Low (one slice a pixel) is
-    // left out: its per-pixel estimate spreads widely at grazing angles and
-    // the clamp before the final power still darkens it (0.96 at 10°).
+    // that was 0.942 (looking straight down) to 0.992, 0.992 at 10°. Now
+    // 0.9946-0.9997 here: the farther taps read the texel under them, half
+    // a pixel off in depth, and the 16-bit working depth rounds. The bound
+    // sits below ultra at 10° (0.9946) and above the old estimator at every
+    // elevation. Low (one slice a pixel) is left out: its per-pixel
+    // estimate spreads widely at grazing angles and the clamp before the
+    // final power still darkens it (0.974 at 10°).
     let gpu = gpu();
     let gtao = Gtao::new(&gpu).unwrap();
     let (w, h) = (320u32, 180u32);
