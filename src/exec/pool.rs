@@ -1,5 +1,6 @@
 //! The transient pool: images and buffers kept across frames and handed to
-//! every plan transient of the same shape, freed after a few unused frames.
+//! every plan transient of the same shape, freed after a few unused frames
+//! or at once by [`GraphExecutor::trim`].
 
 use super::{GraphExecutor, RETIRE_AFTER_FRAMES};
 use crate::base::ImageDesc;
@@ -111,6 +112,40 @@ impl GraphExecutor {
         if let (Some(a), Ok(mut alloc)) = (e.allocation.take(), self.gpu.lock_allocator()) {
             let _ = alloc.free(a);
         }
+    }
+
+    /// Frees every pooled transient the last frame did not use, and returns
+    /// the bytes given back.
+    ///
+    /// The pool keeps each image and buffer a frame used for the frames
+    /// after it, so a graph that changes shape now and then reuses them;
+    /// one unused for 8 frames is freed on its own. After a resize, or
+    /// when a technique is switched off, the old sizes will not come back:
+    /// call this once the first frame at the new size has executed, and
+    /// their memory returns now. Waits for the frames before the last
+    /// (those that may still use what it frees), not for the last one; a
+    /// frame recorded into an engine's command buffer must have been
+    /// submitted by then.
+    pub fn trim(&mut self) -> Result<u64> {
+        let Some(last) = self.frame.checked_sub(1) else {
+            return Ok(0);
+        };
+        let slots = self.slots.len() as u64;
+        for back in 1..slots {
+            if let Some(f) = last.checked_sub(back) {
+                self.retire_slot((f % slots) as usize)?;
+            }
+        }
+        let (unused, keep): (Vec<PoolEntry>, Vec<PoolEntry>) = std::mem::take(&mut self.pool)
+            .into_iter()
+            .partition(|e| e.last_used < last);
+        self.pool = keep;
+        let mut freed = 0;
+        for e in unused {
+            freed += e.allocation.as_ref().map_or(0, |a| a.size());
+            self.destroy_entry(e);
+        }
+        Ok(freed)
     }
 
     /// Frees transients no frame has used for a while. The slot wait before
