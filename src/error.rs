@@ -193,6 +193,19 @@ pub enum GraphError {
         /// What to do about it.
         fix: &'static str,
     },
+    /// An import claims a state (its last use before the frame, or the use
+    /// it is exported for) that the resource was not created for.
+    #[error("imported '{resource}' {claim} {access:?}, which needs {missing} that it was not created with; claim the access it really has (Access::Nothing when its contents may be discarded) or create it with what is missing (see Access::info())")]
+    ImportedStateUnsupported {
+        /// The resource.
+        resource: String,
+        /// Which claim: the state before the frame or the exported one.
+        claim: &'static str,
+        /// The claimed access.
+        access: crate::base::Access,
+        /// What the resource lacks: a usage flag, a depth format, the kind.
+        missing: String,
+    },
     /// An access that makes no sense for the resource kind.
     #[error("pass '{pass}' declares {access:?} on '{resource}': {problem}")]
     BadAccess {

@@ -242,6 +242,10 @@ impl<'g, 'a> Compiler<'g, 'a> {
         let mut states = Vec::with_capacity(graph.resources.len());
         for r in &graph.resources {
             let initial = r.initial_access();
+            check_claimed_state(r, initial, "claims its last use before this frame was")?;
+            if let Some(export) = r.export {
+                check_claimed_state(r, export.access, "is exported for")?;
+            }
             let info = initial.info();
             let family = r.initial_family();
             if let Some(f) = family {
@@ -372,6 +376,59 @@ impl<'g, 'a> Compiler<'g, 'a> {
         }
         Ok(())
     }
+}
+
+/// An import's claimed state (before the frame, or after it through an
+/// export) against what the resource was created for: a barrier from or
+/// to a layout the image's usage does not allow is invalid Vulkan, which
+/// only the validation layer would otherwise find.
+fn check_claimed_state(
+    r: &ResourceDecl,
+    access: Access,
+    claim: &'static str,
+) -> Result<(), GraphError> {
+    if access == Access::Nothing {
+        return Ok(());
+    }
+    let info = access.info();
+    let refuse = |missing: String| GraphError::ImportedStateUnsupported {
+        resource: r.name.clone(),
+        claim,
+        access,
+        missing,
+    };
+    match &r.origin {
+        Origin::ImportedImage(i) => {
+            if !info.for_images {
+                return Err(refuse("an image state (it is a buffer access)".into()));
+            }
+            let lacking = info.image_usage & !i.usage;
+            if !lacking.is_empty() {
+                return Err(refuse(format!("usage {lacking:?}")));
+            }
+            let depth_access = matches!(
+                access,
+                Access::DepthAttachmentWrite | Access::DepthAttachmentRead
+            );
+            if depth_access && !is_depth_format(i.desc.format) {
+                return Err(refuse(format!(
+                    "a depth format ({:?} is not one)",
+                    i.desc.format
+                )));
+            }
+        }
+        Origin::ImportedBuffer(b) => {
+            if !info.for_buffers {
+                return Err(refuse("a buffer state (it is an image access)".into()));
+            }
+            let lacking = info.buffer_usage & !b.usage;
+            if !lacking.is_empty() {
+                return Err(refuse(format!("usage {lacking:?}")));
+            }
+        }
+        Origin::Transient => {}
+    }
+    Ok(())
 }
 
 /// Two accesses of one subresource by one pass, as one (same layout).
