@@ -1,9 +1,10 @@
 //! Regenerates spirv/ from glsl/ (the list in glsl/modules.txt).
 //!
 //! `cargo run --features shaderc --bin vkao-shaders` — writes every module,
-//! removes .spv files no longer listed, and prints what changed. Each module
+//! removes .spv files no longer listed, regenerates the checked-in shader
+//! interfaces (src/shader/generated/) and prints what changed. Each file
 //! is written whole or not at all, so a failed run never leaves a truncated
-//! .spv for `build.rs` to embed. A stdout closed by its reader drops the
+//! .spv for the library to embed. A stdout closed by its reader drops the
 //! remaining lines but not the work, like the examples: stopping at the
 //! closed pipe would leave modules unwritten behind a status of 0.
 
@@ -93,6 +94,10 @@ fn run() -> Result<(), Failure> {
                 say(format_args!("removed {}", p.display()))?;
             }
         }
+    }
+    let root = spirv.parent().unwrap_or(&spirv).to_path_buf();
+    for path in vkao::shader::codegen::write_generated(&root)? {
+        say(format_args!("updated {}", path.display()))?;
     }
     say(format_args!(
         "{} module(s) up to date in {}",

@@ -1,9 +1,11 @@
 //! SPIR-V, device-free: the modules embedded from spirv/, their
-//! reflection, their typed interfaces (generated from it at build time),
+//! reflection, their typed interfaces (generated from it by `codegen` and checked in),
 //! the registry of replacements and use counts, and (feature `shaderc`)
 //! compiling glsl/ again. Pipelines built from the modules are
 //! `exec`'s.
 
+#[cfg(feature = "codegen")]
+pub mod codegen;
 #[cfg(feature = "shaderc")]
 pub mod compile;
 pub mod interface;
@@ -19,7 +21,7 @@ pub use registry::{ModuleBytes, ShaderRegistry, ShaderUse};
 
 use crate::error::{Error, Result};
 
-include!(concat!(env!("OUT_DIR"), "/spirv_modules.rs"));
+include!("generated/modules.rs");
 
 /// The embedded SPIR-V of module `name` (a file stem in spirv/).
 pub fn module(name: &str) -> Result<&'static [u8]> {

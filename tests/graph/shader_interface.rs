@@ -297,3 +297,25 @@ fn variant_specific_bindings_come_from_their_own_branch() {
     let ao_out = layered.bindings.iter().find(|b| b.binding == 3).unwrap();
     assert!(ao_out.arrayed, "the LAYERED branch's image2DArray");
 }
+
+/// The checked-in interface (src/shader/generated/) is what the generator
+/// makes of spirv/ and glsl/ now: a shader changed without regenerating
+/// fails here, naming the file. `VKAO_UPDATE_GENERATED=1` rewrites them.
+#[test]
+fn generated_interface_is_fresh() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    if std::env::var_os("VKAO_UPDATE_GENERATED").is_some() {
+        vkao::shader::codegen::write_generated(root).expect("regenerate");
+    }
+    let generated = vkao::shader::codegen::generate(root).expect("generate");
+    for (name, text) in &generated.files {
+        let path = root.join(vkao::shader::codegen::GENERATED_DIR).join(name);
+        let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            on_disk == *text,
+            "{} is stale: regenerate it with `cargo run --features shaderc --bin vkao-shaders` \
+             (or VKAO_UPDATE_GENERATED=1 cargo test --features harness --test graph generated_interface)",
+            path.display()
+        );
+    }
+}

@@ -1,6 +1,5 @@
-//! Build-script code (included by build.rs, not part of the library):
-//! one module's interface, its reflected numbers joined to the GLSL names,
-//! with the checks that fail the build when they disagree.
+//! One module's interface: its reflected numbers joined to the GLSL names,
+//! with the checks that stop generation when they disagree.
 
 use super::*;
 
@@ -10,7 +9,6 @@ pub(crate) struct Described {
     pub(crate) entry: ManifestEntry,
     /// CamelCase variant of `Module`.
     pub(crate) variant: String,
-    pub(crate) bytes_path: PathBuf,
     pub(crate) bindings: Vec<BindingName>,
     pub(crate) specs: Vec<SpecName>,
     pub(crate) push: Option<Push>,
@@ -134,7 +132,6 @@ pub(crate) fn describe(entry: &ManifestEntry, glsl: &Glsl, spirv_dir: &Path) -> 
     Described {
         entry: entry.clone(),
         variant: camel(stem),
-        bytes_path,
         bindings,
         specs,
         push,

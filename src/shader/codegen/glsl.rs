@@ -1,5 +1,4 @@
-//! Build-script code (included by build.rs, not part of the library):
-//! reading the names of bindings, specialization constants and push-block
+//! Reading the names of bindings, specialization constants and push-block
 //! members out of a GLSL source and its includes.
 
 use super::*;

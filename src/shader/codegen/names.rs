@@ -1,4 +1,3 @@
-//! Build-script code (included by build.rs, not part of the library):
 //! Rust names and doc text for what the generator emits.
 
 use super::*;
