@@ -44,12 +44,24 @@ pub enum Error {
     },
 
     /// The device lacks a feature vkao needs.
-    #[error("device '{device}' lacks {feature}; vkao needs Vulkan 1.3 with synchronization2 and timeline semaphores")]
+    #[error("device '{device}' lacks {feature}, which vkao needs (gpu::device_requirements lists all it uses); pick another device")]
     MissingFeature {
         /// Device name.
         device: String,
         /// The feature that is missing.
         feature: &'static str,
+    },
+
+    /// An engine's instance or device was created without something vkao
+    /// uses (see `gpu::device_requirements`); nothing was made on it.
+    #[error(
+        "the engine's instance or device does not have {what} enabled, which vkao uses; {fix}"
+    )]
+    NotEnabled {
+        /// The feature (struct and field), extension or version.
+        what: String,
+        /// How to enable it.
+        fix: String,
     },
 
     /// An image description the device cannot make; it was refused before
@@ -193,14 +205,12 @@ pub enum GraphError {
         /// What to do about it.
         fix: &'static str,
     },
-    /// An import claims a state (its last use before the frame, or the use
-    /// it is exported for) that the resource was not created for.
-    #[error("imported '{resource}' {claim} {access:?}, which needs {missing} that it was not created with; claim the access it really has (Access::Nothing when its contents may be discarded) or create it with what is missing (see Access::info())")]
+    /// An import claims its last use before the frame was an access the
+    /// resource was not created for.
+    #[error("imported '{resource}' claims its last use before this frame was {access:?}, which needs {missing} that it was not created with; claim the access it really had (Access::Nothing when its contents may be discarded) or create it with what is missing (see Access::info())")]
     ImportedStateUnsupported {
         /// The resource.
         resource: String,
-        /// Which claim: the state before the frame or the exported one.
-        claim: &'static str,
         /// The claimed access.
         access: crate::base::Access,
         /// What the resource lacks: a usage flag, a depth format, the kind.

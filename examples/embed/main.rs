@@ -70,6 +70,8 @@ struct Engine {
     family: u32,
     queue: vk::Queue,
     allocator: Arc<Mutex<Allocator>>,
+    /// What the device was created with, for vkao to check.
+    enabled: vkao::gpu::EnabledFeatures,
     pool: vk::CommandPool,
     /// The engine's lock around its queue: its own submissions take it,
     /// and vkao takes it through `ExternalDevice::queue_lock`.
@@ -143,6 +145,10 @@ impl Engine {
             .push_next(&mut f13);
         let device = unsafe { instance.create_device(physical, &info, None) }
             .map_err(vkerr("vkCreateDevice"))?;
+        // SAFETY: `info` is the create info the device was just made with.
+        let enabled = unsafe {
+            vkao::gpu::EnabledFeatures::from_device_create_info(vk::API_VERSION_1_3, &info)
+        };
         let queue = unsafe { device.get_device_queue(family, 0) };
         let allocator = Allocator::new(&gpu_allocator::vulkan::AllocatorCreateDesc {
             instance: instance.clone(),
@@ -171,6 +177,7 @@ impl Engine {
             family,
             queue,
             allocator: Arc::new(Mutex::new(allocator)),
+            enabled,
             pool,
             queue_lock: Arc::new(Mutex::new(())),
         })
@@ -825,6 +832,7 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
             },
             compute: None,
             allocator: e.allocator.clone(),
+            enabled: e.enabled.clone(),
             debug_utils: true,
             queue_lock: Some({
                 let lock = e.queue_lock.clone();

@@ -121,6 +121,7 @@ impl Gpu {
                         unsafe { instance.get_physical_device_properties(physical) }.api_version,
                         config.api_version_limit,
                     ),
+                    true,
                 ) {
                     Ok(s) => s,
                     Err(e) => {
@@ -188,14 +189,12 @@ impl Gpu {
     pub fn from_external(ext: ExternalDevice) -> Result<Self> {
         // Before anything is made on the engine's instance, so a refusal
         // leaves nothing behind.
+        let checked = requirements::check_external(&ext)?;
         let sync2 = Sync2Commands::load(
             &ext.instance,
             &ext.device,
-            unsafe {
-                ext.instance
-                    .get_physical_device_properties(ext.physical_device)
-            }
-            .api_version,
+            checked.api_version,
+            checked.dynamic_rendering,
         )?;
         let log = ValidationLog::default();
         let debug_instance = ext
@@ -439,6 +438,12 @@ pub(super) fn unusable_reason(
     }
     if !timeline {
         return Some("lacks timeline semaphores".into());
+    }
+    if let Some(f) = STORAGE_FORMATS
+        .iter()
+        .find(|&&f| !requirements::supports_storage(instance, pd, f))
+    {
+        return Some(format!("cannot use {f:?} as a storage image"));
     }
     for e in extra {
         let want = e.to_string_lossy();

@@ -14,7 +14,11 @@ mod sync2;
 
 use sync2::*;
 mod pipeline_cache;
+mod requirements;
 pub use memory::{one_shot, Buffer, Image};
+pub use requirements::{
+    device_requirements, DeviceRequirements, EnabledFeatures, FeatureRequirement, STORAGE_FORMATS,
+};
 pub use select::{choose as choose_device, Candidate};
 pub use validation::{ValidationLog, ValidationReport};
 
@@ -135,11 +139,13 @@ pub struct ExternalDevice {
     pub instance: ash::Instance,
     /// The physical device.
     pub physical_device: vk::PhysicalDevice,
-    /// The device; it must have synchronization2, dynamic rendering and
-    /// timeline semaphores on (as Vulkan 1.3 features, or on a 1.2 device
-    /// or instance through VK_KHR_synchronization2 and
-    /// VK_KHR_dynamic_rendering).
+    /// The device, created with what [`device_requirements`] lists
+    /// enabled (`enabled` says what was).
     pub device: ash::Device,
+    /// What the instance and device were created with: Vulkan cannot be
+    /// asked, so [`Gpu::from_external`] checks this declaration and
+    /// refuses a device without what vkao uses, naming the feature.
+    pub enabled: EnabledFeatures,
     /// The graphics queue vkao submits graphics-lane work to.
     pub graphics: Queue,
     /// A distinct compute queue for the async lane, if the engine has one.
@@ -147,7 +153,8 @@ pub struct ExternalDevice {
     /// The engine's allocator; vkao allocates its transients from it.
     pub allocator: Arc<Mutex<Allocator>>,
     /// Whether the instance has VK_EXT_debug_utils enabled (for names,
-    /// labels and vkao's own message counter).
+    /// labels and vkao's own message counter). `true` on an instance
+    /// without it is refused with [`Error::NotEnabled`].
     pub debug_utils: bool,
     /// The engine's queue lock, when the engine submits to the same queues
     /// from other threads; `None` when only vkao's own lock is needed (the
@@ -262,19 +269,29 @@ impl Gpu {
     ) {
         (self.0.sync2.write_timestamp2)(cmd, stage, pool, query)
     }
-    /// vkCmdBeginRendering (or its KHR twin).
+    /// Whether the device has dynamic rendering on, which only the
+    /// harness's G-buffer pass uses.
+    pub fn has_dynamic_rendering(&self) -> bool {
+        self.0.sync2.rendering.is_some()
+    }
+    /// vkCmdBeginRendering (or its KHR twin); records nothing on a device
+    /// without dynamic rendering (check [`Gpu::has_dynamic_rendering`]).
     ///
     /// # Safety
     /// As the Vulkan command.
     pub unsafe fn cmd_begin_rendering(&self, cmd: vk::CommandBuffer, info: &vk::RenderingInfo) {
-        (self.0.sync2.begin_rendering)(cmd, info)
+        if let Some((begin, _)) = self.0.sync2.rendering {
+            begin(cmd, info)
+        }
     }
-    /// vkCmdEndRendering (or its KHR twin).
+    /// vkCmdEndRendering (or its KHR twin); as `cmd_begin_rendering`.
     ///
     /// # Safety
     /// As the Vulkan command.
     pub unsafe fn cmd_end_rendering(&self, cmd: vk::CommandBuffer) {
-        (self.0.sync2.end_rendering)(cmd)
+        if let Some((_, end)) = self.0.sync2.rendering {
+            end(cmd)
+        }
     }
 
     /// The loader entry.

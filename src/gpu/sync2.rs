@@ -59,45 +59,56 @@ pub(crate) struct Sync2Commands {
     pub(super) pipeline_barrier2: vk::PFN_vkCmdPipelineBarrier2,
     pub(super) write_timestamp2: vk::PFN_vkCmdWriteTimestamp2,
     pub(super) queue_submit2: vk::PFN_vkQueueSubmit2,
-    pub(super) begin_rendering: vk::PFN_vkCmdBeginRendering,
-    pub(super) end_rendering: vk::PFN_vkCmdEndRendering,
+    /// `None` when dynamic rendering is not enabled: only the harness's
+    /// G-buffer pass uses it, and it checks first.
+    pub(super) rendering: Option<(vk::PFN_vkCmdBeginRendering, vk::PFN_vkCmdEndRendering)>,
     pub(super) khr: bool,
 }
 
 impl Sync2Commands {
-    /// The KHR commands when the device has both extensions enabled (the
-    /// loader returns no entry point for an extension that is not), else the
-    /// core ones on a 1.3 device whose loader hands them out.
+    /// The KHR commands when the device has the extension enabled (the
+    /// loader returns no entry point for an extension that is not), else
+    /// the core ones on a 1.3 device whose loader hands them out.
+    /// Dynamic rendering is looked up only when `dynamic_rendering` says
+    /// the device has it on.
     pub(super) fn load(
         instance: &ash::Instance,
         device: &ash::Device,
         api_version: u32,
+        dynamic_rendering: bool,
     ) -> Result<Self> {
         let has = |name: &std::ffi::CStr| {
             unsafe { instance.get_device_proc_addr(device.handle(), name.as_ptr()) }.is_some()
         };
-        if has(c"vkCmdPipelineBarrier2KHR") && has(c"vkCmdBeginRenderingKHR") {
-            let s = ash::khr::synchronization2::Device::new(instance, device);
+        let core = is_core_1_3(api_version);
+        let rendering = if !dynamic_rendering {
+            None
+        } else if has(c"vkCmdBeginRenderingKHR") {
             let d = ash::khr::dynamic_rendering::Device::new(instance, device);
+            Some((d.fp().cmd_begin_rendering_khr, d.fp().cmd_end_rendering_khr))
+        } else if core && has(c"vkCmdBeginRendering") {
+            let f = device.fp_v1_3();
+            Some((f.cmd_begin_rendering, f.cmd_end_rendering))
+        } else {
+            None
+        };
+        if has(c"vkCmdPipelineBarrier2KHR") {
+            let s = ash::khr::synchronization2::Device::new(instance, device);
             return Ok(Self {
                 pipeline_barrier2: s.fp().cmd_pipeline_barrier2_khr,
                 write_timestamp2: s.fp().cmd_write_timestamp2_khr,
                 queue_submit2: s.fp().queue_submit2_khr,
-                begin_rendering: d.fp().cmd_begin_rendering_khr,
-                end_rendering: d.fp().cmd_end_rendering_khr,
+                rendering,
                 khr: true,
             });
         }
         // A 1.3 GPU under a 1.2 instance has no core 1.3 commands either
-        // (loaders return none there, or may): then the KHR extensions are
+        // (loaders return none there, or may): then the KHR extension is
         // the only way.
-        if !is_core_1_3(api_version)
-            || !has(c"vkCmdPipelineBarrier2")
-            || !has(c"vkCmdBeginRendering")
-        {
-            return Err(Error::NoDevice {
-                reason: "the device (or its instance) is Vulkan 1.2 without VK_KHR_synchronization2 and VK_KHR_dynamic_rendering enabled; enable both extensions (and their features) on it, or ask for Vulkan 1.3".into(),
-                seen: String::new(),
+        if !core || !has(c"vkCmdPipelineBarrier2") {
+            return Err(Error::NotEnabled {
+                what: "VK_KHR_synchronization2 (a Vulkan 1.2 device or instance)".into(),
+                fix: "enable VK_KHR_synchronization2 and its feature on the device, or create the instance for Vulkan 1.3".into(),
             });
         }
         let f = device.fp_v1_3();
@@ -105,8 +116,7 @@ impl Sync2Commands {
             pipeline_barrier2: f.cmd_pipeline_barrier2,
             write_timestamp2: f.cmd_write_timestamp2,
             queue_submit2: f.queue_submit2,
-            begin_rendering: f.cmd_begin_rendering,
-            end_rendering: f.cmd_end_rendering,
+            rendering,
             khr: false,
         })
     }

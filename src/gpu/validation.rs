@@ -98,6 +98,20 @@ pub(crate) unsafe extern "system" fn callback(
     data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
     user_data: *mut c_void,
 ) -> vk::Bool32 {
+    // A panic must not cross into the layer that called this: unwinding
+    // out of an `extern "system"` function aborts the process.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| unsafe {
+        record_message(severity, types, data, user_data)
+    }))
+    .unwrap_or(vk::FALSE)
+}
+
+unsafe fn record_message(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user_data: *mut c_void,
+) -> vk::Bool32 {
     if data.is_null() || user_data.is_null() {
         return vk::FALSE;
     }

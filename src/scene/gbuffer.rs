@@ -103,6 +103,12 @@ fn push_bytes(camera: &Camera) -> Vec<u8> {
 impl GBufferPass {
     /// Loads the shaders and the pipeline layout.
     pub fn new(gpu: &Gpu) -> Result<Self> {
+        if !gpu.has_dynamic_rendering() {
+            return Err(Error::NotEnabled {
+                what: "dynamicRendering (VkPhysicalDeviceVulkan13Features, or VK_KHR_dynamic_rendering)".into(),
+                fix: "the G-buffer pass draws with dynamic rendering; enable it on the device and declare it in EnabledFeatures".into(),
+            });
+        }
         let range = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
             offset: 0,

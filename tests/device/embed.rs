@@ -8,7 +8,7 @@ use ash::vk;
 use std::sync::{Arc, Mutex};
 use vkao::exec::*;
 use vkao::exec::{ComputePipeline, SpecConstants};
-use vkao::gpu::{ExternalDevice, Queue};
+use vkao::gpu::{EnabledFeatures, ExternalDevice, Queue};
 use vkao::graph::*;
 
 /// Errors the engine's own messenger saw (leaks at device destruction come here).
@@ -32,13 +32,15 @@ unsafe extern "system" fn engine_callback(
     vk::FALSE
 }
 
-struct Engine {
-    entry: ash::Entry,
-    instance: ash::Instance,
-    physical: vk::PhysicalDevice,
-    device: ash::Device,
-    family: u32,
-    allocator: Arc<Mutex<gpu_allocator::vulkan::Allocator>>,
+pub(crate) struct Engine {
+    pub(crate) entry: ash::Entry,
+    pub(crate) instance: ash::Instance,
+    pub(crate) physical: vk::PhysicalDevice,
+    pub(crate) device: ash::Device,
+    pub(crate) family: u32,
+    pub(crate) allocator: Arc<Mutex<gpu_allocator::vulkan::Allocator>>,
+    /// Read back from the device's own create info, as an engine would.
+    pub(crate) enabled: EnabledFeatures,
 }
 
 fn engine() -> Engine {
@@ -48,9 +50,49 @@ fn engine() -> Engine {
 /// An engine whose instance asks for `api`; on 1.2, `khr` enables
 /// VK_KHR_synchronization2 and VK_KHR_dynamic_rendering with their features.
 fn engine_at(api: u32, khr: bool) -> Engine {
+    engine_with(EngineSpec {
+        api,
+        khr,
+        ..EngineSpec::FULL
+    })
+}
+
+/// What an engine turns on; each `false` leaves one thing vkao uses off.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct EngineSpec {
+    pub(crate) api: u32,
+    /// On a 1.2 instance: VK_KHR_synchronization2 and
+    /// VK_KHR_dynamic_rendering with their features.
+    pub(crate) khr: bool,
+    pub(crate) debug_utils: bool,
+    pub(crate) timeline_semaphore: bool,
+    pub(crate) synchronization2: bool,
+    pub(crate) dynamic_rendering: bool,
+}
+
+impl EngineSpec {
+    pub(crate) const FULL: Self = Self {
+        api: vk::API_VERSION_1_3,
+        khr: true,
+        debug_utils: true,
+        timeline_semaphore: true,
+        synchronization2: true,
+        dynamic_rendering: true,
+    };
+}
+
+/// The engine's instance (validation and synchronization validation on;
+/// VK_EXT_debug_utils as `spec` says) and device (what `spec` turns on,
+/// chained the way the Vulkan version allows).
+pub(crate) fn engine_with(spec: EngineSpec) -> Engine {
+    let api = spec.api;
     let entry = unsafe { ash::Entry::load() }.unwrap();
     let layers = [c"VK_LAYER_KHRONOS_validation".as_ptr()];
-    let exts = [ash::ext::debug_utils::NAME.as_ptr()];
+    let exts: Vec<*const std::ffi::c_char> = if spec.debug_utils {
+        vec![ash::ext::debug_utils::NAME.as_ptr()]
+    } else {
+        Vec::new()
+    };
     let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
     let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
     let app = vk::ApplicationInfo::default().api_version(api);
@@ -72,29 +114,34 @@ fn engine_at(api: u32, khr: bool) -> Engine {
     let queues = [vk::DeviceQueueCreateInfo::default()
         .queue_family_index(family)
         .queue_priorities(&prio)];
-    let mut f12 = vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(true);
+    let mut f12 =
+        vk::PhysicalDeviceVulkan12Features::default().timeline_semaphore(spec.timeline_semaphore);
     let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
-        .synchronization2(true)
-        .dynamic_rendering(true);
-    let mut s2 = vk::PhysicalDeviceSynchronization2Features::default().synchronization2(true);
-    let mut dr = vk::PhysicalDeviceDynamicRenderingFeatures::default().dynamic_rendering(true);
+        .synchronization2(spec.synchronization2)
+        .dynamic_rendering(spec.dynamic_rendering);
+    let mut s2 = vk::PhysicalDeviceSynchronization2Features::default()
+        .synchronization2(spec.synchronization2);
+    let mut dr = vk::PhysicalDeviceDynamicRenderingFeatures::default()
+        .dynamic_rendering(spec.dynamic_rendering);
     let khr_exts = [
         ash::khr::synchronization2::NAME.as_ptr(),
         ash::khr::dynamic_rendering::NAME.as_ptr(),
     ];
-    let mut info = vk::DeviceCreateInfo::default()
-        .queue_create_infos(&queues)
-        .push_next(&mut f12);
-    info = if api >= vk::API_VERSION_1_3 {
-        info.push_next(&mut f13)
-    } else if khr {
-        info.enabled_extension_names(&khr_exts)
+    let mut info = vk::DeviceCreateInfo::default().queue_create_infos(&queues);
+    if api >= vk::API_VERSION_1_2 {
+        info = info.push_next(&mut f12);
+    }
+    if api >= vk::API_VERSION_1_3 {
+        info = info.push_next(&mut f13);
+    } else if api >= vk::API_VERSION_1_2 && spec.khr {
+        info = info
+            .enabled_extension_names(&khr_exts)
             .push_next(&mut s2)
-            .push_next(&mut dr)
-    } else {
-        info
-    };
+            .push_next(&mut dr);
+    }
     let device = unsafe { instance.create_device(physical, &info, None) }.unwrap();
+    // SAFETY: `info` is the create info the device was just made with.
+    let enabled = unsafe { EnabledFeatures::from_device_create_info(api, &info) };
     let allocator =
         gpu_allocator::vulkan::Allocator::new(&gpu_allocator::vulkan::AllocatorCreateDesc {
             instance: instance.clone(),
@@ -112,6 +159,7 @@ fn engine_at(api: u32, khr: bool) -> Engine {
         device,
         family,
         allocator: Arc::new(Mutex::new(allocator)),
+        enabled,
     }
 }
 
@@ -145,6 +193,7 @@ fn vkao_runs_on_an_engines_device_and_owns_none_of_it() {
             },
             compute: None,
             allocator: e.allocator.clone(),
+            enabled: e.enabled.clone(),
             debug_utils: true,
             queue_lock: None,
         })
@@ -415,7 +464,11 @@ fn record_into(
     recorded
 }
 
-fn wrap(e: &Engine) -> vkao::Result<vkao::Gpu> {
+pub(crate) fn wrap(e: &Engine) -> vkao::Result<vkao::Gpu> {
+    wrap_with_debug_utils(e, true)
+}
+
+pub(crate) fn wrap_with_debug_utils(e: &Engine, debug_utils: bool) -> vkao::Result<vkao::Gpu> {
     vkao::Gpu::from_external(ExternalDevice {
         entry: e.entry.clone(),
         instance: e.instance.clone(),
@@ -428,12 +481,13 @@ fn wrap(e: &Engine) -> vkao::Result<vkao::Gpu> {
         },
         compute: None,
         allocator: e.allocator.clone(),
-        debug_utils: true,
+        enabled: e.enabled.clone(),
+        debug_utils,
         queue_lock: None,
     })
 }
 
-fn destroy(e: Engine) {
+pub(crate) fn destroy(e: Engine) {
     unsafe { e.device.device_wait_idle() }.unwrap();
     let Ok(allocator) = Arc::try_unwrap(e.allocator) else {
         panic!("vkao must not keep the engine's allocator")
@@ -480,9 +534,10 @@ fn an_engines_vulkan_1_2_instance_gets_the_khr_commands_or_a_clear_refusal() {
     destroy(e);
 
     let e = engine_at(vk::API_VERSION_1_2, false);
-    let err = wrap(&e).unwrap_err().to_string();
+    let err = wrap(&e).unwrap_err();
     assert!(
-        err.contains("VK_KHR_synchronization2") && err.contains("enable both"),
+        matches!(err, vkao::Error::NotEnabled { .. })
+            && err.to_string().contains("enable VK_KHR_synchronization2"),
         "{err}"
     );
     destroy(e);
