@@ -20,6 +20,10 @@ pub enum DepthConvention {
 pub struct Camera {
     projection: Mat4,
     view: Mat4,
+    /// Whether [`Camera::with_view`] gave `view`: world-space normals need
+    /// it, and an identity standing in for a missing one would shade them
+    /// wrongly without a word.
+    view_given: bool,
     /// `view`'s inverse from [`checked_inverse`], kept so no consumer has to
     /// invert in f32 again a view whose f32 determinant leaves the range.
     view_inverse: Mat4,
@@ -253,6 +257,7 @@ impl Camera {
         Ok(Self {
             projection,
             view: Mat4::IDENTITY,
+            view_given: false,
             view_inverse: Mat4::IDENTITY,
             // The identity's f32 inverse transpose is exactly the identity.
             normal: Mat3::IDENTITY,
@@ -362,8 +367,13 @@ impl Camera {
         })?;
         self.normal = normal_matrix_of(view).map_err(bad)?;
         self.view = view;
+        self.view_given = true;
         self.view_inverse = view_inverse;
         Ok(self)
+    }
+    /// Whether a view matrix was given ([`Camera::with_view`]).
+    pub fn has_view(&self) -> bool {
+        self.view_given
     }
     /// The view matrix (identity unless set).
     pub fn view(&self) -> Mat4 {

@@ -14,7 +14,9 @@ use ash::vk;
 pub enum NormalSpace {
     /// View space (the space the projection maps to clip space).
     View,
-    /// World space; the camera's view matrix brings them into view space.
+    /// World space; the camera's view matrix brings them into view space,
+    /// so [`Camera::with_view`] must have given one (the inputs are refused
+    /// otherwise).
     World,
 }
 
@@ -122,6 +124,9 @@ impl AoInputs {
                 })?;
                 if (nd.extent.width, nd.extent.height) != (width, height) {
                     return Err(Error::InvalidInput { what: "normal image", problem: format!("it is {}x{} but the depth is {width}x{height}; give both at the same size", nd.extent.width, nd.extent.height) });
+                }
+                if n.space == NormalSpace::World && !self.camera.has_view() {
+                    return Err(Error::InvalidInput { what: "normal image", problem: "its normals are in world space, but the camera has no view matrix to bring them into view space; give it with Camera::with_view(world_to_view), or declare NormalSpace::View for view-space normals".into() });
                 }
                 Some(enc)
             }
