@@ -11,6 +11,7 @@ mod inputs;
 mod noise;
 mod noise_texture;
 mod normals;
+mod requirements;
 mod shared;
 mod ssao;
 mod technique;
@@ -25,6 +26,9 @@ pub use inputs::{normal_encoding, output_format, AoInputs, NormalInput, NormalSp
 pub use noise::*;
 pub use noise_texture::{noise_offset, NoiseKind, NoiseTexture, NOISE_SIZE};
 pub use normals::{NormalEncoding, NormalQuality};
+pub use requirements::{
+    requirements, ImageRequirement, Requirements, NORMAL_INPUT_FORMATS, OUTPUT_FORMATS,
+};
 pub use shared::{Blur, Deinterleave, ImportanceMap, Linearize, DEPTH_INPUT_FORMATS};
 pub use ssao::{Ssao, SsaoQuality, SsaoSettings};
 pub use technique::{AoSettings, Preset, Technique, Techniques};

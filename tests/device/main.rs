@@ -23,6 +23,7 @@ mod hbao;
 mod hot_reload;
 mod linearize;
 mod long_run;
+mod requirements;
 mod robustness;
 mod snapshots;
 mod ssao;
