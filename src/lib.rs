@@ -38,7 +38,8 @@
 //! let mut executor = GraphExecutor::new(&gpu, LaneMode::Auto)?;
 //! let mut graph = FrameGraph::new();
 //! let inputs = ao::AoInputs {
-//!     depth: graph.import_image("depth", depth.import(Access::DepthAttachmentWrite)),
+//!     // As an upload (`Image::upload(.., next: Access::TransferDst)`) left it.
+//!     depth: graph.import_image("depth", depth.import(Access::TransferDst)),
 //!     normals: None,
 //!     camera,
 //!     output: graph.import_image("ao", ao_image.import(Access::Nothing)),
@@ -76,3 +77,9 @@ pub use glam;
 pub use gpu::{Gpu, GpuConfig};
 /// The allocator type [`gpu::ExternalDevice`] takes.
 pub use gpu_allocator;
+
+/// The README's Rust blocks, compiled as doc tests so the manual cannot
+/// drift from the API.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

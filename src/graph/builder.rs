@@ -46,7 +46,7 @@ pub(crate) struct PassDecl<'a> {
 }
 
 /// The declarations of one frame. Build it, then hand it to
-/// [`GraphExecutor::execute`](super::GraphExecutor::execute) or
+/// [`GraphExecutor::execute`](crate::exec::GraphExecutor::execute) or
 /// [`FrameGraph::compile`] it to look at the plan.
 pub struct FrameGraph<'a> {
     pub(crate) id: u64,

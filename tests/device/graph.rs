@@ -517,3 +517,58 @@ fn vkao_device_picks_by_name_and_explains_a_miss() {
     .unwrap();
     assert_eq!(named.info().name, any.info().name);
 }
+
+/// After a resize the old size's transients stay pooled (for 8 frames);
+/// `trim` gives back exactly what the last frame did not use, without
+/// waiting for that frame, and the next frame at the new size allocates
+/// nothing.
+#[test]
+fn trim_gives_back_what_the_last_frame_did_not_use() {
+    let gpu = gpu();
+    let t = vkao::ao::Techniques::new(&gpu);
+    let settings: vkao::ao::AoSettings = "gtao:high".parse().unwrap();
+    let mut keep = Vec::new();
+    let mut frame = |ex: &mut GraphExecutor, w: u32, h: u32| {
+        let camera = test_camera(w, h);
+        let (hw, _) = TestScene::new(4).render(&camera, w, h);
+        let depth = d32_depth(&gpu, &hw, w, h);
+        let out = r16f_output(&gpu, w, h);
+        let mut g = FrameGraph::new();
+        let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
+        t.add(&mut g, &inputs, &settings).unwrap();
+        ex.execute(g).unwrap();
+        keep.push((depth, out));
+    };
+    // What a frame at the small size alone keeps pooled.
+    let mut fresh = GraphExecutor::new(&gpu, LaneMode::Auto).unwrap();
+    frame(&mut fresh, 200, 120);
+    let small_alone = fresh.pooled_bytes();
+    fresh.wait_idle().unwrap();
+    drop(fresh);
+
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Auto).unwrap();
+    assert_eq!(ex.trim().unwrap(), 0, "nothing to trim before any frame");
+    frame(&mut ex, 320, 180);
+    frame(&mut ex, 320, 180);
+    let large = ex.pooled_bytes();
+    frame(&mut ex, 200, 120);
+    let both = ex.pooled_bytes();
+    assert!(both > large, "the resize allocated: {large} -> {both}");
+    let freed = ex.trim().unwrap();
+    assert_eq!(
+        ex.pooled_bytes(),
+        small_alone,
+        "trim kept more than the last frame uses"
+    );
+    assert_eq!(freed, both - small_alone);
+    frame(&mut ex, 200, 120);
+    assert_eq!(
+        ex.pooled_bytes(),
+        small_alone,
+        "trim freed what the last frame uses"
+    );
+    ex.wait_idle().unwrap();
+    drop(ex);
+    drop(keep);
+    assert_clean(&gpu);
+}

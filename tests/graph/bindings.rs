@@ -59,7 +59,7 @@ fn graph(format: vk::Format) -> (FrameGraph<'static>, ImageHandle, ImageHandle) 
         ImportedImage {
             image: vk::Image::null(),
             desc: ImageDesc::new_2d(16, 8, vk::Format::R8G8B8A8_UNORM),
-            usage: vk::ImageUsageFlags::SAMPLED,
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE,
             current: Access::ComputeStorageWrite,
             queue_family: 0,
         },

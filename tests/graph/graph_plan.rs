@@ -1601,6 +1601,60 @@ fn an_import_lacking_a_usage_is_an_error() {
     }
 }
 
+/// An import's claimed `current` state is checked against its usage and
+/// format at compile, before any barrier is built from it: depth
+/// attachment state on an image without that usage (what the crate's own
+/// example once claimed) or with a colour format, and a storage state on
+/// a sampled-only image.
+#[test]
+fn an_import_claiming_a_state_it_was_not_created_for_is_refused() {
+    let depth_desc = ImageDesc::new_2d(8, 8, vk::Format::D32_SFLOAT);
+    for (claimed_desc, usage, current, missing) in [
+        (
+            depth_desc,
+            U::SAMPLED | U::TRANSFER_DST,
+            Access::DepthAttachmentWrite,
+            "DEPTH_STENCIL_ATTACHMENT",
+        ),
+        (
+            desc(1),
+            every_usage(),
+            Access::DepthAttachmentWrite,
+            "a depth format",
+        ),
+        (desc(1), U::SAMPLED, Access::ComputeStorageWrite, "STORAGE"),
+    ] {
+        let mut g = FrameGraph::new();
+        let i = g.import_image("claimed", imported(claimed_desc, usage, current, 0));
+        read_pass(&mut g, "r", GFX, i, Access::ComputeSampledRead);
+        match graph_error(&g) {
+            e @ GraphError::ImportedStateUnsupported { .. } => {
+                let text = e.to_string();
+                assert!(
+                    text.contains("'claimed'")
+                        && text.contains(&format!("{current:?}"))
+                        && text.contains(missing),
+                    "{text}"
+                );
+            }
+            other => panic!("expected ImportedStateUnsupported, got {other:?}"),
+        }
+    }
+    // The same claims on images made for them compile.
+    let mut g = FrameGraph::new();
+    let i = g.import_image(
+        "depth",
+        imported(
+            depth_desc,
+            U::SAMPLED | U::DEPTH_STENCIL_ATTACHMENT,
+            Access::DepthAttachmentWrite,
+            0,
+        ),
+    );
+    read_pass(&mut g, "r", GFX, i, Access::ComputeSampledRead);
+    g.compile(&ONE_FAMILY, LaneMode::Single).unwrap();
+}
+
 #[test]
 fn misdeclared_accesses_are_errors() {
     // A write access passed to read().

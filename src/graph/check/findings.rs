@@ -25,7 +25,7 @@ pub enum FindingKind {
     Barrier,
 }
 
-/// One violation [`check_plan`] found.
+/// One violation [`check_plan`](super::check_plan) found.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Finding {
     /// Its kind, for callers that act on it.

@@ -242,10 +242,8 @@ impl<'g, 'a> Compiler<'g, 'a> {
         let mut states = Vec::with_capacity(graph.resources.len());
         for r in &graph.resources {
             let initial = r.initial_access();
-            check_claimed_state(r, initial, "claims its last use before this frame was")?;
-            if let Some(export) = r.export {
-                check_claimed_state(r, export.access, "is exported for")?;
-            }
+            // (Exports are checked where they are scheduled.)
+            check_claimed_state(r, initial)?;
             let info = initial.info();
             let family = r.initial_family();
             if let Some(f) = family {
@@ -378,22 +376,17 @@ impl<'g, 'a> Compiler<'g, 'a> {
     }
 }
 
-/// An import's claimed state (before the frame, or after it through an
-/// export) against what the resource was created for: a barrier from or
-/// to a layout the image's usage does not allow is invalid Vulkan, which
-/// only the validation layer would otherwise find.
-fn check_claimed_state(
-    r: &ResourceDecl,
-    access: Access,
-    claim: &'static str,
-) -> Result<(), GraphError> {
+/// An import's claimed state before the frame against what the resource
+/// was created for: a barrier from a layout the image's usage does not
+/// allow is invalid Vulkan, which only the validation layer would
+/// otherwise find.
+fn check_claimed_state(r: &ResourceDecl, access: Access) -> Result<(), GraphError> {
     if access == Access::Nothing {
         return Ok(());
     }
     let info = access.info();
     let refuse = |missing: String| GraphError::ImportedStateUnsupported {
         resource: r.name.clone(),
-        claim,
         access,
         missing,
     };
@@ -401,10 +394,6 @@ fn check_claimed_state(
         Origin::ImportedImage(i) => {
             if !info.for_images {
                 return Err(refuse("an image state (it is a buffer access)".into()));
-            }
-            let lacking = info.image_usage & !i.usage;
-            if !lacking.is_empty() {
-                return Err(refuse(format!("usage {lacking:?}")));
             }
             let depth_access = matches!(
                 access,
@@ -415,6 +404,10 @@ fn check_claimed_state(
                     "a depth format ({:?} is not one)",
                     i.desc.format
                 )));
+            }
+            let lacking = info.image_usage & !i.usage;
+            if !lacking.is_empty() {
+                return Err(refuse(format!("usage {lacking:?}")));
             }
         }
         Origin::ImportedBuffer(b) => {
