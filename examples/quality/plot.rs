@@ -35,9 +35,13 @@ fn escape(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
-/// A round step for about `ticks` ticks over `span`.
+/// A round step for about `ticks` ticks over `span`. A span under one
+/// unit (every score equal, say) is drawn as one: a step from a span of
+/// zero was 1e-9 dB, and the ticks of a 1 dB axis at that step filled
+/// memory.
 fn step(span: f64, ticks: f64) -> f64 {
-    let raw = (span / ticks).max(1e-9);
+    let span = if span.is_finite() { span.max(1.0) } else { 1.0 };
+    let raw = span / ticks;
     let mag = 10f64.powf(raw.log10().floor());
     [1.0, 2.0, 5.0, 10.0]
         .into_iter()
@@ -51,6 +55,12 @@ pub fn svg(title: &str, points: &[Point], baseline_db: f64) -> String {
     let x0 = 0.0f64;
     let mut x1 = 0.0f64;
     let (mut y0, mut y1) = (baseline_db, baseline_db);
+    // A point that is not a number has no place on the axes.
+    let points: Vec<&Point> = points
+        .iter()
+        .filter(|p| p.gpu_ms.is_finite() && p.psnr_db.is_finite())
+        .collect();
+    let points = points.as_slice();
     for p in points {
         x1 = x1.max(p.gpu_ms);
         y0 = y0.min(p.psnr_db);
@@ -130,7 +140,7 @@ pub fn svg(title: &str, points: &[Point], baseline_db: f64) -> String {
         py(baseline_db) + 4.0
     );
     // The frontier: by cost, each point that beats every cheaper one.
-    let mut order: Vec<&Point> = points.iter().collect();
+    let mut order: Vec<&Point> = points.to_vec();
     order.sort_by(|a, b| a.gpu_ms.total_cmp(&b.gpu_ms));
     let mut best = f64::NEG_INFINITY;
     let mut frontier = Vec::new();

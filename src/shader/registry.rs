@@ -80,8 +80,9 @@ impl ShaderRegistry {
     /// pipeline built from the module afterwards uses it, and the techniques'
     /// pipeline sets rebuild theirs on their next frame (frames in flight
     /// keep the old pipelines until they retire). The SPIR-V must reflect
-    /// like a module (a compute module must still be a compute module, with
-    /// the same bindings, push-constant size and workgroup size). This is what hot
+    /// like the module it replaces, graphics stages included: the same
+    /// entry point and stage, bindings, push-constant size and workgroup
+    /// size. This is what hot
     /// reload (`shader::HotReload`, feature `shaderc`) calls; callers with
     /// their own compiler can call it too.
     pub fn replace_module(&self, name: &str, spirv: Vec<u8>) -> Result<()> {
@@ -91,8 +92,20 @@ impl ShaderRegistry {
             problem: format!("replacement rejected: {p}"),
         };
         super::reflect::words(&spirv).map_err(|e| problem(e.to_string()))?;
-        if let Ok(before) = super::reflect::reflect(embedded) {
-            let after = super::reflect::reflect(&spirv).map_err(|e| problem(e.to_string()))?;
+        // Every stage, graphics ones included: a module without the entry
+        // point and interface its pipeline is built for (a bare header,
+        // say) crashed the validation layer at the next draw.
+        if let Ok(before) = super::reflect::reflect_any_stage(embedded) {
+            let after =
+                super::reflect::reflect_any_stage(&spirv).map_err(|e| problem(e.to_string()))?;
+            if after.execution_model != before.execution_model
+                || after.entry_point != before.entry_point
+            {
+                return Err(problem(format!(
+                    "its entry point is `{}` of execution model {}; the pipeline is built for `{}` of model {}",
+                    after.entry_point, after.execution_model, before.entry_point, before.execution_model
+                )));
+            }
             // The nodes bind and push what the embedded module declares; a
             // replacement that changes that would fail at every dispatch.
             let interface = |r: &super::reflect::Reflection| {

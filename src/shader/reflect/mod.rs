@@ -141,8 +141,11 @@ pub struct ReflectedBinding {
 /// Everything needed to build a compute pipeline and its layout.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reflection {
-    /// Name of the first `GLCompute` entry point.
+    /// Name of the first `GLCompute` entry point (or, from
+    /// [`reflect_any_stage`], of the first entry point of any stage).
     pub entry_point: String,
+    /// Its SPIR-V `ExecutionModel` (0 vertex, 4 fragment, 5 compute).
+    pub execution_model: u32,
     /// Workgroup size, with specialization constants at their default values.
     pub local_size: [u32; 3],
     /// Sorted by `(set, binding)`; aliases of one binding appear once.
@@ -241,6 +244,8 @@ pub enum ReflectError {
     UndefinedId(u32),
     #[error("SPIR-V module has no GLCompute entry point")]
     NoComputeEntryPoint,
+    #[error("SPIR-V module has no entry point")]
+    NoEntryPoint,
     #[error("compute entry point declares no workgroup size")]
     NoLocalSize,
     #[error("unsupported SPIR-V: {0}")]

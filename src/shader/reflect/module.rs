@@ -85,7 +85,7 @@ impl Module {
             None if any_stage => self
                 .entry_points
                 .first()
-                .ok_or(ReflectError::NoComputeEntryPoint)?,
+                .ok_or(ReflectError::NoEntryPoint)?,
             None => return Err(ReflectError::NoComputeEntryPoint),
         };
         // Before 1.4 the interface lists only Input/Output variables, so every
@@ -122,6 +122,7 @@ impl Module {
         };
         Ok(Reflection {
             entry_point: entry.name.clone(),
+            execution_model: entry.model,
             local_size,
             bindings: merge_aliases(bindings)?,
             push_constant_size,

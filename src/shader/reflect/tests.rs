@@ -349,7 +349,7 @@ fn graphics_stages_reflect_only_with_reflect_any_stage() {
     assert_eq!(reflect_any_stage(&compute), reflect(&compute));
     assert_eq!(
         reflect_any_stage(&module(&[])),
-        Err(ReflectError::NoComputeEntryPoint)
+        Err(ReflectError::NoEntryPoint)
     );
 }
 
