@@ -32,39 +32,55 @@ fn bad(path: &Path, problem: impl Into<String>) -> vkao::Error {
 
 /// Reads a report `bench --json` wrote.
 pub fn load(path: &Path) -> vkao::Result<Report> {
-    let text = std::fs::read_to_string(path).map_err(|source| vkao::Error::Io {
-        what: "reading the report to compare against",
-        path: path.to_path_buf(),
-        source,
-    })?;
+    // A report of every preset at every size is a few kilobytes.
+    let bytes = vkao::fs::read_input(path, "reading the report to compare against", 16 << 20)?;
+    let text = String::from_utf8(bytes).map_err(|_| bad(path, "not UTF-8 text"))?;
     let json: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| bad(path, format!("not JSON ({e})")))?;
-    let floor = json["floor_ms"]
-        .as_f64()
-        .filter(|f| *f > 0.0)
-        .ok_or_else(|| bad(path, "no positive floor_ms"))?;
-    let size = (
-        json["size"][0].as_u64().unwrap_or(0),
-        json["size"][1].as_u64().unwrap_or(0),
-    );
+    // The schema `bench --json` writes, field by field: anything else
+    // (another tool's JSON, a hand-made stub) is refused, naming the field,
+    // instead of comparing as "0x0" with every row new.
+    let positive = |v: &serde_json::Value, field: &str| {
+        v.as_f64()
+            .filter(|f| f.is_finite() && *f >= 1e-9)
+            .ok_or_else(|| {
+                bad(
+                    path,
+                    format!("{field} is missing or not a positive finite number"),
+                )
+            })
+    };
+    let floor = positive(&json["floor_ms"], "floor_ms")?;
+    let side = |i: usize| {
+        json["size"][i]
+            .as_u64()
+            .filter(|&s| s >= 1)
+            .ok_or_else(|| bad(path, "size is not [width, height] of positive integers"))
+    };
+    let size = (side(0)?, side(1)?);
     let results = json["results"]
         .as_array()
-        .ok_or_else(|| bad(path, "no results array"))?;
-    let mut entries = Vec::new();
-    for r in results {
+        .filter(|r| !r.is_empty())
+        .ok_or_else(|| bad(path, "results is missing or empty"))?;
+    let mut entries: Vec<Entry> = Vec::new();
+    for (i, r) in results.iter().enumerate() {
         let text = |key: &str| {
             r[key]
                 .as_str()
                 .map(str::to_owned)
-                .ok_or_else(|| bad(path, format!("a result without {key}")))
+                .ok_or_else(|| bad(path, format!("results[{i}] has no {key}")))
         };
-        let ms = r["median_ms"]
-            .as_f64()
-            .ok_or_else(|| bad(path, "a result without median_ms"))?;
+        let ms = positive(&r["median_ms"], &format!("results[{i}].median_ms"))?;
         // Reports since the floor was paired with each frame carry their own
         // ratio and floor; older ones divide by the run's floor_ms.
-        let own_floor = r["floor_ms"].as_f64().filter(|f| *f > 0.0).unwrap_or(floor);
-        let ratio = r["ratio_to_floor"].as_f64().unwrap_or(ms / own_floor);
+        let own_floor = match r.get("floor_ms") {
+            Some(f) => positive(f, &format!("results[{i}].floor_ms"))?,
+            None => floor,
+        };
+        let ratio = match r.get("ratio_to_floor") {
+            Some(v) => positive(v, &format!("results[{i}].ratio_to_floor"))?,
+            None => ms / own_floor,
+        };
         let passes = r["passes"]
             .as_array()
             .map(|ps| {
@@ -72,18 +88,31 @@ pub fn load(path: &Path) -> vkao::Result<Report> {
                     .filter_map(|p| {
                         Some((
                             p["name"].as_str()?.to_owned(),
-                            p["median_ms"].as_f64()? / own_floor,
+                            p["median_ms"]
+                                .as_f64()
+                                .filter(|m| m.is_finite() && *m >= 0.0)?
+                                / own_floor,
                         ))
                     })
                     .collect()
             })
             .unwrap_or_default();
-        entries.push(Entry {
+        let entry = Entry {
             technique: text("technique")?,
             quality: text("quality")?,
             ratio,
             passes,
-        });
+        };
+        if entries
+            .iter()
+            .any(|e| (&e.technique, &e.quality) == (&entry.technique, &entry.quality))
+        {
+            return Err(bad(
+                path,
+                format!("results[{i}] repeats {} {}", entry.technique, entry.quality),
+            ));
+        }
+        entries.push(entry);
     }
     Ok(Report { size, entries })
 }

@@ -534,9 +534,34 @@ fn run(args: Args) -> vkao::Result<()> {
     Ok(())
 }
 
+/// Refuses what the command line asks for but cannot be measured, before
+/// any frame: a --scene that is no scene, a --scaling size past the sides
+/// images may have.
+fn check(args: &Args) -> Result<(), String> {
+    args::SceneArgs {
+        scene: args.scene.clone(),
+        mesh_as_is: false,
+    }
+    .check()?;
+    let (w, h) = args.size.pair();
+    let (w2, h2) = (u64::from(w) * 2, u64::from(h) * 2);
+    let most = u64::from(*args::SIDE.end());
+    if args.scaling && (w2 > most || h2 > most) {
+        return Err(format!(
+            "--scaling runs each preset at twice --size {w}x{h}, {w2}x{h2}, and a side may be at most {most}; give a --size of at most {}x{} with --scaling",
+            most / 2,
+            most / 2
+        ));
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     match args::parse::<Args>("bench") {
-        Ok(args) => cli::exit("bench", run(args)),
+        Ok(args) => match check(&args) {
+            Err(problem) => args::usage_error("bench", problem),
+            Ok(()) => cli::exit("bench", run(args)),
+        },
         Err(status) => status,
     }
 }

@@ -45,10 +45,25 @@ pub fn parse<T: clap::Parser>(tool: &'static str) -> Result<T, ExitCode> {
 }
 
 /// clap's message without its "error: " prefix and the tip and usage
-/// lines that follow, so every usage error is one line.
+/// paragraphs that follow, so every usage error is one line. A newline
+/// inside a value the user gave is written as `\n`, so the reason after
+/// it is not lost with the rest of the paragraph.
 fn first_line(rendered: &str) -> String {
-    let line = rendered.lines().next().unwrap_or("invalid command line");
-    line.strip_prefix("error: ").unwrap_or(line).to_owned()
+    let message = rendered
+        .split("\n\n")
+        .next()
+        .unwrap_or("")
+        .trim_end()
+        .replace('\n', "\\n");
+    let message = if message.is_empty() {
+        "invalid command line".to_owned()
+    } else {
+        message
+    };
+    message
+        .strip_prefix("error: ")
+        .map(str::to_owned)
+        .unwrap_or(message)
 }
 
 /// Ends a run whose command line was refused after parsing (a flag that
@@ -121,6 +136,23 @@ pub fn whole_in(value: &str, range: RangeInclusive<u32>) -> Result<u32, String> 
 /// A frame count within [`FRAMES`].
 pub fn frames(value: &str) -> Result<u32, String> {
     whole_in(value, FRAMES)
+}
+
+/// A picture to write as PNG (the only format the tools' pictures are
+/// encoded in), checked when the command line is read so a wrong name
+/// fails before any frame is rendered instead of after all of them. (The
+/// place itself is checked by the write rule when the run starts.)
+pub fn png_path(value: &str) -> Result<std::path::PathBuf, String> {
+    let path = std::path::PathBuf::from(value);
+    if !path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        return Err(format!(
+            "{value:?} does not end in .png; the picture is written as PNG"
+        ));
+    }
+    Ok(path)
 }
 
 /// `x,y,z`, three finite numbers.
@@ -250,7 +282,17 @@ impl SceneArgs {
     /// keep as it is (`vkao::scene::load` reads a name ending in .obj as a
     /// file; any other is a built-in scene).
     pub fn check(&self) -> Result<(), String> {
-        if self.mesh_as_is && !self.scene.to_ascii_lowercase().ends_with(".obj") {
+        let is_obj = self.scene.to_ascii_lowercase().ends_with(".obj");
+        // A name that is no built-in scene is a wrong command line, said on
+        // one line whatever it holds (`{:?}` shows a newline as `\n`).
+        if !is_obj && !vkao::scene::BUILTIN.contains(&self.scene.as_str()) {
+            return Err(format!(
+                "--scene {:?} is neither a built-in scene ({}) nor a PATH.obj",
+                self.scene,
+                vkao::scene::BUILTIN.join(", ")
+            ));
+        }
+        if self.mesh_as_is && !is_obj {
             return Err(format!(
                 "--mesh-as-is applies to an OBJ file, and --scene '{}' is a built-in scene (drop --mesh-as-is, or pass --scene PATH.obj)",
                 self.scene

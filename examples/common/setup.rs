@@ -71,12 +71,23 @@ pub fn engine_camera(
     };
     let mut proj = Mat4::perspective_rh(fov.to_radians(), aspect, far, near);
     proj.y_axis.y = -proj.y_axis.y;
-    Ok((
-        Camera::from_projection(proj)?.with_view(view)?,
-        eye,
-        target,
-        fov,
-    ))
+    // A camera the flags placed where f32 cannot hold its planes (--eye
+    // 1e38,1e38,1e38, say) is the flags' fault: name them.
+    let blame = |e: vkao::Error| {
+        match given {
+        (false, false) => e,
+        _ => vkao::Error::InvalidInput {
+            what: "camera",
+            problem: format!(
+                "--eye {eye} / --target {target} give no usable camera ({e}); place them nearer the scene"
+            ),
+        },
+    }
+    };
+    let camera = Camera::from_projection(proj)
+        .and_then(|c| c.with_view(view))
+        .map_err(blame)?;
+    Ok((camera, eye, target, fov))
 }
 
 /// Depth (D32) and view-space normals (RGBA16F) of a scene, left in

@@ -43,7 +43,18 @@ pub fn grid(rows: &[Row], tile_w: u32, footer: Option<&RgbImage>) -> RgbImage {
         .map(|t| t.image.height() as f32 / t.image.width().max(1) as f32)
         .next()
         .unwrap_or(0.5625);
-    let tile_h = ((tile_w as f32 * aspect).round() as u32).max(1);
+    // Whatever the pictures' aspect (1x16384 once made a 32 GB sheet, and
+    // 320x4 drew labels over each other), a tile is at most twice as tall
+    // as wide and tall enough for its labels; a picture is fitted inside,
+    // its own aspect kept.
+    let label_lines = rows
+        .iter()
+        .flat_map(|r| r.tiles.iter())
+        .map(|t| t.lines.len() as u32)
+        .max()
+        .unwrap_or(0);
+    let tile_h = ((tile_w as f32 * aspect.min(2.0)).round() as u32)
+        .clamp(label_lines.max(1) * LINE + 4, 2 * tile_w.max(LINE));
     let columns = rows.iter().map(|r| r.tiles.len()).max().unwrap_or(0) as u32;
     let title_w = rows
         .iter()
@@ -69,9 +80,19 @@ pub fn grid(rows: &[Row], tile_w: u32, footer: Option<&RgbImage>) -> RgbImage {
         );
         for (c, tile) in row.tiles.iter().enumerate() {
             let x = title_w + GAP + c as u32 * (tile_w + GAP);
-            let scaled =
-                imageops::resize(&tile.image, tile_w, tile_h, imageops::FilterType::Triangle);
-            imageops::replace(&mut sheet, &scaled, i64::from(x), i64::from(y));
+            let (iw, ih) = (tile.image.width().max(1), tile.image.height().max(1));
+            let fit = (tile_w as f32 / iw as f32).min(tile_h as f32 / ih as f32);
+            let (sw, sh) = (
+                ((iw as f32 * fit).round() as u32).clamp(1, tile_w),
+                ((ih as f32 * fit).round() as u32).clamp(1, tile_h),
+            );
+            let scaled = imageops::resize(&tile.image, sw, sh, imageops::FilterType::Triangle);
+            imageops::replace(
+                &mut sheet,
+                &scaled,
+                i64::from(x + (tile_w - sw) / 2),
+                i64::from(y + (tile_h - sh) / 2),
+            );
             for (k, line) in tile.lines.iter().enumerate() {
                 font::label(&mut sheet, x + 2, y + 2 + k as u32 * LINE, SCALE, line);
             }

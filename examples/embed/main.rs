@@ -686,7 +686,7 @@ struct Args {
     #[arg(long, value_name = "N", default_value_t = 3, value_parser = args::frames)]
     frames: u32,
     /// Save the engine's lit picture of the last frame.
-    #[arg(long, value_name = "FILE.png")]
+    #[arg(long, value_name = "FILE.png", value_parser = args::png_path)]
     out: Option<std::path::PathBuf>,
 }
 
@@ -698,6 +698,10 @@ fn main() -> std::process::ExitCode {
 }
 
 fn run(args: &Args) -> Res<()> {
+    // The picture's place, by the write rule, before the engine starts.
+    if let Some(path) = &args.out {
+        vkao::fs::check_output_file(path).map_err(|e| e.to_string())?;
+    }
     let e = Engine::new()?;
     let result = frames(&e, args);
     // The engine tears down what it made, vkao's part having gone first.

@@ -347,6 +347,20 @@ fn run(args: Args) -> vkao::Result<()> {
     let (w, h) = args.size.pair();
     let c = &args.camera;
     let (camera, eye, target, fov) = setup::engine_camera(&scene, c.eye, c.target, c.fov_y, w, h)?;
+    // Then every output place, by the write rule (inputs first, so a
+    // wrong one leaves no folder behind): an unwritable folder or a
+    // link where a picture goes is refused before anything is rendered.
+    let mut names: Vec<String> = jobs
+        .iter()
+        .flat_map(|j| j.images.iter())
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    names.extend(["contact_sheet.png", "camera.json"].map(String::from));
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    vkao::fs::prepare_output_folder(&args.out, &names)?;
+    if let Some(dir) = &args.dump_gbuffer {
+        vkao::fs::prepare_output_folder(dir, &["depth.exr", "linear_depth.exr", "normals.exr"])?;
+    }
 
     let gbuffer = GBufferPass::new(&gpu)?;
     let buffers = gbuffer.upload(&scene.mesh)?;

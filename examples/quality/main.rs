@@ -219,17 +219,25 @@ fn load_or_trace(
     trace: impl FnOnce() -> Vec<TracedPixel>,
     count: usize,
 ) -> (Vec<TracedPixel>, bool) {
-    if let Ok(bytes) = std::fs::read(path) {
-        if bytes.len() == 8 + count * 8 && &bytes[..8] == MAGIC {
+    let expected = 8 + count as u64 * 8;
+    if let Ok(bytes) = vkao::fs::read_input(path, "reading the ground-truth cache", expected) {
+        if bytes.len() as u64 == expected && &bytes[..8] == MAGIC {
             let f =
                 |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
-            let px = (0..count)
+            let px: Vec<TracedPixel> = (0..count)
                 .map(|i| TracedPixel {
                     visibility: f(8 + i * 8),
                     depth: f(12 + i * 8),
                 })
                 .collect();
-            return (px, false);
+            // A damaged cache (one NaN once made every score equal) is
+            // traced again, not trusted. Depth may be infinite (sky).
+            if px
+                .iter()
+                .all(|p| (0.0..=1.0).contains(&p.visibility) && !p.depth.is_nan())
+            {
+                return (px, false);
+            }
         }
     }
     (trace(), true)
@@ -250,6 +258,53 @@ fn store(path: &Path, px: &[TracedPixel]) -> vkao::Result<()> {
         })?;
     }
     vkao::fs::write_bytes_atomically(path, &bytes)
+}
+
+/// The largest `--score` image read: a 16-bit RGBA PNG of 8192x8192
+/// is 512 MiB before compression.
+const MAX_SCORE_BYTES: u64 = 1 << 30;
+
+/// The visibility in a `--score` image, by one stated rule: a grey image
+/// (with or without alpha) gives its grey; a colour image whose red, green
+/// and blue are equal at every pixel gives that grey; an RGBA image whose
+/// colour is 0 everywhere (vkao's own RGBA8 output, the visibility in
+/// alpha) gives its alpha. Anything else is refused, and so is a pixel
+/// that is not a finite number (an EXR can hold NaN, which once scored
+/// 99 dB).
+fn visibility_of(img: image::DynamicImage) -> Result<Vec<f32>, String> {
+    let colour = img.color();
+    let rgba = img.into_rgba32f();
+    let w = rgba.width() as usize;
+    if let Some((i, p)) = rgba
+        .pixels()
+        .enumerate()
+        .find(|(_, p)| p.0.iter().any(|c| !c.is_finite()))
+    {
+        return Err(format!(
+            "pixel ({}, {}) is {:?}, not a visibility; give finite values in [0, 1]",
+            i % w,
+            i / w,
+            p.0
+        ));
+    }
+    let values: Vec<f32> = if !colour.has_color() {
+        rgba.pixels().map(|p| p.0[0]).collect()
+    } else if rgba.pixels().all(|p| p.0[0] == p.0[1] && p.0[1] == p.0[2]) {
+        if colour.has_alpha() && rgba.pixels().all(|p| p.0[0] == 0.0) {
+            rgba.pixels().map(|p| p.0[3]).collect()
+        } else {
+            rgba.pixels().map(|p| p.0[0]).collect()
+        }
+    } else {
+        return Err(format!("it is a {colour:?} image whose red, green and blue differ, so it holds no one visibility; give a grey image (the visibility as grey, as --out writes), or RGBA with colour 0 and the visibility in alpha"));
+    };
+    Ok(values)
+}
+
+/// SSIM to three places, or "n/a" when no 8x8 window was whole (too few
+/// pixels scored to say).
+fn ssim_text(ssim: Option<f64>) -> String {
+    ssim.map_or_else(|| "n/a".to_owned(), |v| format!("{v:.3}"))
 }
 
 /// One configuration's AO as a 16-bit grey PNG (visibility 1 = 65535), the
@@ -311,7 +366,8 @@ fn run(args: Args) -> vkao::Result<()> {
     let external = match &args.score {
         None => None,
         Some(file) => {
-            let img = image::open(file).map_err(|e| vkao::Error::Io {
+            let bytes = vkao::fs::read_input(file, "reading the image to score", MAX_SCORE_BYTES)?;
+            let img = image::load_from_memory(&bytes).map_err(|e| vkao::Error::Io {
                 what: "reading the image to score",
                 path: file.clone(),
                 source: std::io::Error::other(e.to_string()),
@@ -319,15 +375,24 @@ fn run(args: Args) -> vkao::Result<()> {
             if (img.width(), img.height()) != (w, h) {
                 return Err(vkao::Error::InvalidInput { what: "--score image", problem: format!("it is {}x{}, the ground truth is {w}x{h}; render it at --size {w}x{h} with the same camera (see the headless example's --dump-gbuffer)", img.width(), img.height()) });
             }
-            Some((
-                file.display().to_string(),
-                img.into_rgb32f()
-                    .pixels()
-                    .map(|p| p.0[0])
-                    .collect::<Vec<f32>>(),
-            ))
+            let visibility = visibility_of(img).map_err(|problem| vkao::Error::InvalidInput {
+                what: "--score image",
+                problem,
+            })?;
+            Some((file.display().to_string(), visibility))
         }
     };
+    // Every output place, by the write rule, once the inputs are read and
+    // before any work: an unwritable --out was once found only after the
+    // ground truth had been traced.
+    vkao::fs::prepare_output_folder(
+        &args.out,
+        &["ground_truth.png", "error_sheet.png", "quality_vs_cost.svg"],
+    )?;
+    vkao::fs::prepare_output_folder(&args.out.join("cache"), &[])?;
+    if let Some(dir) = &args.save_ao {
+        vkao::fs::prepare_output_folder(dir, &[])?;
+    }
     let gb = setup::GBuffer::render(&gpu, &scene, &camera, w, h)?;
     let depth = gb.depth_values()?;
 
@@ -548,7 +613,7 @@ fn run(args: Args) -> vkao::Result<()> {
                     "quality": r.quality,
                     "psnr_db": fixed(r.scores.psnr_db, 3),
                     "mae": fixed(r.scores.mae, 5),
-                    "ssim": fixed(r.scores.ssim, 4),
+                    "ssim": r.scores.ssim.map(|v| fixed(v, 4)),
                     "gpu_ms": r.gpu_ms.map(|t| fixed(t, 3)),
                     "baseline_psnr_db": fixed(r.baseline.psnr_db, 3),
                     "baseline_mae": fixed(r.baseline.mae, 5),
@@ -592,10 +657,10 @@ fn run(args: Args) -> vkao::Result<()> {
             cache.display()
         )?;
         outln!(
-            "trivial answer (visibility 1): PSNR {:.2} dB, MAE {:.4}, SSIM {:.3}",
+            "trivial answer (visibility 1): PSNR {:.2} dB, MAE {:.4}, SSIM {}",
             baseline.psnr_db,
             baseline.mae,
-            baseline.ssim
+            ssim_text(baseline.ssim)
         )?;
         outln!(
             "{:<9} {:<10} {:>9} {:>8} {:>7} {:>10} {:>9}",
@@ -609,12 +674,12 @@ fn run(args: Args) -> vkao::Result<()> {
         )?;
         for r in &results {
             outln!(
-                "{:<9} {:<10} {:>9.2} {:>8.4} {:>7.3} {:>10.2} {:>9}",
+                "{:<9} {:<10} {:>9.2} {:>8.4} {:>7} {:>10.2} {:>9}",
                 r.technique,
                 r.quality,
                 r.scores.psnr_db,
                 r.scores.mae,
-                r.scores.ssim,
+                ssim_text(r.scores.ssim),
                 r.scores.psnr_db - r.baseline.psnr_db,
                 r.gpu_ms
                     .map(|t| format!("{t:.2}"))

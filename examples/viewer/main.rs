@@ -68,7 +68,7 @@ struct Args {
     #[arg(long, value_name = "N", value_parser = frame_count)]
     frames: Option<u64>,
     /// Where --frames saves the last frame.
-    #[arg(long, value_name = "FILE.png")]
+    #[arg(long, value_name = "FILE.png", value_parser = args::png_path)]
     screenshot: Option<std::path::PathBuf>,
     /// Ask the window for a new size at frame FRAME (0 to 1000000).
     #[arg(long, value_name = "FRAME:WxH", value_parser = resize_at)]
@@ -917,6 +917,10 @@ fn main() -> std::process::ExitCode {
     };
     if args.screenshot.is_some() && args.frames.is_none() {
         return args::usage_error("viewer", "--screenshot needs --frames N");
+    }
+    // The screenshot's place, by the write rule, before the first frame.
+    if let Some(Err(e)) = args.screenshot.as_deref().map(vkao::fs::check_output_file) {
+        return cli::exit("viewer", Err(e));
     }
     let mut app = App {
         args: Some(args),

@@ -37,19 +37,31 @@ struct Args {
     quiet: bool,
 }
 
-fn say(text: std::fmt::Arguments) {
-    // A closed stdout loses the summary, not the reports or the status.
-    let _ = writeln!(std::io::stdout(), "{text}");
+/// One line to stdout. A closed stdout loses the summary, not the reports
+/// or the status; any other failure (a full disk, /dev/full) fails the
+/// run, as in every tool.
+fn say(text: std::fmt::Arguments) -> vkao::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(vkao::Error::Io {
+            what: "writing",
+            path: "standard output".into(),
+            source: e,
+        }),
+        _ => Ok(()),
+    }
 }
 
 fn run(args: Args, options: &vkao::conformance::Options) -> vkao::Result<bool> {
+    // The reports' place first: an unwritable --out is found before the run.
+    vkao::fs::prepare_output_folder(&args.out, &["report.json", "junit.xml"])?;
     let gpu = vkao::Gpu::new(&vkao::GpuConfig {
         device: args.device,
         ..vkao::GpuConfig::validated()
     })?;
     let report = vkao::conformance::run(&gpu, options)?;
     if !args.quiet {
-        say(format_args!("{}", report.summary.trim_end()));
+        say(format_args!("{}", report.summary.trim_end()))?;
     }
     report.write(&args.out)?;
     say(format_args!(
@@ -59,7 +71,7 @@ fn run(args: Args, options: &vkao::conformance::Options) -> vkao::Result<bool> {
         report.device,
         args.out.join("report.json").display(),
         args.out.join("junit.xml").display()
-    ));
+    ))?;
     Ok(report.passed())
 }
 

@@ -6,14 +6,18 @@ use super::*;
 impl Gpu {
     /// A headless context on the device `config` picks.
     pub fn new(config: &GpuConfig) -> Result<Self> {
-        let validation = config
-            .validation
-            .or_else(|| env_flag("VKAO_VALIDATION"))
-            .unwrap_or(false);
-        let filter = config
-            .device
-            .clone()
-            .or_else(|| std::env::var("VKAO_DEVICE").ok());
+        let validation = match config.validation {
+            Some(v) => v,
+            None => env_flag("VKAO_VALIDATION")?.unwrap_or(false),
+        };
+        // Where the device filter came from, so a refusal blames that.
+        let (filter, filter_source) = match &config.device {
+            Some(d) => (Some(d.clone()), "the device asked for"),
+            None => (
+                std::env::var("VKAO_DEVICE").ok(),
+                "VKAO_DEVICE (unset it to pick the best device)",
+            ),
+        };
         let cache_path = config
             .pipeline_cache
             .clone()
@@ -109,7 +113,7 @@ impl Gpu {
         match Self::create_device(
             &entry,
             &instance,
-            filter.as_deref(),
+            filter.as_deref().map(|f| (f, filter_source)),
             &config.device_extensions,
             config.api_version_limit,
         ) {
@@ -279,7 +283,7 @@ impl Gpu {
     pub(super) fn create_device(
         entry: &ash::Entry,
         instance: &ash::Instance,
-        filter: Option<&str>,
+        filter: Option<(&str, &str)>,
         extra_extensions: &[CString],
         api_limit: Option<u32>,
     ) -> Result<(vk::PhysicalDevice, ash::Device, Queue, Option<Queue>)> {
@@ -303,8 +307,13 @@ impl Gpu {
             .map(|c| c.name.clone())
             .collect::<Vec<_>>()
             .join(", ");
-        let chosen = choose_device(&candidates, filter)
-            .map_err(|reason| Error::NoDevice { reason, seen })?;
+        let chosen = choose_device(&candidates, filter.map(|(f, _)| f)).map_err(|reason| {
+            let reason = match filter {
+                Some((_, source)) => format!("{source}: {reason}"),
+                None => reason,
+            };
+            Error::NoDevice { reason, seen }
+        })?;
         let pd = physicals[chosen];
 
         let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };

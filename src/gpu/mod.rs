@@ -222,13 +222,21 @@ fn no_driver(detail: &str) -> Error {
     }
 }
 
-fn env_flag(name: &str) -> Option<bool> {
-    std::env::var(name).ok().map(|v| {
-        matches!(
-            v.trim().to_lowercase().as_str(),
-            "1" | "true" | "on" | "yes"
-        )
-    })
+/// A yes/no environment variable: unset is `None`; a value that is
+/// neither yes nor no is refused rather than read as no (`y` and `2` once
+/// turned validation off without a word).
+fn env_flag(name: &'static str) -> Result<Option<bool>> {
+    let Ok(v) = std::env::var(name) else {
+        return Ok(None);
+    };
+    match v.trim().to_lowercase().as_str() {
+        "1" | "true" | "on" | "yes" => Ok(Some(true)),
+        "0" | "false" | "off" | "no" | "" => Ok(Some(false)),
+        _ => Err(Error::InvalidInput {
+            what: name,
+            problem: format!("{v:?} is neither 1/true/on/yes nor 0/false/off/no"),
+        }),
+    }
 }
 
 /// Reads a C string array field.

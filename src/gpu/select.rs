@@ -37,9 +37,18 @@ pub fn choose(candidates: &[Candidate], filter: Option<&str>) -> Result<usize, S
             .find(|(_, c)| usable(c))
             .map(|(i, _)| i)
             .ok_or_else(|| {
-                match candidates.iter().find(|c| c.name.to_lowercase().contains(&needle)) {
-                    Some(c) => format!("VKAO_DEVICE='{f}' matches '{}', which {}", c.name, c.unusable.as_deref().unwrap_or("is unusable")),
-                    None => format!("VKAO_DEVICE='{f}' matches no device name; unset it or use part of one of the names below"),
+                match candidates
+                    .iter()
+                    .find(|c| c.name.to_lowercase().contains(&needle))
+                {
+                    Some(c) => format!(
+                        "'{f}' matches '{}', which {}",
+                        c.name,
+                        c.unusable.as_deref().unwrap_or("is unusable")
+                    ),
+                    None => {
+                        format!("'{f}' matches no device name; use part of one of the names below")
+                    }
                 }
             });
     }

@@ -58,6 +58,12 @@ pub struct ObjOptions {
     pub up: UpAxis,
 }
 
+/// The largest OBJ file `load_obj` reads: 64 times the largest shared
+/// scene, and far beyond what the ray tracer builds a hierarchy for in a
+/// test's time; a bound so that a device named as a scene cannot fill
+/// memory.
+pub const MAX_OBJ_BYTES: u64 = 256 << 20;
+
 /// Loads an OBJ file as a scene: one [`Shape::Triangles`] part (and, unless
 /// `options.as_is`, a [`Shape::Plane`] ground part) and a camera framing the
 /// mesh.
@@ -67,11 +73,7 @@ pub struct ObjOptions {
 /// vertices, because AO needs geometric normals and sharp creases. Triangles
 /// of zero area are dropped. Materials and texture coordinates are ignored.
 pub fn load_obj(path: &Path, options: ObjOptions) -> Result<Scene> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        what: "reading OBJ file",
-        path: path.to_owned(),
-        source,
-    })?;
+    let bytes = crate::fs::read_input(path, "reading OBJ file", MAX_OBJ_BYTES)?;
     from_bytes(path, &bytes, options)
 }
 

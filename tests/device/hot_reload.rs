@@ -185,6 +185,30 @@ fn a_replacement_for_an_unknown_module_or_with_bad_spirv_is_refused() {
         0,
         "a refused replacement changes nothing"
     );
+    // Graphics stages too: a 20-byte module that is only a SPIR-V header
+    // (it once passed and crashed the layer at the next draw), and a
+    // vertex shader in the fragment shader's place.
+    let header_only: Vec<u8> = [0x0723_0203u32, 0x0001_0000, 0, 1, 0]
+        .iter()
+        .flat_map(|w| w.to_le_bytes())
+        .collect();
+    for (module, spirv, says) in [
+        ("gbuffer_frag", header_only.clone(), "entry point"),
+        ("gbuffer_vert", header_only, "entry point"),
+        (
+            "gbuffer_frag",
+            vkao::shader::module("gbuffer_vert").unwrap().to_vec(),
+            "execution model",
+        ),
+    ] {
+        let e = gpu
+            .shaders()
+            .replace_module(module, spirv)
+            .expect_err("a module unlike the one it replaces")
+            .to_string();
+        assert!(e.contains(module) && e.contains(says), "{e}");
+        assert_eq!(gpu.shaders().module_generation(module), 0);
+    }
     let e = HotReload::new(std::env::temp_dir())
         .unwrap_err()
         .to_string();

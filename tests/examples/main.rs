@@ -16,6 +16,7 @@ mod conformance_runner;
 mod example_cameras;
 mod file_writes;
 mod headless_example;
+mod hostile_inputs;
 mod renderdoc_capture;
 mod tools_examples;
 mod viewer_example;

@@ -648,10 +648,14 @@ fn a_stdout_closed_by_its_reader_ends_the_run_quietly() {
             );
         }
     }
-    // A failure after the first line still fails the run.
-    let missing = dir.join("no/such/folder/embed.png");
+    // A failure after the first line still fails the run: the picture's
+    // place is fine when checked, but no file may grow past 0 bytes
+    // (`ulimit -f 0`, SIGXFSZ ignored), so the write at the end fails.
+    let missing = dir.join("embed.png");
     let o = with_stdout_closed(
-        Command::new(example("embed"))
+        Command::new("sh")
+            .args(["-c", "trap '' XFSZ; ulimit -f 0; exec \"$@\"", "sh"])
+            .arg(example("embed"))
             .args(["--technique", "ssao", "--frames", "1", "--out"])
             .arg(&missing),
     );
