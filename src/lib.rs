@@ -55,6 +55,8 @@
 
 pub mod ao;
 pub mod base;
+#[cfg(feature = "cli")]
+pub mod cli;
 #[cfg(feature = "harness")]
 pub mod conformance;
 mod error;

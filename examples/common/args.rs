@@ -10,11 +10,8 @@
 // Each example uses a different part of this file.
 #![allow(dead_code)]
 
-use clap::error::ErrorKind;
 use glam::Vec3;
-use std::io::Write;
 use std::ops::RangeInclusive;
-use std::process::ExitCode;
 use vkao::ao::{Preset, Technique};
 use vkao::graph::LaneMode;
 
@@ -26,53 +23,10 @@ pub const SIDE: RangeInclusive<u32> = 1..=16384;
 /// needs, and far from wrapping a u32.
 pub const FRAMES: RangeInclusive<u32> = 1..=10_000;
 
-/// Parses the process's command line into `T`. `Err` carries the exit
-/// status to end with: 0 after printing help or the version to stdout, 2
-/// after one line on stderr naming what was wrong.
-pub fn parse<T: clap::Parser>(tool: &'static str) -> Result<T, ExitCode> {
-    let command = T::command().name(tool).color(clap::ColorChoice::Never);
-    let parsed = command
-        .try_get_matches()
-        .and_then(|m| T::from_arg_matches(&m));
-    parsed.map_err(|e| match e.kind() {
-        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
-            // Help that cannot be printed has no one to read it.
-            let _ = write!(std::io::stdout(), "{}", e.render());
-            ExitCode::SUCCESS
-        }
-        _ => usage_error(tool, first_line(&e.render().to_string())),
-    })
-}
-
-/// clap's message without its "error: " prefix and the tip and usage
-/// paragraphs that follow, so every usage error is one line. A newline
-/// inside a value the user gave is written as `\n`, so the reason after
-/// it is not lost with the rest of the paragraph.
-fn first_line(rendered: &str) -> String {
-    let message = rendered
-        .split("\n\n")
-        .next()
-        .unwrap_or("")
-        .trim_end()
-        .replace('\n', "\\n");
-    let message = if message.is_empty() {
-        "invalid command line".to_owned()
-    } else {
-        message
-    };
-    message
-        .strip_prefix("error: ")
-        .map(str::to_owned)
-        .unwrap_or(message)
-}
-
-/// Ends a run whose command line was refused after parsing (a flag that
-/// does not apply, values that contradict each other): the same one-line
-/// form and status as clap's own refusals.
-pub fn usage_error(tool: &str, problem: impl std::fmt::Display) -> ExitCode {
-    let _ = writeln!(std::io::stderr(), "{tool}: {problem}; see --help");
-    ExitCode::from(2)
-}
+// The convention itself (parsing, usage errors) is the library's, shared
+// with vkao's own binaries.
+#[allow(unused_imports)] // each example uses a different part
+pub use vkao::cli::{parse, usage_error};
 
 /// An image size, `WxH`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -10,9 +10,8 @@
 //! Exit status: 0 every module passed, 1 some did not or the run failed,
 //! 2 the command line was wrong.
 
-// The examples' command-line convention, shared with them.
-#[path = "../../examples/common/args.rs"]
-mod args;
+// The command-line convention the examples follow too.
+use vkao::cli as args;
 
 use std::io::Write;
 use std::path::PathBuf;

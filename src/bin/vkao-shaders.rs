@@ -8,9 +8,8 @@
 //! remaining lines but not the work, like the examples: stopping at the
 //! closed pipe would leave modules unwritten behind a status of 0.
 
-// The examples' command-line convention, shared with them.
-#[path = "../../examples/common/args.rs"]
-mod args;
+// The command-line convention the examples follow too.
+use vkao::cli as args;
 
 use std::io::Write;
 use std::process::ExitCode;

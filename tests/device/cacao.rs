@@ -9,7 +9,7 @@ use vkao::ao::*;
 use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
-use vkao::reference::cacao as rc;
+use vkao::reference::cacao as cacao_twin;
 
 fn readback(gpu: &vkao::Gpu, name: &str, desc: ImageDesc) -> Image {
     Image::new(
@@ -60,10 +60,12 @@ fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
                 | vk::ImageUsageFlags::TRANSFER_SRC,
         )
         .unwrap();
-        let sentinel: Vec<u8> =
-            std::iter::repeat_n(rc::f32_to_f16(-123.0).to_le_bytes(), (lw * lh * 4) as usize)
-                .flatten()
-                .collect();
+        let sentinel: Vec<u8> = std::iter::repeat_n(
+            cacao_twin::f32_to_f16(-123.0).to_le_bytes(),
+            (lw * lh * 4) as usize,
+        )
+        .flatten()
+        .collect();
         for step in [1u32, 3] {
             layers
                 .upload(&sentinel, Access::Nothing, Access::TransferSrc)
@@ -107,10 +109,10 @@ fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
             ex.wait_idle().unwrap();
             drop(ex);
             let got = f16s(&layers.download(Access::TransferSrc).unwrap());
-            let reference = rc::prepare(&camera, &hw, w, h, step, 1);
+            let reference = cacao_twin::prepare(&camera, &hw, w, h, step, 1);
             for l in 0..4usize {
                 let plane = &got[l * (lw * lh) as usize..(l + 1) * (lw * lh) as usize];
-                let computed = rc::computed_layers(step).contains(&l);
+                let computed = cacao_twin::computed_layers(step).contains(&l);
                 for (i, v) in plane.iter().enumerate() {
                     if computed {
                         let want = reference.mips[0][l][i];
@@ -304,7 +306,7 @@ fn run_chain(
 }
 
 /// GPU RG8 layers as the reference's (occ, edges) pairs.
-fn layer_ao(bytes: &[u8], lw: u32, lh: u32) -> rc::LayerAo {
+fn layer_ao(bytes: &[u8], lw: u32, lh: u32) -> cacao_twin::LayerAo {
     let n = (lw * lh) as usize;
     std::array::from_fn(|l| {
         bytes[l * n * 2..(l + 1) * n * 2]
@@ -347,9 +349,9 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
         );
         // The CPU twin, node by node; where a node's GPU output is available,
         // the next node is fed the GPU's own data, so each comparison isolates one node.
-        let mut layers = rc::prepare(&camera, &hw, w, h, shape.layer_step, 1);
-        rc::mips(&mut layers, shape.mips, shape.layer_step);
-        let ctx = rc::Context {
+        let mut layers = cacao_twin::prepare(&camera, &hw, w, h, shape.layer_step, 1);
+        cacao_twin::mips(&mut layers, shape.mips, shape.layer_step);
+        let ctx = cacao_twin::Context {
             camera: &camera,
             depth: &hw,
             size: (w, h),
@@ -358,8 +360,8 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
         };
         let ref_base = ctx.ssao(&layers, shape);
         let gpu_base = layer_ao(gpu_out.base.as_ref().unwrap(), lw, lh);
-        let computed = rc::computed_layers(shape.layer_step);
-        let occ = |a: &rc::LayerAo| {
+        let computed = cacao_twin::computed_layers(shape.layer_step);
+        let occ = |a: &cacao_twin::LayerAo| {
             computed
                 .iter()
                 .flat_map(|&l| a[l].iter().map(|t| t[0]))
@@ -395,7 +397,7 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
                 .iter()
                 .map(|&b| b as f32 / 255.0)
                 .collect();
-            let ref_imp = rc::importance(&gpu_base, lw, lh, w, h, shape.layer_step);
+            let ref_imp = cacao_twin::importance(&gpu_base, lw, lh, w, h, shape.layer_step);
             assert_eq!(gpu_imp, ref_imp.blurred, "{quality:?}: importance map (after blurs) differs from the reference on the GPU's own base AO");
             let (ref_adaptive, spent) = ctx.adaptive(&layers, &gpu_base, &ref_imp, shape);
             let taps: Vec<u32> = gpu_out
@@ -415,9 +417,9 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
         }
         let mut blurred = after;
         for _ in 0..settings.blur_pass_count {
-            blurred = rc::blur(&blurred, lw, lh, settings.sharpness, shape.layer_step);
+            blurred = cacao_twin::blur(&blurred, lw, lh, settings.sharpness, shape.layer_step);
         }
-        let want: Vec<f32> = rc::apply(&blurred, lw, w, h, shape.layer_step)
+        let want: Vec<f32> = cacao_twin::apply(&blurred, lw, w, h, shape.layer_step)
             .iter()
             .map(|&v| vkao::reference::ssao::unorm8(v))
             .collect();
@@ -543,9 +545,9 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
     // over the disc both presets sample.
     let shape = CacaoQuality::High.shape();
     assert_eq!(shape.disc_pairs, CacaoQuality::Highest.shape().disc_pairs);
-    let mut layers = rc::prepare(&camera, &hw, w, h, 1, 1);
-    rc::mips(&mut layers, shape.mips, 1);
-    let ctx = rc::Context {
+    let mut layers = cacao_twin::prepare(&camera, &hw, w, h, 1, 1);
+    cacao_twin::mips(&mut layers, shape.mips, 1);
+    let ctx = cacao_twin::Context {
         camera: &camera,
         depth: &hw,
         size: (w, h),
@@ -557,7 +559,7 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
         ..shape
     };
     let truth = ctx.ssao(&layers, dense);
-    let occ = |a: &rc::LayerAo| {
+    let occ = |a: &cacao_twin::LayerAo| {
         (0..4)
             .flat_map(|l| a[l].iter().map(|t| t[0]).collect::<Vec<_>>())
             .collect::<Vec<f32>>()
@@ -581,8 +583,8 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
         lh,
     );
     let base = layer_ao(out.base.as_ref().unwrap(), lw, lh);
-    let ref_imp = rc::importance(&base, lw, lh, w, h, 1);
-    let ctx_highest = rc::Context {
+    let ref_imp = cacao_twin::importance(&base, lw, lh, w, h, 1);
+    let ctx_highest = cacao_twin::Context {
         settings: &highest,
         ..ctx
     };
@@ -737,9 +739,9 @@ fn half_resolution_mode_matches_the_reference_upsample() {
         .visibility;
         let (aw, ah) = (w.div_ceil(2), h.div_ceil(2));
         let (lw, lh) = (aw.div_ceil(2), ah.div_ceil(2));
-        let mut layers = rc::prepare(&camera, &hw, w, h, shape.layer_step, 2);
-        rc::mips(&mut layers, shape.mips, shape.layer_step);
-        let ctx = rc::Context {
+        let mut layers = cacao_twin::prepare(&camera, &hw, w, h, shape.layer_step, 2);
+        cacao_twin::mips(&mut layers, shape.mips, shape.layer_step);
+        let ctx = cacao_twin::Context {
             camera: &camera,
             depth: &hw,
             size: (w, h),
@@ -748,13 +750,13 @@ fn half_resolution_mode_matches_the_reference_upsample() {
         };
         let mut ao = ctx.ssao(&layers, shape);
         for _ in 0..settings.blur_pass_count {
-            ao = rc::blur(&ao, lw, lh, settings.sharpness, shape.layer_step);
+            ao = cacao_twin::blur(&ao, lw, lh, settings.sharpness, shape.layer_step);
         }
-        let half_vis: Vec<f32> = rc::apply(&ao, lw, aw, ah, shape.layer_step)
+        let half_vis: Vec<f32> = cacao_twin::apply(&ao, lw, aw, ah, shape.layer_step)
             .iter()
             .map(|&v| vkao::reference::ssao::unorm8(v))
             .collect();
-        let want: Vec<f32> = rc::upsample(&camera, &hw, w, h, &layers, &half_vis)
+        let want: Vec<f32> = cacao_twin::upsample(&camera, &hw, w, h, &layers, &half_vis)
             .iter()
             .map(|&v| vkao::reference::ssao::unorm8(v))
             .collect();

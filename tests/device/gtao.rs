@@ -10,7 +10,7 @@ use vkao::ao::*;
 use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
-use vkao::reference::gtao as rg;
+use vkao::reference::gtao as gtao_twin;
 use vkao::reference::raytrace::Bvh;
 
 struct Run {
@@ -109,7 +109,7 @@ fn every_preset_matches_the_reference_in_both_lane_modes() {
             s
         };
         let gpu_run = run(&gpu, &gtao, &hw, camera, w, h, &s, LaneMode::Split);
-        let pyramid = rg::prefilter(
+        let pyramid = gtao_twin::prefilter(
             &camera,
             &hw,
             w,
@@ -118,7 +118,7 @@ fn every_preset_matches_the_reference_in_both_lane_modes() {
             s.effective_radius() * s.falloff_range,
         );
         let noise = gtao.noise_texture();
-        let inputs = rg::GtaoInputs {
+        let inputs = gtao_twin::GtaoInputs {
             camera: &camera,
             depth: &hw,
             pyramid: &pyramid,
@@ -126,7 +126,7 @@ fn every_preset_matches_the_reference_in_both_lane_modes() {
             noise: &noise,
             noise_offset: Gtao::noise_offset(0),
         };
-        let raw = rg::gtao(&inputs, &s);
+        let raw = gtao_twin::gtao(&inputs, &s);
         let raw_mae = mae(gpu_run.raw.iter().map(|t| t[0]), raw.iter().map(|t| t[0]));
         let edges_differ = gpu_run
             .raw
@@ -135,11 +135,11 @@ fn every_preset_matches_the_reference_in_both_lane_modes() {
             .filter(|(a, b)| a[1] != b[1])
             .count();
         // The denoiser on the GPU's own raw result, so this compares one node.
-        let den = rg::denoise(&gpu_run.raw, w, h, s.denoise_blur_beta);
+        let den = gtao_twin::denoise(&gpu_run.raw, w, h, s.denoise_blur_beta);
         let out_mae = mae(
             gpu_run.out.iter().copied(),
             den.iter()
-                .map(|t| vkao::reference::ssao::unorm8(rg::finish(t[0], &s))),
+                .map(|t| vkao::reference::ssao::unorm8(gtao_twin::finish(t[0], &s))),
         );
         rows.push(format!(
             "{quality:?}: raw {:.3}/255, denoised {:.3}/255, edges differ in {edges_differ}",

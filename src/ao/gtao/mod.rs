@@ -103,7 +103,7 @@ impl Gtao {
             dst = src;
             src = out;
         }
-        unreachable_output()
+        no_denoise_pass()
     }
 
     /// The noise as the shader reads it.
@@ -245,7 +245,10 @@ impl Gtao {
     }
 }
 
-fn unreachable_output() -> Result<ImageHandle> {
+/// The loop over denoise passes returns from its last pass; ending
+/// without one means the pass count was 0, which settings validation
+/// refuses, so this is said instead of panicking.
+fn no_denoise_pass() -> Result<ImageHandle> {
     Err(Error::InvalidInput {
         what: "GTAO denoise passes",
         problem: "at least one pass is needed".into(),

@@ -534,5 +534,4 @@ fn normalised_scene(path: &Path, name: &str, mesh: Mesh) -> Result<Scene> {
 }
 
 #[cfg(test)]
-#[path = "obj_tests.rs"]
 mod tests;

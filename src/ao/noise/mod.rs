@@ -349,5 +349,4 @@ impl SplitMix64 {
 }
 
 #[cfg(test)]
-#[path = "noise_tests.rs"]
 mod tests;

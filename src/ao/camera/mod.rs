@@ -467,5 +467,4 @@ impl Camera {
 }
 
 #[cfg(test)]
-#[path = "camera_tests.rs"]
 mod tests;

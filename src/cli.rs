@@ -1,0 +1,71 @@
+//! The command-line convention of vkao's binaries and examples (feature
+//! `cli`): clap derive for the flags; `-h`/`--help` prints to stdout and
+//! exits 0; a usage error is one line on stderr that names the flag,
+//! `TOOL: PROBLEM; see --help`, and exits 2.
+
+use clap::error::ErrorKind;
+use std::io::Write;
+use std::process::ExitCode;
+
+/// Parses the process's command line into `T`. `Err` carries the exit
+/// status to end with: 0 after printing help or the version to stdout, 2
+/// after one line on stderr naming what was wrong.
+pub fn parse<T: clap::Parser>(tool: &'static str) -> Result<T, ExitCode> {
+    let command = T::command().name(tool).color(clap::ColorChoice::Never);
+    let parsed = command
+        .try_get_matches()
+        .and_then(|m| T::from_arg_matches(&m));
+    parsed.map_err(|e| match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            // Help that cannot be printed has no one to read it.
+            let _ = write!(std::io::stdout(), "{}", e.render());
+            ExitCode::SUCCESS
+        }
+        _ => usage_error(tool, first_line(&e.render().to_string())),
+    })
+}
+
+/// clap's message without its "error: " prefix and the tip and usage
+/// paragraphs that follow, so every usage error is one line. A newline
+/// inside a value the user gave is written as `\n`, so the reason after
+/// it is not lost with the rest of the paragraph.
+fn first_line(rendered: &str) -> String {
+    let message = rendered
+        .split("\n\n")
+        .next()
+        .unwrap_or("")
+        .trim_end()
+        .replace('\n', "\\n");
+    let message = if message.is_empty() {
+        "invalid command line".to_owned()
+    } else {
+        message
+    };
+    message
+        .strip_prefix("error: ")
+        .map(str::to_owned)
+        .unwrap_or(message)
+}
+
+/// Ends a run whose command line was refused after parsing (a flag that
+/// does not apply, values that contradict each other): the same one-line
+/// form and status as clap's own refusals.
+pub fn usage_error(tool: &str, problem: impl std::fmt::Display) -> ExitCode {
+    let _ = writeln!(std::io::stderr(), "{tool}: {problem}; see --help");
+    ExitCode::from(2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_line;
+
+    #[test]
+    fn a_usage_error_is_one_line_whatever_the_value_holds() {
+        let rendered = "error: invalid value 'gtao\n:x' for '--technique <SPEC>': no such preset\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            first_line(rendered),
+            "invalid value 'gtao\\n:x' for '--technique <SPEC>': no such preset"
+        );
+        assert_eq!(first_line(""), "invalid command line");
+    }
+}
