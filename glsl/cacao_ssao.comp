@@ -45,21 +45,35 @@ layout(set = 0, binding = 7, r8) uniform writeonly image2DArray taps_out;
 #endif
 
 layout(push_constant) uniform Params {
-    vec4 px;       // camera x row; w: 1 / full width
-    vec4 py;       // camera y row; w: 1 / full height
-    vec4 pzw;
-    vec4 normal_x; // world-to-view rows; w: radius
-    vec4 normal_y; // w: horizon angle threshold
-    vec4 normal_z; // w: shadow multiplier
-    vec4 shape;    // power, clamp, fade-out from, fade-out to
-    vec4 misc;     // detail, sky depth, forward sign, adaptive limit
+    // The projection's own coefficients (vkao::ao::Camera::shader_coefficients):
+    // camera_x = P00, P02, P03; camera_y = P11, P12, P13; camera_zw = P22, P23, P32, P33.
+    vec3 camera_x;
+    float inv_full_width;            // of the full-resolution output
+    vec3 camera_y;
+    float inv_full_height;
+    vec4 camera_zw;
+    // Rows of the world-to-view normal matrix (read for world-space normals).
+    vec3 world_to_view_x;
+    float radius;
+    vec3 world_to_view_y;
+    float horizon_angle_threshold;
+    vec3 world_to_view_z;
+    float shadow_multiplier;
+    float shadow_power;
+    float shadow_clamp;
+    float fade_out_from;
+    float fade_out_to;
+    float detail_shadow_strength;
+    float sky_depth;                 // depth of an empty pixel: 1, or 0 for reversed-Z
+    float forward;                   // sign of view-space z in front of the camera
+    float adaptive_limit;            // adaptive pass: importance threshold
 } pc;
 
-VkaoCamera vkao_cam = VkaoCamera(pc.px, pc.py, pc.pzw);
-vec2 vkao_inv_size = vec2(pc.px.w, pc.py.w);
+VkaoCamera vkao_cam = VkaoCamera(pc.camera_x, pc.camera_y, pc.camera_zw);
+vec2 vkao_inv_size = vec2(pc.inv_full_width, pc.inv_full_height);
 ivec2 vkao_size = textureSize(depth_tex, 0);
-float vkao_sky_depth = pc.misc.y;
-float vkao_forward = pc.misc.z;
+float vkao_sky_depth = pc.sky_depth;
+float vkao_forward = pc.forward;
 bool vkao_ortho = ORTHOGRAPHIC;
 
 float vkao_depth_at(ivec2 q) {
@@ -139,8 +153,8 @@ void main() {
     if (any(greaterThanEqual(q, lsize))) {
         return;
     }
-    float radius = pc.normal_x.w;
-    float h = pc.normal_y.w;
+    float radius = pc.radius;
+    float h = pc.horizon_angle_threshold;
     // The centre and its four layer neighbours from two gathers of level 0
     // at the centre's top-left and bottom-right corners (the sampler clamps
     // to the edge, as clamped fetches would). Gather order: (i0, j1),
@@ -163,7 +177,7 @@ void main() {
 #ifdef NORMALS_FROM_INPUT
     vec3 n = vkao_decode_normal(NORMAL_MODE, texelFetch(normal_tex, p, 0));
     if (WORLD_NORMALS) {
-        n = normalize(vec3(dot(pc.normal_x.xyz, n), dot(pc.normal_y.xyz, n), dot(pc.normal_z.xyz, n)));
+        n = normalize(vec3(dot(pc.world_to_view_x, n), dot(pc.world_to_view_y, n), dot(pc.world_to_view_z, n)));
     }
 #else
     vec3 n = vkao_reconstruct_normal(NORMAL_MODE, p, vkao_position_at(p));
@@ -177,10 +191,10 @@ void main() {
     vec4 edges = cacao_edges(dist, zl, zr, zt, zb);
 
     // Projected radius in layer texels.
-    float w = pc.pzw.z * c.z + pc.pzw.w;
-    float r_layer = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x * 0.5 / float(STRIDE);
+    float w = pc.camera_zw.z * c.z + pc.camera_zw.w;
+    float r_layer = radius * abs(pc.camera_x.x) / abs(w) * 0.5 / vkao_inv_size.x * 0.5 / float(STRIDE);
 
-    float detail = pc.misc.x;
+    float detail = pc.detail_shadow_strength;
     vec4 zn = vec4(zl, zr, zt, zb);
     float detail_sum = 0.0;
     for (int i = 0; i < 4; ++i) {
@@ -191,7 +205,7 @@ void main() {
         }
     }
 
-    float fade = clamp((dist - pc.shape.z) / max(pc.shape.w - pc.shape.z, 1e-6), 0.0, 1.0);
+    float fade = clamp((dist - pc.fade_out_from) / max(pc.fade_out_to - pc.fade_out_from, 1e-6), 0.0, 1.0);
     int extra = 0;
 #ifdef ADAPTIVE
     // Importance of this pixel's 8×8 block, scaled down when the whole frame
@@ -200,7 +214,7 @@ void main() {
     float importance = texelFetch(importance_tex, block, 0).r;
     ivec2 isize = textureSize(importance_tex, 0);
     float average = float(load_sum) / (255.0 * float(isize.x * isize.y));
-    float scale = min(1.0, pc.misc.w / max(average, 1e-4));
+    float scale = min(1.0, pc.adaptive_limit / max(average, 1e-4));
     float effective = clamp(importance * scale, 0.0, 1.0);
     extra = int(round(effective * float(32 - TAP_PAIRS)));
 #endif
@@ -212,7 +226,7 @@ void main() {
         sum += extra_taps(TAP_PAIRS + extra, q, layer, c, n, r_taps, radius, h);
     }
     float obs = (sum.x + detail * detail_sum) / (sum.y + detail * 4.0) * (1.0 - fade);
-    float occ = min(pow(clamp(obs * pc.normal_z.w, 0.0, 1.0), pc.shape.x), pc.shape.y);
+    float occ = min(pow(clamp(obs * pc.shadow_multiplier, 0.0, 1.0), pc.shadow_power), pc.shadow_clamp);
 #ifdef ADAPTIVE
     if (extra > 0) {
         float base = texelFetch(base_ao, ivec3(q, layer), 0).r;

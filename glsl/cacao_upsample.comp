@@ -22,7 +22,7 @@ layout(set = 0, binding = 3, rgba8) uniform writeonly image2D dst;
 #endif
 
 layout(push_constant) uniform Params {
-    vec4 pzw;       // camera P22, P23, P32, P33
+    vec4 camera_zw; // P22, P23, P32, P33 (vkao::ao::Camera::shader_coefficients)
     float sky_depth;
     float forward;
 } pc;
@@ -41,7 +41,7 @@ void main() {
     ivec2 hsize = textureSize(half_vis, 0);
     float d = texelFetch(depth_tex, p, 0).r;
     bool sky = vkao_depth_is_sky(d, pc.sky_depth);
-    VkaoCamera cam = VkaoCamera(vec4(0.0), vec4(0.0), pc.pzw);
+    VkaoCamera cam = VkaoCamera(vec3(0.0), vec3(0.0), pc.camera_zw);
     float z = sky ? VKAO_SKY : pc.forward * vkao_view_z(cam, d);
     // Position of this pixel's centre in half-resolution texel space.
     vec2 hp = (vec2(p) + 0.5) * 0.5 - 0.5;

@@ -11,9 +11,11 @@ layout(set = 0, binding = 1) uniform sampler2D ao;
 layout(set = 0, binding = 2, rgba8) uniform writeonly image2D lit;
 
 layout(push_constant) uniform Params {
-    vec4 to_light; // view space; w: the split column (0: lit everywhere)
-    vec4 albedo_ambient; // rgb albedo, a the ambient share
-    vec4 sky; // rgb, where no surface was drawn (zero normal)
+    vec3 to_light;        // view space
+    float split_column;   // left of it unlit by AO (0: AO everywhere)
+    vec3 albedo;
+    float ambient;        // the ambient share of the light
+    vec3 sky;             // where no surface was drawn (zero normal)
 } pc;
 
 void main() {
@@ -24,15 +26,15 @@ void main() {
     vec3 n = texelFetch(normals, p, 0).xyz;
     if (dot(n, n) < 1e-6) {
         // No surface: the sky colour, AO or not.
-        imageStore(lit, p, vec4(pc.sky.rgb, 1.0));
+        imageStore(lit, p, vec4(pc.sky, 1.0));
         return;
     }
-    float direct = max(dot(normalize(n), normalize(pc.to_light.xyz)), 0.0);
+    float direct = max(dot(normalize(n), normalize(pc.to_light)), 0.0);
     float a = texelFetch(ao, p, 0).r;
-    if (float(p.x) < pc.to_light.w) {
+    if (float(p.x) < pc.split_column) {
         imageStore(lit, p, vec4(vec3(a), 1.0));
         return;
     }
-    float ambient = pc.albedo_ambient.a;
-    imageStore(lit, p, vec4(pc.albedo_ambient.rgb * (ambient * a + (1.0 - ambient) * direct), 1.0));
+    float ambient = pc.ambient;
+    imageStore(lit, p, vec4(pc.albedo * (ambient * a + (1.0 - ambient) * direct), 1.0));
 }

@@ -46,22 +46,37 @@ layout(set = 0, binding = 8) readonly buffer LoadCounter { uint load_sum; };
 layout(set = 0, binding = 6, rgba8) uniform writeonly image2D bent_out;
 #endif
 
+// 128 bytes, the push-constant size every Vulkan device has: hence the
+// output size comes from the depth texture, not from here.
 layout(push_constant) uniform Params {
-    vec4 px;       // camera x row; w: 1 / width
-    vec4 py;       // camera y row; w: 1 / height
-    vec4 pzw;
-    vec4 normal_x; // world-to-view rows; w: radius
-    vec4 normal_y; // w: falloff range (fraction of the radius)
-    vec4 normal_z; // w: sample distribution power
-    vec4 shape;    // thin occluder compensation, final power, MIP sampling offset, frame noise offset (packed)
-    vec4 misc;     // slice index of this frame (temporal), sky depth, forward sign, slices per cycle (temporal; 1 otherwise)
+    // The projection's own coefficients (vkao::ao::Camera::shader_coefficients):
+    // camera_x = P00, P02, P03; camera_y = P11, P12, P13; camera_zw = P22, P23, P32, P33.
+    vec3 camera_x;
+    float radius;                     // view space: the settings' radius × multiplier
+    vec3 camera_y;
+    float falloff_range;              // fraction of the radius over which weights fall to 0
+    vec4 camera_zw;
+    // Rows of the world-to-view normal matrix (read for world-space normals).
+    vec3 world_to_view_x;
+    float sample_distribution_power;
+    vec3 world_to_view_y;
+    float thin_occluder_compensation;
+    vec3 world_to_view_z;
+    float final_value_power;
+    float depth_mip_sampling_offset;
+    float sky_depth;                  // depth of an empty pixel: 1, or 0 for reversed-Z
+    float forward;                    // sign of view-space z in front of the camera
+    uint slices_per_cycle;            // temporal mode: slices cycled through; 1 otherwise
+    ivec2 noise_offset;               // this frame's blue-noise texel offset
+    uint slice_index;                 // temporal mode: this frame's slice of the cycle
+    float adaptive_limit;             // adaptive variant: importance threshold
 } pc;
 
-VkaoCamera vkao_cam = VkaoCamera(pc.px, pc.py, pc.pzw);
-vec2 vkao_inv_size = vec2(pc.px.w, pc.py.w);
+VkaoCamera vkao_cam = VkaoCamera(pc.camera_x, pc.camera_y, pc.camera_zw);
 ivec2 vkao_size = textureSize(depth_tex, 0);
-float vkao_sky_depth = pc.misc.y;
-float vkao_forward = pc.misc.z;
+vec2 vkao_inv_size = 1.0 / vec2(vkao_size);
+float vkao_sky_depth = pc.sky_depth;
+float vkao_forward = pc.forward;
 bool vkao_ortho = ORTHOGRAPHIC;
 
 float vkao_depth_at(ivec2 q) {
@@ -85,8 +100,8 @@ vec3 position_at(vec2 pixel_centre, float dist) {
 vec3 tap_position(vec2 pixel_centre, float dist, vec2 inv_p) {
     float z = vkao_forward * dist;
     vec2 ndc = pixel_centre * vkao_inv_size * 2.0 - 1.0;
-    float w = pc.pzw.z * z + pc.pzw.w;
-    return vec3((ndc.x * w - pc.px.y * z - pc.px.z) * inv_p.x, (ndc.y * w - pc.py.y * z - pc.py.z) * inv_p.y, z);
+    float w = pc.camera_zw.z * z + pc.camera_zw.w;
+    return vec3((ndc.x * w - pc.camera_x.y * z - pc.camera_x.z) * inv_p.x, (ndc.y * w - pc.camera_y.y * z - pc.camera_y.z) * inv_p.y, z);
 }
 
 void main() {
@@ -119,21 +134,21 @@ void main() {
 #ifdef NORMALS_FROM_INPUT
     vec3 n = vkao_decode_normal(NORMAL_MODE, texelFetch(normal_tex, p, 0));
     if (WORLD_NORMALS) {
-        n = normalize(vec3(dot(pc.normal_x.xyz, n), dot(pc.normal_y.xyz, n), dot(pc.normal_z.xyz, n)));
+        n = normalize(vec3(dot(pc.world_to_view_x, n), dot(pc.world_to_view_y, n), dot(pc.world_to_view_z, n)));
     }
 #else
     vec3 n = vkao_reconstruct_normal(NORMAL_MODE, p, vkao_position_at(p));
 #endif
 
-    float radius = pc.normal_x.w;
-    float falloff_range = pc.normal_y.w * radius;
+    float radius = pc.radius;
+    float falloff_range = pc.falloff_range * radius;
     float falloff_from = radius - falloff_range;
     float falloff_mul = -1.0 / falloff_range;
     float falloff_add = falloff_from / falloff_range + 1.0;
 
     // Radius in pixels at this depth.
-    float w = pc.pzw.z * c.z + pc.pzw.w;
-    float r_px = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x;
+    float w = pc.camera_zw.z * c.z + pc.camera_zw.w;
+    float r_px = radius * abs(pc.camera_x.x) / abs(w) * 0.5 / vkao_inv_size.x;
     if (r_px < 1.3) {
 #ifdef TEMPORAL
         imageStore(ao_out, p, vec4(1.0, 1.0, 0.0, 0.0));
@@ -146,15 +161,14 @@ void main() {
 
     vec2 noise;
     if (BLUE_NOISE) {
-        int packed_offset = int(pc.shape.w);
-        noise = texelFetch(noise_tex, (p + ivec2(packed_offset & 255, packed_offset >> 8)) % textureSize(noise_tex, 0), 0).rg;
+        noise = texelFetch(noise_tex, (p + pc.noise_offset) % textureSize(noise_tex, 0), 0).rg;
     } else {
         noise = vec2(vkao_ign(vec2(p)), vkao_ign(vec2(p) + vec2(5.588238)));
     }
 
     float visibility = 0.0;
     float weight_sum = 0.0;
-    vec2 inv_p = vec2(1.0 / pc.px.x, 1.0 / pc.py.x);
+    vec2 inv_p = vec2(1.0 / pc.camera_x.x, 1.0 / pc.camera_y.x);
     // Two unit vectors perpendicular to v, from which each slice's direction
     // is turned (v is never along view x inside a frustum narrower than 180°).
     vec3 slice_x = normalize(vec3(1.0, 0.0, 0.0) - v * v.x);
@@ -170,17 +184,17 @@ void main() {
     const int MAX_LEVELS = 4;
     float level_from_sq[MAX_LEVELS];
     [[unroll]] for (int k = 1; k <= MAX_LEVELS; ++k) {
-        level_from_sq[k - 1] = k <= top_mip ? exp2(2.0 * (float(k) + pc.shape.z)) : VKAO_SKY;
+        level_from_sq[k - 1] = k <= top_mip ? exp2(2.0 * (float(k) + pc.depth_mip_sampling_offset)) : VKAO_SKY;
     }
     // The step distances do not depend on the slice.
     float step_s[STEPS];
     [[unroll]] for (int step = 0; step < STEPS; ++step) {
-        step_s[step] = pow((float(step) + noise.y) / float(STEPS), pc.normal_z.w) + min_s;
+        step_s[step] = pow((float(step) + noise.y) / float(STEPS), pc.sample_distribution_power) + min_s;
     }
 #ifdef ADAPTIVE
     ivec2 isize = textureSize(importance_tex, 0);
     float average = float(load_sum) / (255.0 * float(isize.x * isize.y));
-    float effective = clamp(texelFetch(importance_tex, p >> 2, 0).r * min(1.0, pc.misc.w / max(average, 1e-4)), 0.0, 1.0);
+    float effective = clamp(texelFetch(importance_tex, p >> 2, 0).r * min(1.0, pc.adaptive_limit / max(average, 1e-4)), 0.0, 1.0);
     int slice_count = 1 + int(round(effective * float(SLICES - 1)));
     // Slice k's angle is (k + noise.x) / slice_count · π: the first slice's
     // direction turned k times by π / slice_count.
@@ -196,8 +210,8 @@ void main() {
     // (temporal mode walks the full-directional slice set one per frame):
     // the first slice's direction turned k times by π / (SLICES · cycle),
     // so two cos/sin pairs per pixel serve every slice.
-    float slice_step = PI / (float(SLICES) * pc.misc.w);
-    float first_angle = (noise.x + pc.misc.x) * slice_step;
+    float slice_step = PI / (float(SLICES) * float(pc.slices_per_cycle));
+    float first_angle = (noise.x + float(pc.slice_index)) * slice_step;
     vec2 slice_dir = vec2(cos(first_angle), sin(first_angle));
     vec2 slice_turn = vec2(cos(slice_step), sin(slice_step));
     [[unroll]] for (int slice = 0; slice < SLICES; ++slice) {
@@ -210,7 +224,7 @@ void main() {
         // that direction's image on screen.
         vec3 slice_3d = slice_x * slice_dir.x - slice_y * slice_dir.y;
         vec3 towards = ORTHOGRAPHIC ? slice_3d : slice_3d - c * (slice_3d.z / c.z);
-        vec2 omega = normalize(vec2(towards.x * sign(pc.px.x), towards.y * sign(pc.py.x)));
+        vec2 omega = normalize(vec2(towards.x * sign(pc.camera_x.x), towards.y * sign(pc.camera_y.x)));
         // The march's major screen axis, and the slice's slope against it.
         bool x_major = abs(omega.x) >= abs(omega.y);
         float slope = x_major ? omega.y / omega.x : omega.x / omega.y;
@@ -287,7 +301,7 @@ void main() {
                     continue;
                 }
                 vec3 delta = tap_position(at, sz, inv_p) - c;
-                float fall_len = length(vec3(delta.xy, delta.z * (1.0 + pc.shape.x)));
+                float fall_len = length(vec3(delta.xy, delta.z * (1.0 + pc.thin_occluder_compensation)));
                 float hor = dot(delta, v) * inversesqrt(dot(delta, delta));
                 float wgt = clamp(fall_len * falloff_mul + falloff_add, 0.0, 1.0);
                 if (side == 0) {
@@ -339,7 +353,7 @@ void main() {
     imageStore(ao_out, p, vec4(0.5 * visibility, edges, 0.0, 0.0));
 #ifdef BENT_NORMALS
     vec3 bn = length(bent) > 1e-6 ? normalize(bent) : n;
-    float shown = max(pow(clamp(visibility, 0.0, 1.0), pc.shape.y), 0.03);
+    float shown = max(pow(clamp(visibility, 0.0, 1.0), pc.final_value_power), 0.03);
     imageStore(bent_out, p, vec4(bn * 0.5 + 0.5, shown));
 #endif
 #endif

@@ -23,7 +23,7 @@ layout(set = 0, binding = 1, rg8) uniform writeonly image2D dst;
 layout(push_constant) uniform Params {
     float blur_beta;   // how strongly neighbours count against the centre
     float albedo;      // multi-bounce albedo on the final pass; negative: off
-    float final_power; // applied on the final pass, to the denoised mean
+    float final_value_power; // applied on the final pass, to the denoised mean
 } pc;
 
 // Jimenez et al. 2016: light bouncing off nearby surfaces of albedo ρ
@@ -71,7 +71,7 @@ void main() {
 #if defined(OUT_R8) || defined(OUT_R16F) || defined(OUT_ALPHA)
     // The horizon pass stores visibility halved and unclamped: clamp and
     // raise to the final power only now, so neither biases the mean.
-    vis = max(pow(clamp(2.0 * vis, 0.0, 1.0), pc.final_power), 0.03);
+    vis = max(pow(clamp(2.0 * vis, 0.0, 1.0), pc.final_value_power), 0.03);
     if (pc.albedo >= 0.0) {
         vis = multi_bounce(vis, pc.albedo);
     }

@@ -36,20 +36,29 @@ layout(set = 0, binding = 3, rg16f) uniform writeonly image2D ao_out;
 #endif
 
 layout(push_constant) uniform Params {
-    vec4 px;       // camera x row; w: 1 / width
-    vec4 py;       // camera y row; w: 1 / height
-    vec4 pzw;
-    vec4 normal_x; // world-to-view rows; w: radius
-    vec4 normal_y; // w: angle bias (radians)
-    vec4 normal_z; // w: strength
-    vec4 misc;     // -, sky depth, forward sign, -
+    // The projection's own coefficients (vkao::ao::Camera::shader_coefficients):
+    // camera_x = P00, P02, P03; camera_y = P11, P12, P13; camera_zw = P22, P23, P32, P33.
+    vec3 camera_x;
+    float inv_width;
+    vec3 camera_y;
+    float inv_height;
+    vec4 camera_zw;
+    // Rows of the world-to-view normal matrix (read for world-space normals).
+    vec3 world_to_view_x;
+    float radius;
+    vec3 world_to_view_y;
+    float angle_bias;     // radians
+    vec3 world_to_view_z;
+    float strength;
+    float sky_depth;      // depth of an empty pixel: 1, or 0 for reversed-Z
+    float forward;        // sign of view-space z in front of the camera
 } pc;
 
-VkaoCamera vkao_cam = VkaoCamera(pc.px, pc.py, pc.pzw);
-vec2 vkao_inv_size = vec2(pc.px.w, pc.py.w);
+VkaoCamera vkao_cam = VkaoCamera(pc.camera_x, pc.camera_y, pc.camera_zw);
+vec2 vkao_inv_size = vec2(pc.inv_width, pc.inv_height);
 ivec2 vkao_size = textureSize(depth_tex, 0);
-float vkao_sky_depth = pc.misc.y;
-float vkao_forward = pc.misc.z;
+float vkao_sky_depth = pc.sky_depth;
+float vkao_forward = pc.forward;
 bool vkao_ortho = ORTHOGRAPHIC;
 
 float vkao_depth_at(ivec2 q) {
@@ -114,14 +123,14 @@ void main() {
 #ifdef NORMALS_FROM_INPUT
     vec3 n = vkao_decode_normal(NORMAL_MODE, texelFetch(normal_tex, p, 0));
     if (WORLD_NORMALS) {
-        n = normalize(vec3(dot(pc.normal_x.xyz, n), dot(pc.normal_y.xyz, n), dot(pc.normal_z.xyz, n)));
+        n = normalize(vec3(dot(pc.world_to_view_x, n), dot(pc.world_to_view_y, n), dot(pc.world_to_view_z, n)));
     }
 #else
     vec3 n = vkao_reconstruct_normal(NORMAL_MODE, p, c);
 #endif
-    float radius = pc.normal_x.w;
-    float w = pc.pzw.z * c.z + pc.pzw.w;
-    float r_px = radius * abs(pc.px.x) / abs(w) * 0.5 / vkao_inv_size.x;
+    float radius = pc.radius;
+    float w = pc.camera_zw.z * c.z + pc.camera_zw.w;
+    float r_px = radius * abs(pc.camera_x.x) / abs(w) * 0.5 / vkao_inv_size.x;
     // At least a grid cell per step; steps past the radius find nothing (r ≥ R).
     float step_px = max(r_px / float(STEPS + 1), GRID);
     if (r_px < GRID) {
@@ -136,8 +145,8 @@ void main() {
     // sin(min(asin(x) + bias, π/2)) without the asin and the sin, per
     // direction: x·cos(bias) + sqrt(1 − x²)·sin(bias), or 1 once
     // x ≥ cos(bias) (the bias is in [0, π/2)).
-    float bias_cos = cos(pc.normal_y.w);
-    float bias_sin = sin(pc.normal_y.w);
+    float bias_cos = cos(pc.angle_bias);
+    float bias_sin = sin(pc.angle_bias);
     float ao = 0.0;
     [[unroll]] for (int d = 0; d < DIRECTIONS; ++d) {
         float turn = float(d) * TAU / float(DIRECTIONS);
@@ -191,6 +200,6 @@ void main() {
         }
         ao += dir_ao;
     }
-    ao = clamp(ao / float(DIRECTIONS) * pc.normal_z.w, 0.0, 1.0);
+    ao = clamp(ao / float(DIRECTIONS) * pc.strength, 0.0, 1.0);
     STORE(vec4(ao));
 }

@@ -25,20 +25,31 @@ layout(set = 0, binding = 2) uniform sampler2D normal_tex;
 layout(set = 0, binding = 3, rgba8) uniform writeonly image2D ao_out;
 
 layout(push_constant) uniform Params {
-    vec4 px;        // camera x row; w: 1 / width
-    vec4 py;        // camera y row; w: 1 / height
-    vec4 pzw;
-    vec4 normal_x;  // world-to-view normal matrix rows; w: radius
-    vec4 normal_y;  // w: intensity
-    vec4 normal_z;  // w: falloff distance
-    vec4 misc;      // contrast, sky depth, forward sign, noise offset (pixels, packed x + y * 256)
+    // The projection's own coefficients (vkao::ao::Camera::shader_coefficients):
+    // camera_x = P00, P02, P03; camera_y = P11, P12, P13; camera_zw = P22, P23, P32, P33.
+    vec3 camera_x;
+    float inv_width;
+    vec3 camera_y;
+    float inv_height;
+    vec4 camera_zw;
+    // Rows of the world-to-view normal matrix (read for world-space normals).
+    vec3 world_to_view_x;
+    float radius;
+    vec3 world_to_view_y;
+    float intensity;
+    vec3 world_to_view_z;
+    float falloff_distance;
+    ivec2 noise_offset;   // this frame's blue-noise texel offset
+    float contrast;       // the final power
+    float sky_depth;      // depth of an empty pixel: 1, or 0 for reversed-Z
+    float forward;        // sign of view-space z in front of the camera
 } pc;
 
-VkaoCamera vkao_cam = VkaoCamera(pc.px, pc.py, pc.pzw);
-vec2 vkao_inv_size = vec2(pc.px.w, pc.py.w);
+VkaoCamera vkao_cam = VkaoCamera(pc.camera_x, pc.camera_y, pc.camera_zw);
+vec2 vkao_inv_size = vec2(pc.inv_width, pc.inv_height);
 ivec2 vkao_size = textureSize(depth_tex, 0);
-float vkao_sky_depth = pc.misc.y;
-float vkao_forward = pc.misc.z;
+float vkao_sky_depth = pc.sky_depth;
+float vkao_forward = pc.forward;
 bool vkao_ortho = ORTHOGRAPHIC;
 
 float vkao_depth_at(ivec2 q) {
@@ -59,8 +70,8 @@ void main() {
     if (any(greaterThanEqual(p, vkao_size))) {
         return;
     }
-    float radius = pc.normal_x.w;
-    float falloff = pc.normal_z.w;
+    float radius = pc.radius;
+    float falloff = pc.falloff_distance;
     vec4 c = vkao_position_at(p);
     float depth_o = vkao_forward * c.z;
     if (c.w == 0.0 || depth_o > falloff) {
@@ -70,7 +81,7 @@ void main() {
 #ifdef NORMALS_FROM_INPUT
     vec3 n = vkao_decode_normal(NORMAL_MODE, texelFetch(normal_tex, p, 0));
     if (WORLD_NORMALS) {
-        n = normalize(vec3(dot(pc.normal_x.xyz, n), dot(pc.normal_y.xyz, n), dot(pc.normal_z.xyz, n)));
+        n = normalize(vec3(dot(pc.world_to_view_x, n), dot(pc.world_to_view_y, n), dot(pc.world_to_view_z, n)));
     }
 #else
     vec3 n = vkao_reconstruct_normal(NORMAL_MODE, p, c);
@@ -78,10 +89,8 @@ void main() {
 
     vec2 noise;
     if (BLUE_NOISE) {
-        int packed_offset = int(pc.misc.w);
-        ivec2 offset = ivec2(packed_offset & 255, packed_offset >> 8);
         ivec2 nsize = textureSize(noise_tex, 0);
-        noise = texelFetch(noise_tex, (p + offset) % nsize, 0).rg;
+        noise = texelFetch(noise_tex, (p + pc.noise_offset) % nsize, 0).rg;
     } else {
         noise = vec2(vkao_ign(vec2(p)), vkao_ign(vec2(p) + vec2(5.588238)));
     }
@@ -118,6 +127,6 @@ void main() {
     }
     ao *= radius;
     float fade = 1.0 - depth_o / falloff;
-    ao = pow(clamp(ao * pc.normal_y.w * fade * fade / float(SAMPLE_COUNT), 0.0, 1.0), pc.misc.x);
+    ao = pow(clamp(ao * pc.intensity * fade * fade / float(SAMPLE_COUNT), 0.0, 1.0), pc.contrast);
     imageStore(ao_out, p, vkao_pack_ao(ao, n));
 }

@@ -366,7 +366,7 @@ pub(crate) fn gbuffer_pipeline(e: &Engine) -> Res<GBufferPipeline> {
     let range = [vk::PushConstantRange {
         stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
         offset: 0,
-        size: 128,
+        size: vkao::shader::interface::gbuffer_vert::Push::SIZE as u32,
     }];
     let layout = unsafe {
         e.device.create_pipeline_layout(
@@ -377,14 +377,19 @@ pub(crate) fn gbuffer_pipeline(e: &Engine) -> Res<GBufferPipeline> {
     .map_err(vkerr("vkCreatePipelineLayout"))?;
     let (vs, fs) = (e.shader("gbuffer_vert")?, e.shader("gbuffer_frag")?);
     // Raw view-space normals, perspective, reversed-Z (forward is −z).
-    let spec_data: Vec<u8> = [0u32, 0, 0]
+    use vkao::shader::interface::gbuffer_frag::spec;
+    let values: [(u32, [u8; 4]); 4] = [
+        (spec::ENCODING, 0u32.to_le_bytes()),
+        (spec::WORLD_SPACE, 0u32.to_le_bytes()),
+        (spec::ORTHOGRAPHIC, 0u32.to_le_bytes()),
+        (spec::FORWARD, (-1.0f32).to_le_bytes()),
+    ];
+    let spec_data: Vec<u8> = values.iter().flat_map(|(_, bytes)| *bytes).collect();
+    let entries: Vec<vk::SpecializationMapEntry> = values
         .iter()
-        .flat_map(|v| v.to_le_bytes())
-        .chain((-1.0f32).to_le_bytes())
-        .collect();
-    let entries: Vec<vk::SpecializationMapEntry> = (0..4)
-        .map(|i| vk::SpecializationMapEntry {
-            constant_id: i,
+        .zip(0u32..)
+        .map(|(&(id, _), i)| vk::SpecializationMapEntry {
+            constant_id: id,
             offset: i * 4,
             size: 4,
         })
@@ -530,7 +535,7 @@ pub(crate) fn lighting_pipeline(
     let range = [vk::PushConstantRange {
         stage_flags: vk::ShaderStageFlags::COMPUTE,
         offset: 0,
-        size: 48,
+        size: vkao::shader::interface::engine_lighting::Push::SIZE as u32,
     }];
     let set_layouts = [set_layout];
     let layout = unsafe {

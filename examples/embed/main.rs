@@ -167,12 +167,10 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
     let camera = Camera::from_projection(proj)
         .and_then(|c| c.with_view(view))
         .map_err(|e| e.to_string())?;
-    let push: Vec<u8> = proj
-        .to_cols_array()
-        .iter()
-        .chain(view.to_cols_array().iter())
-        .flat_map(|f| f.to_le_bytes())
-        .collect();
+    let push = vkao::shader::interface::gbuffer_vert::Push {
+        projection: proj.to_cols_array_2d(),
+        view: view.to_cols_array_2d(),
+    };
 
     // The engine's semaphores: G-buffer → vkao → lighting, one timeline.
     let mut timeline_info = vk::SemaphoreTypeCreateInfo::default()
@@ -321,7 +319,7 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
                     gb.layout,
                     vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
                     0,
-                    &push,
+                    push.as_bytes(),
                 );
                 d.cmd_bind_vertex_buffers(
                     gbuffer_cmd,
@@ -420,12 +418,13 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
             let to_light = view
                 .transform_vector3(glam::Vec3::new(0.4, 1.0, 0.3))
                 .normalize();
-            let params: Vec<u8> = [
-                to_light.x, to_light.y, to_light.z, 0.0, 0.9, 0.85, 0.8, 0.7, 0.55, 0.65, 0.8, 0.0,
-            ]
-            .iter()
-            .flat_map(|f| f.to_le_bytes())
-            .collect();
+            let params = vkao::shader::interface::engine_lighting::Push {
+                to_light: to_light.to_array(),
+                split_column: 0.0,
+                albedo: [0.9, 0.85, 0.8],
+                ambient: 0.7,
+                sky: [0.55, 0.65, 0.8],
+            };
             unsafe {
                 d.cmd_bind_pipeline(lighting_cmd, vk::PipelineBindPoint::COMPUTE, light.pipeline);
                 d.cmd_bind_descriptor_sets(
@@ -441,7 +440,7 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
                     light.layout,
                     vk::ShaderStageFlags::COMPUTE,
                     0,
-                    &params,
+                    params.as_bytes(),
                 );
                 d.cmd_dispatch(lighting_cmd, W.div_ceil(8), H.div_ceil(8), 1);
             }

@@ -559,12 +559,13 @@ impl Viewer {
             .view()
             .transform_vector3(glam::Vec3::new(0.4, 1.0, 0.3))
             .normalize();
-        let push: Vec<u8> = [
-            to_light.x, to_light.y, to_light.z, split, 0.9, 0.85, 0.8, 0.7, 0.55, 0.65, 0.8, 0.0,
-        ]
-        .iter()
-        .flat_map(|f| f.to_le_bytes())
-        .collect();
+        let push = vkao::shader::interface::engine_lighting::Push {
+            to_light: to_light.to_array(),
+            split_column: split,
+            albedo: [0.9, 0.85, 0.8],
+            ambient: 0.7,
+            sky: [0.55, 0.65, 0.8],
+        };
         let display = g.import("display", &targets.display, Access::Nothing);
         let mut p = g.add_pass("viewer lighting", QueueClass::Graphics);
         p.read(n, Access::ComputeSampledRead)
@@ -578,7 +579,7 @@ impl Viewer {
                     Binding::sampled(1, ao),
                     Binding::storage(2, display),
                 ],
-                &push,
+                push.as_bytes(),
                 lighting.groups_for(w, h, 1),
             )
         });

@@ -6,8 +6,8 @@
 #define VKAO_CAMERA_GLSL
 
 struct VkaoCamera {
-    vec4 px;  // P00, P02, P03, -
-    vec4 py;  // P11, P12, P13, -
+    vec3 px;  // P00, P02, P03
+    vec3 py;  // P11, P12, P13
     vec4 pzw; // P22, P23, P32, P33
 };
 

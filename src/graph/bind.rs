@@ -6,6 +6,7 @@
 use super::{Binding, BufferHandle, ComputeShader, FrameGraph, ImageHandle, PassBuilder};
 use crate::base::{Access, Subresources};
 use crate::error::GraphError;
+use crate::shader::interface::PushConstants;
 use crate::shader::reflect::DescriptorKind;
 use ash::vk;
 use std::sync::Arc;
@@ -15,6 +16,8 @@ use std::sync::Arc;
 pub(crate) struct DeclaredDispatch {
     shader: Arc<dyn ComputeShader>,
     push_len: usize,
+    /// The GLSL source of a typed push block (`None`: raw bytes).
+    push_source: Option<&'static str>,
     /// Bindings declared when `dispatch` was called; later ones would be
     /// missing from the recorded dispatch.
     bound: usize,
@@ -109,19 +112,21 @@ impl<'a> PassBuilder<'_, 'a> {
     /// The pass's commands: `pipeline` with the bindings declared above,
     /// `push` constants and `groups` workgroups. Declare the bindings
     /// first; `compile` checks them against the module's reflection.
-    pub fn dispatch<P: ComputeShader + 'static>(
+    pub fn dispatch<P: ComputeShader + 'static, C: PushConstants + ?Sized>(
         &mut self,
         pipeline: &Arc<P>,
-        push: &[u8],
+        push: &C,
         groups: [u32; 3],
     ) -> &mut Self {
         let decl = &mut self.graph.passes[self.pass];
+        let bytes = push.push_bytes();
         decl.dispatch = Some(DeclaredDispatch {
             shader: pipeline.clone(),
-            push_len: push.len(),
+            push_len: bytes.len(),
+            push_source: push.source(),
             bound: decl.bindings.len(),
         });
-        let (pipeline, bindings, push) = (pipeline.clone(), decl.bindings.clone(), push.to_vec());
+        let (pipeline, bindings, push) = (pipeline.clone(), decl.bindings.clone(), bytes.to_vec());
         self.record(move |ctx| ctx.dispatch(&pipeline, &bindings, &push, groups))
     }
 }
@@ -154,6 +159,15 @@ pub(crate) fn check_bindings(graph: &FrameGraph<'_>) -> Result<(), GraphError> {
                 "the module uses descriptor set {}; vkao binds set 0 only",
                 b.set
             )));
+        }
+        // A typed block must be the module's own source's.
+        let module_source = crate::shader::Module::from_name(d.shader.name()).map(|m| m.source());
+        if let (Some(given), Some(own)) = (d.push_source, module_source) {
+            if given != own {
+                return Err(fail(format!(
+                    "the push constants are glsl/{given}'s block, and the module is compiled from glsl/{own}; fill that source's interface::*::Push"
+                )));
+            }
         }
         if d.push_len as u32 != r.push_constant_size {
             return Err(fail(format!(

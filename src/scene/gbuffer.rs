@@ -89,15 +89,14 @@ fn shader_module(gpu: &Gpu, name: &str) -> Result<vk::ShaderModule> {
     Ok(m)
 }
 
-/// Push constants: projection and view, 128 bytes.
+/// Push constants: projection and view (both stages read the same block).
 fn push_bytes(camera: &Camera) -> Vec<u8> {
-    camera
-        .projection()
-        .to_cols_array()
-        .iter()
-        .chain(camera.view().to_cols_array().iter())
-        .flat_map(|f| f.to_le_bytes())
-        .collect()
+    crate::shader::interface::gbuffer_vert::Push {
+        projection: camera.projection().to_cols_array_2d(),
+        view: camera.view().to_cols_array_2d(),
+    }
+    .as_bytes()
+    .to_vec()
 }
 
 impl GBufferPass {
@@ -112,7 +111,7 @@ impl GBufferPass {
         let range = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
             offset: 0,
-            size: 128,
+            size: crate::shader::interface::gbuffer_vert::Push::SIZE as u32,
         }];
         let layout = unsafe {
             gpu.device().create_pipeline_layout(
@@ -234,14 +233,20 @@ impl GBufferPass {
         let encoding = normal_encoding(v.normals)
             .map(|e| e.shader_mode())
             .unwrap_or(0);
-        let spec_data: Vec<u8> = [encoding as u32, v.world as u32, v.ortho as u32]
+        use crate::shader::interface::gbuffer_frag::spec;
+        let forward: f32 = if v.forward_negative { -1.0 } else { 1.0 };
+        let values: [(u32, [u8; 4]); 4] = [
+            (spec::ENCODING, (encoding as u32).to_le_bytes()),
+            (spec::WORLD_SPACE, (v.world as u32).to_le_bytes()),
+            (spec::ORTHOGRAPHIC, (v.ortho as u32).to_le_bytes()),
+            (spec::FORWARD, forward.to_le_bytes()),
+        ];
+        let spec_data: Vec<u8> = values.iter().flat_map(|(_, bytes)| *bytes).collect();
+        let entries: Vec<vk::SpecializationMapEntry> = values
             .iter()
-            .flat_map(|x| x.to_le_bytes())
-            .chain((if v.forward_negative { -1.0f32 } else { 1.0 }).to_le_bytes())
-            .collect();
-        let entries: Vec<vk::SpecializationMapEntry> = (0..4)
-            .map(|i| vk::SpecializationMapEntry {
-                constant_id: i,
+            .zip(0u32..)
+            .map(|(&(id, _), i)| vk::SpecializationMapEntry {
+                constant_id: id,
                 offset: i * 4,
                 size: 4,
             })

@@ -26,4 +26,35 @@
 //! Modules after `[harness]` in glsl/modules.txt (test and benchmark
 //! shaders) exist only with feature `harness`.
 
+/// Push constants a dispatch hands its module: a generated `Push` (whose
+/// source `compile` checks against the module's) or, for a module vkao
+/// has no interface for, raw bytes (only their length is checked).
+pub trait PushConstants {
+    /// The bytes for `vkCmdPushConstants`.
+    fn push_bytes(&self) -> &[u8];
+    /// The GLSL source (in glsl/) whose push block these are; `None` for
+    /// raw bytes.
+    fn source(&self) -> Option<&'static str> {
+        None
+    }
+}
+
+impl PushConstants for [u8] {
+    fn push_bytes(&self) -> &[u8] {
+        self
+    }
+}
+
+impl PushConstants for Vec<u8> {
+    fn push_bytes(&self) -> &[u8] {
+        self
+    }
+}
+
+impl<const N: usize> PushConstants for [u8; N] {
+    fn push_bytes(&self) -> &[u8] {
+        self
+    }
+}
+
 include!("generated/interface.rs");

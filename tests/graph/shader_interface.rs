@@ -44,10 +44,21 @@ fn modules_follow_the_manifest() {
     assert_eq!(Module::from_name("no_such_module"), None);
     assert_eq!(Module::Ssao.name(), "ssao");
     assert_eq!(Module::LinearizeR32f.name(), "linearize_r32f");
-    assert_eq!(
-        interface::gtao_denoise_alpha::MODULE,
-        Module::GtaoDenoiseAlpha
-    );
+    // One interface per source, listing the modules compiled from it.
+    assert!(interface::gtao_denoise::MODULES.contains(&Module::GtaoDenoiseAlpha));
+    for &m in Module::ALL {
+        let modules = m.siblings();
+        assert!(
+            modules.contains(&m),
+            "{}: not in its source's MODULES",
+            m.name()
+        );
+        assert!(
+            modules.iter().all(|o| o.source() == m.source()),
+            "{}",
+            m.name()
+        );
+    }
 }
 
 #[test]
@@ -188,7 +199,7 @@ fn output_variants_are_found_within_their_family() {
 #[test]
 fn ssao_interface_matches_its_reflection() {
     use interface::ssao;
-    let r = reflection(ssao::MODULE);
+    let r = reflection(Module::Ssao);
     let kind = |binding: u32| {
         r.bindings
             .iter()
@@ -208,7 +219,7 @@ fn ssao_interface_matches_its_reflection() {
     );
     // Only the variant with a normal input has the binding.
     assert_eq!(kind(2), None);
-    assert_eq!(interface::ssao_normals::binding::NORMAL_TEX, 2);
+    assert_eq!(interface::ssao::binding::NORMAL_TEX, 2);
 
     let default = |id: u32| {
         r.spec_constants
@@ -221,28 +232,34 @@ fn ssao_interface_matches_its_reflection() {
     assert_eq!(default(ssao::spec::BLUE_NOISE), Some(SpecValue::Bool(true)));
     assert_eq!(ssao::spec::NORMAL_MODE, 1);
 
-    assert_eq!(ssao::Push::SIZE, 112);
+    // vec3 camera_x, float inv_width, ... ivec2 noise_offset at 96, then
+    // contrast, sky_depth, forward: one named member per meaning.
+    assert_eq!(ssao::Push::SIZE, 116);
     assert_eq!(ssao::Push::SIZE, r.push_constant_size as usize);
-    assert_eq!(std::mem::size_of::<ssao::Push>(), 112);
+    assert_eq!(std::mem::size_of::<ssao::Push>(), 116);
     let push = ssao::Push {
-        px: [1.0, 2.0, 3.0, 4.0],
-        misc: [0.0, 1.0, -1.0, 5.0],
+        camera_x: [1.0, 2.0, 3.0],
+        inv_width: 4.0,
+        noise_offset: [7, -2],
+        contrast: 0.5,
+        forward: -1.0,
         ..Default::default()
     };
     let bytes = push.as_bytes();
-    assert_eq!(bytes.len(), 112);
+    assert_eq!(bytes.len(), 116);
     let float = |at: usize| f32::from_ne_bytes(bytes[at..at + 4].try_into().unwrap());
-    assert_eq!([float(0), float(12)], [1.0, 4.0]);
-    // misc is the seventh vec4: its z (forward sign) at 96 + 8.
-    assert_eq!([float(100), float(104), float(108)], [1.0, -1.0, 5.0]);
+    let int = |at: usize| i32::from_ne_bytes(bytes[at..at + 4].try_into().unwrap());
+    assert_eq!([float(0), float(8), float(12)], [1.0, 3.0, 4.0]);
+    assert_eq!([int(96), int(100)], [7, -2]);
+    assert_eq!([float(104), float(112)], [0.5, -1.0]);
     assert_eq!(float(48), 0.0);
 }
 
 #[test]
 fn mixed_push_blocks_keep_glsl_types_and_offsets() {
-    use interface::{cacao_prepare, gbuffer_vert, linearize_r32f};
+    use interface::{cacao_prepare, gbuffer_vert, linearize};
     // vec4 inv_row_z, inv_row_w; vec2 inv_size; float forward, sky_depth.
-    let p = linearize_r32f::Push {
+    let p = linearize::Push {
         inv_size: [0.5, 0.25],
         sky_depth: 1.0,
         ..Default::default()
@@ -268,9 +285,12 @@ fn mixed_push_blocks_keep_glsl_types_and_offsets() {
     assert_eq!(gbuffer_vert::Push::SIZE, 128);
 }
 
+/// A source's interface holds every variant's bindings, each marked with
+/// the variants that have it; the numbers are those of that variant's own
+/// `#ifdef` branch.
 #[test]
 fn variant_specific_bindings_come_from_their_own_branch() {
-    use interface::{cacao_adaptive_debug, cacao_importance_b, gtao_adaptive, hbao_layered};
+    use interface::{cacao_importance_blur, cacao_ssao, gtao, hbao};
     let storage_buffer = |m: Module, binding: u32| {
         reflection(m)
             .bindings
@@ -279,21 +299,25 @@ fn variant_specific_bindings_come_from_their_own_branch() {
     };
     // The anonymous `buffer LoadCounter { uint load_sum; }` block is named
     // after its block name.
-    assert_eq!(cacao_importance_b::binding::LOAD_COUNTER, 2);
+    assert_eq!(cacao_importance_blur::binding::LOAD_COUNTER, 2);
     assert!(storage_buffer(
-        cacao_importance_b::MODULE,
-        cacao_importance_b::binding::LOAD_COUNTER
+        Module::CacaoImportanceB,
+        cacao_importance_blur::binding::LOAD_COUNTER
     ));
-    assert_eq!(gtao_adaptive::binding::LOAD_COUNTER, 8);
+    assert!(!storage_buffer(
+        Module::CacaoImportanceA,
+        cacao_importance_blur::binding::LOAD_COUNTER
+    ));
+    assert_eq!(gtao::binding::LOAD_COUNTER, 8);
     assert!(storage_buffer(
-        gtao_adaptive::MODULE,
-        gtao_adaptive::binding::LOAD_COUNTER
+        Module::GtaoAdaptive,
+        gtao::binding::LOAD_COUNTER
     ));
-    assert_eq!(gtao_adaptive::binding::IMPORTANCE_TEX, 7);
-    assert_eq!(cacao_adaptive_debug::binding::TAPS_OUT, 7);
-    assert_eq!(hbao_layered::binding::LAYERS, 1);
-    assert_eq!(hbao_layered::binding::AO_OUT, 3);
-    let layered = reflection(hbao_layered::MODULE);
+    assert_eq!(gtao::binding::IMPORTANCE_TEX, 7);
+    assert_eq!(cacao_ssao::binding::TAPS_OUT, 7);
+    assert_eq!(hbao::binding::LAYERS, 1);
+    assert_eq!(hbao::binding::AO_OUT, 3);
+    let layered = reflection(Module::HbaoLayered);
     let ao_out = layered.bindings.iter().find(|b| b.binding == 3).unwrap();
     assert!(ao_out.arrayed, "the LAYERED branch's image2DArray");
 }

@@ -5,6 +5,7 @@
 
 mod settings;
 
+pub(crate) use settings::ADAPTIVE_QUALITY_LIMIT;
 pub use settings::{CacaoQuality, CacaoSettings, CacaoShape};
 
 use crate::ao::inputs::{AoInputs, NormalSpace};
@@ -213,7 +214,7 @@ impl Cacao {
                 Subresources::mip(m - 1),
             );
             layers = p.storage_range(iface::cacao_mip::binding::DST, layers, Subresources::mip(m));
-            p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
+            p.dispatch(&pipe, &push, [groups[0], groups[1], count]);
         }
         Ok(layers)
     }
@@ -225,29 +226,25 @@ impl Cacao {
         let [px, py, pzw] = cam.shader_coefficients();
         let m = cam.normal_matrix().transpose();
         iface::cacao_ssao::Push {
-            px: [px[0], px[1], px[2], 1.0 / w as f32],
-            py: [py[0], py[1], py[2], 1.0 / h as f32],
-            pzw,
-            normal_x: [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
-            normal_y: [
-                m.y_axis.x,
-                m.y_axis.y,
-                m.y_axis.z,
-                s.horizon_angle_threshold,
-            ],
-            normal_z: [m.z_axis.x, m.z_axis.y, m.z_axis.z, s.shadow_strength()],
-            shape: [
-                s.shadow_power,
-                s.shadow_clamp,
-                s.fade_out_from,
-                s.fade_out_to,
-            ],
-            misc: [
-                s.detail_shadow_strength,
-                cam.sky_depth(),
-                cam.forward_sign(),
-                s.adaptive_quality_limit,
-            ],
+            camera_x: [px[0], px[1], px[2]],
+            inv_full_width: 1.0 / w as f32,
+            camera_y: [py[0], py[1], py[2]],
+            inv_full_height: 1.0 / h as f32,
+            camera_zw: pzw,
+            world_to_view_x: m.x_axis.to_array(),
+            radius: s.radius,
+            world_to_view_y: m.y_axis.to_array(),
+            horizon_angle_threshold: s.horizon_angle_threshold,
+            world_to_view_z: m.z_axis.to_array(),
+            shadow_multiplier: s.shadow_strength(),
+            shadow_power: s.shadow_power,
+            shadow_clamp: s.shadow_clamp,
+            fade_out_from: s.fade_out_from,
+            fade_out_to: s.fade_out_to,
+            detail_shadow_strength: s.detail_shadow_strength,
+            sky_depth: cam.sky_depth(),
+            forward: cam.forward_sign(),
+            adaptive_limit: s.adaptive_quality_limit,
         }
     }
 
@@ -261,7 +258,7 @@ impl Cacao {
             .i32(iface::cacao_ssao::spec::MIPS, shape.mips as i32)
             .i32(iface::cacao_ssao::spec::LAYER_STEP, shape.layer_step as i32)
             .bool(
-                iface::cacao_ssao_normals::spec::WORLD_NORMALS,
+                iface::cacao_ssao::spec::WORLD_NORMALS,
                 inputs
                     .normals
                     .is_some_and(|n| n.space == NormalSpace::World),
@@ -303,10 +300,10 @@ impl Cacao {
         p.sampled(iface::cacao_ssao::binding::LAYERS, layers)
             .sampled(iface::cacao_ssao::binding::DEPTH_TEX, inputs.depth);
         if let Some(n) = inputs.normals {
-            p.sampled(iface::cacao_ssao_normals::binding::NORMAL_TEX, n.image);
+            p.sampled(iface::cacao_ssao::binding::NORMAL_TEX, n.image);
         }
         let ao = p.storage_range(iface::cacao_ssao::binding::AO_OUT, ao, Subresources::ALL);
-        p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
+        p.dispatch(&pipe, &push, [groups[0], groups[1], count]);
         Ok(ao)
     }
 
@@ -351,27 +348,18 @@ impl Cacao {
         // come from the variants that have them. Every layer, whatever
         // `layer_step` (see the interleave module).
         let mut p = graph.add_pass("cacao adaptive", inputs.queue);
-        p.sampled(iface::cacao_adaptive::binding::LAYERS, layers)
-            .sampled(iface::cacao_adaptive::binding::BASE_AO, base)
-            .sampled(iface::cacao_adaptive::binding::DEPTH_TEX, inputs.depth)
-            .sampled(iface::cacao_adaptive::binding::IMPORTANCE_TEX, imp)
-            .storage_buffer_read(iface::cacao_adaptive::binding::LOAD_COUNTER, counter);
+        p.sampled(iface::cacao_ssao::binding::LAYERS, layers)
+            .sampled(iface::cacao_ssao::binding::BASE_AO, base)
+            .sampled(iface::cacao_ssao::binding::DEPTH_TEX, inputs.depth)
+            .sampled(iface::cacao_ssao::binding::IMPORTANCE_TEX, imp)
+            .storage_buffer_read(iface::cacao_ssao::binding::LOAD_COUNTER, counter);
         if let Some(n) = inputs.normals {
-            p.sampled(iface::cacao_adaptive_normals::binding::NORMAL_TEX, n.image);
+            p.sampled(iface::cacao_ssao::binding::NORMAL_TEX, n.image);
         }
-        let out = p.storage_range(
-            iface::cacao_adaptive::binding::AO_OUT,
-            out,
-            Subresources::ALL,
-        );
-        let taps = taps.map(|t| {
-            p.storage_range(
-                iface::cacao_adaptive_debug::binding::TAPS_OUT,
-                t,
-                Subresources::ALL,
-            )
-        });
-        p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
+        let out = p.storage_range(iface::cacao_ssao::binding::AO_OUT, out, Subresources::ALL);
+        let taps = taps
+            .map(|t| p.storage_range(iface::cacao_ssao::binding::TAPS_OUT, t, Subresources::ALL));
+        p.dispatch(&pipe, &push, [groups[0], groups[1], count]);
         Ok((out, taps))
     }
 
@@ -402,7 +390,7 @@ impl Cacao {
         let mut p = graph.add_pass(&format!("cacao blur {}", index + 1), queue);
         p.sampled(iface::cacao_blur::binding::SRC, src);
         let dst = p.storage_range(iface::cacao_blur::binding::DST, dst, Subresources::ALL);
-        p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
+        p.dispatch(&pipe, &push, [groups[0], groups[1], count]);
         Ok(dst)
     }
 
@@ -422,12 +410,12 @@ impl Cacao {
         // interface.
         let pipe = self.pipelines.get(
             module,
-            &SpecConstants::new().i32(iface::cacao_apply_r8::spec::LAYER_STEP, layer_step as i32),
+            &SpecConstants::new().i32(iface::cacao_apply::spec::LAYER_STEP, layer_step as i32),
         )?;
         // Every layer, whatever `layer_step` (see the interleave module).
         let mut p = graph.add_pass("cacao apply", queue);
-        p.sampled(iface::cacao_apply_r8::binding::AO, ao);
-        let out = p.storage(iface::cacao_apply_r8::binding::DST, output);
+        p.sampled(iface::cacao_apply::binding::AO, ao);
+        let out = p.storage(iface::cacao_apply::binding::DST, output);
         p.dispatch(&pipe, &[], pipe.groups_for(full.0, full.1, 1));
         Ok(out)
     }
@@ -449,21 +437,21 @@ impl Cacao {
         let cam = inputs.camera;
         // Every output variant of cacao_upsample.comp has
         // cacao_upsample_r8's interface.
-        let push = iface::cacao_upsample_r8::Push {
-            pzw: cam.shader_coefficients()[2],
+        let push = iface::cacao_upsample::Push {
+            camera_zw: cam.shader_coefficients()[2],
             sky_depth: cam.sky_depth(),
             forward: cam.forward_sign(),
         };
         let mut p = graph.add_pass("cacao upsample", queue);
-        p.sampled(iface::cacao_upsample_r8::binding::HALF_VIS, half_vis)
+        p.sampled(iface::cacao_upsample::binding::HALF_VIS, half_vis)
             .sampled_range(
-                iface::cacao_upsample_r8::binding::LAYERS,
+                iface::cacao_upsample::binding::LAYERS,
                 layers,
                 Subresources::mip(0),
             )
-            .sampled(iface::cacao_upsample_r8::binding::DEPTH_TEX, inputs.depth);
-        let out = p.storage(iface::cacao_upsample_r8::binding::DST, inputs.output);
-        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(full.0, full.1, 1));
+            .sampled(iface::cacao_upsample::binding::DEPTH_TEX, inputs.depth);
+        let out = p.storage(iface::cacao_upsample::binding::DST, inputs.output);
+        p.dispatch(&pipe, &push, pipe.groups_for(full.0, full.1, 1));
         Ok(out)
     }
 }

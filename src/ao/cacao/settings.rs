@@ -3,6 +3,10 @@
 use crate::ao::NormalQuality;
 use crate::error::{Error, Result};
 
+/// The importance threshold of the adaptive passes: FidelityFX CACAO's
+/// default, which GTAO's adaptive variant shares.
+pub(crate) const ADAPTIVE_QUALITY_LIMIT: f32 = 0.45;
+
 /// The five FidelityFX quality presets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum CacaoQuality {
@@ -143,7 +147,7 @@ impl CacaoSettings {
             horizon_angle_threshold: 0.06,
             fade_out_from: 50.0,
             fade_out_to: 300.0,
-            adaptive_quality_limit: 0.45,
+            adaptive_quality_limit: ADAPTIVE_QUALITY_LIMIT,
             blur_pass_count: 2,
             sharpness: 0.98,
             detail_shadow_strength: 0.5,

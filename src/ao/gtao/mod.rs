@@ -91,12 +91,12 @@ impl Gtao {
             let push = iface::gtao_denoise::Push {
                 blur_beta: settings.denoise_blur_beta,
                 albedo: settings.multi_bounce_albedo.unwrap_or(-1.0),
-                final_power: settings.final_value_power,
+                final_value_power: settings.final_value_power,
             };
             let mut p = graph.add_pass(&format!("gtao denoise {}", pass + 1), inputs.queue);
             p.sampled(iface::gtao_denoise::binding::SRC, src);
             let out = p.storage(iface::gtao_denoise::binding::DST, target);
-            p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
+            p.dispatch(&pipe, &push, pipe.groups_for(w, h, 1));
             if last {
                 return Ok(out);
             }
@@ -236,11 +236,11 @@ impl Gtao {
             .sampled(iface::gtao::binding::DEPTH_TEX, inputs.depth)
             .sampled(iface::gtao::binding::NOISE_TEX, noise);
         if let Some(n) = inputs.normals {
-            p.sampled(iface::gtao_normals::binding::NORMAL_TEX, n.image);
+            p.sampled(iface::gtao::binding::NORMAL_TEX, n.image);
         }
         let out = p.storage(iface::gtao::binding::AO_OUT, out);
-        let bent = bent.map(|b| p.storage(iface::gtao_bent::binding::BENT_OUT, b));
-        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
+        let bent = bent.map(|b| p.storage(iface::gtao::binding::BENT_OUT, b));
+        p.dispatch(&pipe, &push, pipe.groups_for(w, h, 1));
         Ok((out, bent))
     }
 }
@@ -269,7 +269,7 @@ fn main_spec(
         .i32(iface::gtao::spec::STEPS, steps as i32)
         .i32(iface::gtao::spec::NORMAL_MODE, normal_mode)
         .bool(
-            iface::gtao_normals::spec::WORLD_NORMALS,
+            iface::gtao::spec::WORLD_NORMALS,
             inputs
                 .normals
                 .is_some_and(|n| n.space == NormalSpace::World),
@@ -292,6 +292,9 @@ fn pyramid(graph: &mut FrameGraph<'_>, w: u32, h: u32) -> ImageHandle {
     )
 }
 
+/// The adaptive variant's importance threshold, CACAO's own.
+const GTAO_ADAPTIVE_LIMIT: f32 = crate::ao::cacao::ADAPTIVE_QUALITY_LIMIT;
+
 /// Push constants of glsl/gtao.comp (the same layout in every variant).
 /// `slice_index` / `cycle`: the temporal mode's slice of this frame and the
 /// number of slices it cycles through (0 / 1 for full-directional).
@@ -304,32 +307,28 @@ pub(crate) fn main_push(
     cycle: u32,
 ) -> iface::gtao::Push {
     let cam = &inputs.camera;
+    let _ = (w, h); // the shader takes the size from the depth texture
     let [px, py, pzw] = cam.shader_coefficients();
     let m = cam.normal_matrix().transpose();
     let (ox, oy) = Gtao::noise_offset(inputs.frame);
     iface::gtao::Push {
-        px: [px[0], px[1], px[2], 1.0 / w as f32],
-        py: [py[0], py[1], py[2], 1.0 / h as f32],
-        pzw,
-        normal_x: [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.effective_radius()],
-        normal_y: [m.y_axis.x, m.y_axis.y, m.y_axis.z, s.falloff_range],
-        normal_z: [
-            m.z_axis.x,
-            m.z_axis.y,
-            m.z_axis.z,
-            s.sample_distribution_power,
-        ],
-        shape: [
-            s.thin_occluder_compensation,
-            s.final_value_power,
-            s.depth_mip_sampling_offset,
-            (ox + oy * 256) as f32,
-        ],
-        misc: [
-            slice_index as f32,
-            cam.sky_depth(),
-            cam.forward_sign(),
-            cycle as f32,
-        ],
+        camera_x: [px[0], px[1], px[2]],
+        radius: s.effective_radius(),
+        camera_y: [py[0], py[1], py[2]],
+        falloff_range: s.falloff_range,
+        camera_zw: pzw,
+        world_to_view_x: m.x_axis.to_array(),
+        sample_distribution_power: s.sample_distribution_power,
+        world_to_view_y: m.y_axis.to_array(),
+        thin_occluder_compensation: s.thin_occluder_compensation,
+        world_to_view_z: m.z_axis.to_array(),
+        final_value_power: s.final_value_power,
+        depth_mip_sampling_offset: s.depth_mip_sampling_offset,
+        sky_depth: cam.sky_depth(),
+        forward: cam.forward_sign(),
+        slices_per_cycle: cycle,
+        noise_offset: [ox as i32, oy as i32],
+        slice_index,
+        adaptive_limit: GTAO_ADAPTIVE_LIMIT,
     }
 }

@@ -53,14 +53,14 @@ impl Gtao {
             ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM),
         );
         let mut p = graph.add_pass("gtao slice", queue);
-        p.sampled(iface::gtao_temporal::binding::DEPTH_MIPS, mips)
-            .sampled(iface::gtao_temporal::binding::DEPTH_TEX, inputs.depth)
-            .sampled(iface::gtao_temporal::binding::NOISE_TEX, noise);
+        p.sampled(iface::gtao::binding::DEPTH_MIPS, mips)
+            .sampled(iface::gtao::binding::DEPTH_TEX, inputs.depth)
+            .sampled(iface::gtao::binding::NOISE_TEX, noise);
         if let Some(n) = inputs.normals {
-            p.sampled(iface::gtao_temporal_normals::binding::NORMAL_TEX, n.image);
+            p.sampled(iface::gtao::binding::NORMAL_TEX, n.image);
         }
-        let current = p.storage(iface::gtao_temporal::binding::AO_OUT, current);
-        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
+        let current = p.storage(iface::gtao::binding::AO_OUT, current);
+        p.dispatch(&pipe, &push, pipe.groups_for(w, h, 1));
 
         // History: read last frame's image, write the other.
         let mut guard = self
@@ -140,12 +140,12 @@ impl Gtao {
             p.sampled(iface::gtao_accumulate::binding::HISTORY, prev);
         }
         if let Some(m) = motion {
-            p.sampled(iface::gtao_accumulate_motion::binding::MOTION, m);
+            p.sampled(iface::gtao_accumulate::binding::MOTION, m);
         }
         // The history lives on in this node, not in the graph's handles.
         let _history = p.storage(iface::gtao_accumulate::binding::HISTORY_OUT, next);
         let raw = p.storage(iface::gtao_accumulate::binding::AO_OUT, raw);
-        p.dispatch(&acc, acc_push.as_bytes(), acc.groups_for(w, h, 1));
+        p.dispatch(&acc, &acc_push, acc.groups_for(w, h, 1));
         self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))
     }
 }

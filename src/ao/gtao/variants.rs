@@ -51,22 +51,20 @@ impl Gtao {
         let (slices, steps) = settings.quality.slices_steps();
         let normal_mode = checked.normal_mode(settings.normal_quality);
         let spec = SpecConstants::new()
-            .i32(iface::gtao_adaptive::spec::SLICES, slices as i32)
-            .i32(iface::gtao_adaptive::spec::STEPS, steps as i32)
-            .i32(iface::gtao_adaptive::spec::NORMAL_MODE, normal_mode)
+            .i32(iface::gtao::spec::SLICES, slices as i32)
+            .i32(iface::gtao::spec::STEPS, steps as i32)
+            .i32(iface::gtao::spec::NORMAL_MODE, normal_mode)
             .bool(
-                iface::gtao_adaptive::spec::ORTHOGRAPHIC,
+                iface::gtao::spec::ORTHOGRAPHIC,
                 inputs.camera.is_orthographic(),
             )
             .bool(
-                iface::gtao_adaptive::spec::BLUE_NOISE,
+                iface::gtao::spec::BLUE_NOISE,
                 settings.noise == NoiseKind::Blue,
             );
         let pipe = self.pipelines.get(Module::GtaoAdaptive, &spec)?;
         // gtao's layout, which gtao_adaptive shares.
-        let mut push = main_push(inputs, settings, w, h, 0, 1);
-        // misc.w carries the adaptive limit in this variant (CACAO's default).
-        push.misc[3] = 0.45;
+        let push = main_push(inputs, settings, w, h, 0, 1);
         let noise = graph.import_shared(
             "gtao blue noise",
             &self.noise.image,
@@ -74,13 +72,13 @@ impl Gtao {
         );
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
         let mut p = graph.add_pass("gtao adaptive", inputs.queue);
-        p.sampled(iface::gtao_adaptive::binding::DEPTH_MIPS, mips)
-            .sampled(iface::gtao_adaptive::binding::DEPTH_TEX, inputs.depth)
-            .sampled(iface::gtao_adaptive::binding::NOISE_TEX, noise)
-            .sampled(iface::gtao_adaptive::binding::IMPORTANCE_TEX, imp)
-            .storage_buffer_read(iface::gtao_adaptive::binding::LOAD_COUNTER, counter);
-        let raw = p.storage(iface::gtao_adaptive::binding::AO_OUT, raw);
-        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
+        p.sampled(iface::gtao::binding::DEPTH_MIPS, mips)
+            .sampled(iface::gtao::binding::DEPTH_TEX, inputs.depth)
+            .sampled(iface::gtao::binding::NOISE_TEX, noise)
+            .sampled(iface::gtao::binding::IMPORTANCE_TEX, imp)
+            .storage_buffer_read(iface::gtao::binding::LOAD_COUNTER, counter);
+        let raw = p.storage(iface::gtao::binding::AO_OUT, raw);
+        p.dispatch(&pipe, &push, pipe.groups_for(w, h, 1));
         self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))
     }
 

@@ -105,18 +105,14 @@ impl Hbao {
             .get(module, &Self::spec(inputs, s, normal_mode))?;
         let push = Self::push(inputs, s, w, h);
         let mut p = graph.add_pass("hbao layered", inputs.queue);
-        p.sampled(iface::hbao_layered::binding::LAYERS, layers)
-            .sampled(iface::hbao_layered::binding::DEPTH_TEX, inputs.depth);
+        p.sampled(iface::hbao::binding::LAYERS, layers)
+            .sampled(iface::hbao::binding::DEPTH_TEX, inputs.depth);
         if let Some(n) = inputs.normals {
-            p.sampled(iface::hbao_layered_normals::binding::NORMAL_TEX, n.image);
+            p.sampled(iface::hbao::binding::NORMAL_TEX, n.image);
         }
-        let ao_layers = p.storage_range(
-            iface::hbao_layered::binding::AO_OUT,
-            ao_layers,
-            Subresources::ALL,
-        );
+        let ao_layers = p.storage_range(iface::hbao::binding::AO_OUT, ao_layers, Subresources::ALL);
         let g = pipe.groups_for(lw, lh, 1);
-        p.dispatch(&pipe, push.as_bytes(), [g[0], g[1], 4]);
+        p.dispatch(&pipe, &push, [g[0], g[1], 4]);
         let raw = graph.create_image("hbao ao", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
         let raw = self.deinterleave.add_interleave_module(
             graph,
@@ -166,7 +162,7 @@ impl Hbao {
                 p.sampled(slot, image);
             }
             let out = p.storage(iface::hbao_blur::binding::DST, dst);
-            p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
+            p.dispatch(&pipe, &push, pipe.groups_for(w, h, 1));
             Ok(out)
         };
         let tmp = graph.create_image("hbao blur x", ImageDesc::new_2d(w, h, vk::Format::R8_UNORM));
@@ -178,10 +174,10 @@ impl Hbao {
                 raw,
                 None,
                 crate::ao::output_variant(Module::HbaoBlurR8, output)?,
-                (iface::hbao_blur_r8::binding::DISTANCE_IN, raw),
+                (iface::hbao_blur::binding::DISTANCE_IN, raw),
             ),
             Raw::Layered { occlusion, layers } => {
-                let distance = (iface::hbao_blur_layers::binding::DISTANCE_IN, layers);
+                let distance = (iface::hbao_blur::binding::DISTANCE_IN, layers);
                 let last = crate::ao::output_variant(Module::HbaoBlurLayers, output)?;
                 (
                     Module::HbaoBlurLayers,
@@ -211,7 +207,7 @@ impl Hbao {
             .i32(iface::hbao::spec::STEPS, s.steps as i32)
             .i32(iface::hbao::spec::NORMAL_MODE, normal_mode)
             .bool(
-                iface::hbao_normals::spec::WORLD_NORMALS,
+                iface::hbao::spec::WORLD_NORMALS,
                 inputs
                     .normals
                     .is_some_and(|n| n.space == NormalSpace::World),
@@ -228,13 +224,19 @@ impl Hbao {
         let [px, py, pzw] = cam.shader_coefficients();
         let m = cam.normal_matrix().transpose();
         iface::hbao::Push {
-            px: [px[0], px[1], px[2], 1.0 / w as f32],
-            py: [py[0], py[1], py[2], 1.0 / h as f32],
-            pzw,
-            normal_x: [m.x_axis.x, m.x_axis.y, m.x_axis.z, s.radius],
-            normal_y: [m.y_axis.x, m.y_axis.y, m.y_axis.z, s.angle_bias],
-            normal_z: [m.z_axis.x, m.z_axis.y, m.z_axis.z, s.strength],
-            misc: [0.0, cam.sky_depth(), cam.forward_sign(), 0.0],
+            camera_x: [px[0], px[1], px[2]],
+            inv_width: 1.0 / w as f32,
+            camera_y: [py[0], py[1], py[2]],
+            inv_height: 1.0 / h as f32,
+            camera_zw: pzw,
+            world_to_view_x: m.x_axis.to_array(),
+            radius: s.radius,
+            world_to_view_y: m.y_axis.to_array(),
+            angle_bias: s.angle_bias,
+            world_to_view_z: m.z_axis.to_array(),
+            strength: s.strength,
+            sky_depth: cam.sky_depth(),
+            forward: cam.forward_sign(),
         }
     }
 
@@ -263,10 +265,10 @@ impl Hbao {
         let mut p = graph.add_pass("hbao", inputs.queue);
         p.sampled(iface::hbao::binding::DEPTH_TEX, inputs.depth);
         if let Some(n) = inputs.normals {
-            p.sampled(iface::hbao_normals::binding::NORMAL_TEX, n.image);
+            p.sampled(iface::hbao::binding::NORMAL_TEX, n.image);
         }
         let out = p.storage(iface::hbao::binding::AO_OUT, out);
-        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
+        p.dispatch(&pipe, &push, pipe.groups_for(w, h, 1));
         Ok(out)
     }
 }

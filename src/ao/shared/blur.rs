@@ -65,13 +65,13 @@ fn pass(
     let pipe = pipelines.get(
         module,
         &SpecConstants::new()
-            .i32(iface::blur_packed::spec::KIND, kind as i32)
-            .i32(iface::blur_packed::spec::AXIS, axis as i32)
-            .i32(iface::blur_packed::spec::ITERATION, 0),
+            .i32(iface::blur::spec::KIND, kind as i32)
+            .i32(iface::blur::spec::AXIS, axis as i32)
+            .i32(iface::blur::spec::ITERATION, 0),
     )?;
     let mut p = graph.add_pass(name, queue);
-    p.sampled_linear(iface::blur_packed::binding::SRC, src);
-    let dst = p.storage(iface::blur_packed::binding::DST, dst);
+    p.sampled_linear(iface::blur::binding::SRC, src);
+    let dst = p.storage(iface::blur::binding::DST, dst);
     p.dispatch(&pipe, &[], pipe.groups_for(size.0, size.1, 1));
     Ok(dst)
 }

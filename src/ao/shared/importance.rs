@@ -80,8 +80,8 @@ impl ImportanceMap {
         p.dispatch(&map, &[], map.groups_for(iw, ih, 1));
 
         let mut p = graph.add_pass("cacao importance blur a", queue);
-        p.sampled(iface::cacao_importance_a::binding::SRC, imp);
-        let imp_a = p.storage(iface::cacao_importance_a::binding::DST, imp_a);
+        p.sampled(iface::cacao_importance_blur::binding::SRC, imp);
+        let imp_a = p.storage(iface::cacao_importance_blur::binding::DST, imp_a);
         p.dispatch(&blur_a, &[], blur_a.groups_for(iw, ih, 1));
 
         let mut p = graph.add_pass("cacao load counter reset", queue);
@@ -96,9 +96,10 @@ impl ImportanceMap {
         });
 
         let mut p = graph.add_pass("cacao importance blur b", queue);
-        p.sampled(iface::cacao_importance_b::binding::SRC, imp_a);
-        let imp_b = p.storage(iface::cacao_importance_b::binding::DST, imp);
-        let counter = p.storage_buffer(iface::cacao_importance_b::binding::LOAD_COUNTER, counter);
+        p.sampled(iface::cacao_importance_blur::binding::SRC, imp_a);
+        let imp_b = p.storage(iface::cacao_importance_blur::binding::DST, imp);
+        let counter =
+            p.storage_buffer(iface::cacao_importance_blur::binding::LOAD_COUNTER, counter);
         p.dispatch(&blur_b, &[], blur_b.groups_for(iw, ih, 1));
         Ok((imp_b, counter))
     }

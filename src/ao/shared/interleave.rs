@@ -88,7 +88,7 @@ impl Deinterleave {
             layers,
             Subresources::mip(0),
         );
-        p.dispatch(&pipe, push.as_bytes(), [groups[0], groups[1], count]);
+        p.dispatch(&pipe, &push, [groups[0], groups[1], count]);
         Ok(layers)
     }
 

@@ -73,7 +73,7 @@ impl Linearize {
         let out = graph.create_image("linear depth", ImageDesc::new_2d(w, h, format));
         let [row_z, row_w] = camera.linearize_rows();
         // Both variants of linearize.comp share linearize_r32f's interface.
-        let push = iface::linearize_r32f::Push {
+        let push = iface::linearize::Push {
             inv_row_z: row_z.to_array(),
             inv_row_w: row_w.to_array(),
             inv_size: [1.0 / w.max(1) as f32, 1.0 / h.max(1) as f32],
@@ -81,9 +81,9 @@ impl Linearize {
             sky_depth: camera.sky_depth(),
         };
         let mut pass = graph.add_pass("linearize depth", queue);
-        pass.sampled(iface::linearize_r32f::binding::DEPTH_IN, depth);
-        let out = pass.storage(iface::linearize_r32f::binding::LINEAR_OUT, out);
-        pass.dispatch(&pipeline, push.as_bytes(), pipeline.groups_for(w, h, 1));
+        pass.sampled(iface::linearize::binding::DEPTH_IN, depth);
+        let out = pass.storage(iface::linearize::binding::LINEAR_OUT, out);
+        pass.dispatch(&pipeline, &push, pipeline.groups_for(w, h, 1));
         Ok(out)
     }
 }

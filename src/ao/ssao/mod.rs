@@ -74,7 +74,7 @@ impl Ssao {
                 iface::ssao::spec::BLUE_NOISE,
                 settings.noise == NoiseKind::Blue,
             )
-            .bool(iface::ssao_normals::spec::WORLD_NORMALS, world)
+            .bool(iface::ssao::spec::WORLD_NORMALS, world)
             .bool(iface::ssao::spec::ORTHOGRAPHIC, cam.is_orthographic());
         let pipe = self.pipelines.get(module, &spec)?;
 
@@ -82,23 +82,21 @@ impl Ssao {
         let m = cam.normal_matrix().transpose(); // rows of the normal matrix
         let (ox, oy) = Self::noise_offset(inputs.frame);
         let push = iface::ssao::Push {
-            px: [px[0], px[1], px[2], 1.0 / w as f32],
-            py: [py[0], py[1], py[2], 1.0 / h as f32],
-            pzw,
-            normal_x: [m.x_axis.x, m.x_axis.y, m.x_axis.z, settings.radius],
-            normal_y: [m.y_axis.x, m.y_axis.y, m.y_axis.z, settings.intensity],
-            normal_z: [
-                m.z_axis.x,
-                m.z_axis.y,
-                m.z_axis.z,
-                settings.falloff_distance,
-            ],
-            misc: [
-                settings.contrast,
-                cam.sky_depth(),
-                cam.forward_sign(),
-                (ox + oy * 256) as f32,
-            ],
+            camera_x: [px[0], px[1], px[2]],
+            inv_width: 1.0 / w as f32,
+            camera_y: [py[0], py[1], py[2]],
+            inv_height: 1.0 / h as f32,
+            camera_zw: pzw,
+            world_to_view_x: m.x_axis.to_array(),
+            radius: settings.radius,
+            world_to_view_y: m.y_axis.to_array(),
+            intensity: settings.intensity,
+            world_to_view_z: m.z_axis.to_array(),
+            falloff_distance: settings.falloff_distance,
+            noise_offset: [ox as i32, oy as i32],
+            contrast: settings.contrast,
+            sky_depth: cam.sky_depth(),
+            forward: cam.forward_sign(),
         };
 
         let noise = graph.import_shared(
@@ -114,10 +112,10 @@ impl Ssao {
         p.sampled(iface::ssao::binding::DEPTH_TEX, inputs.depth)
             .sampled(iface::ssao::binding::NOISE_TEX, noise);
         if let Some(n) = inputs.normals {
-            p.sampled(iface::ssao_normals::binding::NORMAL_TEX, n.image);
+            p.sampled(iface::ssao::binding::NORMAL_TEX, n.image);
         }
         let raw = p.storage(iface::ssao::binding::AO_OUT, raw);
-        p.dispatch(&pipe, push.as_bytes(), pipe.groups_for(w, h, 1));
+        p.dispatch(&pipe, &push, pipe.groups_for(w, h, 1));
         let _ = &self.gpu;
         add_blur(
             graph,

@@ -163,10 +163,15 @@ pub(super) fn engine_lighting(gpu: &Gpu) -> Vec<Comparison> {
     );
     // The left third shows the AO alone.
     let split = (W / 3) as f32;
-    let push = floats(&[
-        to_light.x, to_light.y, to_light.z, split, albedo.x, albedo.y, albedo.z, ambient, sky.x,
-        sky.y, sky.z, 0.0,
-    ]);
+    let push = crate::shader::interface::engine_lighting::Push {
+        to_light: to_light.to_array(),
+        split_column: split,
+        albedo: albedo.to_array(),
+        ambient,
+        sky: sky.to_array(),
+    }
+    .as_bytes()
+    .to_vec();
     let got = one_pass(
         gpu,
         "engine_lighting",

@@ -66,25 +66,6 @@ pub(super) fn xml(s: &str) -> String {
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::xml;
-
-    #[test]
-    fn xml_escapes_markup_and_replaces_what_xml_cannot_hold() {
-        assert_eq!(xml("a<b>&\"c'"), "a&lt;b&gt;&amp;&quot;c&apos;");
-        assert_eq!(xml("tab\tline\nreturn\r"), "tab\tline\nreturn\r");
-        assert_eq!(
-            xml("bell\u{7}nul\u{0}\u{ffff}"),
-            "bell\u{fffd}nul\u{fffd}\u{fffd}"
-        );
-        assert_eq!(
-            xml("lavapipe (LLVM 15.0.6, 256 bits)"),
-            "lavapipe (LLVM 15.0.6, 256 bits)"
-        );
-    }
-}
-
 pub(super) struct CaseResult {
     pub(super) name: &'static str,
     /// Everything the case dispatched.
@@ -408,4 +389,23 @@ pub(super) fn report_junit(gpu: &Gpu, results: &[CaseResult], rows: &[ModuleRow]
     }
     junit.push_str("</testsuite>\n");
     junit
+}
+
+#[cfg(test)]
+mod tests {
+    use super::xml;
+
+    #[test]
+    fn xml_escapes_markup_and_replaces_what_xml_cannot_hold() {
+        assert_eq!(xml("a<b>&\"c'"), "a&lt;b&gt;&amp;&quot;c&apos;");
+        assert_eq!(xml("tab\tline\nreturn\r"), "tab\tline\nreturn\r");
+        assert_eq!(
+            xml("bell\u{7}nul\u{0}\u{ffff}"),
+            "bell\u{fffd}nul\u{fffd}\u{fffd}"
+        );
+        assert_eq!(
+            xml("lavapipe (LLVM 15.0.6, 256 bits)"),
+            "lavapipe (LLVM 15.0.6, 256 bits)"
+        );
+    }
 }

@@ -58,8 +58,19 @@ pub(crate) fn interface(modules: &[Described]) -> String {
     let mut w = String::new();
     module_enum(&mut w, modules);
     module_impl(&mut w, modules);
+    // One interface per source, in the manifest's order of first mention.
+    let mut sources: Vec<&str> = Vec::new();
     for m in modules {
-        module_interface(&mut w, m);
+        if !sources.contains(&m.entry.source.as_str()) {
+            sources.push(&m.entry.source);
+        }
+    }
+    for source in sources {
+        let variants: Vec<&Described> = modules
+            .iter()
+            .filter(|m| m.entry.source == source)
+            .collect();
+        source_interface(&mut w, source, &variants);
     }
     w
 }
@@ -216,9 +227,16 @@ workgroup-size (`local_size_*_id`) ids are left out.",
 size), padding included; empty without push constants.",
         "push_fields(self) -> &'static [(&'static str, usize, usize)]",
         |m| match m.push {
-            Some(_) => format!("{}::PUSH_FIELDS", m.entry.name),
+            Some(_) => format!("{}::PUSH_FIELDS", source_module_name(&m.entry.source)),
             None => "&[]".to_owned(),
         },
+    );
+    per_module(
+        w,
+        modules,
+        "The modules compiled from this one's GLSL source, which share its\ninterface module (`interface::<source>`).",
+        "siblings(self) -> &'static [Module]",
+        |m| format!("{}::MODULES", source_module_name(&m.entry.source)),
     );
     w.push_str("}\n\n");
 }
@@ -278,65 +296,156 @@ pub(crate) fn with_output(w: &mut String, modules: &[Described]) {
     w.push_str("            _ => None,\n        }\n    }\n");
 }
 
-pub(crate) fn module_interface(w: &mut String, m: &Described) {
+/// The name of `source`'s interface module: its path in glsl/ without the
+/// extension, `/` as `_`, and a graphics stage's extension kept
+/// (`gbuffer.vert` → `gbuffer_vert`, `test/affine.comp` → `test_affine`).
+pub(crate) fn source_module_name(source: &str) -> String {
+    let (stem, ext) = source.rsplit_once('.').unwrap_or((source, ""));
+    let stem = stem.replace('/', "_");
+    match ext {
+        "comp" | "" => stem,
+        stage => format!("{stem}_{stage}"),
+    }
+}
+
+/// One interface per GLSL source: the union of its variants' bindings and
+/// constants (each marked with the variants that have it, when not all
+/// do) and the push block every variant shares.
+pub(crate) fn source_interface(w: &mut String, source: &str, variants: &[&Described]) {
+    let name = source_module_name(source);
+    let all_harness = variants.iter().all(|m| m.entry.harness);
+    let context = format!("shader interface of glsl/{source}");
+    let listed: Vec<String> = variants
+        .iter()
+        .map(|m| format!("`{}`", m.entry.name))
+        .collect();
     let _ = write!(
         w,
-        "/// Interface of `{stem}`: glsl/{source}, {defines}.
-{cfg}pub mod {stem} {{
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::{variant};
+        "/// Interface of glsl/{source}, shared by its variants {}.
+{cfg}pub mod {name} {{
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[{}];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {{
 ",
-        stem = m.entry.name,
-        source = m.entry.source,
-        defines = defines_doc(&m.entry),
-        cfg = cfg_line(m.entry.harness, ""),
-        variant = m.variant,
+        listed.join(", "),
+        variants
+            .iter()
+            .map(|m| format!(
+                "{}super::Module::{}",
+                cfg(m.entry.harness && !all_harness),
+                m.variant
+            ))
+            .collect::<Vec<_>>()
+            .join(", "),
+        cfg = cfg_line(all_harness, ""),
     );
-    for b in &m.bindings {
-        let comment = match b.comment.as_str() {
-            "" => String::new(),
-            c => format!(": {}", doc_text(c)),
-        };
-        let _ = write!(
-            w,
-            "        /// Binding of `{}` ({}){comment}.\n        pub const {}: u32 = {};\n",
-            b.glsl,
-            kind_doc(b.kind),
-            b.constant,
-            b.binding
-        );
-        if b.set != 0 {
+    // Only in some variants: say which, so a caller knows when it applies.
+    let only_in = |has: &dyn Fn(&Described) -> bool| -> String {
+        let with: Vec<&str> = variants
+            .iter()
+            .filter(|m| has(m))
+            .map(|m| m.entry.name.as_str())
+            .collect();
+        if with.len() == variants.len() {
+            String::new()
+        } else {
+            format!(
+                " Only in {}.",
+                with.iter()
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }
+    };
+    let mut seen: BTreeMap<String, (u32, u32)> = BTreeMap::new();
+    for m in variants {
+        for b in &m.bindings {
+            if let Some(&(set, binding)) = seen.get(&b.constant) {
+                if (set, binding) != (b.set, b.binding) {
+                    panic!("{context}: `{}` is binding {} in one variant and {} in `{}`; give each its own name", b.glsl, binding, b.binding, m.entry.name);
+                }
+                continue;
+            }
+            seen.insert(b.constant.clone(), (b.set, b.binding));
+            let comment = match b.comment.as_str() {
+                "" => String::new(),
+                c => format!(": {}", doc_text(c)),
+            };
+            let constant = b.constant.clone();
+            let only = only_in(&|v: &Described| v.bindings.iter().any(|x| x.constant == constant));
             let _ = write!(
                 w,
-                "        /// Descriptor set of `{}`.\n        pub const {}_SET: u32 = {};\n",
-                b.glsl, b.constant, b.set
+                "        /// Binding of `{}` ({}){comment}.{only}\n        pub const {}: u32 = {};\n",
+                b.glsl,
+                kind_doc(b.kind),
+                b.constant,
+                b.binding
             );
+            if b.set != 0 {
+                let _ = write!(
+                    w,
+                    "        /// Descriptor set of `{}`.\n        pub const {}_SET: u32 = {};\n",
+                    b.glsl, b.constant, b.set
+                );
+            }
         }
     }
     w.push_str(
         "    }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
 ",
     );
-    for s in &m.specs {
-        let _ = write!(
-            w,
-            "        /// `constant_id` of `{} {}` (default {}).\n        pub const {}: u32 = {};\n",
-            s.ty,
-            s.glsl,
-            spec_default(s.default),
-            screaming(&s.glsl),
-            s.id
-        );
+    let mut seen: BTreeMap<String, u32> = BTreeMap::new();
+    for m in variants {
+        for s in &m.specs {
+            let constant = screaming(&s.glsl);
+            if let Some(&id) = seen.get(&constant) {
+                if id != s.id {
+                    panic!(
+                        "{context}: `{}` is constant_id {id} in one variant and {} in `{}`",
+                        s.glsl, s.id, m.entry.name
+                    );
+                }
+                continue;
+            }
+            seen.insert(constant.clone(), s.id);
+            let glsl = s.glsl.clone();
+            let only = only_in(&|v: &Described| v.specs.iter().any(|x| x.glsl == glsl));
+            let _ = write!(
+                w,
+                "        /// `constant_id` of `{} {}` (default {}).{only}\n        pub const {}: u32 = {};\n",
+                s.ty,
+                s.glsl,
+                spec_default(s.default),
+                constant,
+                s.id
+            );
+        }
     }
     w.push_str("    }\n");
-    if let Some(push) = &m.push {
-        push_struct(w, &m.entry.source, push);
+    // Every variant that pushes pushes the same block.
+    let pushes: Vec<(&str, &Push)> = variants
+        .iter()
+        .filter_map(|m| m.push.as_ref().map(|p| (m.entry.name.as_str(), p)))
+        .collect();
+    if let Some(&(first, push)) = pushes.first() {
+        let layout = |p: &Push| -> Vec<(String, u32, u32)> {
+            p.fields
+                .iter()
+                .map(|f| (f.name.clone(), f.offset, f.size))
+                .collect()
+        };
+        for &(other, p) in &pushes[1..] {
+            if layout(p) != layout(push) || p.size != push.size {
+                panic!("{context}: the push block of `{other}` differs from `{first}`'s; one source has one push block, so declare it outside every #ifdef");
+            }
+        }
+        push_struct(w, source, push);
     }
     w.push_str("}\n\n");
 }
@@ -383,6 +492,9 @@ pub(crate) fn push_struct(w: &mut String, source: &str, push: &Push) {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = {size};
 
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = {source:?};
+
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {{
             // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
@@ -395,10 +507,20 @@ pub(crate) fn push_struct(w: &mut String, source: &str, push: &Push) {
         }}
     }}
 
+    impl super::PushConstants for Push {{
+        fn push_bytes(&self) -> &[u8] {{
+            self.as_bytes()
+        }}
+        fn source(&self) -> Option<&'static str> {{
+            Some(Self::SOURCE)
+        }}
+    }}
+
     /// `Push`'s fields: (name, offset, size), padding included.
     pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
 ",
-        size = push.size
+        size = push.size,
+        source = source,
     );
     for f in &push.fields {
         let _ = writeln!(

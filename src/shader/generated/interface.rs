@@ -693,8 +693,8 @@ impl Module {
         match self {
             Module::LinearizeR32f => 48,
             Module::LinearizeR16f => 48,
-            Module::Ssao => 112,
-            Module::SsaoNormals => 112,
+            Module::Ssao => 116,
+            Module::SsaoNormals => 116,
             Module::BlurPacked => 0,
             Module::BlurOcclusion => 0,
             Module::BlurR8 => 0,
@@ -725,8 +725,8 @@ impl Module {
             Module::GtaoDenoiseR8 => 12,
             Module::GtaoDenoiseR16f => 12,
             Module::GtaoDenoiseAlpha => 12,
-            Module::Hbao => 112,
-            Module::HbaoNormals => 112,
+            Module::Hbao => 104,
+            Module::HbaoNormals => 104,
             Module::HbaoBlur => 4,
             Module::HbaoBlurR8 => 4,
             Module::HbaoBlurR16f => 4,
@@ -739,8 +739,8 @@ impl Module {
             Module::GtaoTemporalNormals => 128,
             Module::GtaoAccumulate => 12,
             Module::GtaoAccumulateMotion => 12,
-            Module::HbaoLayered => 112,
-            Module::HbaoLayeredNormals => 112,
+            Module::HbaoLayered => 104,
+            Module::HbaoLayeredNormals => 104,
             Module::CacaoInterleaveR8 => 0,
             Module::GtaoBent => 128,
             Module::GtaoBentNormals => 128,
@@ -750,7 +750,7 @@ impl Module {
             #[cfg(feature = "harness")] Module::TestAffine => 8,
             #[cfg(feature = "harness")] Module::TestCombine => 8,
             #[cfg(feature = "harness")] Module::Floor => 0,
-            #[cfg(feature = "harness")] Module::EngineLighting => 48,
+            #[cfg(feature = "harness")] Module::EngineLighting => 44,
         }
     }
 
@@ -758,10 +758,10 @@ impl Module {
     /// size), padding included; empty without push constants.
     pub const fn push_fields(self) -> &'static [(&'static str, usize, usize)] {
         match self {
-            Module::LinearizeR32f => linearize_r32f::PUSH_FIELDS,
-            Module::LinearizeR16f => linearize_r16f::PUSH_FIELDS,
+            Module::LinearizeR32f => linearize::PUSH_FIELDS,
+            Module::LinearizeR16f => linearize::PUSH_FIELDS,
             Module::Ssao => ssao::PUSH_FIELDS,
-            Module::SsaoNormals => ssao_normals::PUSH_FIELDS,
+            Module::SsaoNormals => ssao::PUSH_FIELDS,
             Module::BlurPacked => &[],
             Module::BlurOcclusion => &[],
             Module::BlurR8 => &[],
@@ -771,10 +771,10 @@ impl Module {
             Module::CacaoInterleave => &[],
             Module::CacaoMip => cacao_mip::PUSH_FIELDS,
             Module::CacaoSsao => cacao_ssao::PUSH_FIELDS,
-            Module::CacaoSsaoNormals => cacao_ssao_normals::PUSH_FIELDS,
-            Module::CacaoAdaptive => cacao_adaptive::PUSH_FIELDS,
-            Module::CacaoAdaptiveNormals => cacao_adaptive_normals::PUSH_FIELDS,
-            Module::CacaoAdaptiveDebug => cacao_adaptive_debug::PUSH_FIELDS,
+            Module::CacaoSsaoNormals => cacao_ssao::PUSH_FIELDS,
+            Module::CacaoAdaptive => cacao_ssao::PUSH_FIELDS,
+            Module::CacaoAdaptiveNormals => cacao_ssao::PUSH_FIELDS,
+            Module::CacaoAdaptiveDebug => cacao_ssao::PUSH_FIELDS,
             Module::CacaoImportance => &[],
             Module::CacaoImportanceA => &[],
             Module::CacaoImportanceB => &[],
@@ -782,36 +782,36 @@ impl Module {
             Module::CacaoApplyR8 => &[],
             Module::CacaoApplyR16f => &[],
             Module::CacaoApplyAlpha => &[],
-            Module::CacaoUpsampleR8 => cacao_upsample_r8::PUSH_FIELDS,
-            Module::CacaoUpsampleR16f => cacao_upsample_r16f::PUSH_FIELDS,
-            Module::CacaoUpsampleAlpha => cacao_upsample_alpha::PUSH_FIELDS,
+            Module::CacaoUpsampleR8 => cacao_upsample::PUSH_FIELDS,
+            Module::CacaoUpsampleR16f => cacao_upsample::PUSH_FIELDS,
+            Module::CacaoUpsampleAlpha => cacao_upsample::PUSH_FIELDS,
             Module::GtaoPrefilter => gtao_prefilter::PUSH_FIELDS,
             Module::Gtao => gtao::PUSH_FIELDS,
-            Module::GtaoNormals => gtao_normals::PUSH_FIELDS,
+            Module::GtaoNormals => gtao::PUSH_FIELDS,
             Module::GtaoDenoise => gtao_denoise::PUSH_FIELDS,
-            Module::GtaoDenoiseR8 => gtao_denoise_r8::PUSH_FIELDS,
-            Module::GtaoDenoiseR16f => gtao_denoise_r16f::PUSH_FIELDS,
-            Module::GtaoDenoiseAlpha => gtao_denoise_alpha::PUSH_FIELDS,
+            Module::GtaoDenoiseR8 => gtao_denoise::PUSH_FIELDS,
+            Module::GtaoDenoiseR16f => gtao_denoise::PUSH_FIELDS,
+            Module::GtaoDenoiseAlpha => gtao_denoise::PUSH_FIELDS,
             Module::Hbao => hbao::PUSH_FIELDS,
-            Module::HbaoNormals => hbao_normals::PUSH_FIELDS,
+            Module::HbaoNormals => hbao::PUSH_FIELDS,
             Module::HbaoBlur => hbao_blur::PUSH_FIELDS,
-            Module::HbaoBlurR8 => hbao_blur_r8::PUSH_FIELDS,
-            Module::HbaoBlurR16f => hbao_blur_r16f::PUSH_FIELDS,
-            Module::HbaoBlurAlpha => hbao_blur_alpha::PUSH_FIELDS,
-            Module::HbaoBlurLayers => hbao_blur_layers::PUSH_FIELDS,
-            Module::HbaoBlurLayersR8 => hbao_blur_layers_r8::PUSH_FIELDS,
-            Module::HbaoBlurLayersR16f => hbao_blur_layers_r16f::PUSH_FIELDS,
-            Module::HbaoBlurLayersAlpha => hbao_blur_layers_alpha::PUSH_FIELDS,
-            Module::GtaoTemporal => gtao_temporal::PUSH_FIELDS,
-            Module::GtaoTemporalNormals => gtao_temporal_normals::PUSH_FIELDS,
+            Module::HbaoBlurR8 => hbao_blur::PUSH_FIELDS,
+            Module::HbaoBlurR16f => hbao_blur::PUSH_FIELDS,
+            Module::HbaoBlurAlpha => hbao_blur::PUSH_FIELDS,
+            Module::HbaoBlurLayers => hbao_blur::PUSH_FIELDS,
+            Module::HbaoBlurLayersR8 => hbao_blur::PUSH_FIELDS,
+            Module::HbaoBlurLayersR16f => hbao_blur::PUSH_FIELDS,
+            Module::HbaoBlurLayersAlpha => hbao_blur::PUSH_FIELDS,
+            Module::GtaoTemporal => gtao::PUSH_FIELDS,
+            Module::GtaoTemporalNormals => gtao::PUSH_FIELDS,
             Module::GtaoAccumulate => gtao_accumulate::PUSH_FIELDS,
-            Module::GtaoAccumulateMotion => gtao_accumulate_motion::PUSH_FIELDS,
-            Module::HbaoLayered => hbao_layered::PUSH_FIELDS,
-            Module::HbaoLayeredNormals => hbao_layered_normals::PUSH_FIELDS,
+            Module::GtaoAccumulateMotion => gtao_accumulate::PUSH_FIELDS,
+            Module::HbaoLayered => hbao::PUSH_FIELDS,
+            Module::HbaoLayeredNormals => hbao::PUSH_FIELDS,
             Module::CacaoInterleaveR8 => &[],
-            Module::GtaoBent => gtao_bent::PUSH_FIELDS,
-            Module::GtaoBentNormals => gtao_bent_normals::PUSH_FIELDS,
-            Module::GtaoAdaptive => gtao_adaptive::PUSH_FIELDS,
+            Module::GtaoBent => gtao::PUSH_FIELDS,
+            Module::GtaoBentNormals => gtao::PUSH_FIELDS,
+            Module::GtaoAdaptive => gtao::PUSH_FIELDS,
             #[cfg(feature = "harness")] Module::GbufferVert => gbuffer_vert::PUSH_FIELDS,
             #[cfg(feature = "harness")] Module::GbufferFrag => gbuffer_frag::PUSH_FIELDS,
             #[cfg(feature = "harness")] Module::TestAffine => test_affine::PUSH_FIELDS,
@@ -820,14 +820,81 @@ impl Module {
             #[cfg(feature = "harness")] Module::EngineLighting => engine_lighting::PUSH_FIELDS,
         }
     }
+
+    /// The modules compiled from this one's GLSL source, which share its
+    /// interface module (`interface::<source>`).
+    pub const fn siblings(self) -> &'static [Module] {
+        match self {
+            Module::LinearizeR32f => linearize::MODULES,
+            Module::LinearizeR16f => linearize::MODULES,
+            Module::Ssao => ssao::MODULES,
+            Module::SsaoNormals => ssao::MODULES,
+            Module::BlurPacked => blur::MODULES,
+            Module::BlurOcclusion => blur::MODULES,
+            Module::BlurR8 => blur::MODULES,
+            Module::BlurR16f => blur::MODULES,
+            Module::BlurAlpha => blur::MODULES,
+            Module::CacaoPrepare => cacao_prepare::MODULES,
+            Module::CacaoInterleave => cacao_interleave::MODULES,
+            Module::CacaoMip => cacao_mip::MODULES,
+            Module::CacaoSsao => cacao_ssao::MODULES,
+            Module::CacaoSsaoNormals => cacao_ssao::MODULES,
+            Module::CacaoAdaptive => cacao_ssao::MODULES,
+            Module::CacaoAdaptiveNormals => cacao_ssao::MODULES,
+            Module::CacaoAdaptiveDebug => cacao_ssao::MODULES,
+            Module::CacaoImportance => cacao_importance::MODULES,
+            Module::CacaoImportanceA => cacao_importance_blur::MODULES,
+            Module::CacaoImportanceB => cacao_importance_blur::MODULES,
+            Module::CacaoBlur => cacao_blur::MODULES,
+            Module::CacaoApplyR8 => cacao_apply::MODULES,
+            Module::CacaoApplyR16f => cacao_apply::MODULES,
+            Module::CacaoApplyAlpha => cacao_apply::MODULES,
+            Module::CacaoUpsampleR8 => cacao_upsample::MODULES,
+            Module::CacaoUpsampleR16f => cacao_upsample::MODULES,
+            Module::CacaoUpsampleAlpha => cacao_upsample::MODULES,
+            Module::GtaoPrefilter => gtao_prefilter::MODULES,
+            Module::Gtao => gtao::MODULES,
+            Module::GtaoNormals => gtao::MODULES,
+            Module::GtaoDenoise => gtao_denoise::MODULES,
+            Module::GtaoDenoiseR8 => gtao_denoise::MODULES,
+            Module::GtaoDenoiseR16f => gtao_denoise::MODULES,
+            Module::GtaoDenoiseAlpha => gtao_denoise::MODULES,
+            Module::Hbao => hbao::MODULES,
+            Module::HbaoNormals => hbao::MODULES,
+            Module::HbaoBlur => hbao_blur::MODULES,
+            Module::HbaoBlurR8 => hbao_blur::MODULES,
+            Module::HbaoBlurR16f => hbao_blur::MODULES,
+            Module::HbaoBlurAlpha => hbao_blur::MODULES,
+            Module::HbaoBlurLayers => hbao_blur::MODULES,
+            Module::HbaoBlurLayersR8 => hbao_blur::MODULES,
+            Module::HbaoBlurLayersR16f => hbao_blur::MODULES,
+            Module::HbaoBlurLayersAlpha => hbao_blur::MODULES,
+            Module::GtaoTemporal => gtao::MODULES,
+            Module::GtaoTemporalNormals => gtao::MODULES,
+            Module::GtaoAccumulate => gtao_accumulate::MODULES,
+            Module::GtaoAccumulateMotion => gtao_accumulate::MODULES,
+            Module::HbaoLayered => hbao::MODULES,
+            Module::HbaoLayeredNormals => hbao::MODULES,
+            Module::CacaoInterleaveR8 => cacao_interleave::MODULES,
+            Module::GtaoBent => gtao::MODULES,
+            Module::GtaoBentNormals => gtao::MODULES,
+            Module::GtaoAdaptive => gtao::MODULES,
+            #[cfg(feature = "harness")] Module::GbufferVert => gbuffer_vert::MODULES,
+            #[cfg(feature = "harness")] Module::GbufferFrag => gbuffer_frag::MODULES,
+            #[cfg(feature = "harness")] Module::TestAffine => test_affine::MODULES,
+            #[cfg(feature = "harness")] Module::TestCombine => test_combine::MODULES,
+            #[cfg(feature = "harness")] Module::Floor => floor::MODULES,
+            #[cfg(feature = "harness")] Module::EngineLighting => engine_lighting::MODULES,
+        }
+    }
 }
 
-/// Interface of `linearize_r32f`: glsl/linearize.comp, `OUT_FORMAT=r32f`.
-pub mod linearize_r32f {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::LinearizeR32f;
+/// Interface of glsl/linearize.comp, shared by its variants `linearize_r32f`, `linearize_r16f`.
+pub mod linearize {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::LinearizeR32f, super::Module::LinearizeR16f];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `depth_in` (combined image sampler).
         pub const DEPTH_IN: u32 = 0;
@@ -835,7 +902,7 @@ pub mod linearize_r32f {
         pub const LINEAR_OUT: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
     }
 
@@ -859,6 +926,9 @@ pub mod linearize_r32f {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 48;
 
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "linearize.comp";
+
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
             // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
@@ -868,6 +938,15 @@ pub mod linearize_r32f {
             unsafe {
                 core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
             }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
         }
     }
 
@@ -892,82 +971,12 @@ pub mod linearize_r32f {
     };
 }
 
-/// Interface of `linearize_r16f`: glsl/linearize.comp, `OUT_FORMAT=r16f`.
-pub mod linearize_r16f {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::LinearizeR16f;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_in` (combined image sampler).
-        pub const DEPTH_IN: u32 = 0;
-        /// Binding of `linear_out` (storage image).
-        pub const LINEAR_OUT: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-
-    /// Push constants of linearize.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 inv_row_z` at byte 0.
-        pub inv_row_z: [f32; 4],
-        /// `vec4 inv_row_w` at byte 16.
-        pub inv_row_w: [f32; 4],
-        /// `vec2 inv_size` at byte 32.
-        pub inv_size: [f32; 2],
-        /// `float forward` at byte 40: sign of view-space z in front of the camera.
-        pub forward: f32,
-        /// `float sky_depth` at byte 44: 1 for standard depth, 0 for reversed-Z.
-        pub sky_depth: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 48;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("inv_row_z", core::mem::offset_of!(Push, inv_row_z), core::mem::size_of::<[f32; 4]>()),
-        ("inv_row_w", core::mem::offset_of!(Push, inv_row_w), core::mem::size_of::<[f32; 4]>()),
-        ("inv_size", core::mem::offset_of!(Push, inv_size), core::mem::size_of::<[f32; 2]>()),
-        ("forward", core::mem::offset_of!(Push, forward), core::mem::size_of::<f32>()),
-        ("sky_depth", core::mem::offset_of!(Push, sky_depth), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, inv_row_z) == 0);
-        assert!(core::mem::offset_of!(Push, inv_row_w) == 16);
-        assert!(core::mem::offset_of!(Push, inv_size) == 32);
-        assert!(core::mem::offset_of!(Push, forward) == 40);
-        assert!(core::mem::offset_of!(Push, sky_depth) == 44);
-        assert!(core::mem::size_of::<Push>() == 48);
-    };
-}
-
-/// Interface of `ssao`: glsl/ssao.comp, no defines.
+/// Interface of glsl/ssao.comp, shared by its variants `ssao`, `ssao_normals`.
 pub mod ssao {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::Ssao;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::Ssao, super::Module::SsaoNormals];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `depth_tex` (combined image sampler).
         pub const DEPTH_TEX: u32 = 0;
@@ -975,99 +984,11 @@ pub mod ssao {
         pub const NOISE_TEX: u32 = 1;
         /// Binding of `ao_out` (storage image).
         pub const AO_OUT: u32 = 3;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int SAMPLE_COUNT` (default 8).
-        pub const SAMPLE_COUNT: u32 = 0;
-        /// `constant_id` of `int NORMAL_MODE` (default 1).
-        pub const NORMAL_MODE: u32 = 1;
-        /// `constant_id` of `bool BLUE_NOISE` (default true).
-        pub const BLUE_NOISE: u32 = 2;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 4;
-    }
-
-    /// Push constants of ssao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view normal matrix rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: intensity.
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: falloff distance.
-        pub normal_z: [f32; 4],
-        /// `vec4 misc` at byte 96: contrast, sky depth, forward sign, noise offset (pixels, packed x + y \* 256).
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 112;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, misc) == 96);
-        assert!(core::mem::size_of::<Push>() == 112);
-    };
-}
-
-/// Interface of `ssao_normals`: glsl/ssao.comp, `NORMALS_FROM_INPUT=1`.
-pub mod ssao_normals {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::SsaoNormals;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_tex` (combined image sampler).
-        pub const DEPTH_TEX: u32 = 0;
-        /// Binding of `noise_tex` (combined image sampler).
-        pub const NOISE_TEX: u32 = 1;
-        /// Binding of `normal_tex` (combined image sampler).
+        /// Binding of `normal_tex` (combined image sampler). Only in `ssao_normals`.
         pub const NORMAL_TEX: u32 = 2;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
         /// `constant_id` of `int SAMPLE_COUNT` (default 8).
         pub const SAMPLE_COUNT: u32 = 0;
@@ -1075,7 +996,9 @@ pub mod ssao_normals {
         pub const NORMAL_MODE: u32 = 1;
         /// `constant_id` of `bool BLUE_NOISE` (default true).
         pub const BLUE_NOISE: u32 = 2;
-        /// `constant_id` of `bool WORLD_NORMALS` (default false).
+        /// `constant_id` of `bool ORTHOGRAPHIC` (default false). Only in `ssao`.
+        pub const ORTHOGRAPHIC: u32 = 4;
+        /// `constant_id` of `bool WORLD_NORMALS` (default false). Only in `ssao_normals`.
         pub const WORLD_NORMALS: u32 = 3;
     }
 
@@ -1083,25 +1006,44 @@ pub mod ssao_normals {
     #[repr(C)]
     #[derive(Debug, Clone, Copy, Default, PartialEq)]
     pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view normal matrix rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: intensity.
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: falloff distance.
-        pub normal_z: [f32; 4],
-        /// `vec4 misc` at byte 96: contrast, sky depth, forward sign, noise offset (pixels, packed x + y \* 256).
-        pub misc: [f32; 4],
+        /// `vec3 camera_x` at byte 0.
+        pub camera_x: [f32; 3],
+        /// `float inv_width` at byte 12.
+        pub inv_width: f32,
+        /// `vec3 camera_y` at byte 16.
+        pub camera_y: [f32; 3],
+        /// `float inv_height` at byte 28.
+        pub inv_height: f32,
+        /// `vec4 camera_zw` at byte 32.
+        pub camera_zw: [f32; 4],
+        /// `vec3 world_to_view_x` at byte 48.
+        pub world_to_view_x: [f32; 3],
+        /// `float radius` at byte 60.
+        pub radius: f32,
+        /// `vec3 world_to_view_y` at byte 64.
+        pub world_to_view_y: [f32; 3],
+        /// `float intensity` at byte 76.
+        pub intensity: f32,
+        /// `vec3 world_to_view_z` at byte 80.
+        pub world_to_view_z: [f32; 3],
+        /// `float falloff_distance` at byte 92.
+        pub falloff_distance: f32,
+        /// `ivec2 noise_offset` at byte 96: this frame's blue-noise texel offset.
+        pub noise_offset: [i32; 2],
+        /// `float contrast` at byte 104: the final power.
+        pub contrast: f32,
+        /// `float sky_depth` at byte 108: depth of an empty pixel: 1, or 0 for reversed-Z.
+        pub sky_depth: f32,
+        /// `float forward` at byte 112: sign of view-space z in front of the camera.
+        pub forward: f32,
     }
 
     impl Push {
         /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 112;
+        pub const SIZE: usize = 116;
+
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "ssao.comp";
 
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
@@ -1115,37 +1057,62 @@ pub mod ssao_normals {
         }
     }
 
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
+        }
+    }
+
     /// `Push`'s fields: (name, offset, size), padding included.
     pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
+        ("camera_x", core::mem::offset_of!(Push, camera_x), core::mem::size_of::<[f32; 3]>()),
+        ("inv_width", core::mem::offset_of!(Push, inv_width), core::mem::size_of::<f32>()),
+        ("camera_y", core::mem::offset_of!(Push, camera_y), core::mem::size_of::<[f32; 3]>()),
+        ("inv_height", core::mem::offset_of!(Push, inv_height), core::mem::size_of::<f32>()),
+        ("camera_zw", core::mem::offset_of!(Push, camera_zw), core::mem::size_of::<[f32; 4]>()),
+        ("world_to_view_x", core::mem::offset_of!(Push, world_to_view_x), core::mem::size_of::<[f32; 3]>()),
+        ("radius", core::mem::offset_of!(Push, radius), core::mem::size_of::<f32>()),
+        ("world_to_view_y", core::mem::offset_of!(Push, world_to_view_y), core::mem::size_of::<[f32; 3]>()),
+        ("intensity", core::mem::offset_of!(Push, intensity), core::mem::size_of::<f32>()),
+        ("world_to_view_z", core::mem::offset_of!(Push, world_to_view_z), core::mem::size_of::<[f32; 3]>()),
+        ("falloff_distance", core::mem::offset_of!(Push, falloff_distance), core::mem::size_of::<f32>()),
+        ("noise_offset", core::mem::offset_of!(Push, noise_offset), core::mem::size_of::<[i32; 2]>()),
+        ("contrast", core::mem::offset_of!(Push, contrast), core::mem::size_of::<f32>()),
+        ("sky_depth", core::mem::offset_of!(Push, sky_depth), core::mem::size_of::<f32>()),
+        ("forward", core::mem::offset_of!(Push, forward), core::mem::size_of::<f32>()),
     ];
 
     // The reflected offsets and size, as literals: a Rust layout that
     // drifts from the SPIR-V's fails to compile here.
     const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, misc) == 96);
-        assert!(core::mem::size_of::<Push>() == 112);
+        assert!(core::mem::offset_of!(Push, camera_x) == 0);
+        assert!(core::mem::offset_of!(Push, inv_width) == 12);
+        assert!(core::mem::offset_of!(Push, camera_y) == 16);
+        assert!(core::mem::offset_of!(Push, inv_height) == 28);
+        assert!(core::mem::offset_of!(Push, camera_zw) == 32);
+        assert!(core::mem::offset_of!(Push, world_to_view_x) == 48);
+        assert!(core::mem::offset_of!(Push, radius) == 60);
+        assert!(core::mem::offset_of!(Push, world_to_view_y) == 64);
+        assert!(core::mem::offset_of!(Push, intensity) == 76);
+        assert!(core::mem::offset_of!(Push, world_to_view_z) == 80);
+        assert!(core::mem::offset_of!(Push, falloff_distance) == 92);
+        assert!(core::mem::offset_of!(Push, noise_offset) == 96);
+        assert!(core::mem::offset_of!(Push, contrast) == 104);
+        assert!(core::mem::offset_of!(Push, sky_depth) == 108);
+        assert!(core::mem::offset_of!(Push, forward) == 112);
+        assert!(core::mem::size_of::<Push>() == 116);
     };
 }
 
-/// Interface of `blur_packed`: glsl/blur.comp, `OUT_PACKED=1`.
-pub mod blur_packed {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::BlurPacked;
+/// Interface of glsl/blur.comp, shared by its variants `blur_packed`, `blur_occlusion`, `blur_r8`, `blur_r16f`, `blur_alpha`.
+pub mod blur {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::BlurPacked, super::Module::BlurOcclusion, super::Module::BlurR8, super::Module::BlurR16f, super::Module::BlurAlpha];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `src` (combined image sampler): bilinear, clamped.
         pub const SRC: u32 = 0;
@@ -1153,7 +1120,7 @@ pub mod blur_packed {
         pub const DST: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
         /// `constant_id` of `int KIND` (default 0).
         pub const KIND: u32 = 0;
@@ -1164,108 +1131,12 @@ pub mod blur_packed {
     }
 }
 
-/// Interface of `blur_occlusion`: glsl/blur.comp, `OCCLUSION_R8=1`.
-pub mod blur_occlusion {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::BlurOcclusion;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `src` (combined image sampler): bilinear, clamped.
-        pub const SRC: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int KIND` (default 0).
-        pub const KIND: u32 = 0;
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 1;
-        /// `constant_id` of `int ITERATION` (default 0).
-        pub const ITERATION: u32 = 2;
-    }
-}
-
-/// Interface of `blur_r8`: glsl/blur.comp, `OUT_R8=1`.
-pub mod blur_r8 {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::BlurR8;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `src` (combined image sampler): bilinear, clamped.
-        pub const SRC: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int KIND` (default 0).
-        pub const KIND: u32 = 0;
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 1;
-        /// `constant_id` of `int ITERATION` (default 0).
-        pub const ITERATION: u32 = 2;
-    }
-}
-
-/// Interface of `blur_r16f`: glsl/blur.comp, `OUT_R16F=1`.
-pub mod blur_r16f {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::BlurR16f;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `src` (combined image sampler): bilinear, clamped.
-        pub const SRC: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int KIND` (default 0).
-        pub const KIND: u32 = 0;
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 1;
-        /// `constant_id` of `int ITERATION` (default 0).
-        pub const ITERATION: u32 = 2;
-    }
-}
-
-/// Interface of `blur_alpha`: glsl/blur.comp, `OUT_ALPHA=1`.
-pub mod blur_alpha {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::BlurAlpha;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `src` (combined image sampler): bilinear, clamped.
-        pub const SRC: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int KIND` (default 0).
-        pub const KIND: u32 = 0;
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 1;
-        /// `constant_id` of `int ITERATION` (default 0).
-        pub const ITERATION: u32 = 2;
-    }
-}
-
-/// Interface of `cacao_prepare`: glsl/cacao_prepare.comp, no defines.
+/// Interface of glsl/cacao_prepare.comp, shared by its variants `cacao_prepare`.
 pub mod cacao_prepare {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoPrepare;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::CacaoPrepare];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `depth_in` (combined image sampler).
         pub const DEPTH_IN: u32 = 0;
@@ -1273,7 +1144,7 @@ pub mod cacao_prepare {
         pub const LAYERS_OUT: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
     }
 
@@ -1301,6 +1172,9 @@ pub mod cacao_prepare {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 56;
 
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "cacao_prepare.comp";
+
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
             // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
@@ -1310,6 +1184,15 @@ pub mod cacao_prepare {
             unsafe {
                 core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
             }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
         }
     }
 
@@ -1338,12 +1221,12 @@ pub mod cacao_prepare {
     };
 }
 
-/// Interface of `cacao_interleave`: glsl/cacao_interleave.comp, no defines.
+/// Interface of glsl/cacao_interleave.comp, shared by its variants `cacao_interleave`, `cacao_interleave_r8`.
 pub mod cacao_interleave {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoInterleave;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::CacaoInterleave, super::Module::CacaoInterleaveR8];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `layers_in` (combined image sampler).
         pub const LAYERS_IN: u32 = 0;
@@ -1351,17 +1234,17 @@ pub mod cacao_interleave {
         pub const FULL_OUT: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
     }
 }
 
-/// Interface of `cacao_mip`: glsl/cacao_mip.comp, no defines.
+/// Interface of glsl/cacao_mip.comp, shared by its variants `cacao_mip`.
 pub mod cacao_mip {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoMip;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::CacaoMip];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `src` (combined image sampler): the previous mip only.
         pub const SRC: u32 = 0;
@@ -1369,7 +1252,7 @@ pub mod cacao_mip {
         pub const DST: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
     }
 
@@ -1385,6 +1268,9 @@ pub mod cacao_mip {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 4;
 
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "cacao_mip.comp";
+
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
             // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
@@ -1394,6 +1280,15 @@ pub mod cacao_mip {
             unsafe {
                 core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
             }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
         }
     }
 
@@ -1410,12 +1305,12 @@ pub mod cacao_mip {
     };
 }
 
-/// Interface of `cacao_ssao`: glsl/cacao_ssao.comp, no defines.
+/// Interface of glsl/cacao_ssao.comp, shared by its variants `cacao_ssao`, `cacao_ssao_normals`, `cacao_adaptive`, `cacao_adaptive_normals`, `cacao_adaptive_debug`.
 pub mod cacao_ssao {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoSsao;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::CacaoSsao, super::Module::CacaoSsaoNormals, super::Module::CacaoAdaptive, super::Module::CacaoAdaptiveNormals, super::Module::CacaoAdaptiveDebug];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `layers` (combined image sampler): view distance, R16F, MIPS levels.
         pub const LAYERS: u32 = 0;
@@ -1423,425 +1318,19 @@ pub mod cacao_ssao {
         pub const DEPTH_TEX: u32 = 1;
         /// Binding of `ao_out` (storage image).
         pub const AO_OUT: u32 = 3;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int TAP_PAIRS` (default 5).
-        pub const TAP_PAIRS: u32 = 0;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 1;
-        /// `constant_id` of `int MIPS` (default 1).
-        pub const MIPS: u32 = 2;
-        /// `constant_id` of `int LAYER_STEP` (default 1).
-        pub const LAYER_STEP: u32 = 3;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 5;
-        /// `constant_id` of `int STRIDE` (default 1).
-        pub const STRIDE: u32 = 6;
-        /// `constant_id` of `int DISC_PAIRS` (default 5).
-        pub const DISC_PAIRS: u32 = 7;
-    }
-
-    /// Push constants of cacao_ssao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / full width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / full height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: horizon angle threshold.
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: shadow multiplier.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: power, clamp, fade-out from, fade-out to.
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: detail, sky depth, forward sign, adaptive limit.
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 128;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
-        assert!(core::mem::size_of::<Push>() == 128);
-    };
-}
-
-/// Interface of `cacao_ssao_normals`: glsl/cacao_ssao.comp, `NORMALS_FROM_INPUT=1`.
-pub mod cacao_ssao_normals {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoSsaoNormals;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `layers` (combined image sampler): view distance, R16F, MIPS levels.
-        pub const LAYERS: u32 = 0;
-        /// Binding of `depth_tex` (combined image sampler): full-resolution hardware depth.
-        pub const DEPTH_TEX: u32 = 1;
-        /// Binding of `normal_tex` (combined image sampler).
+        /// Binding of `normal_tex` (combined image sampler). Only in `cacao_ssao_normals`, `cacao_adaptive_normals`.
         pub const NORMAL_TEX: u32 = 2;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int TAP_PAIRS` (default 5).
-        pub const TAP_PAIRS: u32 = 0;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 1;
-        /// `constant_id` of `int MIPS` (default 1).
-        pub const MIPS: u32 = 2;
-        /// `constant_id` of `int LAYER_STEP` (default 1).
-        pub const LAYER_STEP: u32 = 3;
-        /// `constant_id` of `bool WORLD_NORMALS` (default false).
-        pub const WORLD_NORMALS: u32 = 4;
-        /// `constant_id` of `int STRIDE` (default 1).
-        pub const STRIDE: u32 = 6;
-        /// `constant_id` of `int DISC_PAIRS` (default 5).
-        pub const DISC_PAIRS: u32 = 7;
-    }
-
-    /// Push constants of cacao_ssao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / full width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / full height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: horizon angle threshold.
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: shadow multiplier.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: power, clamp, fade-out from, fade-out to.
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: detail, sky depth, forward sign, adaptive limit.
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 128;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
-        assert!(core::mem::size_of::<Push>() == 128);
-    };
-}
-
-/// Interface of `cacao_adaptive`: glsl/cacao_ssao.comp, `ADAPTIVE=1`.
-pub mod cacao_adaptive {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoAdaptive;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `layers` (combined image sampler): view distance, R16F, MIPS levels.
-        pub const LAYERS: u32 = 0;
-        /// Binding of `depth_tex` (combined image sampler): full-resolution hardware depth.
-        pub const DEPTH_TEX: u32 = 1;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-        /// Binding of `importance_tex` (combined image sampler).
+        /// Binding of `importance_tex` (combined image sampler). Only in `cacao_adaptive`, `cacao_adaptive_normals`, `cacao_adaptive_debug`.
         pub const IMPORTANCE_TEX: u32 = 4;
-        /// Binding of `LoadCounter` (storage buffer).
+        /// Binding of `LoadCounter` (storage buffer). Only in `cacao_adaptive`, `cacao_adaptive_normals`, `cacao_adaptive_debug`.
         pub const LOAD_COUNTER: u32 = 5;
-        /// Binding of `base_ao` (combined image sampler).
+        /// Binding of `base_ao` (combined image sampler). Only in `cacao_adaptive`, `cacao_adaptive_normals`, `cacao_adaptive_debug`.
         pub const BASE_AO: u32 = 6;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int TAP_PAIRS` (default 5).
-        pub const TAP_PAIRS: u32 = 0;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 1;
-        /// `constant_id` of `int MIPS` (default 1).
-        pub const MIPS: u32 = 2;
-        /// `constant_id` of `int LAYER_STEP` (default 1).
-        pub const LAYER_STEP: u32 = 3;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 5;
-        /// `constant_id` of `int STRIDE` (default 1).
-        pub const STRIDE: u32 = 6;
-        /// `constant_id` of `int DISC_PAIRS` (default 5).
-        pub const DISC_PAIRS: u32 = 7;
-    }
-
-    /// Push constants of cacao_ssao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / full width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / full height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: horizon angle threshold.
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: shadow multiplier.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: power, clamp, fade-out from, fade-out to.
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: detail, sky depth, forward sign, adaptive limit.
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 128;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
-        assert!(core::mem::size_of::<Push>() == 128);
-    };
-}
-
-/// Interface of `cacao_adaptive_normals`: glsl/cacao_ssao.comp, `ADAPTIVE=1`, `NORMALS_FROM_INPUT=1`.
-pub mod cacao_adaptive_normals {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoAdaptiveNormals;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `layers` (combined image sampler): view distance, R16F, MIPS levels.
-        pub const LAYERS: u32 = 0;
-        /// Binding of `depth_tex` (combined image sampler): full-resolution hardware depth.
-        pub const DEPTH_TEX: u32 = 1;
-        /// Binding of `normal_tex` (combined image sampler).
-        pub const NORMAL_TEX: u32 = 2;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-        /// Binding of `importance_tex` (combined image sampler).
-        pub const IMPORTANCE_TEX: u32 = 4;
-        /// Binding of `LoadCounter` (storage buffer).
-        pub const LOAD_COUNTER: u32 = 5;
-        /// Binding of `base_ao` (combined image sampler).
-        pub const BASE_AO: u32 = 6;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int TAP_PAIRS` (default 5).
-        pub const TAP_PAIRS: u32 = 0;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 1;
-        /// `constant_id` of `int MIPS` (default 1).
-        pub const MIPS: u32 = 2;
-        /// `constant_id` of `int LAYER_STEP` (default 1).
-        pub const LAYER_STEP: u32 = 3;
-        /// `constant_id` of `bool WORLD_NORMALS` (default false).
-        pub const WORLD_NORMALS: u32 = 4;
-        /// `constant_id` of `int STRIDE` (default 1).
-        pub const STRIDE: u32 = 6;
-        /// `constant_id` of `int DISC_PAIRS` (default 5).
-        pub const DISC_PAIRS: u32 = 7;
-    }
-
-    /// Push constants of cacao_ssao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / full width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / full height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: horizon angle threshold.
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: shadow multiplier.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: power, clamp, fade-out from, fade-out to.
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: detail, sky depth, forward sign, adaptive limit.
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 128;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
-        assert!(core::mem::size_of::<Push>() == 128);
-    };
-}
-
-/// Interface of `cacao_adaptive_debug`: glsl/cacao_ssao.comp, `ADAPTIVE=1`, `DEBUG_TAPS=1`.
-pub mod cacao_adaptive_debug {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoAdaptiveDebug;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `layers` (combined image sampler): view distance, R16F, MIPS levels.
-        pub const LAYERS: u32 = 0;
-        /// Binding of `depth_tex` (combined image sampler): full-resolution hardware depth.
-        pub const DEPTH_TEX: u32 = 1;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-        /// Binding of `importance_tex` (combined image sampler).
-        pub const IMPORTANCE_TEX: u32 = 4;
-        /// Binding of `LoadCounter` (storage buffer).
-        pub const LOAD_COUNTER: u32 = 5;
-        /// Binding of `base_ao` (combined image sampler).
-        pub const BASE_AO: u32 = 6;
-        /// Binding of `taps_out` (storage image).
+        /// Binding of `taps_out` (storage image). Only in `cacao_adaptive_debug`.
         pub const TAPS_OUT: u32 = 7;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
         /// `constant_id` of `int TAP_PAIRS` (default 5).
         pub const TAP_PAIRS: u32 = 0;
@@ -1851,39 +1340,66 @@ pub mod cacao_adaptive_debug {
         pub const MIPS: u32 = 2;
         /// `constant_id` of `int LAYER_STEP` (default 1).
         pub const LAYER_STEP: u32 = 3;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
+        /// `constant_id` of `bool ORTHOGRAPHIC` (default false). Only in `cacao_ssao`, `cacao_adaptive`, `cacao_adaptive_debug`.
         pub const ORTHOGRAPHIC: u32 = 5;
         /// `constant_id` of `int STRIDE` (default 1).
         pub const STRIDE: u32 = 6;
         /// `constant_id` of `int DISC_PAIRS` (default 5).
         pub const DISC_PAIRS: u32 = 7;
+        /// `constant_id` of `bool WORLD_NORMALS` (default false). Only in `cacao_ssao_normals`, `cacao_adaptive_normals`.
+        pub const WORLD_NORMALS: u32 = 4;
     }
 
     /// Push constants of cacao_ssao.comp as std430 lays them out.
     #[repr(C)]
     #[derive(Debug, Clone, Copy, Default, PartialEq)]
     pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / full width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / full height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: horizon angle threshold.
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: shadow multiplier.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: power, clamp, fade-out from, fade-out to.
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: detail, sky depth, forward sign, adaptive limit.
-        pub misc: [f32; 4],
+        /// `vec3 camera_x` at byte 0.
+        pub camera_x: [f32; 3],
+        /// `float inv_full_width` at byte 12: of the full-resolution output.
+        pub inv_full_width: f32,
+        /// `vec3 camera_y` at byte 16.
+        pub camera_y: [f32; 3],
+        /// `float inv_full_height` at byte 28.
+        pub inv_full_height: f32,
+        /// `vec4 camera_zw` at byte 32.
+        pub camera_zw: [f32; 4],
+        /// `vec3 world_to_view_x` at byte 48.
+        pub world_to_view_x: [f32; 3],
+        /// `float radius` at byte 60.
+        pub radius: f32,
+        /// `vec3 world_to_view_y` at byte 64.
+        pub world_to_view_y: [f32; 3],
+        /// `float horizon_angle_threshold` at byte 76.
+        pub horizon_angle_threshold: f32,
+        /// `vec3 world_to_view_z` at byte 80.
+        pub world_to_view_z: [f32; 3],
+        /// `float shadow_multiplier` at byte 92.
+        pub shadow_multiplier: f32,
+        /// `float shadow_power` at byte 96.
+        pub shadow_power: f32,
+        /// `float shadow_clamp` at byte 100.
+        pub shadow_clamp: f32,
+        /// `float fade_out_from` at byte 104.
+        pub fade_out_from: f32,
+        /// `float fade_out_to` at byte 108.
+        pub fade_out_to: f32,
+        /// `float detail_shadow_strength` at byte 112.
+        pub detail_shadow_strength: f32,
+        /// `float sky_depth` at byte 116: depth of an empty pixel: 1, or 0 for reversed-Z.
+        pub sky_depth: f32,
+        /// `float forward` at byte 120: sign of view-space z in front of the camera.
+        pub forward: f32,
+        /// `float adaptive_limit` at byte 124: adaptive pass: importance threshold.
+        pub adaptive_limit: f32,
     }
 
     impl Push {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 128;
+
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "cacao_ssao.comp";
 
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
@@ -1897,39 +1413,70 @@ pub mod cacao_adaptive_debug {
         }
     }
 
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
+        }
+    }
+
     /// `Push`'s fields: (name, offset, size), padding included.
     pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
+        ("camera_x", core::mem::offset_of!(Push, camera_x), core::mem::size_of::<[f32; 3]>()),
+        ("inv_full_width", core::mem::offset_of!(Push, inv_full_width), core::mem::size_of::<f32>()),
+        ("camera_y", core::mem::offset_of!(Push, camera_y), core::mem::size_of::<[f32; 3]>()),
+        ("inv_full_height", core::mem::offset_of!(Push, inv_full_height), core::mem::size_of::<f32>()),
+        ("camera_zw", core::mem::offset_of!(Push, camera_zw), core::mem::size_of::<[f32; 4]>()),
+        ("world_to_view_x", core::mem::offset_of!(Push, world_to_view_x), core::mem::size_of::<[f32; 3]>()),
+        ("radius", core::mem::offset_of!(Push, radius), core::mem::size_of::<f32>()),
+        ("world_to_view_y", core::mem::offset_of!(Push, world_to_view_y), core::mem::size_of::<[f32; 3]>()),
+        ("horizon_angle_threshold", core::mem::offset_of!(Push, horizon_angle_threshold), core::mem::size_of::<f32>()),
+        ("world_to_view_z", core::mem::offset_of!(Push, world_to_view_z), core::mem::size_of::<[f32; 3]>()),
+        ("shadow_multiplier", core::mem::offset_of!(Push, shadow_multiplier), core::mem::size_of::<f32>()),
+        ("shadow_power", core::mem::offset_of!(Push, shadow_power), core::mem::size_of::<f32>()),
+        ("shadow_clamp", core::mem::offset_of!(Push, shadow_clamp), core::mem::size_of::<f32>()),
+        ("fade_out_from", core::mem::offset_of!(Push, fade_out_from), core::mem::size_of::<f32>()),
+        ("fade_out_to", core::mem::offset_of!(Push, fade_out_to), core::mem::size_of::<f32>()),
+        ("detail_shadow_strength", core::mem::offset_of!(Push, detail_shadow_strength), core::mem::size_of::<f32>()),
+        ("sky_depth", core::mem::offset_of!(Push, sky_depth), core::mem::size_of::<f32>()),
+        ("forward", core::mem::offset_of!(Push, forward), core::mem::size_of::<f32>()),
+        ("adaptive_limit", core::mem::offset_of!(Push, adaptive_limit), core::mem::size_of::<f32>()),
     ];
 
     // The reflected offsets and size, as literals: a Rust layout that
     // drifts from the SPIR-V's fails to compile here.
     const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
+        assert!(core::mem::offset_of!(Push, camera_x) == 0);
+        assert!(core::mem::offset_of!(Push, inv_full_width) == 12);
+        assert!(core::mem::offset_of!(Push, camera_y) == 16);
+        assert!(core::mem::offset_of!(Push, inv_full_height) == 28);
+        assert!(core::mem::offset_of!(Push, camera_zw) == 32);
+        assert!(core::mem::offset_of!(Push, world_to_view_x) == 48);
+        assert!(core::mem::offset_of!(Push, radius) == 60);
+        assert!(core::mem::offset_of!(Push, world_to_view_y) == 64);
+        assert!(core::mem::offset_of!(Push, horizon_angle_threshold) == 76);
+        assert!(core::mem::offset_of!(Push, world_to_view_z) == 80);
+        assert!(core::mem::offset_of!(Push, shadow_multiplier) == 92);
+        assert!(core::mem::offset_of!(Push, shadow_power) == 96);
+        assert!(core::mem::offset_of!(Push, shadow_clamp) == 100);
+        assert!(core::mem::offset_of!(Push, fade_out_from) == 104);
+        assert!(core::mem::offset_of!(Push, fade_out_to) == 108);
+        assert!(core::mem::offset_of!(Push, detail_shadow_strength) == 112);
+        assert!(core::mem::offset_of!(Push, sky_depth) == 116);
+        assert!(core::mem::offset_of!(Push, forward) == 120);
+        assert!(core::mem::offset_of!(Push, adaptive_limit) == 124);
         assert!(core::mem::size_of::<Push>() == 128);
     };
 }
 
-/// Interface of `cacao_importance`: glsl/cacao_importance.comp, no defines.
+/// Interface of glsl/cacao_importance.comp, shared by its variants `cacao_importance`.
 pub mod cacao_importance {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoImportance;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::CacaoImportance];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `ao` (combined image sampler).
         pub const AO: u32 = 0;
@@ -1937,57 +1484,39 @@ pub mod cacao_importance {
         pub const IMPORTANCE_OUT: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
         /// `constant_id` of `int LAYER_STEP` (default 1).
         pub const LAYER_STEP: u32 = 0;
     }
 }
 
-/// Interface of `cacao_importance_a`: glsl/cacao_importance_blur.comp, no defines.
-pub mod cacao_importance_a {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoImportanceA;
+/// Interface of glsl/cacao_importance_blur.comp, shared by its variants `cacao_importance_a`, `cacao_importance_b`.
+pub mod cacao_importance_blur {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::CacaoImportanceA, super::Module::CacaoImportanceB];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `src` (combined image sampler).
         pub const SRC: u32 = 0;
         /// Binding of `dst` (storage image).
         pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-}
-
-/// Interface of `cacao_importance_b`: glsl/cacao_importance_blur.comp, `COUNT=1`.
-pub mod cacao_importance_b {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoImportanceB;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `src` (combined image sampler).
-        pub const SRC: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-        /// Binding of `LoadCounter` (storage buffer).
+        /// Binding of `LoadCounter` (storage buffer). Only in `cacao_importance_b`.
         pub const LOAD_COUNTER: u32 = 2;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
     }
 }
 
-/// Interface of `cacao_blur`: glsl/cacao_blur.comp, no defines.
+/// Interface of glsl/cacao_blur.comp, shared by its variants `cacao_blur`.
 pub mod cacao_blur {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoBlur;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::CacaoBlur];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `src` (combined image sampler).
         pub const SRC: u32 = 0;
@@ -1995,7 +1524,7 @@ pub mod cacao_blur {
         pub const DST: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
         /// `constant_id` of `int LAYER_STEP` (default 1).
         pub const LAYER_STEP: u32 = 0;
@@ -2013,6 +1542,9 @@ pub mod cacao_blur {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 4;
 
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "cacao_blur.comp";
+
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
             // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
@@ -2022,6 +1554,15 @@ pub mod cacao_blur {
             unsafe {
                 core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
             }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
         }
     }
 
@@ -2038,12 +1579,12 @@ pub mod cacao_blur {
     };
 }
 
-/// Interface of `cacao_apply_r8`: glsl/cacao_apply.comp, `OUT_R8=1`.
-pub mod cacao_apply_r8 {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoApplyR8;
+/// Interface of glsl/cacao_apply.comp, shared by its variants `cacao_apply_r8`, `cacao_apply_r16f`, `cacao_apply_alpha`.
+pub mod cacao_apply {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::CacaoApplyR8, super::Module::CacaoApplyR16f, super::Module::CacaoApplyAlpha];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `ao` (combined image sampler).
         pub const AO: u32 = 0;
@@ -2051,59 +1592,19 @@ pub mod cacao_apply_r8 {
         pub const DST: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
         /// `constant_id` of `int LAYER_STEP` (default 1).
         pub const LAYER_STEP: u32 = 0;
     }
 }
 
-/// Interface of `cacao_apply_r16f`: glsl/cacao_apply.comp, `OUT_R16F=1`.
-pub mod cacao_apply_r16f {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoApplyR16f;
+/// Interface of glsl/cacao_upsample.comp, shared by its variants `cacao_upsample_r8`, `cacao_upsample_r16f`, `cacao_upsample_alpha`.
+pub mod cacao_upsample {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::CacaoUpsampleR8, super::Module::CacaoUpsampleR16f, super::Module::CacaoUpsampleAlpha];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `ao` (combined image sampler).
-        pub const AO: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int LAYER_STEP` (default 1).
-        pub const LAYER_STEP: u32 = 0;
-    }
-}
-
-/// Interface of `cacao_apply_alpha`: glsl/cacao_apply.comp, `OUT_ALPHA=1`.
-pub mod cacao_apply_alpha {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoApplyAlpha;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `ao` (combined image sampler).
-        pub const AO: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int LAYER_STEP` (default 1).
-        pub const LAYER_STEP: u32 = 0;
-    }
-}
-
-/// Interface of `cacao_upsample_r8`: glsl/cacao_upsample.comp, `OUT_R8=1`.
-pub mod cacao_upsample_r8 {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoUpsampleR8;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `half_vis` (combined image sampler): half-resolution visibility.
         pub const HALF_VIS: u32 = 0;
@@ -2115,7 +1616,7 @@ pub mod cacao_upsample_r8 {
         pub const DST: u32 = 3;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
     }
 
@@ -2123,8 +1624,8 @@ pub mod cacao_upsample_r8 {
     #[repr(C)]
     #[derive(Debug, Clone, Copy, Default, PartialEq)]
     pub struct Push {
-        /// `vec4 pzw` at byte 0: camera P22, P23, P32, P33.
-        pub pzw: [f32; 4],
+        /// `vec4 camera_zw` at byte 0: P22, P23, P32, P33 (vkao::ao::Camera::shader_coefficients).
+        pub camera_zw: [f32; 4],
         /// `float sky_depth` at byte 16.
         pub sky_depth: f32,
         /// `float forward` at byte 20.
@@ -2134,6 +1635,9 @@ pub mod cacao_upsample_r8 {
     impl Push {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 24;
+
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "cacao_upsample.comp";
 
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
@@ -2147,75 +1651,18 @@ pub mod cacao_upsample_r8 {
         }
     }
 
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("sky_depth", core::mem::offset_of!(Push, sky_depth), core::mem::size_of::<f32>()),
-        ("forward", core::mem::offset_of!(Push, forward), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, pzw) == 0);
-        assert!(core::mem::offset_of!(Push, sky_depth) == 16);
-        assert!(core::mem::offset_of!(Push, forward) == 20);
-        assert!(core::mem::size_of::<Push>() == 24);
-    };
-}
-
-/// Interface of `cacao_upsample_r16f`: glsl/cacao_upsample.comp, `OUT_R16F=1`.
-pub mod cacao_upsample_r16f {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoUpsampleR16f;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `half_vis` (combined image sampler): half-resolution visibility.
-        pub const HALF_VIS: u32 = 0;
-        /// Binding of `layers` (combined image sampler): view distance of the half-resolution pixels.
-        pub const LAYERS: u32 = 1;
-        /// Binding of `depth_tex` (combined image sampler): full-resolution hardware depth.
-        pub const DEPTH_TEX: u32 = 2;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 3;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-
-    /// Push constants of cacao_upsample.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 pzw` at byte 0: camera P22, P23, P32, P33.
-        pub pzw: [f32; 4],
-        /// `float sky_depth` at byte 16.
-        pub sky_depth: f32,
-        /// `float forward` at byte 20.
-        pub forward: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 24;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
         }
     }
 
     /// `Push`'s fields: (name, offset, size), padding included.
     pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
+        ("camera_zw", core::mem::offset_of!(Push, camera_zw), core::mem::size_of::<[f32; 4]>()),
         ("sky_depth", core::mem::offset_of!(Push, sky_depth), core::mem::size_of::<f32>()),
         ("forward", core::mem::offset_of!(Push, forward), core::mem::size_of::<f32>()),
     ];
@@ -2223,85 +1670,19 @@ pub mod cacao_upsample_r16f {
     // The reflected offsets and size, as literals: a Rust layout that
     // drifts from the SPIR-V's fails to compile here.
     const _: () = {
-        assert!(core::mem::offset_of!(Push, pzw) == 0);
+        assert!(core::mem::offset_of!(Push, camera_zw) == 0);
         assert!(core::mem::offset_of!(Push, sky_depth) == 16);
         assert!(core::mem::offset_of!(Push, forward) == 20);
         assert!(core::mem::size_of::<Push>() == 24);
     };
 }
 
-/// Interface of `cacao_upsample_alpha`: glsl/cacao_upsample.comp, `OUT_ALPHA=1`.
-pub mod cacao_upsample_alpha {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoUpsampleAlpha;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `half_vis` (combined image sampler): half-resolution visibility.
-        pub const HALF_VIS: u32 = 0;
-        /// Binding of `layers` (combined image sampler): view distance of the half-resolution pixels.
-        pub const LAYERS: u32 = 1;
-        /// Binding of `depth_tex` (combined image sampler): full-resolution hardware depth.
-        pub const DEPTH_TEX: u32 = 2;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 3;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-
-    /// Push constants of cacao_upsample.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 pzw` at byte 0: camera P22, P23, P32, P33.
-        pub pzw: [f32; 4],
-        /// `float sky_depth` at byte 16.
-        pub sky_depth: f32,
-        /// `float forward` at byte 20.
-        pub forward: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 24;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("sky_depth", core::mem::offset_of!(Push, sky_depth), core::mem::size_of::<f32>()),
-        ("forward", core::mem::offset_of!(Push, forward), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, pzw) == 0);
-        assert!(core::mem::offset_of!(Push, sky_depth) == 16);
-        assert!(core::mem::offset_of!(Push, forward) == 20);
-        assert!(core::mem::size_of::<Push>() == 24);
-    };
-}
-
-/// Interface of `gtao_prefilter`: glsl/gtao_prefilter.comp, no defines.
+/// Interface of glsl/gtao_prefilter.comp, shared by its variants `gtao_prefilter`.
 pub mod gtao_prefilter {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoPrefilter;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::GtaoPrefilter];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `src` (combined image sampler).
         pub const SRC: u32 = 0;
@@ -2309,7 +1690,7 @@ pub mod gtao_prefilter {
         pub const DST: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
         /// `constant_id` of `bool FIRST_LEVEL` (default true).
         pub const FIRST_LEVEL: u32 = 0;
@@ -2337,6 +1718,9 @@ pub mod gtao_prefilter {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 52;
 
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "gtao_prefilter.comp";
+
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
             // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
@@ -2346,6 +1730,15 @@ pub mod gtao_prefilter {
             unsafe {
                 core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
             }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
         }
     }
 
@@ -2372,12 +1765,12 @@ pub mod gtao_prefilter {
     };
 }
 
-/// Interface of `gtao`: glsl/gtao.comp, no defines.
+/// Interface of glsl/gtao.comp, shared by its variants `gtao`, `gtao_normals`, `gtao_temporal`, `gtao_temporal_normals`, `gtao_bent`, `gtao_bent_normals`, `gtao_adaptive`.
 pub mod gtao {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::Gtao;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::Gtao, super::Module::GtaoNormals, super::Module::GtaoTemporal, super::Module::GtaoTemporalNormals, super::Module::GtaoBent, super::Module::GtaoBentNormals, super::Module::GtaoAdaptive];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `depth_mips` (combined image sampler): view distance, 5 levels.
         pub const DEPTH_MIPS: u32 = 0;
@@ -2387,1823 +1780,17 @@ pub mod gtao {
         pub const AO_OUT: u32 = 3;
         /// Binding of `noise_tex` (combined image sampler).
         pub const NOISE_TEX: u32 = 4;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int SLICES` (default 3).
-        pub const SLICES: u32 = 0;
-        /// `constant_id` of `int STEPS` (default 3).
-        pub const STEPS: u32 = 1;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 2;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 4;
-        /// `constant_id` of `bool BLUE_NOISE` (default false).
-        pub const BLUE_NOISE: u32 = 5;
-    }
-
-    /// Push constants of gtao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: falloff range (fraction of the radius).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: sample distribution power.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: thin occluder compensation, final power, MIP sampling offset, frame noise offset (packed).
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: slice index of this frame (temporal), sky depth, forward sign, slices per cycle (temporal; 1 otherwise).
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 128;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
-        assert!(core::mem::size_of::<Push>() == 128);
-    };
-}
-
-/// Interface of `gtao_normals`: glsl/gtao.comp, `NORMALS_FROM_INPUT=1`.
-pub mod gtao_normals {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoNormals;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_mips` (combined image sampler): view distance, 5 levels.
-        pub const DEPTH_MIPS: u32 = 0;
-        /// Binding of `depth_tex` (combined image sampler): hardware depth (normals).
-        pub const DEPTH_TEX: u32 = 1;
-        /// Binding of `normal_tex` (combined image sampler).
+        /// Binding of `normal_tex` (combined image sampler). Only in `gtao_normals`, `gtao_temporal_normals`, `gtao_bent_normals`.
         pub const NORMAL_TEX: u32 = 2;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-        /// Binding of `noise_tex` (combined image sampler).
-        pub const NOISE_TEX: u32 = 4;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int SLICES` (default 3).
-        pub const SLICES: u32 = 0;
-        /// `constant_id` of `int STEPS` (default 3).
-        pub const STEPS: u32 = 1;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 2;
-        /// `constant_id` of `bool WORLD_NORMALS` (default false).
-        pub const WORLD_NORMALS: u32 = 3;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 4;
-        /// `constant_id` of `bool BLUE_NOISE` (default false).
-        pub const BLUE_NOISE: u32 = 5;
-    }
-
-    /// Push constants of gtao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: falloff range (fraction of the radius).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: sample distribution power.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: thin occluder compensation, final power, MIP sampling offset, frame noise offset (packed).
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: slice index of this frame (temporal), sky depth, forward sign, slices per cycle (temporal; 1 otherwise).
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 128;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
-        assert!(core::mem::size_of::<Push>() == 128);
-    };
-}
-
-/// Interface of `gtao_denoise`: glsl/gtao_denoise.comp, no defines.
-pub mod gtao_denoise {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoDenoise;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `src` (combined image sampler).
-        pub const SRC: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-
-    /// Push constants of gtao_denoise.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float blur_beta` at byte 0: how strongly neighbours count against the centre.
-        pub blur_beta: f32,
-        /// `float albedo` at byte 4: multi-bounce albedo on the final pass; negative: off.
-        pub albedo: f32,
-        /// `float final_power` at byte 8: applied on the final pass, to the denoised mean.
-        pub final_power: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 12;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("blur_beta", core::mem::offset_of!(Push, blur_beta), core::mem::size_of::<f32>()),
-        ("albedo", core::mem::offset_of!(Push, albedo), core::mem::size_of::<f32>()),
-        ("final_power", core::mem::offset_of!(Push, final_power), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, blur_beta) == 0);
-        assert!(core::mem::offset_of!(Push, albedo) == 4);
-        assert!(core::mem::offset_of!(Push, final_power) == 8);
-        assert!(core::mem::size_of::<Push>() == 12);
-    };
-}
-
-/// Interface of `gtao_denoise_r8`: glsl/gtao_denoise.comp, `OUT_R8=1`.
-pub mod gtao_denoise_r8 {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoDenoiseR8;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `src` (combined image sampler).
-        pub const SRC: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-
-    /// Push constants of gtao_denoise.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float blur_beta` at byte 0: how strongly neighbours count against the centre.
-        pub blur_beta: f32,
-        /// `float albedo` at byte 4: multi-bounce albedo on the final pass; negative: off.
-        pub albedo: f32,
-        /// `float final_power` at byte 8: applied on the final pass, to the denoised mean.
-        pub final_power: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 12;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("blur_beta", core::mem::offset_of!(Push, blur_beta), core::mem::size_of::<f32>()),
-        ("albedo", core::mem::offset_of!(Push, albedo), core::mem::size_of::<f32>()),
-        ("final_power", core::mem::offset_of!(Push, final_power), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, blur_beta) == 0);
-        assert!(core::mem::offset_of!(Push, albedo) == 4);
-        assert!(core::mem::offset_of!(Push, final_power) == 8);
-        assert!(core::mem::size_of::<Push>() == 12);
-    };
-}
-
-/// Interface of `gtao_denoise_r16f`: glsl/gtao_denoise.comp, `OUT_R16F=1`.
-pub mod gtao_denoise_r16f {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoDenoiseR16f;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `src` (combined image sampler).
-        pub const SRC: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-
-    /// Push constants of gtao_denoise.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float blur_beta` at byte 0: how strongly neighbours count against the centre.
-        pub blur_beta: f32,
-        /// `float albedo` at byte 4: multi-bounce albedo on the final pass; negative: off.
-        pub albedo: f32,
-        /// `float final_power` at byte 8: applied on the final pass, to the denoised mean.
-        pub final_power: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 12;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("blur_beta", core::mem::offset_of!(Push, blur_beta), core::mem::size_of::<f32>()),
-        ("albedo", core::mem::offset_of!(Push, albedo), core::mem::size_of::<f32>()),
-        ("final_power", core::mem::offset_of!(Push, final_power), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, blur_beta) == 0);
-        assert!(core::mem::offset_of!(Push, albedo) == 4);
-        assert!(core::mem::offset_of!(Push, final_power) == 8);
-        assert!(core::mem::size_of::<Push>() == 12);
-    };
-}
-
-/// Interface of `gtao_denoise_alpha`: glsl/gtao_denoise.comp, `OUT_ALPHA=1`.
-pub mod gtao_denoise_alpha {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoDenoiseAlpha;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `src` (combined image sampler).
-        pub const SRC: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-
-    /// Push constants of gtao_denoise.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float blur_beta` at byte 0: how strongly neighbours count against the centre.
-        pub blur_beta: f32,
-        /// `float albedo` at byte 4: multi-bounce albedo on the final pass; negative: off.
-        pub albedo: f32,
-        /// `float final_power` at byte 8: applied on the final pass, to the denoised mean.
-        pub final_power: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 12;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("blur_beta", core::mem::offset_of!(Push, blur_beta), core::mem::size_of::<f32>()),
-        ("albedo", core::mem::offset_of!(Push, albedo), core::mem::size_of::<f32>()),
-        ("final_power", core::mem::offset_of!(Push, final_power), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, blur_beta) == 0);
-        assert!(core::mem::offset_of!(Push, albedo) == 4);
-        assert!(core::mem::offset_of!(Push, final_power) == 8);
-        assert!(core::mem::size_of::<Push>() == 12);
-    };
-}
-
-/// Interface of `hbao`: glsl/hbao.comp, no defines.
-pub mod hbao {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::Hbao;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_tex` (combined image sampler).
-        pub const DEPTH_TEX: u32 = 0;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int DIRECTIONS` (default 8).
-        pub const DIRECTIONS: u32 = 0;
-        /// `constant_id` of `int STEPS` (default 6).
-        pub const STEPS: u32 = 1;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 2;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 4;
-    }
-
-    /// Push constants of hbao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: angle bias (radians).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: strength.
-        pub normal_z: [f32; 4],
-        /// `vec4 misc` at byte 96: -, sky depth, forward sign, -.
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 112;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, misc) == 96);
-        assert!(core::mem::size_of::<Push>() == 112);
-    };
-}
-
-/// Interface of `hbao_normals`: glsl/hbao.comp, `NORMALS_FROM_INPUT=1`.
-pub mod hbao_normals {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoNormals;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_tex` (combined image sampler).
-        pub const DEPTH_TEX: u32 = 0;
-        /// Binding of `normal_tex` (combined image sampler).
-        pub const NORMAL_TEX: u32 = 2;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int DIRECTIONS` (default 8).
-        pub const DIRECTIONS: u32 = 0;
-        /// `constant_id` of `int STEPS` (default 6).
-        pub const STEPS: u32 = 1;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 2;
-        /// `constant_id` of `bool WORLD_NORMALS` (default false).
-        pub const WORLD_NORMALS: u32 = 3;
-    }
-
-    /// Push constants of hbao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: angle bias (radians).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: strength.
-        pub normal_z: [f32; 4],
-        /// `vec4 misc` at byte 96: -, sky depth, forward sign, -.
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 112;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, misc) == 96);
-        assert!(core::mem::size_of::<Push>() == 112);
-    };
-}
-
-/// Interface of `hbao_blur`: glsl/hbao_blur.comp, `DIST_PACKED=1`.
-pub mod hbao_blur {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoBlur;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `ao_in` (combined image sampler).
-        pub const AO_IN: u32 = 0;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 2;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 0;
-    }
-
-    /// Push constants of hbao_blur.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float sharpness` at byte 0.
-        pub sharpness: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 4;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("sharpness", core::mem::offset_of!(Push, sharpness), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, sharpness) == 0);
-        assert!(core::mem::size_of::<Push>() == 4);
-    };
-}
-
-/// Interface of `hbao_blur_r8`: glsl/hbao_blur.comp, `DIST_IMAGE=1`, `OUT_R8=1`.
-pub mod hbao_blur_r8 {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoBlurR8;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `ao_in` (combined image sampler).
-        pub const AO_IN: u32 = 0;
-        /// Binding of `distance_in` (combined image sampler).
-        pub const DISTANCE_IN: u32 = 1;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 2;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 0;
-    }
-
-    /// Push constants of hbao_blur.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float sharpness` at byte 0.
-        pub sharpness: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 4;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("sharpness", core::mem::offset_of!(Push, sharpness), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, sharpness) == 0);
-        assert!(core::mem::size_of::<Push>() == 4);
-    };
-}
-
-/// Interface of `hbao_blur_r16f`: glsl/hbao_blur.comp, `DIST_IMAGE=1`, `OUT_R16F=1`.
-pub mod hbao_blur_r16f {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoBlurR16f;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `ao_in` (combined image sampler).
-        pub const AO_IN: u32 = 0;
-        /// Binding of `distance_in` (combined image sampler).
-        pub const DISTANCE_IN: u32 = 1;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 2;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 0;
-    }
-
-    /// Push constants of hbao_blur.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float sharpness` at byte 0.
-        pub sharpness: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 4;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("sharpness", core::mem::offset_of!(Push, sharpness), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, sharpness) == 0);
-        assert!(core::mem::size_of::<Push>() == 4);
-    };
-}
-
-/// Interface of `hbao_blur_alpha`: glsl/hbao_blur.comp, `DIST_IMAGE=1`, `OUT_ALPHA=1`.
-pub mod hbao_blur_alpha {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoBlurAlpha;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `ao_in` (combined image sampler).
-        pub const AO_IN: u32 = 0;
-        /// Binding of `distance_in` (combined image sampler).
-        pub const DISTANCE_IN: u32 = 1;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 2;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 0;
-    }
-
-    /// Push constants of hbao_blur.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float sharpness` at byte 0.
-        pub sharpness: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 4;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("sharpness", core::mem::offset_of!(Push, sharpness), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, sharpness) == 0);
-        assert!(core::mem::size_of::<Push>() == 4);
-    };
-}
-
-/// Interface of `hbao_blur_layers`: glsl/hbao_blur.comp, `DIST_LAYERS=1`.
-pub mod hbao_blur_layers {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoBlurLayers;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `ao_in` (combined image sampler).
-        pub const AO_IN: u32 = 0;
-        /// Binding of `distance_in` (combined image sampler).
-        pub const DISTANCE_IN: u32 = 1;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 2;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 0;
-    }
-
-    /// Push constants of hbao_blur.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float sharpness` at byte 0.
-        pub sharpness: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 4;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("sharpness", core::mem::offset_of!(Push, sharpness), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, sharpness) == 0);
-        assert!(core::mem::size_of::<Push>() == 4);
-    };
-}
-
-/// Interface of `hbao_blur_layers_r8`: glsl/hbao_blur.comp, `DIST_LAYERS=1`, `OUT_R8=1`.
-pub mod hbao_blur_layers_r8 {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoBlurLayersR8;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `ao_in` (combined image sampler).
-        pub const AO_IN: u32 = 0;
-        /// Binding of `distance_in` (combined image sampler).
-        pub const DISTANCE_IN: u32 = 1;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 2;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 0;
-    }
-
-    /// Push constants of hbao_blur.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float sharpness` at byte 0.
-        pub sharpness: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 4;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("sharpness", core::mem::offset_of!(Push, sharpness), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, sharpness) == 0);
-        assert!(core::mem::size_of::<Push>() == 4);
-    };
-}
-
-/// Interface of `hbao_blur_layers_r16f`: glsl/hbao_blur.comp, `DIST_LAYERS=1`, `OUT_R16F=1`.
-pub mod hbao_blur_layers_r16f {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoBlurLayersR16f;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `ao_in` (combined image sampler).
-        pub const AO_IN: u32 = 0;
-        /// Binding of `distance_in` (combined image sampler).
-        pub const DISTANCE_IN: u32 = 1;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 2;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 0;
-    }
-
-    /// Push constants of hbao_blur.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float sharpness` at byte 0.
-        pub sharpness: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 4;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("sharpness", core::mem::offset_of!(Push, sharpness), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, sharpness) == 0);
-        assert!(core::mem::size_of::<Push>() == 4);
-    };
-}
-
-/// Interface of `hbao_blur_layers_alpha`: glsl/hbao_blur.comp, `DIST_LAYERS=1`, `OUT_ALPHA=1`.
-pub mod hbao_blur_layers_alpha {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoBlurLayersAlpha;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `ao_in` (combined image sampler).
-        pub const AO_IN: u32 = 0;
-        /// Binding of `distance_in` (combined image sampler).
-        pub const DISTANCE_IN: u32 = 1;
-        /// Binding of `dst` (storage image).
-        pub const DST: u32 = 2;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int AXIS` (default 0).
-        pub const AXIS: u32 = 0;
-    }
-
-    /// Push constants of hbao_blur.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float sharpness` at byte 0.
-        pub sharpness: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 4;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("sharpness", core::mem::offset_of!(Push, sharpness), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, sharpness) == 0);
-        assert!(core::mem::size_of::<Push>() == 4);
-    };
-}
-
-/// Interface of `gtao_temporal`: glsl/gtao.comp, `TEMPORAL=1`.
-pub mod gtao_temporal {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoTemporal;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_mips` (combined image sampler): view distance, 5 levels.
-        pub const DEPTH_MIPS: u32 = 0;
-        /// Binding of `depth_tex` (combined image sampler): hardware depth (normals).
-        pub const DEPTH_TEX: u32 = 1;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-        /// Binding of `noise_tex` (combined image sampler).
-        pub const NOISE_TEX: u32 = 4;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int SLICES` (default 3).
-        pub const SLICES: u32 = 0;
-        /// `constant_id` of `int STEPS` (default 3).
-        pub const STEPS: u32 = 1;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 2;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 4;
-        /// `constant_id` of `bool BLUE_NOISE` (default false).
-        pub const BLUE_NOISE: u32 = 5;
-    }
-
-    /// Push constants of gtao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: falloff range (fraction of the radius).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: sample distribution power.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: thin occluder compensation, final power, MIP sampling offset, frame noise offset (packed).
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: slice index of this frame (temporal), sky depth, forward sign, slices per cycle (temporal; 1 otherwise).
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 128;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
-        assert!(core::mem::size_of::<Push>() == 128);
-    };
-}
-
-/// Interface of `gtao_temporal_normals`: glsl/gtao.comp, `TEMPORAL=1`, `NORMALS_FROM_INPUT=1`.
-pub mod gtao_temporal_normals {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoTemporalNormals;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_mips` (combined image sampler): view distance, 5 levels.
-        pub const DEPTH_MIPS: u32 = 0;
-        /// Binding of `depth_tex` (combined image sampler): hardware depth (normals).
-        pub const DEPTH_TEX: u32 = 1;
-        /// Binding of `normal_tex` (combined image sampler).
-        pub const NORMAL_TEX: u32 = 2;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-        /// Binding of `noise_tex` (combined image sampler).
-        pub const NOISE_TEX: u32 = 4;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int SLICES` (default 3).
-        pub const SLICES: u32 = 0;
-        /// `constant_id` of `int STEPS` (default 3).
-        pub const STEPS: u32 = 1;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 2;
-        /// `constant_id` of `bool WORLD_NORMALS` (default false).
-        pub const WORLD_NORMALS: u32 = 3;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 4;
-        /// `constant_id` of `bool BLUE_NOISE` (default false).
-        pub const BLUE_NOISE: u32 = 5;
-    }
-
-    /// Push constants of gtao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: falloff range (fraction of the radius).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: sample distribution power.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: thin occluder compensation, final power, MIP sampling offset, frame noise offset (packed).
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: slice index of this frame (temporal), sky depth, forward sign, slices per cycle (temporal; 1 otherwise).
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 128;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
-        assert!(core::mem::size_of::<Push>() == 128);
-    };
-}
-
-/// Interface of `gtao_accumulate`: glsl/gtao_accumulate.comp, no defines.
-pub mod gtao_accumulate {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoAccumulate;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `current` (combined image sampler): (vis·w, w).
-        pub const CURRENT: u32 = 0;
-        /// Binding of `history` (combined image sampler): (mean vis·w, mean w, distance, frames).
-        pub const HISTORY: u32 = 1;
-        /// Binding of `history_out` (storage image).
-        pub const HISTORY_OUT: u32 = 3;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 4;
-        /// Binding of `distance_tex` (combined image sampler): the depth pyramid's level 0.
-        pub const DISTANCE_TEX: u32 = 5;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-
-    /// Push constants of gtao_accumulate.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float window` at byte 0: frames of the running mean (the slice cycle).
-        pub window: f32,
-        /// `float tolerance` at byte 4: relative distance change that rejects history.
-        pub tolerance: f32,
-        /// `float reset` at byte 8: 1 on the first frame: no history yet.
-        pub reset: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 12;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("window", core::mem::offset_of!(Push, window), core::mem::size_of::<f32>()),
-        ("tolerance", core::mem::offset_of!(Push, tolerance), core::mem::size_of::<f32>()),
-        ("reset", core::mem::offset_of!(Push, reset), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, window) == 0);
-        assert!(core::mem::offset_of!(Push, tolerance) == 4);
-        assert!(core::mem::offset_of!(Push, reset) == 8);
-        assert!(core::mem::size_of::<Push>() == 12);
-    };
-}
-
-/// Interface of `gtao_accumulate_motion`: glsl/gtao_accumulate.comp, `MOTION=1`.
-pub mod gtao_accumulate_motion {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoAccumulateMotion;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `current` (combined image sampler): (vis·w, w).
-        pub const CURRENT: u32 = 0;
-        /// Binding of `history` (combined image sampler): (mean vis·w, mean w, distance, frames).
-        pub const HISTORY: u32 = 1;
-        /// Binding of `motion` (combined image sampler): pixels from the previous frame to this one.
-        pub const MOTION: u32 = 2;
-        /// Binding of `history_out` (storage image).
-        pub const HISTORY_OUT: u32 = 3;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 4;
-        /// Binding of `distance_tex` (combined image sampler): the depth pyramid's level 0.
-        pub const DISTANCE_TEX: u32 = 5;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-
-    /// Push constants of gtao_accumulate.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `float window` at byte 0: frames of the running mean (the slice cycle).
-        pub window: f32,
-        /// `float tolerance` at byte 4: relative distance change that rejects history.
-        pub tolerance: f32,
-        /// `float reset` at byte 8: 1 on the first frame: no history yet.
-        pub reset: f32,
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 12;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("window", core::mem::offset_of!(Push, window), core::mem::size_of::<f32>()),
-        ("tolerance", core::mem::offset_of!(Push, tolerance), core::mem::size_of::<f32>()),
-        ("reset", core::mem::offset_of!(Push, reset), core::mem::size_of::<f32>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, window) == 0);
-        assert!(core::mem::offset_of!(Push, tolerance) == 4);
-        assert!(core::mem::offset_of!(Push, reset) == 8);
-        assert!(core::mem::size_of::<Push>() == 12);
-    };
-}
-
-/// Interface of `hbao_layered`: glsl/hbao.comp, `LAYERED=1`.
-pub mod hbao_layered {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoLayered;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_tex` (combined image sampler).
-        pub const DEPTH_TEX: u32 = 0;
-        /// Binding of `layers` (combined image sampler).
-        pub const LAYERS: u32 = 1;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int DIRECTIONS` (default 8).
-        pub const DIRECTIONS: u32 = 0;
-        /// `constant_id` of `int STEPS` (default 6).
-        pub const STEPS: u32 = 1;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 2;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 4;
-    }
-
-    /// Push constants of hbao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: angle bias (radians).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: strength.
-        pub normal_z: [f32; 4],
-        /// `vec4 misc` at byte 96: -, sky depth, forward sign, -.
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 112;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, misc) == 96);
-        assert!(core::mem::size_of::<Push>() == 112);
-    };
-}
-
-/// Interface of `hbao_layered_normals`: glsl/hbao.comp, `LAYERED=1`, `NORMALS_FROM_INPUT=1`.
-pub mod hbao_layered_normals {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::HbaoLayeredNormals;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_tex` (combined image sampler).
-        pub const DEPTH_TEX: u32 = 0;
-        /// Binding of `layers` (combined image sampler).
-        pub const LAYERS: u32 = 1;
-        /// Binding of `normal_tex` (combined image sampler).
-        pub const NORMAL_TEX: u32 = 2;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int DIRECTIONS` (default 8).
-        pub const DIRECTIONS: u32 = 0;
-        /// `constant_id` of `int STEPS` (default 6).
-        pub const STEPS: u32 = 1;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 2;
-        /// `constant_id` of `bool WORLD_NORMALS` (default false).
-        pub const WORLD_NORMALS: u32 = 3;
-    }
-
-    /// Push constants of hbao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: angle bias (radians).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: strength.
-        pub normal_z: [f32; 4],
-        /// `vec4 misc` at byte 96: -, sky depth, forward sign, -.
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 112;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, misc) == 96);
-        assert!(core::mem::size_of::<Push>() == 112);
-    };
-}
-
-/// Interface of `cacao_interleave_r8`: glsl/cacao_interleave.comp, `R8_LAYERS=1`.
-pub mod cacao_interleave_r8 {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::CacaoInterleaveR8;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `layers_in` (combined image sampler).
-        pub const LAYERS_IN: u32 = 0;
-        /// Binding of `full_out` (storage image).
-        pub const FULL_OUT: u32 = 1;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-    }
-}
-
-/// Interface of `gtao_bent`: glsl/gtao.comp, `BENT_NORMALS=1`.
-pub mod gtao_bent {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoBent;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_mips` (combined image sampler): view distance, 5 levels.
-        pub const DEPTH_MIPS: u32 = 0;
-        /// Binding of `depth_tex` (combined image sampler): hardware depth (normals).
-        pub const DEPTH_TEX: u32 = 1;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-        /// Binding of `noise_tex` (combined image sampler).
-        pub const NOISE_TEX: u32 = 4;
-        /// Binding of `bent_out` (storage image).
+        /// Binding of `bent_out` (storage image). Only in `gtao_bent`, `gtao_bent_normals`.
         pub const BENT_OUT: u32 = 6;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int SLICES` (default 3).
-        pub const SLICES: u32 = 0;
-        /// `constant_id` of `int STEPS` (default 3).
-        pub const STEPS: u32 = 1;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 2;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 4;
-        /// `constant_id` of `bool BLUE_NOISE` (default false).
-        pub const BLUE_NOISE: u32 = 5;
-    }
-
-    /// Push constants of gtao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: falloff range (fraction of the radius).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: sample distribution power.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: thin occluder compensation, final power, MIP sampling offset, frame noise offset (packed).
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: slice index of this frame (temporal), sky depth, forward sign, slices per cycle (temporal; 1 otherwise).
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 128;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
-        assert!(core::mem::size_of::<Push>() == 128);
-    };
-}
-
-/// Interface of `gtao_bent_normals`: glsl/gtao.comp, `BENT_NORMALS=1`, `NORMALS_FROM_INPUT=1`.
-pub mod gtao_bent_normals {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoBentNormals;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_mips` (combined image sampler): view distance, 5 levels.
-        pub const DEPTH_MIPS: u32 = 0;
-        /// Binding of `depth_tex` (combined image sampler): hardware depth (normals).
-        pub const DEPTH_TEX: u32 = 1;
-        /// Binding of `normal_tex` (combined image sampler).
-        pub const NORMAL_TEX: u32 = 2;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-        /// Binding of `noise_tex` (combined image sampler).
-        pub const NOISE_TEX: u32 = 4;
-        /// Binding of `bent_out` (storage image).
-        pub const BENT_OUT: u32 = 6;
-    }
-
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
-    pub mod spec {
-        /// `constant_id` of `int SLICES` (default 3).
-        pub const SLICES: u32 = 0;
-        /// `constant_id` of `int STEPS` (default 3).
-        pub const STEPS: u32 = 1;
-        /// `constant_id` of `int NORMAL_MODE` (default 2).
-        pub const NORMAL_MODE: u32 = 2;
-        /// `constant_id` of `bool WORLD_NORMALS` (default false).
-        pub const WORLD_NORMALS: u32 = 3;
-        /// `constant_id` of `bool ORTHOGRAPHIC` (default false).
-        pub const ORTHOGRAPHIC: u32 = 4;
-        /// `constant_id` of `bool BLUE_NOISE` (default false).
-        pub const BLUE_NOISE: u32 = 5;
-    }
-
-    /// Push constants of gtao.comp as std430 lays them out.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, Default, PartialEq)]
-    pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: falloff range (fraction of the radius).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: sample distribution power.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: thin occluder compensation, final power, MIP sampling offset, frame noise offset (packed).
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: slice index of this frame (temporal), sky depth, forward sign, slices per cycle (temporal; 1 otherwise).
-        pub misc: [f32; 4],
-    }
-
-    impl Push {
-        /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 128;
-
-        /// The bytes to hand `vkCmdPushConstants`.
-        pub fn as_bytes(&self) -> &[u8] {
-            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
-            // (alone or in arrays), all 4-byte aligned; the gaps std430
-            // leaves are explicit `_pad` fields, so no byte of its SIZE
-            // (checked below) is padding and all are initialised.
-            unsafe {
-                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
-            }
-        }
-    }
-
-    /// `Push`'s fields: (name, offset, size), padding included.
-    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
-    ];
-
-    // The reflected offsets and size, as literals: a Rust layout that
-    // drifts from the SPIR-V's fails to compile here.
-    const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
-        assert!(core::mem::size_of::<Push>() == 128);
-    };
-}
-
-/// Interface of `gtao_adaptive`: glsl/gtao.comp, `ADAPTIVE=1`.
-pub mod gtao_adaptive {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GtaoAdaptive;
-
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
-    pub mod binding {
-        /// Binding of `depth_mips` (combined image sampler): view distance, 5 levels.
-        pub const DEPTH_MIPS: u32 = 0;
-        /// Binding of `depth_tex` (combined image sampler): hardware depth (normals).
-        pub const DEPTH_TEX: u32 = 1;
-        /// Binding of `ao_out` (storage image).
-        pub const AO_OUT: u32 = 3;
-        /// Binding of `noise_tex` (combined image sampler).
-        pub const NOISE_TEX: u32 = 4;
-        /// Binding of `importance_tex` (combined image sampler).
+        /// Binding of `importance_tex` (combined image sampler). Only in `gtao_adaptive`.
         pub const IMPORTANCE_TEX: u32 = 7;
-        /// Binding of `LoadCounter` (storage buffer).
+        /// Binding of `LoadCounter` (storage buffer). Only in `gtao_adaptive`.
         pub const LOAD_COUNTER: u32 = 8;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
         /// `constant_id` of `int SLICES` (default 3).
         pub const SLICES: u32 = 0;
@@ -4215,33 +1802,58 @@ pub mod gtao_adaptive {
         pub const ORTHOGRAPHIC: u32 = 4;
         /// `constant_id` of `bool BLUE_NOISE` (default false).
         pub const BLUE_NOISE: u32 = 5;
+        /// `constant_id` of `bool WORLD_NORMALS` (default false). Only in `gtao_normals`, `gtao_temporal_normals`, `gtao_bent_normals`.
+        pub const WORLD_NORMALS: u32 = 3;
     }
 
     /// Push constants of gtao.comp as std430 lays them out.
     #[repr(C)]
     #[derive(Debug, Clone, Copy, Default, PartialEq)]
     pub struct Push {
-        /// `vec4 px` at byte 0: camera x row; w: 1 / width.
-        pub px: [f32; 4],
-        /// `vec4 py` at byte 16: camera y row; w: 1 / height.
-        pub py: [f32; 4],
-        /// `vec4 pzw` at byte 32.
-        pub pzw: [f32; 4],
-        /// `vec4 normal_x` at byte 48: world-to-view rows; w: radius.
-        pub normal_x: [f32; 4],
-        /// `vec4 normal_y` at byte 64: w: falloff range (fraction of the radius).
-        pub normal_y: [f32; 4],
-        /// `vec4 normal_z` at byte 80: w: sample distribution power.
-        pub normal_z: [f32; 4],
-        /// `vec4 shape` at byte 96: thin occluder compensation, final power, MIP sampling offset, frame noise offset (packed).
-        pub shape: [f32; 4],
-        /// `vec4 misc` at byte 112: slice index of this frame (temporal), sky depth, forward sign, slices per cycle (temporal; 1 otherwise).
-        pub misc: [f32; 4],
+        /// `vec3 camera_x` at byte 0.
+        pub camera_x: [f32; 3],
+        /// `float radius` at byte 12: view space: the settings' radius × multiplier.
+        pub radius: f32,
+        /// `vec3 camera_y` at byte 16.
+        pub camera_y: [f32; 3],
+        /// `float falloff_range` at byte 28: fraction of the radius over which weights fall to 0.
+        pub falloff_range: f32,
+        /// `vec4 camera_zw` at byte 32.
+        pub camera_zw: [f32; 4],
+        /// `vec3 world_to_view_x` at byte 48.
+        pub world_to_view_x: [f32; 3],
+        /// `float sample_distribution_power` at byte 60.
+        pub sample_distribution_power: f32,
+        /// `vec3 world_to_view_y` at byte 64.
+        pub world_to_view_y: [f32; 3],
+        /// `float thin_occluder_compensation` at byte 76.
+        pub thin_occluder_compensation: f32,
+        /// `vec3 world_to_view_z` at byte 80.
+        pub world_to_view_z: [f32; 3],
+        /// `float final_value_power` at byte 92.
+        pub final_value_power: f32,
+        /// `float depth_mip_sampling_offset` at byte 96.
+        pub depth_mip_sampling_offset: f32,
+        /// `float sky_depth` at byte 100: depth of an empty pixel: 1, or 0 for reversed-Z.
+        pub sky_depth: f32,
+        /// `float forward` at byte 104: sign of view-space z in front of the camera.
+        pub forward: f32,
+        /// `uint slices_per_cycle` at byte 108: temporal mode: slices cycled through; 1 otherwise.
+        pub slices_per_cycle: u32,
+        /// `ivec2 noise_offset` at byte 112: this frame's blue-noise texel offset.
+        pub noise_offset: [i32; 2],
+        /// `uint slice_index` at byte 120: temporal mode: this frame's slice of the cycle.
+        pub slice_index: u32,
+        /// `float adaptive_limit` at byte 124: adaptive variant: importance threshold.
+        pub adaptive_limit: f32,
     }
 
     impl Push {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 128;
+
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "gtao.comp";
 
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
@@ -4255,44 +1867,427 @@ pub mod gtao_adaptive {
         }
     }
 
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
+        }
+    }
+
     /// `Push`'s fields: (name, offset, size), padding included.
     pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("px", core::mem::offset_of!(Push, px), core::mem::size_of::<[f32; 4]>()),
-        ("py", core::mem::offset_of!(Push, py), core::mem::size_of::<[f32; 4]>()),
-        ("pzw", core::mem::offset_of!(Push, pzw), core::mem::size_of::<[f32; 4]>()),
-        ("normal_x", core::mem::offset_of!(Push, normal_x), core::mem::size_of::<[f32; 4]>()),
-        ("normal_y", core::mem::offset_of!(Push, normal_y), core::mem::size_of::<[f32; 4]>()),
-        ("normal_z", core::mem::offset_of!(Push, normal_z), core::mem::size_of::<[f32; 4]>()),
-        ("shape", core::mem::offset_of!(Push, shape), core::mem::size_of::<[f32; 4]>()),
-        ("misc", core::mem::offset_of!(Push, misc), core::mem::size_of::<[f32; 4]>()),
+        ("camera_x", core::mem::offset_of!(Push, camera_x), core::mem::size_of::<[f32; 3]>()),
+        ("radius", core::mem::offset_of!(Push, radius), core::mem::size_of::<f32>()),
+        ("camera_y", core::mem::offset_of!(Push, camera_y), core::mem::size_of::<[f32; 3]>()),
+        ("falloff_range", core::mem::offset_of!(Push, falloff_range), core::mem::size_of::<f32>()),
+        ("camera_zw", core::mem::offset_of!(Push, camera_zw), core::mem::size_of::<[f32; 4]>()),
+        ("world_to_view_x", core::mem::offset_of!(Push, world_to_view_x), core::mem::size_of::<[f32; 3]>()),
+        ("sample_distribution_power", core::mem::offset_of!(Push, sample_distribution_power), core::mem::size_of::<f32>()),
+        ("world_to_view_y", core::mem::offset_of!(Push, world_to_view_y), core::mem::size_of::<[f32; 3]>()),
+        ("thin_occluder_compensation", core::mem::offset_of!(Push, thin_occluder_compensation), core::mem::size_of::<f32>()),
+        ("world_to_view_z", core::mem::offset_of!(Push, world_to_view_z), core::mem::size_of::<[f32; 3]>()),
+        ("final_value_power", core::mem::offset_of!(Push, final_value_power), core::mem::size_of::<f32>()),
+        ("depth_mip_sampling_offset", core::mem::offset_of!(Push, depth_mip_sampling_offset), core::mem::size_of::<f32>()),
+        ("sky_depth", core::mem::offset_of!(Push, sky_depth), core::mem::size_of::<f32>()),
+        ("forward", core::mem::offset_of!(Push, forward), core::mem::size_of::<f32>()),
+        ("slices_per_cycle", core::mem::offset_of!(Push, slices_per_cycle), core::mem::size_of::<u32>()),
+        ("noise_offset", core::mem::offset_of!(Push, noise_offset), core::mem::size_of::<[i32; 2]>()),
+        ("slice_index", core::mem::offset_of!(Push, slice_index), core::mem::size_of::<u32>()),
+        ("adaptive_limit", core::mem::offset_of!(Push, adaptive_limit), core::mem::size_of::<f32>()),
     ];
 
     // The reflected offsets and size, as literals: a Rust layout that
     // drifts from the SPIR-V's fails to compile here.
     const _: () = {
-        assert!(core::mem::offset_of!(Push, px) == 0);
-        assert!(core::mem::offset_of!(Push, py) == 16);
-        assert!(core::mem::offset_of!(Push, pzw) == 32);
-        assert!(core::mem::offset_of!(Push, normal_x) == 48);
-        assert!(core::mem::offset_of!(Push, normal_y) == 64);
-        assert!(core::mem::offset_of!(Push, normal_z) == 80);
-        assert!(core::mem::offset_of!(Push, shape) == 96);
-        assert!(core::mem::offset_of!(Push, misc) == 112);
+        assert!(core::mem::offset_of!(Push, camera_x) == 0);
+        assert!(core::mem::offset_of!(Push, radius) == 12);
+        assert!(core::mem::offset_of!(Push, camera_y) == 16);
+        assert!(core::mem::offset_of!(Push, falloff_range) == 28);
+        assert!(core::mem::offset_of!(Push, camera_zw) == 32);
+        assert!(core::mem::offset_of!(Push, world_to_view_x) == 48);
+        assert!(core::mem::offset_of!(Push, sample_distribution_power) == 60);
+        assert!(core::mem::offset_of!(Push, world_to_view_y) == 64);
+        assert!(core::mem::offset_of!(Push, thin_occluder_compensation) == 76);
+        assert!(core::mem::offset_of!(Push, world_to_view_z) == 80);
+        assert!(core::mem::offset_of!(Push, final_value_power) == 92);
+        assert!(core::mem::offset_of!(Push, depth_mip_sampling_offset) == 96);
+        assert!(core::mem::offset_of!(Push, sky_depth) == 100);
+        assert!(core::mem::offset_of!(Push, forward) == 104);
+        assert!(core::mem::offset_of!(Push, slices_per_cycle) == 108);
+        assert!(core::mem::offset_of!(Push, noise_offset) == 112);
+        assert!(core::mem::offset_of!(Push, slice_index) == 120);
+        assert!(core::mem::offset_of!(Push, adaptive_limit) == 124);
         assert!(core::mem::size_of::<Push>() == 128);
     };
 }
 
-/// Interface of `gbuffer_vert`: glsl/gbuffer.vert, no defines.
+/// Interface of glsl/gtao_denoise.comp, shared by its variants `gtao_denoise`, `gtao_denoise_r8`, `gtao_denoise_r16f`, `gtao_denoise_alpha`.
+pub mod gtao_denoise {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::GtaoDenoise, super::Module::GtaoDenoiseR8, super::Module::GtaoDenoiseR16f, super::Module::GtaoDenoiseAlpha];
+
+    /// Descriptor bindings the source declares, named from the GLSL.
+    pub mod binding {
+        /// Binding of `src` (combined image sampler).
+        pub const SRC: u32 = 0;
+        /// Binding of `dst` (storage image).
+        pub const DST: u32 = 1;
+    }
+
+    /// Specialization constant ids the source declares, named from the GLSL.
+    pub mod spec {
+    }
+
+    /// Push constants of gtao_denoise.comp as std430 lays them out.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, Default, PartialEq)]
+    pub struct Push {
+        /// `float blur_beta` at byte 0: how strongly neighbours count against the centre.
+        pub blur_beta: f32,
+        /// `float albedo` at byte 4: multi-bounce albedo on the final pass; negative: off.
+        pub albedo: f32,
+        /// `float final_value_power` at byte 8: applied on the final pass, to the denoised mean.
+        pub final_value_power: f32,
+    }
+
+    impl Push {
+        /// Bytes of the push-constant range, as reflected.
+        pub const SIZE: usize = 12;
+
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "gtao_denoise.comp";
+
+        /// The bytes to hand `vkCmdPushConstants`.
+        pub fn as_bytes(&self) -> &[u8] {
+            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
+            // (alone or in arrays), all 4-byte aligned; the gaps std430
+            // leaves are explicit `_pad` fields, so no byte of its SIZE
+            // (checked below) is padding and all are initialised.
+            unsafe {
+                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
+            }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
+        }
+    }
+
+    /// `Push`'s fields: (name, offset, size), padding included.
+    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
+        ("blur_beta", core::mem::offset_of!(Push, blur_beta), core::mem::size_of::<f32>()),
+        ("albedo", core::mem::offset_of!(Push, albedo), core::mem::size_of::<f32>()),
+        ("final_value_power", core::mem::offset_of!(Push, final_value_power), core::mem::size_of::<f32>()),
+    ];
+
+    // The reflected offsets and size, as literals: a Rust layout that
+    // drifts from the SPIR-V's fails to compile here.
+    const _: () = {
+        assert!(core::mem::offset_of!(Push, blur_beta) == 0);
+        assert!(core::mem::offset_of!(Push, albedo) == 4);
+        assert!(core::mem::offset_of!(Push, final_value_power) == 8);
+        assert!(core::mem::size_of::<Push>() == 12);
+    };
+}
+
+/// Interface of glsl/hbao.comp, shared by its variants `hbao`, `hbao_normals`, `hbao_layered`, `hbao_layered_normals`.
+pub mod hbao {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::Hbao, super::Module::HbaoNormals, super::Module::HbaoLayered, super::Module::HbaoLayeredNormals];
+
+    /// Descriptor bindings the source declares, named from the GLSL.
+    pub mod binding {
+        /// Binding of `depth_tex` (combined image sampler).
+        pub const DEPTH_TEX: u32 = 0;
+        /// Binding of `ao_out` (storage image).
+        pub const AO_OUT: u32 = 3;
+        /// Binding of `normal_tex` (combined image sampler). Only in `hbao_normals`, `hbao_layered_normals`.
+        pub const NORMAL_TEX: u32 = 2;
+        /// Binding of `layers` (combined image sampler). Only in `hbao_layered`, `hbao_layered_normals`.
+        pub const LAYERS: u32 = 1;
+    }
+
+    /// Specialization constant ids the source declares, named from the GLSL.
+    pub mod spec {
+        /// `constant_id` of `int DIRECTIONS` (default 8).
+        pub const DIRECTIONS: u32 = 0;
+        /// `constant_id` of `int STEPS` (default 6).
+        pub const STEPS: u32 = 1;
+        /// `constant_id` of `int NORMAL_MODE` (default 2).
+        pub const NORMAL_MODE: u32 = 2;
+        /// `constant_id` of `bool ORTHOGRAPHIC` (default false). Only in `hbao`, `hbao_layered`.
+        pub const ORTHOGRAPHIC: u32 = 4;
+        /// `constant_id` of `bool WORLD_NORMALS` (default false). Only in `hbao_normals`, `hbao_layered_normals`.
+        pub const WORLD_NORMALS: u32 = 3;
+    }
+
+    /// Push constants of hbao.comp as std430 lays them out.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, Default, PartialEq)]
+    pub struct Push {
+        /// `vec3 camera_x` at byte 0.
+        pub camera_x: [f32; 3],
+        /// `float inv_width` at byte 12.
+        pub inv_width: f32,
+        /// `vec3 camera_y` at byte 16.
+        pub camera_y: [f32; 3],
+        /// `float inv_height` at byte 28.
+        pub inv_height: f32,
+        /// `vec4 camera_zw` at byte 32.
+        pub camera_zw: [f32; 4],
+        /// `vec3 world_to_view_x` at byte 48.
+        pub world_to_view_x: [f32; 3],
+        /// `float radius` at byte 60.
+        pub radius: f32,
+        /// `vec3 world_to_view_y` at byte 64.
+        pub world_to_view_y: [f32; 3],
+        /// `float angle_bias` at byte 76: radians.
+        pub angle_bias: f32,
+        /// `vec3 world_to_view_z` at byte 80.
+        pub world_to_view_z: [f32; 3],
+        /// `float strength` at byte 92.
+        pub strength: f32,
+        /// `float sky_depth` at byte 96: depth of an empty pixel: 1, or 0 for reversed-Z.
+        pub sky_depth: f32,
+        /// `float forward` at byte 100: sign of view-space z in front of the camera.
+        pub forward: f32,
+    }
+
+    impl Push {
+        /// Bytes of the push-constant range, as reflected.
+        pub const SIZE: usize = 104;
+
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "hbao.comp";
+
+        /// The bytes to hand `vkCmdPushConstants`.
+        pub fn as_bytes(&self) -> &[u8] {
+            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
+            // (alone or in arrays), all 4-byte aligned; the gaps std430
+            // leaves are explicit `_pad` fields, so no byte of its SIZE
+            // (checked below) is padding and all are initialised.
+            unsafe {
+                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
+            }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
+        }
+    }
+
+    /// `Push`'s fields: (name, offset, size), padding included.
+    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
+        ("camera_x", core::mem::offset_of!(Push, camera_x), core::mem::size_of::<[f32; 3]>()),
+        ("inv_width", core::mem::offset_of!(Push, inv_width), core::mem::size_of::<f32>()),
+        ("camera_y", core::mem::offset_of!(Push, camera_y), core::mem::size_of::<[f32; 3]>()),
+        ("inv_height", core::mem::offset_of!(Push, inv_height), core::mem::size_of::<f32>()),
+        ("camera_zw", core::mem::offset_of!(Push, camera_zw), core::mem::size_of::<[f32; 4]>()),
+        ("world_to_view_x", core::mem::offset_of!(Push, world_to_view_x), core::mem::size_of::<[f32; 3]>()),
+        ("radius", core::mem::offset_of!(Push, radius), core::mem::size_of::<f32>()),
+        ("world_to_view_y", core::mem::offset_of!(Push, world_to_view_y), core::mem::size_of::<[f32; 3]>()),
+        ("angle_bias", core::mem::offset_of!(Push, angle_bias), core::mem::size_of::<f32>()),
+        ("world_to_view_z", core::mem::offset_of!(Push, world_to_view_z), core::mem::size_of::<[f32; 3]>()),
+        ("strength", core::mem::offset_of!(Push, strength), core::mem::size_of::<f32>()),
+        ("sky_depth", core::mem::offset_of!(Push, sky_depth), core::mem::size_of::<f32>()),
+        ("forward", core::mem::offset_of!(Push, forward), core::mem::size_of::<f32>()),
+    ];
+
+    // The reflected offsets and size, as literals: a Rust layout that
+    // drifts from the SPIR-V's fails to compile here.
+    const _: () = {
+        assert!(core::mem::offset_of!(Push, camera_x) == 0);
+        assert!(core::mem::offset_of!(Push, inv_width) == 12);
+        assert!(core::mem::offset_of!(Push, camera_y) == 16);
+        assert!(core::mem::offset_of!(Push, inv_height) == 28);
+        assert!(core::mem::offset_of!(Push, camera_zw) == 32);
+        assert!(core::mem::offset_of!(Push, world_to_view_x) == 48);
+        assert!(core::mem::offset_of!(Push, radius) == 60);
+        assert!(core::mem::offset_of!(Push, world_to_view_y) == 64);
+        assert!(core::mem::offset_of!(Push, angle_bias) == 76);
+        assert!(core::mem::offset_of!(Push, world_to_view_z) == 80);
+        assert!(core::mem::offset_of!(Push, strength) == 92);
+        assert!(core::mem::offset_of!(Push, sky_depth) == 96);
+        assert!(core::mem::offset_of!(Push, forward) == 100);
+        assert!(core::mem::size_of::<Push>() == 104);
+    };
+}
+
+/// Interface of glsl/hbao_blur.comp, shared by its variants `hbao_blur`, `hbao_blur_r8`, `hbao_blur_r16f`, `hbao_blur_alpha`, `hbao_blur_layers`, `hbao_blur_layers_r8`, `hbao_blur_layers_r16f`, `hbao_blur_layers_alpha`.
+pub mod hbao_blur {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::HbaoBlur, super::Module::HbaoBlurR8, super::Module::HbaoBlurR16f, super::Module::HbaoBlurAlpha, super::Module::HbaoBlurLayers, super::Module::HbaoBlurLayersR8, super::Module::HbaoBlurLayersR16f, super::Module::HbaoBlurLayersAlpha];
+
+    /// Descriptor bindings the source declares, named from the GLSL.
+    pub mod binding {
+        /// Binding of `ao_in` (combined image sampler).
+        pub const AO_IN: u32 = 0;
+        /// Binding of `dst` (storage image).
+        pub const DST: u32 = 2;
+        /// Binding of `distance_in` (combined image sampler). Only in `hbao_blur_r8`, `hbao_blur_r16f`, `hbao_blur_alpha`, `hbao_blur_layers`, `hbao_blur_layers_r8`, `hbao_blur_layers_r16f`, `hbao_blur_layers_alpha`.
+        pub const DISTANCE_IN: u32 = 1;
+    }
+
+    /// Specialization constant ids the source declares, named from the GLSL.
+    pub mod spec {
+        /// `constant_id` of `int AXIS` (default 0).
+        pub const AXIS: u32 = 0;
+    }
+
+    /// Push constants of hbao_blur.comp as std430 lays them out.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, Default, PartialEq)]
+    pub struct Push {
+        /// `float sharpness` at byte 0.
+        pub sharpness: f32,
+    }
+
+    impl Push {
+        /// Bytes of the push-constant range, as reflected.
+        pub const SIZE: usize = 4;
+
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "hbao_blur.comp";
+
+        /// The bytes to hand `vkCmdPushConstants`.
+        pub fn as_bytes(&self) -> &[u8] {
+            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
+            // (alone or in arrays), all 4-byte aligned; the gaps std430
+            // leaves are explicit `_pad` fields, so no byte of its SIZE
+            // (checked below) is padding and all are initialised.
+            unsafe {
+                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
+            }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
+        }
+    }
+
+    /// `Push`'s fields: (name, offset, size), padding included.
+    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
+        ("sharpness", core::mem::offset_of!(Push, sharpness), core::mem::size_of::<f32>()),
+    ];
+
+    // The reflected offsets and size, as literals: a Rust layout that
+    // drifts from the SPIR-V's fails to compile here.
+    const _: () = {
+        assert!(core::mem::offset_of!(Push, sharpness) == 0);
+        assert!(core::mem::size_of::<Push>() == 4);
+    };
+}
+
+/// Interface of glsl/gtao_accumulate.comp, shared by its variants `gtao_accumulate`, `gtao_accumulate_motion`.
+pub mod gtao_accumulate {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::GtaoAccumulate, super::Module::GtaoAccumulateMotion];
+
+    /// Descriptor bindings the source declares, named from the GLSL.
+    pub mod binding {
+        /// Binding of `current` (combined image sampler): (vis·w, w).
+        pub const CURRENT: u32 = 0;
+        /// Binding of `history` (combined image sampler): (mean vis·w, mean w, distance, frames).
+        pub const HISTORY: u32 = 1;
+        /// Binding of `history_out` (storage image).
+        pub const HISTORY_OUT: u32 = 3;
+        /// Binding of `ao_out` (storage image).
+        pub const AO_OUT: u32 = 4;
+        /// Binding of `distance_tex` (combined image sampler): the depth pyramid's level 0.
+        pub const DISTANCE_TEX: u32 = 5;
+        /// Binding of `motion` (combined image sampler): pixels from the previous frame to this one. Only in `gtao_accumulate_motion`.
+        pub const MOTION: u32 = 2;
+    }
+
+    /// Specialization constant ids the source declares, named from the GLSL.
+    pub mod spec {
+    }
+
+    /// Push constants of gtao_accumulate.comp as std430 lays them out.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, Default, PartialEq)]
+    pub struct Push {
+        /// `float window` at byte 0: frames of the running mean (the slice cycle).
+        pub window: f32,
+        /// `float tolerance` at byte 4: relative distance change that rejects history.
+        pub tolerance: f32,
+        /// `float reset` at byte 8: 1 on the first frame: no history yet.
+        pub reset: f32,
+    }
+
+    impl Push {
+        /// Bytes of the push-constant range, as reflected.
+        pub const SIZE: usize = 12;
+
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "gtao_accumulate.comp";
+
+        /// The bytes to hand `vkCmdPushConstants`.
+        pub fn as_bytes(&self) -> &[u8] {
+            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
+            // (alone or in arrays), all 4-byte aligned; the gaps std430
+            // leaves are explicit `_pad` fields, so no byte of its SIZE
+            // (checked below) is padding and all are initialised.
+            unsafe {
+                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
+            }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
+        }
+    }
+
+    /// `Push`'s fields: (name, offset, size), padding included.
+    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
+        ("window", core::mem::offset_of!(Push, window), core::mem::size_of::<f32>()),
+        ("tolerance", core::mem::offset_of!(Push, tolerance), core::mem::size_of::<f32>()),
+        ("reset", core::mem::offset_of!(Push, reset), core::mem::size_of::<f32>()),
+    ];
+
+    // The reflected offsets and size, as literals: a Rust layout that
+    // drifts from the SPIR-V's fails to compile here.
+    const _: () = {
+        assert!(core::mem::offset_of!(Push, window) == 0);
+        assert!(core::mem::offset_of!(Push, tolerance) == 4);
+        assert!(core::mem::offset_of!(Push, reset) == 8);
+        assert!(core::mem::size_of::<Push>() == 12);
+    };
+}
+
+/// Interface of glsl/gbuffer.vert, shared by its variants `gbuffer_vert`.
 #[cfg(feature = "harness")]
 pub mod gbuffer_vert {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GbufferVert;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::GbufferVert];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
     }
 
@@ -4310,6 +2305,9 @@ pub mod gbuffer_vert {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 128;
 
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "gbuffer.vert";
+
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
             // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
@@ -4319,6 +2317,15 @@ pub mod gbuffer_vert {
             unsafe {
                 core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
             }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
         }
     }
 
@@ -4337,17 +2344,17 @@ pub mod gbuffer_vert {
     };
 }
 
-/// Interface of `gbuffer_frag`: glsl/gbuffer.frag, no defines.
+/// Interface of glsl/gbuffer.frag, shared by its variants `gbuffer_frag`.
 #[cfg(feature = "harness")]
 pub mod gbuffer_frag {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::GbufferFrag;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::GbufferFrag];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
         /// `constant_id` of `int ENCODING` (default 0).
         pub const ENCODING: u32 = 0;
@@ -4373,6 +2380,9 @@ pub mod gbuffer_frag {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 128;
 
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "gbuffer.frag";
+
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
             // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
@@ -4382,6 +2392,15 @@ pub mod gbuffer_frag {
             unsafe {
                 core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
             }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
         }
     }
 
@@ -4400,13 +2419,13 @@ pub mod gbuffer_frag {
     };
 }
 
-/// Interface of `test_affine`: glsl/test/affine.comp, no defines.
+/// Interface of glsl/test/affine.comp, shared by its variants `test_affine`.
 #[cfg(feature = "harness")]
 pub mod test_affine {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::TestAffine;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::TestAffine];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `src` (combined image sampler).
         pub const SRC: u32 = 0;
@@ -4414,7 +2433,7 @@ pub mod test_affine {
         pub const DST: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
     }
 
@@ -4432,6 +2451,9 @@ pub mod test_affine {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 8;
 
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "test/affine.comp";
+
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
             // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
@@ -4441,6 +2463,15 @@ pub mod test_affine {
             unsafe {
                 core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
             }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
         }
     }
 
@@ -4459,13 +2490,13 @@ pub mod test_affine {
     };
 }
 
-/// Interface of `test_combine`: glsl/test/combine.comp, no defines.
+/// Interface of glsl/test/combine.comp, shared by its variants `test_combine`.
 #[cfg(feature = "harness")]
 pub mod test_combine {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::TestCombine;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::TestCombine];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `a` (combined image sampler).
         pub const A: u32 = 0;
@@ -4475,7 +2506,7 @@ pub mod test_combine {
         pub const DST: u32 = 2;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
         /// `constant_id` of `float EXTRA` (default 0.0).
         pub const EXTRA: u32 = 0;
@@ -4495,6 +2526,9 @@ pub mod test_combine {
         /// Bytes of the push-constant range, as reflected.
         pub const SIZE: usize = 8;
 
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "test/combine.comp";
+
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
             // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
@@ -4504,6 +2538,15 @@ pub mod test_combine {
             unsafe {
                 core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
             }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
         }
     }
 
@@ -4522,13 +2565,13 @@ pub mod test_combine {
     };
 }
 
-/// Interface of `floor`: glsl/floor.comp, no defines.
+/// Interface of glsl/floor.comp, shared by its variants `floor`.
 #[cfg(feature = "harness")]
 pub mod floor {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::Floor;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::Floor];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `depth_in` (combined image sampler).
         pub const DEPTH_IN: u32 = 0;
@@ -4536,18 +2579,18 @@ pub mod floor {
         pub const FLOOR_OUT: u32 = 1;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
     }
 }
 
-/// Interface of `engine_lighting`: glsl/engine_lighting.comp, no defines.
+/// Interface of glsl/engine_lighting.comp, shared by its variants `engine_lighting`.
 #[cfg(feature = "harness")]
 pub mod engine_lighting {
-    /// The module this interface describes.
-    pub const MODULE: super::Module = super::Module::EngineLighting;
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::EngineLighting];
 
-    /// Descriptor bindings the SPIR-V declares, named from the GLSL.
+    /// Descriptor bindings the source declares, named from the GLSL.
     pub mod binding {
         /// Binding of `normals` (combined image sampler).
         pub const NORMALS: u32 = 0;
@@ -4557,7 +2600,7 @@ pub mod engine_lighting {
         pub const LIT: u32 = 2;
     }
 
-    /// Specialization constant ids the SPIR-V declares, named from the GLSL.
+    /// Specialization constant ids the source declares, named from the GLSL.
     pub mod spec {
     }
 
@@ -4565,17 +2608,24 @@ pub mod engine_lighting {
     #[repr(C)]
     #[derive(Debug, Clone, Copy, Default, PartialEq)]
     pub struct Push {
-        /// `vec4 to_light` at byte 0: view space; w: the split column (0: lit everywhere).
-        pub to_light: [f32; 4],
-        /// `vec4 albedo_ambient` at byte 16: rgb albedo, a the ambient share.
-        pub albedo_ambient: [f32; 4],
-        /// `vec4 sky` at byte 32: rgb, where no surface was drawn (zero normal).
-        pub sky: [f32; 4],
+        /// `vec3 to_light` at byte 0: view space.
+        pub to_light: [f32; 3],
+        /// `float split_column` at byte 12: left of it unlit by AO (0: AO everywhere).
+        pub split_column: f32,
+        /// `vec3 albedo` at byte 16.
+        pub albedo: [f32; 3],
+        /// `float ambient` at byte 28: the ambient share of the light.
+        pub ambient: f32,
+        /// `vec3 sky` at byte 32: where no surface was drawn (zero normal).
+        pub sky: [f32; 3],
     }
 
     impl Push {
         /// Bytes of the push-constant range, as reflected.
-        pub const SIZE: usize = 48;
+        pub const SIZE: usize = 44;
+
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "engine_lighting.comp";
 
         /// The bytes to hand `vkCmdPushConstants`.
         pub fn as_bytes(&self) -> &[u8] {
@@ -4589,20 +2639,33 @@ pub mod engine_lighting {
         }
     }
 
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
+        }
+    }
+
     /// `Push`'s fields: (name, offset, size), padding included.
     pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
-        ("to_light", core::mem::offset_of!(Push, to_light), core::mem::size_of::<[f32; 4]>()),
-        ("albedo_ambient", core::mem::offset_of!(Push, albedo_ambient), core::mem::size_of::<[f32; 4]>()),
-        ("sky", core::mem::offset_of!(Push, sky), core::mem::size_of::<[f32; 4]>()),
+        ("to_light", core::mem::offset_of!(Push, to_light), core::mem::size_of::<[f32; 3]>()),
+        ("split_column", core::mem::offset_of!(Push, split_column), core::mem::size_of::<f32>()),
+        ("albedo", core::mem::offset_of!(Push, albedo), core::mem::size_of::<[f32; 3]>()),
+        ("ambient", core::mem::offset_of!(Push, ambient), core::mem::size_of::<f32>()),
+        ("sky", core::mem::offset_of!(Push, sky), core::mem::size_of::<[f32; 3]>()),
     ];
 
     // The reflected offsets and size, as literals: a Rust layout that
     // drifts from the SPIR-V's fails to compile here.
     const _: () = {
         assert!(core::mem::offset_of!(Push, to_light) == 0);
-        assert!(core::mem::offset_of!(Push, albedo_ambient) == 16);
+        assert!(core::mem::offset_of!(Push, split_column) == 12);
+        assert!(core::mem::offset_of!(Push, albedo) == 16);
+        assert!(core::mem::offset_of!(Push, ambient) == 28);
         assert!(core::mem::offset_of!(Push, sky) == 32);
-        assert!(core::mem::size_of::<Push>() == 48);
+        assert!(core::mem::size_of::<Push>() == 44);
     };
 }
 
