@@ -5,8 +5,9 @@
 //!
 //! The layers, each using only those before it:
 //!
-//! * [`base`]: device-free descriptions: the access table, image and buffer
-//!   descriptions, the queue picture plans are compiled against.
+//! * `base` (named through [`graph`]): device-free descriptions: the access
+//!   table, image and buffer descriptions, the queue picture plans are
+//!   compiled against.
 //! * [`shader`]: device-free SPIR-V: the embedded modules, their reflection
 //!   and generated interfaces, the registry of replacements and use counts.
 //! * [`graph`]: declare passes and resources, compile to a device-free
@@ -54,7 +55,9 @@
 #![warn(missing_docs)]
 
 pub mod ao;
-pub mod base;
+// Its items are `graph`'s to name (one path per item): `vkao::graph::Access`,
+// `vkao::graph::ImageDesc`, ...
+mod base;
 #[cfg(feature = "cli")]
 pub mod cli;
 #[cfg(feature = "harness")]

@@ -23,7 +23,10 @@ pub use gtao::{Gtao, GtaoMode, GtaoQuality, GtaoSettings, GTAO_DISOCCLUSION_TOLE
 pub use hbao::{Hbao, HbaoQuality, HbaoSettings, HBAO_RAW_FORMAT};
 pub(crate) use inputs::output_variant;
 pub use inputs::{normal_encoding, output_format, AoInputs, NormalInput, NormalSpace};
-pub use noise::*;
+// The noise generators are the shaders' twins: the harness's CPU
+// references and tests read them; engines have no use for them.
+#[cfg(feature = "harness")]
+pub use noise::{blue_noise_rg8, interleaved_gradient_noise};
 pub use noise_texture::{noise_offset, NoiseKind, NoiseTexture, NOISE_SIZE};
 pub use normals::{NormalEncoding, NormalQuality};
 pub use requirements::{

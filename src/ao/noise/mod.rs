@@ -1,5 +1,6 @@
 //! Per-pixel noise for the AO kernels: a blue-noise mask generated here by
-//! void-and-cluster, interleaved gradient noise, and Hilbert-curve R2.
+//! void-and-cluster, interleaved gradient noise, and the R2 sequence that
+//! moves the mask from frame to frame.
 //!
 //! Everything is pure CPU and deterministic, so the textures the crate uploads
 //! are reproducible from a seed rather than being a blob of unknown origin, and
@@ -13,13 +14,10 @@ const SIGMA: f64 = 1.5;
 /// the tail changes no cluster/void decision and would only slow the updates.
 const KERNEL_CUTOFF: f64 = 1e-4;
 
-/// Smallest mask edge [`BlueNoise::generate`] produces.
+/// Smallest mask edge `BlueNoise::generate` produces.
 const MIN_SIZE: u32 = 4;
-/// Largest mask edge [`BlueNoise::generate`] produces.
+/// Largest mask edge `BlueNoise::generate` produces.
 const MAX_SIZE: u32 = 128;
-
-/// Largest grid edge [`hilbert_index`] accepts, so every index fits a `u32`.
-const MAX_HILBERT_SIZE: u32 = 1 << 16;
 
 /// A tileable blue-noise rank mask made by void-and-cluster (Ulichney 1993):
 /// `size`×`size` values, each rank 0..size²-1 appearing once, normalised to [0, 1).
@@ -98,6 +96,7 @@ impl BlueNoise {
     ///
     /// With `size` ≥ 16 every byte value occurs equally often, so the texture
     /// stays a uniform distribution after quantisation.
+    #[cfg(test)]
     pub fn to_u8(&self) -> Vec<u8> {
         self.values.iter().map(|&v| quantise(v)).collect()
     }
@@ -105,7 +104,7 @@ impl BlueNoise {
 
 /// Two independent masks interleaved as RG8 texels (seeds seed and seed+1), for two random numbers per pixel.
 ///
-/// `size` is normalised as in [`BlueNoise::generate`]; the result holds
+/// `size` is normalised as in `BlueNoise::generate`; the result holds
 /// `2 * size²` bytes, R then G per texel, row-major. `seed + 1` wraps at
 /// `u64::MAX`.
 pub fn blue_noise_rg8(size: u32, seed: u64) -> Vec<u8> {
@@ -129,6 +128,8 @@ pub fn blue_noise_rg8(size: u32, seed: u64) -> Vec<u8> {
 // Jimenez's constant is kept digit for digit as the GLSL twin spells it; both
 // compilers round it to the same f32 (52.982918).
 #[allow(clippy::excessive_precision)]
+// The shaders' twin, read by the harness's CPU references.
+#[cfg_attr(not(feature = "harness"), allow(dead_code))]
 pub fn interleaved_gradient_noise(x: f32, y: f32) -> f32 {
     let inner = 0.067_110_56_f32 * x + 0.005_837_15_f32 * y;
     fract(52.982_918_9_f32 * fract(inner))
@@ -150,38 +151,6 @@ pub fn r2(n: u32) -> [f32; 2] {
     const HALF: u32 = 1 << 31;
     let unit = |a: u32| (HALF.wrapping_add(n.wrapping_mul(a)) >> 8) as f32 / (1u32 << 24) as f32;
     [unit(A1), unit(A2)]
-}
-
-/// Hilbert-curve index of (x, y) in a size×size grid (size a power of two), for Hilbert–R2 noise: r2(hilbert_index(x,y,size)) gives a per-pixel blue-ish value.
-///
-/// `size` is rounded up to a power of two and clamped to 1..=65536 so the
-/// index fits a `u32`; `x` and `y` wrap modulo `size`, so the pattern tiles.
-/// The curve starts at (0, 0) and ends at (size - 1, 0); consecutive indices
-/// are 4-neighbours, which is what makes the R2 values of nearby pixels differ
-/// by well-spread amounts.
-pub fn hilbert_index(x: u32, y: u32, size: u32) -> u32 {
-    let n = size.clamp(1, MAX_HILBERT_SIZE).next_power_of_two();
-    let (mut x, mut y) = (x & (n - 1), y & (n - 1));
-    // Every step adds a non-negative amount and the total is below n², so the
-    // 65536 cap is exactly what keeps the sum from overflowing.
-    let mut d = 0u32;
-    let mut s = n / 2;
-    while s > 0 {
-        let rx = u32::from(x & s != 0);
-        let ry = u32::from(y & s != 0);
-        d += s * s * ((3 * rx) ^ ry);
-        // Rotate the quadrant so the sub-curve enters and leaves where its
-        // neighbours expect; bits above `s` are never read again.
-        if ry == 0 {
-            if rx == 1 {
-                x = n - 1 - x;
-                y = n - 1 - y;
-            }
-            std::mem::swap(&mut x, &mut y);
-        }
-        s /= 2;
-    }
-    d
 }
 
 /// GLSL `fract`: `t - floor(t)`.

@@ -311,32 +311,3 @@ fn r2_first_values() {
     let last = r2(u32::MAX);
     assert!(last.iter().all(|v| (0.0..1.0).contains(v)));
 }
-
-#[test]
-fn hilbert_is_a_bijection_with_neighbouring_steps() {
-    let n = 8u32;
-    let mut at = vec![None; (n * n) as usize];
-    for y in 0..n {
-        for x in 0..n {
-            let d = hilbert_index(x, y, n) as usize;
-            assert!(at[d].is_none(), "index {d} twice");
-            at[d] = Some((x, y));
-        }
-    }
-    let path: Vec<(u32, u32)> = at.into_iter().flatten().collect();
-    assert_eq!(path.len(), (n * n) as usize);
-    assert_eq!(path[0], (0, 0));
-    assert_eq!(path[path.len() - 1], (n - 1, 0));
-    for w in path.windows(2) {
-        let dist = w[0].0.abs_diff(w[1].0) + w[0].1.abs_diff(w[1].1);
-        assert_eq!(dist, 1, "{:?} -> {:?}", w[0], w[1]);
-    }
-}
-
-#[test]
-fn hilbert_wraps_and_fits_u32() {
-    assert_eq!(hilbert_index(9, 10, 8), hilbert_index(1, 2, 8));
-    assert_eq!(hilbert_index(3, 2, 6), hilbert_index(3, 2, 8));
-    let max = hilbert_index(u32::MAX, 0, u32::MAX);
-    assert_eq!(max, u32::MAX);
-}
