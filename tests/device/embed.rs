@@ -464,6 +464,31 @@ fn record_into(
     recorded
 }
 
+/// Every technique's default preset, one frame each, on `gpu` (an engine's
+/// device wrapped by vkao); then the device is dropped and vkao's own
+/// validation log must be clean.
+pub(crate) fn run_every_technique_clean(gpu: vkao::Gpu) {
+    let (w, h) = (32, 24);
+    let camera = test_camera(w, h);
+    let (hw, _) = TestScene::new(4).render(&camera, w, h);
+    let depth = d32_depth(&gpu, &hw, w, h);
+    let out = r16f_output(&gpu, w, h);
+    let t = Techniques::new(&gpu);
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
+    for name in NAMES {
+        let mut g = FrameGraph::new();
+        let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
+        let o = t.add(&mut g, &inputs, &name.default_settings()).unwrap();
+        export_for_readback(&mut g, o);
+        ex.execute(g).unwrap();
+    }
+    ex.wait_idle().unwrap();
+    drop((ex, t, depth, out));
+    let log = gpu.validation_log();
+    drop(gpu);
+    assert!(log.report().is_clean(), "{}", log.report());
+}
+
 pub(crate) fn wrap(e: &Engine) -> vkao::Result<vkao::Gpu> {
     wrap_with_debug_utils(e, true)
 }
@@ -511,25 +536,7 @@ fn an_engines_vulkan_1_2_instance_gets_the_khr_commands_or_a_clear_refusal() {
             gpu.uses_khr_sync2(),
             "a 1.2 instance must not get core 1.3 commands"
         );
-        let (w, h) = (32, 24);
-        let camera = test_camera(w, h);
-        let (hw, _) = TestScene::new(4).render(&camera, w, h);
-        let depth = d32_depth(&gpu, &hw, w, h);
-        let out = r16f_output(&gpu, w, h);
-        let t = Techniques::new(&gpu);
-        let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
-        for name in NAMES {
-            let mut g = FrameGraph::new();
-            let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
-            let o = t.add(&mut g, &inputs, &name.default_settings()).unwrap();
-            export_for_readback(&mut g, o);
-            ex.execute(g).unwrap();
-        }
-        ex.wait_idle().unwrap();
-        drop((ex, t, depth, out));
-        let log = gpu.validation_log();
-        drop(gpu);
-        assert!(log.report().is_clean(), "{}", log.report());
+        run_every_technique_clean(gpu);
     }
     destroy(e);
 

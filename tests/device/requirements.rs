@@ -4,7 +4,10 @@
 //! only one pass uses (dynamic rendering) is refused by that pass alone.
 
 use crate::common::*;
-use crate::embed::{destroy, engine_with, wrap, wrap_with_debug_utils, Engine, EngineSpec};
+use crate::embed::{
+    destroy, engine_with, run_every_technique_clean, wrap, wrap_with_debug_utils, Engine,
+    EngineSpec,
+};
 use ash::vk;
 use std::sync::atomic::{AtomicU32, Ordering};
 use vkao::ao::{AoInputs, NormalInput, NormalSpace, Techniques};
@@ -173,25 +176,7 @@ fn dynamic_rendering_is_needed_by_the_gbuffer_pass_alone() {
                 && err.to_string().contains("dynamicRendering"),
             "{err}"
         );
-        let (w, h) = (32, 24);
-        let camera = test_camera(w, h);
-        let (hw, _) = TestScene::new(4).render(&camera, w, h);
-        let depth = d32_depth(&gpu, &hw, w, h);
-        let out = r16f_output(&gpu, w, h);
-        let t = Techniques::new(&gpu);
-        let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
-        for name in NAMES {
-            let mut g = FrameGraph::new();
-            let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
-            let o = t.add(&mut g, &inputs, &name.default_settings()).unwrap();
-            export_for_readback(&mut g, o);
-            ex.execute(g).unwrap();
-        }
-        ex.wait_idle().unwrap();
-        drop((ex, t, depth, out));
-        let log = gpu.validation_log();
-        drop(gpu);
-        assert!(log.report().is_clean(), "{}", log.report());
+        run_every_technique_clean(gpu);
     }
     assert_eq!(messages.finish(), 0, "the layer spoke");
     destroy(e);
