@@ -223,19 +223,18 @@ impl Cacao {
     /// have the same layout).
     fn ssao_push(inputs: &AoInputs, s: &CacaoSettings, w: u32, h: u32) -> iface::cacao_ssao::Push {
         let cam = &inputs.camera;
-        let [px, py, pzw] = cam.shader_coefficients();
-        let m = cam.normal_matrix().transpose();
+        let rows = cam.shader_rows();
         iface::cacao_ssao::Push {
-            camera_x: [px[0], px[1], px[2]],
+            camera_x: rows.camera_x,
             inv_full_width: 1.0 / w as f32,
-            camera_y: [py[0], py[1], py[2]],
+            camera_y: rows.camera_y,
             inv_full_height: 1.0 / h as f32,
-            camera_zw: pzw,
-            world_to_view_x: m.x_axis.to_array(),
+            camera_zw: rows.camera_zw,
+            world_to_view_x: rows.world_to_view[0],
             radius: s.radius,
-            world_to_view_y: m.y_axis.to_array(),
+            world_to_view_y: rows.world_to_view[1],
             horizon_angle_threshold: s.horizon_angle_threshold,
-            world_to_view_z: m.z_axis.to_array(),
+            world_to_view_z: rows.world_to_view[2],
             shadow_multiplier: s.shadow_strength(),
             shadow_power: s.shadow_power,
             shadow_clamp: s.shadow_clamp,

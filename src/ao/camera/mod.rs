@@ -39,6 +39,14 @@ pub struct Camera {
     far: f32,
 }
 
+/// See [`Camera::shader_rows`].
+pub(crate) struct ShaderRows {
+    pub camera_x: [f32; 3],
+    pub camera_y: [f32; 3],
+    pub camera_zw: [f32; 4],
+    pub world_to_view: [[f32; 3]; 3],
+}
+
 fn invalid(problem: String) -> Error {
     Error::InvalidInput {
         what: "projection matrix",
@@ -410,6 +418,24 @@ impl Camera {
         rows[0] += ox * rows[3];
         rows[1] += oy * rows[3];
         Mat4::from_cols(rows[0], rows[1], rows[2], rows[3]).transpose()
+    }
+
+    /// What every AO shader's push block opens with, by its members' names:
+    /// the projection rows (`camera_x`, `camera_y`, `camera_zw`) and the
+    /// rows of the world-to-view normal matrix (`world_to_view_*`).
+    pub(crate) fn shader_rows(&self) -> ShaderRows {
+        let [px, py, pzw] = self.shader_coefficients();
+        let m = self.normal.transpose();
+        ShaderRows {
+            camera_x: [px[0], px[1], px[2]],
+            camera_y: [py[0], py[1], py[2]],
+            camera_zw: pzw,
+            world_to_view: [
+                m.x_axis.to_array(),
+                m.y_axis.to_array(),
+                m.z_axis.to_array(),
+            ],
+        }
     }
 
     /// The projection coefficients shaders use (glsl/common/camera.glsl):

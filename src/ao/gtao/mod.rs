@@ -308,20 +308,19 @@ pub(crate) fn main_push(
 ) -> iface::gtao::Push {
     let cam = &inputs.camera;
     let _ = (w, h); // the shader takes the size from the depth texture
-    let [px, py, pzw] = cam.shader_coefficients();
-    let m = cam.normal_matrix().transpose();
+    let rows = cam.shader_rows();
     let (ox, oy) = Gtao::noise_offset(inputs.frame);
     iface::gtao::Push {
-        camera_x: [px[0], px[1], px[2]],
+        camera_x: rows.camera_x,
         radius: s.effective_radius(),
-        camera_y: [py[0], py[1], py[2]],
+        camera_y: rows.camera_y,
         falloff_range: s.falloff_range,
-        camera_zw: pzw,
-        world_to_view_x: m.x_axis.to_array(),
+        camera_zw: rows.camera_zw,
+        world_to_view_x: rows.world_to_view[0],
         sample_distribution_power: s.sample_distribution_power,
-        world_to_view_y: m.y_axis.to_array(),
+        world_to_view_y: rows.world_to_view[1],
         thin_occluder_compensation: s.thin_occluder_compensation,
-        world_to_view_z: m.z_axis.to_array(),
+        world_to_view_z: rows.world_to_view[2],
         final_value_power: s.final_value_power,
         depth_mip_sampling_offset: s.depth_mip_sampling_offset,
         sky_depth: cam.sky_depth(),

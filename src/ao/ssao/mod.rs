@@ -78,20 +78,19 @@ impl Ssao {
             .bool(iface::ssao::spec::ORTHOGRAPHIC, cam.is_orthographic());
         let pipe = self.pipelines.get(module, &spec)?;
 
-        let [px, py, pzw] = cam.shader_coefficients();
-        let m = cam.normal_matrix().transpose(); // rows of the normal matrix
+        let rows = cam.shader_rows();
         let (ox, oy) = Self::noise_offset(inputs.frame);
         let push = iface::ssao::Push {
-            camera_x: [px[0], px[1], px[2]],
+            camera_x: rows.camera_x,
             inv_width: 1.0 / w as f32,
-            camera_y: [py[0], py[1], py[2]],
+            camera_y: rows.camera_y,
             inv_height: 1.0 / h as f32,
-            camera_zw: pzw,
-            world_to_view_x: m.x_axis.to_array(),
+            camera_zw: rows.camera_zw,
+            world_to_view_x: rows.world_to_view[0],
             radius: settings.radius,
-            world_to_view_y: m.y_axis.to_array(),
+            world_to_view_y: rows.world_to_view[1],
             intensity: settings.intensity,
-            world_to_view_z: m.z_axis.to_array(),
+            world_to_view_z: rows.world_to_view[2],
             falloff_distance: settings.falloff_distance,
             noise_offset: [ox as i32, oy as i32],
             contrast: settings.contrast,
