@@ -328,51 +328,6 @@ impl AoSettings {
         }
     }
 
-    /// Steps of the technique's smoothing control, for tools with one knob
-    /// for it: SSAO's four blurs, GTAO's 1 to 3 denoise passes, CACAO's 0
-    /// to 4 blur passes; HBAO's one bilateral blur is fixed.
-    pub fn blur_steps(&self) -> usize {
-        match self {
-            AoSettings::Ssao(_) => Blur::ALL.len(),
-            AoSettings::Hbao(_) => 1,
-            AoSettings::Gtao(_) => 3,
-            AoSettings::Cacao(_) => 5,
-        }
-    }
-
-    /// The current step of the smoothing control.
-    pub fn blur_step(&self) -> usize {
-        match self {
-            AoSettings::Ssao(s) => Blur::ALL.iter().position(|&b| b == s.blur).unwrap_or(0),
-            AoSettings::Hbao(_) => 0,
-            AoSettings::Gtao(s) => s.denoise_passes.saturating_sub(1) as usize,
-            AoSettings::Cacao(s) => s.blur_pass_count as usize,
-        }
-    }
-
-    /// Sets the smoothing control (steps beyond [`AoSettings::blur_steps`]
-    /// wrap around).
-    pub fn set_blur_step(&mut self, step: usize) {
-        let step = step % self.blur_steps();
-        match self {
-            AoSettings::Ssao(s) => s.blur = Blur::ALL[step],
-            AoSettings::Hbao(_) => {}
-            AoSettings::Gtao(s) => s.denoise_passes = step as u32 + 1,
-            AoSettings::Cacao(s) => s.blur_pass_count = step as u32,
-        }
-    }
-
-    /// The smoothing control's state in words (`blur gaussian`,
-    /// `2 denoise passes`).
-    pub fn blur_description(&self) -> String {
-        match self {
-            AoSettings::Ssao(s) => format!("blur {}", s.blur.name()),
-            AoSettings::Hbao(_) => "blur bilateral".into(),
-            AoSettings::Gtao(s) => format!("{} denoise passes", s.denoise_passes),
-            AoSettings::Cacao(s) => format!("{} blur passes", s.blur_pass_count),
-        }
-    }
-
     /// The names [`AoSettings::set`] takes for this technique.
     pub fn parameters(&self) -> &'static [&'static str] {
         match self {
