@@ -21,7 +21,8 @@
 //! * `reference` and `scene` (feature `harness`): CPU twins, ray-traced
 //!   ground truth, metrics, test scenes and the G-buffer pass, for tests
 //!   and tools; engines do not get them.
-//! * [`fs`]: file writes that either complete or leave the old file.
+//! * `fs` (public with feature `cli`): the one rule for reading and the one
+//!   for writing the files a user names, which the tools follow.
 //!
 //! ```no_run
 //! use vkao::ash::vk;
@@ -64,7 +65,12 @@ pub mod cli;
 pub mod conformance;
 mod error;
 pub mod exec;
+// The tools' read and write rules: public for them (feature `cli`), the
+// library's own otherwise; an engine writes its files itself.
+#[cfg(feature = "cli")]
 pub mod fs;
+#[cfg(not(feature = "cli"))]
+mod fs;
 pub mod gpu;
 pub mod graph;
 #[cfg(feature = "harness")]

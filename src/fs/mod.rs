@@ -23,6 +23,11 @@
 //! and syncs it, and only then renames it over the target, so readers see
 //! either the old file or the whole new one.
 
+// Without the tools (feature `cli`) the library writes through these rules
+// itself but reads no user-named input and checks no output folder; those
+// halves stay compiled so the rules' tests run in every build.
+#![cfg_attr(not(feature = "cli"), allow(dead_code, unused_imports))]
+
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
