@@ -378,22 +378,12 @@ pub(crate) fn gbuffer_pipeline(e: &Engine) -> Res<GBufferPipeline> {
     let (vs, fs) = (e.shader("gbuffer_vert")?, e.shader("gbuffer_frag")?);
     // Raw view-space normals, perspective, reversed-Z (forward is −z).
     use vkao::shader::interface::gbuffer_frag::spec;
-    let values: [(u32, [u8; 4]); 4] = [
-        (spec::ENCODING, 0u32.to_le_bytes()),
-        (spec::WORLD_SPACE, 0u32.to_le_bytes()),
-        (spec::ORTHOGRAPHIC, 0u32.to_le_bytes()),
-        (spec::FORWARD, (-1.0f32).to_le_bytes()),
-    ];
-    let spec_data: Vec<u8> = values.iter().flat_map(|(_, bytes)| *bytes).collect();
-    let entries: Vec<vk::SpecializationMapEntry> = values
-        .iter()
-        .zip(0u32..)
-        .map(|(&(id, _), i)| vk::SpecializationMapEntry {
-            constant_id: id,
-            offset: i * 4,
-            size: 4,
-        })
-        .collect();
+    let (entries, spec_data) = vkao::exec::SpecConstants::new()
+        .i32(spec::ENCODING, 0)
+        .bool(spec::WORLD_SPACE, false)
+        .bool(spec::ORTHOGRAPHIC, false)
+        .f32(spec::FORWARD, -1.0)
+        .map_entries_and_data();
     let spec = vk::SpecializationInfo::default()
         .map_entries(&entries)
         .data(&spec_data);

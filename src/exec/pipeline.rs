@@ -40,6 +40,23 @@ impl SpecConstants {
         self.0.insert(id, SpecValue::Bool(v));
         self
     }
+    /// The `VkSpecializationInfo` contents: one 4-byte entry per constant,
+    /// in id order, and the data they index. Any pipeline stage takes them,
+    /// compute or graphics.
+    pub fn map_entries_and_data(&self) -> (Vec<vk::SpecializationMapEntry>, Vec<u8>) {
+        let mut data = Vec::new();
+        let mut entries = Vec::new();
+        for (id, v) in self.values() {
+            entries.push(vk::SpecializationMapEntry {
+                constant_id: id,
+                offset: data.len() as u32,
+                size: 4,
+            });
+            data.extend_from_slice(&spec_bytes(v));
+        }
+        (entries, data)
+    }
+
     /// The values, ordered by id.
     pub fn values(&self) -> impl Iterator<Item = (u32, SpecValue)> + '_ {
         self.0.iter().map(|(k, v)| (*k, *v))
@@ -207,16 +224,7 @@ impl ComputePipeline {
         gpu.set_name(created.module, name);
         let entry = CString::new(reflection.entry_point.clone())
             .map_err(|_| shader_err("entry point name contains NUL".into()))?;
-        let mut data = Vec::new();
-        let mut entries = Vec::new();
-        for (id, v) in spec.values() {
-            entries.push(vk::SpecializationMapEntry {
-                constant_id: id,
-                offset: data.len() as u32,
-                size: 4,
-            });
-            data.extend_from_slice(&spec_bytes(v));
-        }
+        let (entries, data) = spec.map_entries_and_data();
         let spec_info = vk::SpecializationInfo::default()
             .map_entries(&entries)
             .data(&data);

@@ -5,6 +5,7 @@
 use super::Mesh;
 use crate::ao::{normal_encoding, Camera, NormalSpace};
 use crate::error::{Error, Result};
+use crate::exec::SpecConstants;
 use crate::gpu::Buffer;
 use crate::gpu::Gpu;
 use crate::graph::{Access, FrameGraph, ImageHandle, QueueClass};
@@ -234,23 +235,12 @@ impl GBufferPass {
             .map(|e| e.shader_mode())
             .unwrap_or(0);
         use crate::shader::interface::gbuffer_frag::spec;
-        let forward: f32 = if v.forward_negative { -1.0 } else { 1.0 };
-        let values: [(u32, [u8; 4]); 4] = [
-            (spec::ENCODING, (encoding as u32).to_le_bytes()),
-            (spec::WORLD_SPACE, (v.world as u32).to_le_bytes()),
-            (spec::ORTHOGRAPHIC, (v.ortho as u32).to_le_bytes()),
-            (spec::FORWARD, forward.to_le_bytes()),
-        ];
-        let spec_data: Vec<u8> = values.iter().flat_map(|(_, bytes)| *bytes).collect();
-        let entries: Vec<vk::SpecializationMapEntry> = values
-            .iter()
-            .zip(0u32..)
-            .map(|(&(id, _), i)| vk::SpecializationMapEntry {
-                constant_id: id,
-                offset: i * 4,
-                size: 4,
-            })
-            .collect();
+        let (entries, spec_data) = SpecConstants::new()
+            .i32(spec::ENCODING, encoding)
+            .bool(spec::WORLD_SPACE, v.world)
+            .bool(spec::ORTHOGRAPHIC, v.ortho)
+            .f32(spec::FORWARD, if v.forward_negative { -1.0 } else { 1.0 })
+            .map_entries_and_data();
         let spec = vk::SpecializationInfo::default()
             .map_entries(&entries)
             .data(&spec_data);
