@@ -223,7 +223,7 @@ impl Gtao {
         };
         let spec = main_spec(inputs, settings, slices as i32, steps, normal_mode);
         let pipe = self.pipelines.get(module, &spec)?;
-        let push = main_push(inputs, settings, w, h, 0, 1);
+        let push = main_push(inputs, settings, 0, 1);
         let noise = graph.import_shared(
             "gtao blue noise",
             &self.noise.image,
@@ -297,17 +297,15 @@ const GTAO_ADAPTIVE_LIMIT: f32 = crate::ao::cacao::ADAPTIVE_QUALITY_LIMIT;
 
 /// Push constants of glsl/gtao.comp (the same layout in every variant).
 /// `slice_index` / `cycle`: the temporal mode's slice of this frame and the
-/// number of slices it cycles through (0 / 1 for full-directional).
+/// number of slices it cycles through (0 / 1 for full-directional). The
+/// output size is not among them: the shader reads it off the depth texture.
 pub(crate) fn main_push(
     inputs: &AoInputs,
     s: &GtaoSettings,
-    w: u32,
-    h: u32,
     slice_index: u32,
     cycle: u32,
 ) -> iface::gtao::Push {
     let cam = &inputs.camera;
-    let _ = (w, h); // the shader takes the size from the depth texture
     let rows = cam.shader_rows();
     let (ox, oy) = Gtao::noise_offset(inputs.frame);
     iface::gtao::Push {

@@ -42,7 +42,7 @@ impl Gtao {
         };
         let spec = main_spec(inputs, settings, 1, steps, normal_mode);
         let pipe = self.pipelines.get(module, &spec)?;
-        let push = main_push(inputs, settings, w, h, inputs.frame % slices, slices);
+        let push = main_push(inputs, settings, inputs.frame % slices, slices);
         let noise = graph.import_shared(
             "gtao blue noise",
             &self.noise.image,

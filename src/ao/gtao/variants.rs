@@ -64,7 +64,7 @@ impl Gtao {
             );
         let pipe = self.pipelines.get(Module::GtaoAdaptive, &spec)?;
         // gtao's layout, which gtao_adaptive shares.
-        let push = main_push(inputs, settings, w, h, 0, 1);
+        let push = main_push(inputs, settings, 0, 1);
         let noise = graph.import_shared(
             "gtao blue noise",
             &self.noise.image,
