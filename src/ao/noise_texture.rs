@@ -47,6 +47,8 @@ pub const NOISE_SIZE: u32 = 64;
 #[derive(Debug)]
 pub(crate) struct BlueNoiseImage {
     pub image: Image,
+    /// Kept for the CPU twins only.
+    #[cfg(feature = "harness")]
     bytes: Vec<u8>,
 }
 
@@ -61,10 +63,15 @@ impl BlueNoiseImage {
             vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         )?;
         image.upload(&bytes, Access::Nothing, Access::ComputeSampledRead)?;
-        Ok(Self { image, bytes })
+        Ok(Self {
+            image,
+            #[cfg(feature = "harness")]
+            bytes,
+        })
     }
 
     /// The texture as the shaders read it.
+    #[cfg(feature = "harness")]
     pub fn texture(&self) -> NoiseTexture {
         NoiseTexture::from_rg8(NOISE_SIZE, &self.bytes)
     }

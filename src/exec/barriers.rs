@@ -24,10 +24,7 @@ pub(super) fn record_barriers(
         ) {
             (
                 BarrierTarget::Image {
-                    base_mip,
-                    mip_count,
-                    base_layer,
-                    layer_count,
+                    range,
                     old_layout,
                     new_layout,
                 },
@@ -45,10 +42,10 @@ pub(super) fn record_barriers(
                     .image(image)
                     .subresource_range(vk::ImageSubresourceRange {
                         aspect_mask: format_aspect(desc.format),
-                        base_mip_level: base_mip,
-                        level_count: mip_count,
-                        base_array_layer: base_layer,
-                        layer_count,
+                        base_mip_level: range.base_mip,
+                        level_count: range.mip_count,
+                        base_array_layer: range.base_layer,
+                        layer_count: range.layer_count,
                     }),
             ),
             (BarrierTarget::Buffer, Some(Physical::Buffer { buffer, .. })) => buffers.push(

@@ -42,6 +42,83 @@ fn allocate_bound(
     Ok(allocation)
 }
 
+/// What differs between giving memory to an image and to a buffer.
+trait WithMemory: vk::Handle + Copy {
+    const BIND_CALL: &'static str;
+    fn requirements(self, device: &ash::Device) -> vk::MemoryRequirements;
+    /// # Safety
+    /// `self` is a live object of `device` without memory.
+    unsafe fn bind(self, device: &ash::Device, a: &Allocation) -> ash::prelude::VkResult<()>;
+    /// # Safety
+    /// `self` is a live object of `device` no command uses.
+    unsafe fn destroy(self, device: &ash::Device);
+}
+
+impl WithMemory for vk::Image {
+    const BIND_CALL: &'static str = "vkBindImageMemory";
+    fn requirements(self, device: &ash::Device) -> vk::MemoryRequirements {
+        unsafe { device.get_image_memory_requirements(self) }
+    }
+    unsafe fn bind(self, device: &ash::Device, a: &Allocation) -> ash::prelude::VkResult<()> {
+        device.bind_image_memory(self, a.memory(), a.offset())
+    }
+    unsafe fn destroy(self, device: &ash::Device) {
+        device.destroy_image(self, None)
+    }
+}
+
+impl WithMemory for vk::Buffer {
+    const BIND_CALL: &'static str = "vkBindBufferMemory";
+    fn requirements(self, device: &ash::Device) -> vk::MemoryRequirements {
+        unsafe { device.get_buffer_memory_requirements(self) }
+    }
+    unsafe fn bind(self, device: &ash::Device, a: &Allocation) -> ash::prelude::VkResult<()> {
+        device.bind_buffer_memory(self, a.memory(), a.offset())
+    }
+    unsafe fn destroy(self, device: &ash::Device) {
+        device.destroy_buffer(self, None)
+    }
+}
+
+/// Gives a fresh `object` its own memory at `location` and its debug name;
+/// on failure the object is destroyed, so nothing leaks.
+fn with_memory<T: WithMemory>(
+    gpu: &Gpu,
+    name: &str,
+    object: T,
+    location: MemoryLocation,
+    linear: bool,
+) -> Result<(T, Allocation)> {
+    let device = gpu.device();
+    let requirements = object.requirements(device);
+    let bound = allocate_bound(gpu, name, requirements, location, linear, |a| {
+        unsafe { object.bind(device, a) }.map_err(|result| Error::Vulkan {
+            call: T::BIND_CALL,
+            result,
+        })
+    });
+    match bound {
+        Ok(allocation) => {
+            gpu.set_name(object, name);
+            Ok((object, allocation))
+        }
+        Err(e) => {
+            unsafe { object.destroy(device) };
+            Err(e)
+        }
+    }
+}
+
+/// Sharing mode and family list for an object used by `families`: one
+/// family (or none) is exclusive ownership.
+fn sharing(families: &[u32]) -> (vk::SharingMode, &[u32]) {
+    if families.len() > 1 {
+        (vk::SharingMode::CONCURRENT, families)
+    } else {
+        (vk::SharingMode::EXCLUSIVE, &[])
+    }
+}
+
 /// Creates an image and binds device memory to it.
 pub(crate) fn create_image(
     gpu: &Gpu,
@@ -51,6 +128,7 @@ pub(crate) fn create_image(
     concurrent_families: &[u32],
 ) -> Result<(vk::Image, Allocation)> {
     gpu.check_image(name, desc, usage)?;
+    let (sharing_mode, families) = sharing(concurrent_families);
     let info = vk::ImageCreateInfo::default()
         .image_type(desc.image_type())
         .format(desc.format)
@@ -60,47 +138,15 @@ pub(crate) fn create_image(
         .samples(vk::SampleCountFlags::TYPE_1)
         .tiling(vk::ImageTiling::OPTIMAL)
         .usage(usage)
-        .sharing_mode(if concurrent_families.len() > 1 {
-            vk::SharingMode::CONCURRENT
-        } else {
-            vk::SharingMode::EXCLUSIVE
-        })
-        .queue_family_indices(if concurrent_families.len() > 1 {
-            concurrent_families
-        } else {
-            &[]
-        })
+        .sharing_mode(sharing_mode)
+        .queue_family_indices(families)
         .initial_layout(vk::ImageLayout::UNDEFINED);
-    let device = gpu.device();
-    let image = unsafe { device.create_image(&info, None) }.map_err(|result| Error::Vulkan {
-        call: "vkCreateImage",
-        result,
-    })?;
-    let requirements = unsafe { device.get_image_memory_requirements(image) };
-    let bound = allocate_bound(
-        gpu,
-        name,
-        requirements,
-        MemoryLocation::GpuOnly,
-        false,
-        |a| unsafe {
-            device
-                .bind_image_memory(image, a.memory(), a.offset())
-                .map_err(|result| Error::Vulkan {
-                    call: "vkBindImageMemory",
-                    result,
-                })
-        },
-    );
-    let allocation = match bound {
-        Ok(a) => a,
-        Err(e) => {
-            unsafe { device.destroy_image(image, None) };
-            return Err(e);
-        }
-    };
-    gpu.set_name(image, name);
-    Ok((image, allocation))
+    let image =
+        unsafe { gpu.device().create_image(&info, None) }.map_err(|result| Error::Vulkan {
+            call: "vkCreateImage",
+            result,
+        })?;
+    with_memory(gpu, name, image, MemoryLocation::GpuOnly, false)
 }
 
 /// Creates a buffer with memory at `location`.
@@ -112,42 +158,18 @@ pub(crate) fn create_buffer(
     location: MemoryLocation,
     concurrent_families: &[u32],
 ) -> Result<(vk::Buffer, Allocation)> {
+    let (sharing_mode, families) = sharing(concurrent_families);
     let info = vk::BufferCreateInfo::default()
         .size(size.max(1))
         .usage(usage)
-        .sharing_mode(if concurrent_families.len() > 1 {
-            vk::SharingMode::CONCURRENT
-        } else {
-            vk::SharingMode::EXCLUSIVE
-        })
-        .queue_family_indices(if concurrent_families.len() > 1 {
-            concurrent_families
-        } else {
-            &[]
-        });
-    let device = gpu.device();
-    let buffer = unsafe { device.create_buffer(&info, None) }.map_err(|result| Error::Vulkan {
-        call: "vkCreateBuffer",
-        result,
-    })?;
-    let requirements = unsafe { device.get_buffer_memory_requirements(buffer) };
-    let bound = allocate_bound(gpu, name, requirements, location, true, |a| unsafe {
-        device
-            .bind_buffer_memory(buffer, a.memory(), a.offset())
-            .map_err(|result| Error::Vulkan {
-                call: "vkBindBufferMemory",
-                result,
-            })
-    });
-    let allocation = match bound {
-        Ok(a) => a,
-        Err(e) => {
-            unsafe { device.destroy_buffer(buffer, None) };
-            return Err(e);
-        }
-    };
-    gpu.set_name(buffer, name);
-    Ok((buffer, allocation))
+        .sharing_mode(sharing_mode)
+        .queue_family_indices(families);
+    let buffer =
+        unsafe { gpu.device().create_buffer(&info, None) }.map_err(|result| Error::Vulkan {
+            call: "vkCreateBuffer",
+            result,
+        })?;
+    with_memory(gpu, name, buffer, location, true)
 }
 
 /// A device-local image owned by the caller (through vkao's allocator).

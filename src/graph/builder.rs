@@ -134,49 +134,27 @@ impl<'a> FrameGraph<'a> {
     /// A graph-owned image; its memory comes from the executor's pool.
     pub fn create_image(&mut self, name: &str, desc: ImageDesc) -> ImageHandle {
         let index = self.push_resource(name, ResourceKind::Image(desc), Origin::Transient);
-        ImageHandle {
-            graph: self.id,
-            index,
-            version: 0,
-        }
+        ImageHandle::first(self.id, index)
     }
 
     /// A graph-owned buffer.
     pub fn create_buffer(&mut self, name: &str, desc: BufferDesc) -> BufferHandle {
         let index = self.push_resource(name, ResourceKind::Buffer(desc), Origin::Transient);
-        BufferHandle {
-            graph: self.id,
-            index,
-            version: 0,
-        }
+        BufferHandle::first(self.id, index)
     }
 
     /// An image the caller owns, in the state `image.current` describes.
     pub fn import_image(&mut self, name: &str, image: ImportedImage) -> ImageHandle {
-        let index = self.push_resource(
-            name,
-            ResourceKind::Image(image.desc),
-            Origin::ImportedImage(image),
-        );
-        ImageHandle {
-            graph: self.id,
-            index,
-            version: 0,
-        }
+        let kind = ResourceKind::Image(image.desc);
+        let index = self.push_resource(name, kind, Origin::ImportedImage(image));
+        ImageHandle::first(self.id, index)
     }
 
     /// A buffer the caller owns.
     pub fn import_buffer(&mut self, name: &str, buffer: ImportedBuffer) -> BufferHandle {
-        let index = self.push_resource(
-            name,
-            ResourceKind::Buffer(buffer.desc),
-            Origin::ImportedBuffer(buffer),
-        );
-        BufferHandle {
-            graph: self.id,
-            index,
-            version: 0,
-        }
+        let kind = ResourceKind::Buffer(buffer.desc);
+        let index = self.push_resource(name, kind, Origin::ImportedBuffer(buffer));
+        BufferHandle::first(self.id, index)
     }
 
     fn own_index(&mut self, graph: u64, index: u32, pass: &str) -> Option<usize> {
@@ -250,6 +228,20 @@ impl<'a> FrameGraph<'a> {
         self.resources
             .get(image.index as usize)
             .and_then(|r| r.image_desc().copied())
+    }
+
+    /// [`Self::image_desc`] for a node's input, named `what` in the error
+    /// a foreign handle gets.
+    pub(crate) fn input_desc(
+        &self,
+        image: ImageHandle,
+        what: &'static str,
+    ) -> crate::error::Result<ImageDesc> {
+        self.image_desc(image)
+            .ok_or(crate::error::Error::InvalidInput {
+                what,
+                problem: "not an image of this graph".into(),
+            })
     }
 
     /// Name of a declared resource, for messages.

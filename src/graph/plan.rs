@@ -2,7 +2,7 @@
 //! run, on which lane, with which barriers, which submissions wait on which,
 //! and which transients exist. It prints as text so it can be read in logs.
 
-use crate::base::{ImageDesc, QueueClass};
+use crate::base::{ImageDesc, QueueClass, Subresources};
 use ash::vk;
 use std::fmt;
 
@@ -22,14 +22,8 @@ pub struct Lane {
 pub enum BarrierTarget {
     /// A range of an image's subresources.
     Image {
-        /// First mip.
-        base_mip: u32,
-        /// Mip count.
-        mip_count: u32,
-        /// First layer.
-        base_layer: u32,
-        /// Layer count.
-        layer_count: u32,
+        /// The mips and layers, counts resolved (never `u32::MAX`).
+        range: Subresources,
         /// Layout before.
         old_layout: vk::ImageLayout,
         /// Layout after.
@@ -207,9 +201,14 @@ impl Barrier {
             .map(String::as_str)
             .unwrap_or("?");
         match self.target {
-            BarrierTarget::Image { base_mip, mip_count, base_layer, layer_count, old_layout, new_layout } => write!(
+            BarrierTarget::Image {
+                range: r,
+                old_layout,
+                new_layout,
+            } => write!(
                 f,
-                "      image '{name}' mips {base_mip}+{mip_count} layers {base_layer}+{layer_count}: {old_layout:?} -> {new_layout:?}"
+                "      image '{name}' mips {}+{} layers {}+{}: {old_layout:?} -> {new_layout:?}",
+                r.base_mip, r.mip_count, r.base_layer, r.layer_count
             )?,
             BarrierTarget::Buffer => write!(f, "      buffer '{name}'")?,
         }

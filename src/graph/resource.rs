@@ -8,43 +8,47 @@
 use crate::base::{Access, BufferDesc, ExportState, ImageDesc, ImportedBuffer, ImportedImage};
 use ash::vk;
 
-/// A versioned reference to an image of one frame graph.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct ImageHandle {
-    pub(crate) graph: u64,
-    pub(crate) index: u32,
-    pub(crate) version: u32,
+/// Defines a handle type: the two kinds differ only in what they name, and
+/// keeping them separate types stops a buffer being bound as an image.
+macro_rules! handle {
+    ($(#[$doc:meta])* $name:ident) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub struct $name {
+            pub(crate) graph: u64,
+            pub(crate) index: u32,
+            pub(crate) version: u32,
+        }
+
+        impl $name {
+            /// The first version of resource `index` of graph `graph`.
+            pub(crate) fn first(graph: u64, index: u32) -> Self {
+                Self {
+                    graph,
+                    index,
+                    version: 0,
+                }
+            }
+            /// Index of the resource in its graph (stable across versions).
+            pub fn index(self) -> u32 {
+                self.index
+            }
+            /// Version this handle refers to.
+            pub fn version(self) -> u32 {
+                self.version
+            }
+        }
+    };
 }
 
-/// A versioned reference to a buffer of one frame graph.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct BufferHandle {
-    pub(crate) graph: u64,
-    pub(crate) index: u32,
-    pub(crate) version: u32,
-}
-
-impl ImageHandle {
-    /// Index of the resource in its graph (stable across versions).
-    pub fn index(self) -> u32 {
-        self.index
-    }
-    /// Version this handle refers to.
-    pub fn version(self) -> u32 {
-        self.version
-    }
-}
-
-impl BufferHandle {
-    /// Index of the resource in its graph (stable across versions).
-    pub fn index(self) -> u32 {
-        self.index
-    }
-    /// Version this handle refers to.
-    pub fn version(self) -> u32 {
-        self.version
-    }
-}
+handle!(
+    /// A versioned reference to an image of one frame graph.
+    ImageHandle
+);
+handle!(
+    /// A versioned reference to a buffer of one frame graph.
+    BufferHandle
+);
 
 /// What kind of resource an index names.
 #[derive(Debug, Clone)]

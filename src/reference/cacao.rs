@@ -104,8 +104,7 @@ pub fn prepare(
 ) -> Layers {
     let (aw, ah) = (w.div_ceil(stride), h.div_ceil(stride));
     let (lw, lh) = (aw.div_ceil(2), ah.div_ceil(2));
-    let [rz, rw] = camera.linearize_rows();
-    let inv = (1.0 / w as f32, 1.0 / h as f32);
+    let view_z = super::PixelViewZ::new(camera, w, h);
     let mut mip0: [Vec<f32>; 4] = std::array::from_fn(|_| vec![f32::NAN; (lw * lh) as usize]);
     for l in computed_layers(layer_step) {
         for y in 0..lh as i32 {
@@ -116,17 +115,7 @@ pub fn prepare(
                     (ay * stride as i32).min(h as i32 - 1),
                 );
                 let d = depth[(py as u32 * w + px as u32) as usize];
-                let z = if camera.is_sky(d) {
-                    f32::INFINITY
-                } else {
-                    let ndc = Vec4::new(
-                        (px as f32 + 0.5) * inv.0 * 2.0 - 1.0,
-                        (py as f32 + 0.5) * inv.1 * 2.0 - 1.0,
-                        d,
-                        1.0,
-                    );
-                    camera.forward_sign() * rz.dot(ndc) / rw.dot(ndc)
-                };
+                let z = view_z.at(px as f32, py as f32, d);
                 mip0[l][(y as u32 * lw + x as u32) as usize] = f16_round(z);
             }
         }

@@ -40,23 +40,12 @@ pub fn prefilter(
     levels: u32,
     falloff: f32,
 ) -> Pyramid {
-    let [rz, rw] = camera.linearize_rows();
-    let inv = (1.0 / w as f32, 1.0 / h as f32);
+    let view_z = super::PixelViewZ::new(camera, w, h);
     let mut l0 = Vec::with_capacity((w * h) as usize);
     for y in 0..h {
         for x in 0..w {
             let d = depth[(y * w + x) as usize];
-            let z = if camera.is_sky(d) {
-                f32::INFINITY
-            } else {
-                let ndc = Vec4::new(
-                    (x as f32 + 0.5) * inv.0 * 2.0 - 1.0,
-                    (y as f32 + 0.5) * inv.1 * 2.0 - 1.0,
-                    d,
-                    1.0,
-                );
-                camera.forward_sign() * rz.dot(ndc) / rw.dot(ndc)
-            };
+            let z = view_z.at(x as f32, y as f32, d);
             l0.push(f16_round(z));
         }
     }

@@ -12,6 +12,7 @@ pub mod raytrace;
 pub mod ssao;
 
 pub use linearize::linearize_depth;
+pub(crate) use linearize::PixelViewZ;
 
 /// An IEEE half-float as f32, for reading back R16F / RGBA16F images.
 pub fn f16_to_f32(h: u16) -> f32 {

@@ -357,14 +357,8 @@ impl GBufferPass {
         normals: ImageHandle,
         space: NormalSpace,
     ) -> Result<(ImageHandle, ImageHandle)> {
-        let dd = graph.image_desc(depth).ok_or(Error::InvalidInput {
-            what: "depth image",
-            problem: "not an image of this graph".into(),
-        })?;
-        let nd = graph.image_desc(normals).ok_or(Error::InvalidInput {
-            what: "normal image",
-            problem: "not an image of this graph".into(),
-        })?;
+        let dd = graph.input_desc(depth, "depth image")?;
+        let nd = graph.input_desc(normals, "normal image")?;
         if !crate::graph::is_depth_format(dd.format) {
             return Err(Error::InvalidInput {
                 what: "depth image",

@@ -53,7 +53,7 @@ fn run(
     );
     let mips = gtao.add_prefilter(&mut g, &inputs, mips, s).unwrap();
     let raw = g.create_image("raw", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
-    let raw = gtao.add_main(&mut g, &inputs, s, mips, raw).unwrap();
+    let (raw, _) = gtao.add_main(&mut g, &inputs, s, mips, raw, None).unwrap();
     copy_out(&mut g, raw, &raw_rb);
     ex.execute(g).unwrap();
     // The plain chain too, for its output.

@@ -8,6 +8,7 @@ mod settings;
 pub(crate) use settings::ADAPTIVE_QUALITY_LIMIT;
 pub use settings::{CacaoQuality, CacaoSettings, CacaoShape};
 
+use crate::ao::camera::camera_push;
 use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::{half, Deinterleave, ImportanceMap};
 use crate::error::{Error, Result};
@@ -51,11 +52,13 @@ impl Cacao {
     }
 
     /// The shared de-interleave node this chain uses.
+    #[cfg(feature = "harness")]
     pub fn deinterleave(&self) -> &Deinterleave {
         &self.deinterleave
     }
 
     /// The shared importance-map node this chain uses.
+    #[cfg(feature = "harness")]
     pub fn importance(&self) -> &ImportanceMap {
         &self.importance
     }
@@ -73,7 +76,7 @@ impl Cacao {
 
     /// The whole chain, also returning the intermediate images (and, with
     /// `debug_taps` at the highest preset, the taps spent per texel).
-    pub fn add_inspectable(
+    pub(crate) fn add_inspectable(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
@@ -185,17 +188,15 @@ impl Cacao {
     }
 
     /// Depth MIP nodes, one pass per level.
-    pub fn add_mips(
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_mips(
         &self,
         graph: &mut FrameGraph<'_>,
         mut layers: ImageHandle,
         shape: CacaoShape,
         queue: QueueClass,
     ) -> Result<ImageHandle> {
-        let desc = graph.image_desc(layers).ok_or(Error::InvalidInput {
-            what: "layers",
-            problem: "not an image of this graph".into(),
-        })?;
+        let desc = graph.input_desc(layers, "layers")?;
         for m in 1..desc.mip_levels {
             let pipe = self
                 .pipelines
@@ -222,29 +223,19 @@ impl Cacao {
     /// Push constants of every cacao_ssao.comp variant (base and adaptive
     /// have the same layout).
     fn ssao_push(inputs: &AoInputs, s: &CacaoSettings, w: u32, h: u32) -> iface::cacao_ssao::Push {
-        let cam = &inputs.camera;
-        let rows = cam.shader_rows();
-        iface::cacao_ssao::Push {
-            camera_x: rows.camera_x,
+        camera_push!(iface::cacao_ssao::Push, &inputs.camera, {
             inv_full_width: 1.0 / w as f32,
-            camera_y: rows.camera_y,
             inv_full_height: 1.0 / h as f32,
-            camera_zw: rows.camera_zw,
-            world_to_view_x: rows.world_to_view[0],
             radius: s.radius,
-            world_to_view_y: rows.world_to_view[1],
             horizon_angle_threshold: s.horizon_angle_threshold,
-            world_to_view_z: rows.world_to_view[2],
             shadow_multiplier: s.shadow_strength(),
             shadow_power: s.shadow_power,
             shadow_clamp: s.shadow_clamp,
             fade_out_from: s.fade_out_from,
             fade_out_to: s.fade_out_to,
             detail_shadow_strength: s.detail_shadow_strength,
-            sky_depth: cam.sky_depth(),
-            forward: cam.forward_sign(),
             adaptive_limit: s.adaptive_quality_limit,
-        }
+        })
     }
 
     /// Specialization of every cacao_ssao.comp variant (same ids in each).
@@ -270,7 +261,8 @@ impl Cacao {
     }
 
     /// Base SSAO node over every computed layer.
-    pub fn add_ssao(
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_ssao(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
@@ -308,7 +300,8 @@ impl Cacao {
 
     /// Adaptive node: writes the refined occlusion into `out`.
     #[allow(clippy::too_many_arguments)]
-    pub fn add_adaptive(
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_adaptive(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
@@ -364,7 +357,8 @@ impl Cacao {
 
     /// One edge-aware blur pass over every computed layer.
     #[allow(clippy::too_many_arguments)]
-    pub fn add_blur(
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_blur(
         &self,
         graph: &mut FrameGraph<'_>,
         src: ImageHandle,
@@ -374,10 +368,7 @@ impl Cacao {
         queue: QueueClass,
         index: u32,
     ) -> Result<ImageHandle> {
-        let d = graph.image_desc(src).ok_or(Error::InvalidInput {
-            what: "AO layers",
-            problem: "not an image of this graph".into(),
-        })?;
+        let d = graph.input_desc(src, "AO layers")?;
         let pipe = self.pipelines.get(
             Module::CacaoBlur,
             &SpecConstants::new().i32(iface::cacao_blur::spec::LAYER_STEP, layer_step as i32),
@@ -395,7 +386,8 @@ impl Cacao {
 
     /// Apply node: re-interleave into the caller's output.
     #[allow(clippy::too_many_arguments)]
-    pub fn add_apply(
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_apply(
         &self,
         graph: &mut FrameGraph<'_>,
         ao: ImageHandle,
@@ -422,7 +414,7 @@ impl Cacao {
     /// Upsample node of the half-resolution mode: bilateral 5×5 from the
     /// half-resolution visibility to the full-resolution output.
     #[allow(clippy::too_many_arguments)]
-    pub fn add_upsample(
+    pub(crate) fn add_upsample(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,

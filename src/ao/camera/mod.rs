@@ -39,6 +39,50 @@ pub struct Camera {
     far: f32,
 }
 
+/// An AO shader's push block (a generated `Push`) with the members every
+/// such block opens with filled from the camera (the projection rows, the
+/// rows of the world-to-view normal matrix, the sky depth and the forward
+/// sign) and the technique's own members as given. A struct literal, so a
+/// member left out still fails to compile.
+macro_rules! camera_push {
+    ($push:path, $camera:expr, { $($member:ident: $value:expr),* $(,)? }) => {{
+        let camera: &$crate::ao::Camera = $camera;
+        let rows = camera.shader_rows();
+        $push {
+            camera_x: rows.camera_x,
+            camera_y: rows.camera_y,
+            camera_zw: rows.camera_zw,
+            world_to_view_x: rows.world_to_view[0],
+            world_to_view_y: rows.world_to_view[1],
+            world_to_view_z: rows.world_to_view[2],
+            sky_depth: camera.sky_depth(),
+            forward: camera.forward_sign(),
+            $($member: $value),*
+        }
+    }};
+}
+pub(crate) use camera_push;
+
+/// A depth-linearising shader's push block (glsl/common/linearize.glsl's
+/// members: the inverse projection's z and w rows, the inverse size of a
+/// `w`×`h` depth image, forward sign and sky depth) with the shader's own
+/// members as given.
+macro_rules! linearize_push {
+    ($push:path, $camera:expr, ($w:expr, $h:expr), { $($member:ident: $value:expr),* $(,)? }) => {{
+        let camera: &$crate::ao::Camera = $camera;
+        let [row_z, row_w] = camera.linearize_rows();
+        $push {
+            inv_row_z: row_z.to_array(),
+            inv_row_w: row_w.to_array(),
+            inv_size: [1.0 / $w as f32, 1.0 / $h as f32],
+            forward: camera.forward_sign(),
+            sky_depth: camera.sky_depth(),
+            $($member: $value),*
+        }
+    }};
+}
+pub(crate) use linearize_push;
+
 /// See [`Camera::shader_rows`].
 pub(crate) struct ShaderRows {
     pub camera_x: [f32; 3],

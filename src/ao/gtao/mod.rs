@@ -8,6 +8,7 @@ mod variants;
 
 pub use settings::{GtaoMode, GtaoQuality, GtaoSettings};
 
+use crate::ao::camera::{camera_push, linearize_push};
 use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::ImportanceMap;
 use crate::ao::NoiseKind;
@@ -107,12 +108,14 @@ impl Gtao {
     }
 
     /// The noise as the shader reads it.
+    #[cfg(feature = "harness")]
     pub fn noise_texture(&self) -> crate::ao::NoiseTexture {
         self.noise.texture()
     }
 
     /// Pixel offset into the noise for `frame`.
-    pub fn noise_offset(frame: u32) -> (u32, u32) {
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn noise_offset(frame: u32) -> (u32, u32) {
         super::noise_texture::noise_offset(frame)
     }
 
@@ -129,33 +132,24 @@ impl Gtao {
         let mips = pyramid(graph, w, h);
         let mips = self.add_prefilter(graph, inputs, mips, settings)?;
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
-        let raw = self.add_main(graph, inputs, settings, mips, raw)?;
+        let (raw, _) = self.add_main(graph, inputs, settings, mips, raw, None)?;
         self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))
     }
 
     /// Depth pyramid node(s): level 0 from hardware depth, then each level.
-    pub fn add_prefilter(
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_prefilter(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
         mut mips: ImageHandle,
         settings: &GtaoSettings,
     ) -> Result<ImageHandle> {
-        let desc = graph.image_desc(mips).ok_or(Error::InvalidInput {
-            what: "depth pyramid",
-            problem: "not an image of this graph".into(),
-        })?;
-        let cam = inputs.camera;
-        let [rz, rw] = cam.linearize_rows();
+        let desc = graph.input_desc(mips, "depth pyramid")?;
         let (w, h) = (desc.extent.width, desc.extent.height);
-        let push = iface::gtao_prefilter::Push {
-            inv_row_z: rz.to_array(),
-            inv_row_w: rw.to_array(),
-            inv_size: [1.0 / w as f32, 1.0 / h as f32],
-            forward: cam.forward_sign(),
-            sky_depth: cam.sky_depth(),
+        let push = linearize_push!(iface::gtao_prefilter::Push, &inputs.camera, (w, h), {
             falloff: settings.effective_radius() * settings.falloff_range,
-        };
+        });
         for level in 0..desc.mip_levels {
             let first = level == 0;
             let pipe = self.pipelines.get(
@@ -187,22 +181,10 @@ impl Gtao {
         Ok(mips)
     }
 
-    /// The horizon-search node.
-    pub fn add_main(
-        &self,
-        graph: &mut FrameGraph<'_>,
-        inputs: &AoInputs,
-        settings: &GtaoSettings,
-        mips: ImageHandle,
-        out: ImageHandle,
-    ) -> Result<ImageHandle> {
-        Ok(self
-            .add_main_with(graph, inputs, settings, mips, out, None)?
-            .0)
-    }
-
-    /// The horizon-search node, optionally also writing bent normals.
-    fn add_main_with(
+    /// The horizon-search node, writing bent normals too when given an
+    /// image for them.
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_main(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
@@ -305,27 +287,17 @@ pub(crate) fn main_push(
     slice_index: u32,
     cycle: u32,
 ) -> iface::gtao::Push {
-    let cam = &inputs.camera;
-    let rows = cam.shader_rows();
     let (ox, oy) = Gtao::noise_offset(inputs.frame);
-    iface::gtao::Push {
-        camera_x: rows.camera_x,
+    camera_push!(iface::gtao::Push, &inputs.camera, {
         radius: s.effective_radius(),
-        camera_y: rows.camera_y,
         falloff_range: s.falloff_range,
-        camera_zw: rows.camera_zw,
-        world_to_view_x: rows.world_to_view[0],
         sample_distribution_power: s.sample_distribution_power,
-        world_to_view_y: rows.world_to_view[1],
         thin_occluder_compensation: s.thin_occluder_compensation,
-        world_to_view_z: rows.world_to_view[2],
         final_value_power: s.final_value_power,
         depth_mip_sampling_offset: s.depth_mip_sampling_offset,
-        sky_depth: cam.sky_depth(),
-        forward: cam.forward_sign(),
         slices_per_cycle: cycle,
         noise_offset: [ox as i32, oy as i32],
-        slice_index,
+        slice_index: slice_index,
         adaptive_limit: GTAO_ADAPTIVE_LIMIT,
-    }
+    })
 }

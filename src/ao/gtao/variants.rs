@@ -39,7 +39,7 @@ impl Gtao {
             ..*settings
         };
         let base = graph.create_image("gtao base", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
-        let base = self.add_main(graph, inputs, &base_settings, mips, base)?;
+        let (base, _) = self.add_main(graph, inputs, &base_settings, mips, base, None)?;
         let (imp, counter) = self.importance.add_importance_sized(
             graph,
             base,
@@ -94,10 +94,7 @@ impl Gtao {
     ) -> Result<(ImageHandle, ImageHandle)> {
         settings.validate()?;
         let checked = inputs.check(graph)?;
-        let bd = graph.image_desc(bent).ok_or(Error::InvalidInput {
-            what: "bent normal image",
-            problem: "not an image of this graph".into(),
-        })?;
+        let bd = graph.input_desc(bent, "bent normal image")?;
         if bd.format != vk::Format::R8G8B8A8_UNORM
             || (bd.extent.width, bd.extent.height) != (checked.width, checked.height)
         {
@@ -113,7 +110,7 @@ impl Gtao {
         let mips = pyramid(graph, w, h);
         let mips = self.add_prefilter(graph, inputs, mips, settings)?;
         let raw = graph.create_image("gtao ao", ImageDesc::new_2d(w, h, vk::Format::R8G8_UNORM));
-        let (raw, bent) = self.add_main_with(graph, inputs, settings, mips, raw, Some(bent))?;
+        let (raw, bent) = self.add_main(graph, inputs, settings, mips, raw, Some(bent))?;
         let out = self.add_denoise(graph, inputs, settings, raw, checked.output_format, (w, h))?;
         Ok((out, bent.unwrap_or(raw)))
     }

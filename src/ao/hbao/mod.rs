@@ -4,16 +4,18 @@ mod settings;
 
 pub use settings::{HbaoQuality, HbaoSettings};
 
-use crate::ao::inputs::{AoInputs, NormalSpace};
+use crate::ao::camera::camera_push;
+use crate::ao::inputs::{AoInputs, CheckedInputs, NormalSpace};
 use crate::ao::shared::Deinterleave;
 use crate::error::Result;
-use crate::exec::{PipelineSet, SpecConstants};
+use crate::exec::{ComputePipeline, PipelineSet, SpecConstants};
 use crate::gpu::Gpu;
 use crate::graph::{FrameGraph, ImageDesc, ImageHandle, Subresources};
 use crate::shader::interface as iface;
 use crate::shader::interface::OutputFormat;
 use crate::shader::Module;
 use ash::vk;
+use std::sync::Arc;
 
 /// The HBAO nodes and their pipelines.
 #[derive(Debug)]
@@ -94,16 +96,7 @@ impl Hbao {
             "hbao ao layers",
             ImageDesc::new_2d(lw, lh, vk::Format::R8_UNORM).with_layers(4),
         );
-        let normal_mode = checked.normal_mode(s.normal_quality);
-        let module = if inputs.normals.is_some() {
-            Module::HbaoLayeredNormals
-        } else {
-            Module::HbaoLayered
-        };
-        let pipe = self
-            .pipelines
-            .get(module, &Self::spec(inputs, s, normal_mode))?;
-        let push = Self::push(inputs, s, w, h);
+        let (pipe, push) = self.horizon(inputs, &checked, s, true)?;
         let mut p = graph.add_pass("hbao layered", inputs.queue);
         p.sampled(iface::hbao::binding::LAYERS, layers)
             .sampled(iface::hbao::binding::DEPTH_TEX, inputs.depth);
@@ -218,31 +211,44 @@ impl Hbao {
             )
     }
 
+    /// The horizon pass's pipeline (the de-interleaved variant when
+    /// `layered`) and push constants.
+    fn horizon(
+        &self,
+        inputs: &AoInputs,
+        checked: &CheckedInputs,
+        s: &HbaoSettings,
+        layered: bool,
+    ) -> Result<(Arc<ComputePipeline>, iface::hbao::Push)> {
+        let module = match (layered, inputs.normals.is_some()) {
+            (false, false) => Module::Hbao,
+            (false, true) => Module::HbaoNormals,
+            (true, false) => Module::HbaoLayered,
+            (true, true) => Module::HbaoLayeredNormals,
+        };
+        let normal_mode = checked.normal_mode(s.normal_quality);
+        let pipe = self
+            .pipelines
+            .get(module, &Self::spec(inputs, s, normal_mode))?;
+        Ok((pipe, Self::push(inputs, s, checked.width, checked.height)))
+    }
+
     /// Push constants of every hbao.comp variant (same layout in each).
     fn push(inputs: &AoInputs, s: &HbaoSettings, w: u32, h: u32) -> iface::hbao::Push {
-        let cam = &inputs.camera;
-        let rows = cam.shader_rows();
-        iface::hbao::Push {
-            camera_x: rows.camera_x,
+        camera_push!(iface::hbao::Push, &inputs.camera, {
             inv_width: 1.0 / w as f32,
-            camera_y: rows.camera_y,
             inv_height: 1.0 / h as f32,
-            camera_zw: rows.camera_zw,
-            world_to_view_x: rows.world_to_view[0],
             radius: s.radius,
-            world_to_view_y: rows.world_to_view[1],
             angle_bias: s.angle_bias,
-            world_to_view_z: rows.world_to_view[2],
             strength: s.strength,
-            sky_depth: cam.sky_depth(),
-            forward: cam.forward_sign(),
-        }
+        })
     }
 
     /// The horizon pass: occlusion and view distance into `out`
     /// ([`HBAO_RAW_FORMAT`]: red occlusion, green the pixel's view distance,
     /// infinite for sky), what the blur reads.
-    pub fn add_main(
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_main(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
@@ -251,16 +257,7 @@ impl Hbao {
     ) -> Result<ImageHandle> {
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
-        let normal_mode = checked.normal_mode(s.normal_quality);
-        let module = if inputs.normals.is_some() {
-            Module::HbaoNormals
-        } else {
-            Module::Hbao
-        };
-        let pipe = self
-            .pipelines
-            .get(module, &Self::spec(inputs, s, normal_mode))?;
-        let push = Self::push(inputs, s, w, h);
+        let (pipe, push) = self.horizon(inputs, &checked, s, false)?;
         let mut p = graph.add_pass("hbao", inputs.queue);
         p.sampled(iface::hbao::binding::DEPTH_TEX, inputs.depth);
         if let Some(n) = inputs.normals {

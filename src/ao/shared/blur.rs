@@ -90,10 +90,7 @@ pub(crate) fn add_blur(
     output_format: OutputFormat,
     queue: QueueClass,
 ) -> Result<ImageHandle> {
-    let d = graph.image_desc(raw).ok_or(Error::InvalidInput {
-        what: "AO image",
-        problem: "not an image of this graph".into(),
-    })?;
+    let d = graph.input_desc(raw, "AO image")?;
     let size = (d.extent.width, d.extent.height);
     let output_module = crate::ao::output_variant(Module::BlurPacked, output_format)?;
     let temp = |g: &mut FrameGraph<'_>, name: &str| {

@@ -25,7 +25,8 @@ impl ImportanceMap {
     }
 
     /// Importance map node and its two blurs; returns (importance, load counter).
-    pub fn add_importance(
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_importance(
         &self,
         graph: &mut FrameGraph<'_>,
         ao: ImageHandle,
@@ -45,7 +46,7 @@ impl ImportanceMap {
     /// The importance nodes for a map of `(iw, ih)` texels, each covering
     /// 4×4 texels of every computed layer of `ao` (a one-layer image works:
     /// GTAO's adaptive preset uses 4×4 pixel blocks of its base pass).
-    pub fn add_importance_sized(
+    pub(crate) fn add_importance_sized(
         &self,
         graph: &mut FrameGraph<'_>,
         ao: ImageHandle,

@@ -8,8 +8,9 @@
 //! requires the whole view to be in the declared layout. Layers 1 and 2
 //! keep their contents (only their layout changes).
 
+use crate::ao::camera::linearize_push;
 use crate::ao::inputs::AoInputs;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::gpu::Gpu;
 use crate::graph::{FrameGraph, ImageHandle, QueueClass, Subresources};
@@ -37,7 +38,8 @@ impl Deinterleave {
 
     /// De-interleave node: hardware depth into `layers` (R16F, 4 layers,
     /// half size). `layer_step` 3 writes only layers 0 and 3.
-    pub fn add_prepare(
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_prepare(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
@@ -49,7 +51,7 @@ impl Deinterleave {
     }
 
     /// De-interleave of every `stride`-th pixel (2: the half-resolution mode).
-    pub fn add_prepare_strided(
+    pub(crate) fn add_prepare_strided(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
@@ -58,25 +60,15 @@ impl Deinterleave {
         stride: u32,
         queue: QueueClass,
     ) -> Result<ImageHandle> {
-        let d = graph.image_desc(inputs.depth).ok_or(Error::InvalidInput {
-            what: "depth image",
-            problem: "not an image of this graph".into(),
-        })?;
+        let d = graph.input_desc(inputs.depth, "depth image")?;
         let (w, h) = (d.extent.width, d.extent.height);
         let pipe = self
             .pipelines
             .get(Module::CacaoPrepare, &SpecConstants::new())?;
-        let cam = inputs.camera;
-        let [rz, rw] = cam.linearize_rows();
-        let push = iface::cacao_prepare::Push {
-            inv_row_z: rz.to_array(),
-            inv_row_w: rw.to_array(),
-            inv_size: [1.0 / w as f32, 1.0 / h as f32],
-            forward: cam.forward_sign(),
-            sky_depth: cam.sky_depth(),
+        let push = linearize_push!(iface::cacao_prepare::Push, &inputs.camera, (w, h), {
             layer_step: layer_step as i32,
             stride: stride as i32,
-        };
+        });
         let count = 4u32.div_ceil(layer_step);
         let groups = pipe.groups_for(half(w.div_ceil(stride)), half(h.div_ceil(stride)), 1);
         let mut p = graph.add_pass("cacao prepare depth", queue);
@@ -94,6 +86,7 @@ impl Deinterleave {
 
     /// Re-interleaves a layered R16F image into `output` (R16F, full size)
     /// without filtering: the exact inverse of the de-interleave.
+    #[cfg(feature = "harness")]
     pub fn add_interleave(
         &self,
         graph: &mut FrameGraph<'_>,
@@ -106,7 +99,7 @@ impl Deinterleave {
 
     /// Re-interleave with `module`: `cacao_interleave` (R16F) or
     /// `cacao_interleave_r8` (R8 layers, e.g. HBAO's cache-aware variant).
-    pub fn add_interleave_module(
+    pub(crate) fn add_interleave_module(
         &self,
         graph: &mut FrameGraph<'_>,
         layers: ImageHandle,
@@ -114,10 +107,7 @@ impl Deinterleave {
         module: Module,
         queue: QueueClass,
     ) -> Result<ImageHandle> {
-        let d = graph.image_desc(output).ok_or(Error::InvalidInput {
-            what: "output",
-            problem: "not an image of this graph".into(),
-        })?;
+        let d = graph.input_desc(output, "output")?;
         let pipe = self.pipelines.get(module, &SpecConstants::new())?;
         // Both variants of cacao_interleave.comp have the same slots.
         let mut p = graph.add_pass("cacao interleave", queue);

@@ -1,6 +1,7 @@
 //! The linearize node: hardware depth (D32, D24S8, D16 or an R32F copy) to
 //! view-space distance along the view axis, R32F or R16F. Sky gets +∞.
 
+use crate::ao::camera::linearize_push;
 use crate::ao::Camera;
 use crate::error::{Error, Result};
 use crate::exec::{PipelineSet, SpecConstants};
@@ -62,24 +63,13 @@ impl Linearize {
                 })
             }
         };
-        let desc = graph.image_desc(depth).ok_or_else(|| Error::InvalidInput {
-            what: "depth handle",
-            problem: "it does not name an image of this graph".into(),
-        })?;
+        let desc = graph.input_desc(depth, "depth handle")?;
         if !DEPTH_INPUT_FORMATS.contains(&desc.format) {
             return Err(Error::InvalidInput { what: "depth format", problem: format!("{:?} cannot be linearized; give D32_SFLOAT, D24_UNORM_S8_UINT, D16_UNORM or an R32_SFLOAT copy", desc.format) });
         }
         let (w, h) = (desc.extent.width, desc.extent.height);
         let out = graph.create_image("linear depth", ImageDesc::new_2d(w, h, format));
-        let [row_z, row_w] = camera.linearize_rows();
-        // Both variants of linearize.comp share linearize_r32f's interface.
-        let push = iface::linearize::Push {
-            inv_row_z: row_z.to_array(),
-            inv_row_w: row_w.to_array(),
-            inv_size: [1.0 / w.max(1) as f32, 1.0 / h.max(1) as f32],
-            forward: camera.forward_sign(),
-            sky_depth: camera.sky_depth(),
-        };
+        let push = linearize_push!(iface::linearize::Push, camera, (w.max(1), h.max(1)), {});
         let mut pass = graph.add_pass("linearize depth", queue);
         pass.sampled(iface::linearize::binding::DEPTH_IN, depth);
         let out = pass.storage(iface::linearize::binding::LINEAR_OUT, out);

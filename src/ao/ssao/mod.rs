@@ -6,9 +6,10 @@ mod settings;
 
 pub use settings::{SsaoQuality, SsaoSettings};
 
+use crate::ao::camera::camera_push;
 use crate::ao::inputs::{AoInputs, NormalSpace};
 use crate::ao::shared::add_blur;
-use crate::ao::{NoiseKind, NoiseTexture};
+use crate::ao::NoiseKind;
 use crate::error::Result;
 use crate::exec::{PipelineSet, SpecConstants};
 use crate::gpu::Gpu;
@@ -37,13 +38,15 @@ impl Ssao {
     }
 
     /// The noise texture as the shader reads it (for the CPU reference).
-    pub fn noise_texture(&self) -> NoiseTexture {
+    #[cfg(feature = "harness")]
+    pub fn noise_texture(&self) -> crate::ao::NoiseTexture {
         self.noise.texture()
     }
 
     /// Pixel offset into the noise for `frame` (R2 sequence, so successive
     /// frames see well-spread rotations).
-    pub fn noise_offset(frame: u32) -> (u32, u32) {
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn noise_offset(frame: u32) -> (u32, u32) {
         super::noise_texture::noise_offset(frame)
     }
 
@@ -78,25 +81,16 @@ impl Ssao {
             .bool(iface::ssao::spec::ORTHOGRAPHIC, cam.is_orthographic());
         let pipe = self.pipelines.get(module, &spec)?;
 
-        let rows = cam.shader_rows();
         let (ox, oy) = Self::noise_offset(inputs.frame);
-        let push = iface::ssao::Push {
-            camera_x: rows.camera_x,
+        let push = camera_push!(iface::ssao::Push, cam, {
             inv_width: 1.0 / w as f32,
-            camera_y: rows.camera_y,
             inv_height: 1.0 / h as f32,
-            camera_zw: rows.camera_zw,
-            world_to_view_x: rows.world_to_view[0],
             radius: settings.radius,
-            world_to_view_y: rows.world_to_view[1],
             intensity: settings.intensity,
-            world_to_view_z: rows.world_to_view[2],
             falloff_distance: settings.falloff_distance,
             noise_offset: [ox as i32, oy as i32],
             contrast: settings.contrast,
-            sky_depth: cam.sky_depth(),
-            forward: cam.forward_sign(),
-        };
+        });
 
         let noise = graph.import_shared(
             "ssao blue noise",

@@ -102,7 +102,7 @@ pub(super) fn gtao(gpu: &Gpu) -> Vec<Comparison> {
         let mips = gtao.add_prefilter(&mut g, &inputs, mips, &s).unwrap();
         let mips_rb = grab(gpu, &mut g, mips);
         let raw = g.create_image("raw", ImageDesc::new_2d(W, H, vk::Format::R8G8_UNORM));
-        let raw = gtao.add_main(&mut g, &inputs, &s, mips, raw).unwrap();
+        let (raw, _) = gtao.add_main(&mut g, &inputs, &s, mips, raw, None).unwrap();
         let raw_rb = grab(gpu, &mut g, raw);
         let o = gtao.add(&mut g, &inputs, &s).unwrap();
         export_for_readback(&mut g, o);

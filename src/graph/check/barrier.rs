@@ -72,15 +72,18 @@ pub(super) fn apply_barrier(
     let (indices, old, new): (Vec<usize>, _, _) = match (b.target, res.image_desc()) {
         (
             BarrierTarget::Image {
-                base_mip,
-                mip_count,
-                base_layer,
-                layer_count,
+                range,
                 old_layout,
                 new_layout,
             },
             Some(d),
         ) => {
+            let Subresources {
+                base_mip,
+                mip_count,
+                base_layer,
+                layer_count,
+            } = range;
             if base_mip + mip_count > d.mip_levels
                 || base_layer + layer_count > d.array_layers
                 || mip_count == 0

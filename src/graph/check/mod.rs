@@ -11,8 +11,8 @@
 use super::builder::FrameGraph;
 use super::plan::{Barrier, BarrierTarget, Plan, Transient};
 use super::resource::ResourceKind;
-use crate::base::Access;
 use crate::base::COMPUTE_QUEUE_STAGES;
+use crate::base::{Access, Subresources};
 use ash::vk;
 use std::collections::{BTreeMap, BTreeSet};
 

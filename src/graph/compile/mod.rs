@@ -11,7 +11,7 @@ use super::plan::{Barrier, BarrierTarget, Lane, Plan, PlannedPass, Submission, T
 use super::resource::{Origin, ResourceDecl, ResourceKind};
 use crate::base::COMPUTE_QUEUE_STAGES;
 use crate::base::{is_depth_format, is_storage_format};
-use crate::base::{Access, AccessInfo, QueueClass, QueueSetup};
+use crate::base::{Access, AccessInfo, QueueClass, QueueSetup, Subresources};
 use crate::error::GraphError;
 use ash::vk;
 use std::collections::btree_map::Entry;
@@ -154,10 +154,12 @@ impl PendingBarriers {
                     resource: r,
                     target: if is_image {
                         BarrierTarget::Image {
-                            base_mip: m0,
-                            mip_count: m1 - m0,
-                            base_layer: l0,
-                            layer_count: l1 - l0,
+                            range: Subresources {
+                                base_mip: m0,
+                                mip_count: m1 - m0,
+                                base_layer: l0,
+                                layer_count: l1 - l0,
+                            },
                             old_layout: s.old_layout,
                             new_layout: s.new_layout,
                         }

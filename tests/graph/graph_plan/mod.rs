@@ -172,17 +172,14 @@ fn barriers_on(plan: &Plan, image: ImageHandle) -> Vec<&Barrier> {
 fn image_target(b: &Barrier) -> (u32, u32, u32, u32, L, L) {
     match b.target {
         BarrierTarget::Image {
-            base_mip,
-            mip_count,
-            base_layer,
-            layer_count,
+            range: r,
             old_layout,
             new_layout,
         } => (
-            base_mip,
-            mip_count,
-            base_layer,
-            layer_count,
+            r.base_mip,
+            r.mip_count,
+            r.base_layer,
+            r.layer_count,
             old_layout,
             new_layout,
         ),
