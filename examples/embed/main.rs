@@ -156,7 +156,7 @@ fn frames(e: &Engine, args: &Args) -> Res<()> {
     let light = lighting_pipeline(e, &normals, &ao, &lit)?;
 
     // The engine's camera: reversed-Z perspective, y down.
-    let view = glam::Mat4::look_at_rh(scene.camera.eye, scene.camera.target, glam::Vec3::Y);
+    let view = scene.camera.view();
     let mut proj = glam::Mat4::perspective_rh(
         scene.camera.fov_y_degrees.to_radians(),
         W as f32 / H as f32,

@@ -272,3 +272,38 @@ pub fn device_slug(gpu: &Gpu) -> String {
         .join("-")
         .to_lowercase()
 }
+
+/// The camera conventions an engine may hand vkao, all y-flipped for
+/// Vulkan: standard, reversed-Z and both with an infinite far plane, then
+/// orthographic and reversed orthographic (a 6-wide view at unit aspect).
+pub fn camera_conventions(aspect: f32) -> Vec<(&'static str, glam::Mat4)> {
+    use glam::Mat4;
+    let flip = |mut p: Mat4| {
+        p.y_axis.y = -p.y_axis.y;
+        p
+    };
+    let (hw, hh) = (3.0, 3.0 / aspect);
+    vec![
+        ("standard", Mat4::perspective_rh(1.0, aspect, 0.1, 60.0)),
+        ("reversed-z", Mat4::perspective_rh(1.0, aspect, 60.0, 0.1)),
+        (
+            "infinite far",
+            Mat4::perspective_infinite_rh(1.0, aspect, 0.1),
+        ),
+        (
+            "reversed infinite",
+            Mat4::perspective_infinite_reverse_rh(1.0, aspect, 0.1),
+        ),
+        (
+            "orthographic",
+            Mat4::orthographic_rh(-hw, hw, -hh, hh, 0.1, 60.0),
+        ),
+        (
+            "reversed orthographic",
+            Mat4::orthographic_rh(-hw, hw, -hh, hh, 60.0, 0.1),
+        ),
+    ]
+    .into_iter()
+    .map(|(name, p)| (name, flip(p)))
+    .collect()
+}

@@ -342,6 +342,18 @@ impl<'a> PassBuilder<'_, 'a> {
         new_version
     }
 
+    /// Records that `access` does not fit the call it was passed to.
+    fn bad_access(&mut self, resource: u32, access: Access, problem: &'static str) {
+        let pass = self.graph.passes[self.pass].name.clone();
+        let resource = self.graph.resource_name(resource).unwrap_or("?").to_owned();
+        self.graph.errors.push(GraphError::BadAccess {
+            pass,
+            resource,
+            access,
+            problem,
+        });
+    }
+
     /// Declares a read of every subresource of `image`.
     pub fn read(&mut self, image: ImageHandle, access: Access) -> &mut Self {
         self.read_range(image, access, Subresources::ALL)
@@ -355,18 +367,11 @@ impl<'a> PassBuilder<'_, 'a> {
         range: Subresources,
     ) -> &mut Self {
         if access.writes() {
-            let name = self.graph.passes[self.pass].name.clone();
-            let resource = self
-                .graph
-                .resource_name(image.index)
-                .unwrap_or("?")
-                .to_owned();
-            self.graph.errors.push(GraphError::BadAccess {
-                pass: name,
-                resource,
+            self.bad_access(
+                image.index,
                 access,
-                problem: "a write access was passed to read(); use write()",
-            });
+                "a write access was passed to read(); use write()",
+            );
             return self;
         }
         self.declare(image.graph, image.index, image.version, access, range, true);
@@ -389,18 +394,11 @@ impl<'a> PassBuilder<'_, 'a> {
         range: Subresources,
     ) -> ImageHandle {
         if !access.writes() {
-            let name = self.graph.passes[self.pass].name.clone();
-            let resource = self
-                .graph
-                .resource_name(image.index)
-                .unwrap_or("?")
-                .to_owned();
-            self.graph.errors.push(GraphError::BadAccess {
-                pass: name,
-                resource,
+            self.bad_access(
+                image.index,
                 access,
-                problem: "a read-only access was passed to write(); use read()",
-            });
+                "a read-only access was passed to write(); use read()",
+            );
             return image;
         }
         let version = self.declare(image.graph, image.index, image.version, access, range, true);
@@ -410,18 +408,11 @@ impl<'a> PassBuilder<'_, 'a> {
     /// Declares a read of a buffer.
     pub fn read_buffer(&mut self, buffer: BufferHandle, access: Access) -> &mut Self {
         if access.writes() {
-            let name = self.graph.passes[self.pass].name.clone();
-            let resource = self
-                .graph
-                .resource_name(buffer.index)
-                .unwrap_or("?")
-                .to_owned();
-            self.graph.errors.push(GraphError::BadAccess {
-                pass: name,
-                resource,
+            self.bad_access(
+                buffer.index,
                 access,
-                problem: "a write access was passed to read_buffer(); use write_buffer()",
-            });
+                "a write access was passed to read_buffer(); use write_buffer()",
+            );
             return self;
         }
         self.declare(
@@ -439,18 +430,11 @@ impl<'a> PassBuilder<'_, 'a> {
     #[must_use = "later passes must use the returned version; the old handle names the contents before this write"]
     pub fn write_buffer(&mut self, buffer: BufferHandle, access: Access) -> BufferHandle {
         if !access.writes() {
-            let name = self.graph.passes[self.pass].name.clone();
-            let resource = self
-                .graph
-                .resource_name(buffer.index)
-                .unwrap_or("?")
-                .to_owned();
-            self.graph.errors.push(GraphError::BadAccess {
-                pass: name,
-                resource,
+            self.bad_access(
+                buffer.index,
                 access,
-                problem: "a read-only access was passed to write_buffer(); use read_buffer()",
-            });
+                "a read-only access was passed to write_buffer(); use read_buffer()",
+            );
             return buffer;
         }
         let version = self.declare(

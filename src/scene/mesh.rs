@@ -33,6 +33,23 @@ impl Mesh {
         Self::default()
     }
 
+    /// A square of side 2·half centred at `c`, spanned by unit axes `u`
+    /// and `v`, facing `u × v`: the closed-form test scenes' building block.
+    pub fn quad(c: Vec3, u: Vec3, v: Vec3, half: f32) -> Self {
+        let n = u.cross(v).normalize();
+        let p = [
+            c - u * half - v * half,
+            c + u * half - v * half,
+            c + u * half + v * half,
+            c - u * half + v * half,
+        ];
+        Self {
+            positions: p.iter().map(|x| x.to_array()).collect(),
+            normals: vec![n.to_array(); 4],
+            indices: vec![0, 1, 2, 0, 2, 3],
+        }
+    }
+
     /// Appends `other`'s vertices and triangles; its indices are offset so
     /// they keep naming its own vertices.
     pub fn append(&mut self, other: &Mesh) {
@@ -344,6 +361,16 @@ pub struct SceneCamera {
 }
 
 impl SceneCamera {
+    /// The world-to-view matrix (right-handed, y up).
+    pub fn view(&self) -> Mat4 {
+        Mat4::look_at_rh(self.eye, self.target, Vec3::Y)
+    }
+
+    /// An AO camera seeing the scene from here through `projection`.
+    pub fn with_projection(&self, projection: Mat4) -> Result<crate::ao::Camera> {
+        crate::ao::Camera::from_projection(projection)?.with_view(self.view())
+    }
+
     /// A camera above and in front (+z) of the box `min`..`max` that fits its
     /// bounding sphere in a 60° view; near and far scale with the box, so the
     /// depth range suits meshes of any size.

@@ -39,20 +39,61 @@ pub fn r32f_output(gpu: &Gpu, name: &str, w: u32, h: u32) -> Image {
     .expect("create output")
 }
 
-/// A square of side 2·half centred at `c` spanned by unit axes `u`, `v`.
-pub fn quad(c: glam::Vec3, u: glam::Vec3, v: glam::Vec3, half: f32) -> vkao::scene::Mesh {
-    let n = u.cross(v).normalize();
-    let p = [
-        c - u * half - v * half,
-        c + u * half - v * half,
-        c + u * half + v * half,
-        c - u * half + v * half,
-    ];
-    vkao::scene::Mesh {
-        positions: p.iter().map(|x| x.to_array()).collect(),
-        normals: vec![n.to_array(); 4],
-        indices: vec![0, 1, 2, 0, 2, 3],
-    }
+/// A storage image a test writes a result to and reads back.
+pub fn readback_target(gpu: &Gpu, name: &str, w: u32, h: u32, format: vk::Format) -> Image {
+    Image::new(
+        gpu,
+        name,
+        ImageDesc::new_2d(w, h, format),
+        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
+    )
+    .expect("create readback target")
+}
+
+/// Leaves `image` in TRANSFER_SRC on the graphics family, where
+/// `Image::download` reads it, whichever lane wrote it.
+pub fn export_to_graphics(
+    g: &mut vkao::graph::FrameGraph<'_>,
+    image: vkao::graph::ImageHandle,
+    gpu: &Gpu,
+) {
+    g.export_image(
+        image,
+        vkao::graph::ExportState {
+            access: vkao::graph::Access::TransferSrc,
+            queue_family: Some(gpu.graphics_queue().family),
+        },
+    );
+}
+
+/// Runs one frame of a whole chain, `add`, from `depth` into `out` on `ex`
+/// and waits for it; `out` is left where `Image::download` reads it.
+pub fn execute_chain(
+    ex: &mut vkao::exec::GraphExecutor,
+    gpu: &Gpu,
+    (depth, out): (&Image, &Image),
+    camera: vkao::ao::Camera,
+    add: impl FnOnce(
+        &mut vkao::graph::FrameGraph<'_>,
+        &vkao::ao::AoInputs,
+    ) -> vkao::Result<vkao::graph::ImageHandle>,
+) {
+    let mut g = vkao::graph::FrameGraph::new();
+    let inputs = depth_only_inputs(&mut g, depth, out, camera, 0);
+    let o = add(&mut g, &inputs).expect("add the chain");
+    export_to_graphics(&mut g, o, gpu);
+    ex.execute(g).expect("execute");
+    ex.wait_idle().expect("wait");
+}
+
+/// An 8-bit image's texels as values in 0..=1, read back from TRANSFER_SRC.
+pub fn unorm8_values(image: &Image) -> Vec<f32> {
+    image
+        .download(vkao::graph::Access::TransferSrc)
+        .expect("download")
+        .iter()
+        .map(|&b| b as f32 / 255.0)
+        .collect()
 }
 
 /// Hardware depth of a mesh scene through `camera`, from the tracer's primary hits.
@@ -92,13 +133,7 @@ pub const NAMES: [vkao::ao::Technique; 4] = vkao::ao::Technique::ALL;
 /// An R16F storage image for AO, so NaN or out-of-range values survive to
 /// the readback instead of being clamped by a UNORM store.
 pub fn r16f_output(gpu: &vkao::Gpu, w: u32, h: u32) -> Image {
-    Image::new(
-        gpu,
-        "ao",
-        ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap()
+    readback_target(gpu, "ao", w, h, vk::Format::R16_SFLOAT)
 }
 
 /// The value of a `w`-wide image at the pixel that sees world point `p`.
@@ -277,4 +312,89 @@ pub fn assert_refused<S: AsRef<std::ffi::OsStr>>(
     );
     assert!(o.stdout.is_empty(), "{tool} {shown:?} printed results");
     stderr
+}
+
+/// Side of the probe scenes' images.
+pub const PROBE_SIZE: (u32, u32) = (160, 120);
+
+/// A view of a scene with a probe point whose ray-traced visibility a
+/// technique's value at that pixel is held to.
+pub struct ProbeScene {
+    pub name: &'static str,
+    pub camera: vkao::ao::Camera,
+    /// Hardware depth, [`PROBE_SIZE`].
+    pub depth: Vec<f32>,
+    bvh: vkao::reference::raytrace::Bvh,
+    probe: glam::Vec3,
+}
+
+impl ProbeScene {
+    /// Fails unless `out` (the technique's visibility, [`PROBE_SIZE`]) at
+    /// the probe is within `tolerance` of the tracer with `radius`.
+    pub fn assert_matches(&self, out: &[f32], radius: f32, technique: &str, tolerance: f32) {
+        let (w, h) = PROBE_SIZE;
+        let got = value_seeing(out, &self.camera, self.probe, w, h);
+        // The tracer with the same radius: occluders fade towards it in both.
+        let truth = traced_probe(&self.bvh, self.probe, radius);
+        eprintln!("{}: {technique} {got:.3}, ray traced {truth:.3}", self.name);
+        assert!(
+            (got - truth).abs() < tolerance,
+            "{}: {technique} {got} vs ray-traced {truth}",
+            self.name
+        );
+    }
+}
+
+/// A 400 m floor seen from (0, 3, 4) (a technique should find it open:
+/// mean visibility above 0.98), then the foot of a wall (a 90° groove, where
+/// a point on the floor next to it sees half the sky) and a box corner.
+pub fn probe_scenes() -> (ProbeScene, [ProbeScene; 2]) {
+    use glam::Vec3;
+    let (w, h) = PROBE_SIZE;
+    let mut proj = glam::Mat4::perspective_rh(1.2, w as f32 / h as f32, 100.0, 0.05);
+    proj.y_axis.y = -proj.y_axis.y;
+    let big = 200.0;
+    let floor = vkao::scene::Mesh::quad(Vec3::ZERO, Vec3::X, -Vec3::Z, big);
+    let wall_x = vkao::scene::Mesh::quad(Vec3::new(0.0, big, 0.0), Vec3::Z, Vec3::Y, big); // x = 0
+    let wall_z = vkao::scene::Mesh::quad(Vec3::new(0.0, big, 0.0), Vec3::X, Vec3::Y, big); // z = 0
+    let scene = |name, parts: &[&vkao::scene::Mesh], eye: Vec3, probe| {
+        let mut mesh = vkao::scene::Mesh::new();
+        for p in parts {
+            mesh.append(p);
+        }
+        let bvh = vkao::reference::raytrace::Bvh::new(&mesh);
+        let camera = vkao::ao::Camera::from_projection(proj)
+            .unwrap()
+            .with_view(glam::Mat4::look_at_rh(eye, Vec3::ZERO, Vec3::Y))
+            .unwrap();
+        ProbeScene {
+            name,
+            camera,
+            depth: raster_by_tracing(&bvh, &camera, w, h),
+            bvh,
+            probe,
+        }
+    };
+    (
+        scene("plane", &[&floor], Vec3::new(0.0, 3.0, 4.0), Vec3::ZERO),
+        [
+            scene(
+                "groove",
+                &[&floor, &wall_x],
+                Vec3::new(3.0, 2.5, 0.0),
+                Vec3::new(0.15, 0.0, 0.0),
+            ),
+            scene(
+                "box corner",
+                &[&floor, &wall_x, &wall_z],
+                Vec3::new(3.0, 2.5, 3.0),
+                Vec3::new(0.15, 0.0, 0.15),
+            ),
+        ],
+    )
+}
+
+/// Mean of a visibility image.
+pub fn mean(values: &[f32]) -> f32 {
+    values.iter().sum::<f32>() / values.len() as f32
 }

@@ -36,13 +36,7 @@ fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
         let camera = test_camera(w, h);
         let (hw, _) = TestScene::new(w as u64).render(&camera, w, h);
         let depth = d32_depth(&gpu, &hw, w, h);
-        let back = Image::new(
-            &gpu,
-            "interleaved",
-            ImageDesc::new_2d(w, h, vk::Format::R16_SFLOAT),
-            vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-        )
-        .unwrap();
+        let back = readback_target(&gpu, "interleaved", w, h, vk::Format::R16_SFLOAT);
         let linear = readback(
             &gpu,
             "linear",
@@ -148,25 +142,48 @@ struct ChainOutputs {
 /// Runs the whole chain; with `inspect`, also reads back the base AO layers
 /// (before the adaptive pass and the blurs), the importance map and the taps.
 #[allow(clippy::too_many_arguments)] // a test helper; each case varies a different one
-fn run_chain(
-    gpu: &vkao::Gpu,
-    cacao: &Cacao,
-    hw: &[f32],
+/// The device, the technique and the input of one chain run.
+struct Chain<'a> {
+    gpu: &'a vkao::Gpu,
+    cacao: &'a Cacao,
+    depth: &'a [f32],
     camera: Camera,
-    w: u32,
-    h: u32,
+    size: (u32, u32),
+}
+
+impl<'a> Chain<'a> {
+    fn new(
+        gpu: &'a vkao::Gpu,
+        cacao: &'a Cacao,
+        depth: &'a [f32],
+        camera: Camera,
+        size: (u32, u32),
+    ) -> Self {
+        Self {
+            gpu,
+            cacao,
+            depth,
+            camera,
+            size,
+        }
+    }
+}
+
+fn run_chain(
+    chain: &Chain<'_>,
     settings: &CacaoSettings,
     mode: LaneMode,
     inspect: bool,
 ) -> ChainOutputs {
-    let depth = d32_depth(gpu, hw, w, h);
-    let out = Image::new(
+    let Chain {
         gpu,
-        "ao",
-        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
+        cacao,
+        depth: hw,
+        camera,
+        size: (w, h),
+    } = *chain;
+    let depth = d32_depth(gpu, hw, w, h);
+    let out = readback_target(gpu, "ao", w, h, vk::Format::R8_UNORM);
     let (lw, lh) = (w.div_ceil(2), h.div_ceil(2));
     let base_rb = readback(
         gpu,
@@ -276,13 +293,7 @@ fn run_chain(
     } else {
         cacao.add(&mut g, &inputs, settings).unwrap()
     };
-    g.export_image(
-        o,
-        ExportState {
-            access: Access::TransferSrc,
-            queue_family: Some(gpu.graphics_queue().family),
-        },
-    );
+    export_to_graphics(&mut g, o, gpu);
     if mode == LaneMode::Split {
         let plan = ex.compile(&g).unwrap();
         assert!(check_plan(&g, &plan).is_empty());
@@ -290,12 +301,7 @@ fn run_chain(
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
     drop(ex);
-    let visibility = out
-        .download(Access::TransferSrc)
-        .unwrap()
-        .iter()
-        .map(|&b| b as f32 / 255.0)
-        .collect();
+    let visibility = unorm8_values(&out);
     ChainOutputs {
         visibility,
         base: got_base.then(|| base_rb.download(Access::TransferSrc).unwrap()),
@@ -337,12 +343,7 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
         };
         let shape = quality.shape();
         let gpu_out = run_chain(
-            &gpu,
-            &cacao,
-            &hw,
-            camera,
-            w,
-            h,
+            &Chain::new(&gpu, &cacao, &hw, camera, (w, h)),
             &settings,
             LaneMode::Split,
             true,
@@ -440,12 +441,7 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
         );
         // The plain chain in single-lane mode agrees with the node-by-node run.
         let single = run_chain(
-            &gpu,
-            &cacao,
-            &hw,
-            camera,
-            w,
-            h,
+            &Chain::new(&gpu, &cacao, &hw, camera, (w, h)),
             &settings,
             LaneMode::Single,
             false,
@@ -479,12 +475,7 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
         s
     };
     let out = run_chain(
-        &gpu,
-        &cacao,
-        &hw,
-        camera,
-        w,
-        h,
+        &Chain::new(&gpu, &cacao, &hw, camera, (w, h)),
         &highest,
         LaneMode::Split,
         true,
@@ -566,12 +557,7 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
     };
     let high_base = layer_ao(
         run_chain(
-            &gpu,
-            &cacao,
-            &hw,
-            camera,
-            w,
-            h,
+            &Chain::new(&gpu, &cacao, &hw, camera, (w, h)),
             &high,
             LaneMode::Single,
             true,
@@ -726,12 +712,7 @@ fn half_resolution_mode_matches_the_reference_upsample() {
         };
         let shape = quality.shape();
         let got = run_chain(
-            &gpu,
-            &cacao,
-            &hw,
-            camera,
-            w,
-            h,
+            &Chain::new(&gpu, &cacao, &hw, camera, (w, h)),
             &settings,
             LaneMode::Split,
             false,

@@ -32,6 +32,19 @@ unsafe extern "system" fn engine_callback(
     vk::FALSE
 }
 
+/// An engine's messenger for warnings and errors from the validation
+/// layer and `also`.
+pub(crate) fn warnings_and_errors(
+    also: vk::DebugUtilsMessageTypeFlagsEXT,
+) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
+    vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(
+            vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
+                | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
+        )
+        .message_type(vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION | also)
+}
+
 pub(crate) struct Engine {
     pub(crate) entry: ash::Entry,
     pub(crate) instance: ash::Instance,
@@ -168,15 +181,7 @@ fn vkao_runs_on_an_engines_device_and_owns_none_of_it() {
     let e = engine();
     let queue = unsafe { e.device.get_device_queue(e.family, 0) };
     let debug = ash::ext::debug_utils::Instance::new(&e.entry, &e.instance);
-    let info = vk::DebugUtilsMessengerCreateInfoEXT::default()
-        .message_severity(
-            vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
-                | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
-        )
-        .message_type(
-            vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
-                | vk::DebugUtilsMessageTypeFlagsEXT::GENERAL,
-        )
+    let info = warnings_and_errors(vk::DebugUtilsMessageTypeFlagsEXT::GENERAL)
         .pfn_user_callback(Some(engine_callback));
     let messenger = unsafe { debug.create_debug_utils_messenger(&info, None) }.unwrap();
     let log;
@@ -359,13 +364,7 @@ fn record_goes_into_the_callers_command_buffer() {
                 .collect();
             ctx.dispatch(&pipe, &bind, &push, pipe.groups_for(w, h, 1))
         });
-        g.export_image(
-            o,
-            ExportState {
-                access: Access::TransferSrc,
-                queue_family: Some(gpu.graphics_queue().family),
-            },
-        );
+        export_to_graphics(g, o, &gpu);
     };
 
     let mut split = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
@@ -379,11 +378,7 @@ fn record_goes_into_the_callers_command_buffer() {
     drop(split);
 
     let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
-    let mut g = FrameGraph::new();
-    frame(&mut g);
-    ex.execute(g).unwrap();
-    ex.wait_idle().unwrap();
-    let executed = out.download(Access::TransferSrc).unwrap();
+    let executed = executed_once(&mut ex, &frame, &out);
 
     // The caller's own pool and command buffer, on vkao's graphics queue.
     let d = gpu.device();
@@ -412,6 +407,20 @@ fn record_goes_into_the_callers_command_buffer() {
 
 /// A caller's own command pool and `n` primary command buffers, on vkao's
 /// graphics queue family (each may be begun again).
+/// What one executed frame built by `frame` leaves in `out`: the answer
+/// the recorded frames are held to.
+fn executed_once(
+    ex: &mut GraphExecutor,
+    frame: &dyn Fn(&mut FrameGraph<'_>),
+    out: &vkao::gpu::Image,
+) -> Vec<u8> {
+    let mut g = FrameGraph::new();
+    frame(&mut g);
+    ex.execute(g).unwrap();
+    ex.wait_idle().unwrap();
+    out.download(Access::TransferSrc).unwrap()
+}
+
 fn caller_command_buffers(gpu: &vkao::Gpu, n: u32) -> (vk::CommandPool, Vec<vk::CommandBuffer>) {
     let d = gpu.device();
     let pool = unsafe {
@@ -592,20 +601,10 @@ fn recorded_frames_chain_through_transients_and_mix_with_execute() {
         };
         let t = step("first", ia, t);
         let o = step("second", t, o);
-        g.export_image(
-            o,
-            ExportState {
-                access: Access::TransferSrc,
-                queue_family: Some(gpu.graphics_queue().family),
-            },
-        );
+        export_to_graphics(g, o, &gpu);
     };
     let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
-    let mut g = FrameGraph::new();
-    frame(&mut g);
-    ex.execute(g).unwrap();
-    ex.wait_idle().unwrap();
-    let executed = out.download(Access::TransferSrc).unwrap();
+    let executed = executed_once(&mut ex, &frame, &out);
 
     let d = gpu.device();
     let (pool, cmds) = caller_command_buffers(&gpu, 7);

@@ -4,8 +4,7 @@
 
 use crate::common::*;
 use ash::vk;
-use glam::Vec3;
-use vkao::ao::{normal_encoding, Camera, NormalSpace};
+use vkao::ao::{normal_encoding, NormalSpace};
 use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
@@ -67,11 +66,7 @@ fn gbuffer_normals_agree_with_its_depth_for_every_format() {
     let buffers = pass.upload(&scene.mesh).unwrap();
     let mut proj = glam::Mat4::perspective_rh(1.0, W as f32 / H as f32, 100.0, 0.1);
     proj.y_axis.y = -proj.y_axis.y;
-    let view = glam::Mat4::look_at_rh(scene.camera.eye, scene.camera.target, Vec3::Y);
-    let camera = Camera::from_projection(proj)
-        .unwrap()
-        .with_view(view)
-        .unwrap();
+    let camera = scene.camera.with_projection(proj).unwrap();
     let cases = [
         (
             vk::Format::D32_SFLOAT,

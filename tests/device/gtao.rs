@@ -30,13 +30,7 @@ fn run(
     mode: LaneMode,
 ) -> Run {
     let depth = d32_depth(gpu, hw, w, h);
-    let out = Image::new(
-        gpu,
-        "ao",
-        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
+    let out = readback_target(gpu, "ao", w, h, vk::Format::R8_UNORM);
     let raw_rb = Image::new(
         gpu,
         "raw",
@@ -57,18 +51,9 @@ fn run(
     copy_out(&mut g, raw, &raw_rb);
     ex.execute(g).unwrap();
     // The plain chain too, for its output.
-    let mut g = FrameGraph::new();
-    let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
-    let o = gtao.add(&mut g, &inputs, s).unwrap();
-    g.export_image(
-        o,
-        ExportState {
-            access: Access::TransferSrc,
-            queue_family: Some(gpu.graphics_queue().family),
-        },
-    );
-    ex.execute(g).unwrap();
-    ex.wait_idle().unwrap();
+    execute_chain(&mut ex, gpu, (&depth, &out), camera, |g, inputs| {
+        gtao.add(g, inputs, s)
+    });
     drop(ex);
     let raw = raw_rb
         .download(Access::TransferSrc)
@@ -76,12 +61,7 @@ fn run(
         .chunks_exact(2)
         .map(|c| [c[0] as f32 / 255.0, c[1] as f32 / 255.0])
         .collect();
-    let out = out
-        .download(Access::TransferSrc)
-        .unwrap()
-        .iter()
-        .map(|&b| b as f32 / 255.0)
-        .collect();
+    let out = unorm8_values(&out);
     Run { raw, out }
 }
 
@@ -124,7 +104,7 @@ fn every_preset_matches_the_reference_in_both_lane_modes() {
             pyramid: &pyramid,
             normals: None,
             noise: &noise,
-            noise_offset: Gtao::noise_offset(0),
+            noise_offset: vkao::ao::noise_offset(0),
         };
         let raw = gtao_twin::gtao(&inputs, &s);
         let raw_mae = mae(gpu_run.raw.iter().map(|t| t[0]), raw.iter().map(|t| t[0]));
@@ -178,94 +158,42 @@ fn every_preset_matches_the_reference_in_both_lane_modes() {
 fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
     let gpu = gpu();
     let gtao = Gtao::new(&gpu).unwrap();
-    let (w, h) = (160u32, 120u32);
-    let mut proj = glam::Mat4::perspective_rh(1.2, w as f32 / h as f32, 100.0, 0.05);
-    proj.y_axis.y = -proj.y_axis.y;
-    let big = 200.0;
-    let floor = quad(Vec3::ZERO, Vec3::X, -Vec3::Z, big);
-    let wall_x = quad(Vec3::new(0.0, big, 0.0), Vec3::Z, Vec3::Y, big); // x = 0
-    let wall_z = quad(Vec3::new(0.0, big, 0.0), Vec3::X, Vec3::Y, big); // z = 0
-                                                                        // Raw visibility (no final power) with a radius large against the pixel footprint.
+    let (w, h) = PROBE_SIZE;
+    // Raw visibility (no final power) with a radius large against the pixel footprint.
     let s = {
         let mut s = GtaoSettings::preset(GtaoQuality::Ultra);
         s.radius = 3.0;
         s.final_value_power = 1.0;
         s
     };
-    let mut mesh = vkao::scene::Mesh::new();
-    mesh.append(&floor);
-    let plane = Bvh::new(&mesh);
-    let cam = Camera::from_projection(proj)
-        .unwrap()
-        .with_view(glam::Mat4::look_at_rh(
-            Vec3::new(0.0, 3.0, 4.0),
-            Vec3::ZERO,
-            Vec3::Y,
-        ))
-        .unwrap();
+    let (plane, cases) = probe_scenes();
     let out = run(
         &gpu,
         &gtao,
-        &raster_by_tracing(&plane, &cam, w, h),
-        cam,
+        &plane.depth,
+        plane.camera,
         w,
         h,
         &s,
         LaneMode::Split,
     )
     .out;
-    let mean = out.iter().sum::<f32>() / out.len() as f32;
-    assert!(mean > 0.98, "a plane: mean visibility {mean}");
-
-    let cases: [(&str, Vec<&vkao::scene::Mesh>, Vec3, Vec3, Vec3); 2] = [
-        // The foot of a wall is a 90° groove; a point on the floor next to it sees half the sky.
-        (
-            "groove",
-            vec![&floor, &wall_x],
-            Vec3::new(3.0, 2.5, 0.0),
-            Vec3::new(0.0, 0.0, 0.0),
-            Vec3::new(0.15, 0.0, 0.0),
-        ),
-        (
-            "box corner",
-            vec![&floor, &wall_x, &wall_z],
-            Vec3::new(3.0, 2.5, 3.0),
-            Vec3::ZERO,
-            Vec3::new(0.15, 0.0, 0.15),
-        ),
-    ];
-    for (name, parts, eye, target, probe) in cases {
-        let mut mesh = vkao::scene::Mesh::new();
-        for p in parts {
-            mesh.append(p);
-        }
-        let bvh = Bvh::new(&mesh);
-        let camera = Camera::from_projection(proj)
-            .unwrap()
-            .with_view(glam::Mat4::look_at_rh(eye, target, Vec3::Y))
-            .unwrap();
+    assert!(mean(&out) > 0.98, "a plane: mean visibility {}", mean(&out));
+    for case in cases {
         let r = run(
             &gpu,
             &gtao,
-            &raster_by_tracing(&bvh, &camera, w, h),
-            camera,
+            &case.depth,
+            case.camera,
             w,
             h,
             &s,
             LaneMode::Single,
         );
-        let out = r.out;
-        let got = value_seeing(&out, &camera, probe, w, h);
-        // The tracer with the same radius: occluders fade towards it in both.
-        let truth = traced_probe(&bvh, probe, s.radius);
-        eprintln!("{name}: GTAO ultra {got:.3}, ray traced {truth:.3}");
         // With the paper's estimator and XeGTAO's radius multiplier,
         // measured 0.592 against 0.562 at the groove and 0.322 against 0.317
         // in the box corner (before: 0.15 to 0.19 too light).
-        assert!(
-            (got - truth).abs() < 0.05,
-            "{name}: GTAO {got} vs ray-traced {truth}"
-        );
+        case.assert_matches(&r.out, s.radius, "GTAO ultra", 0.05);
     }
     assert_clean(&gpu);
 }
@@ -309,7 +237,7 @@ fn an_open_plane_is_unoccluded_at_every_elevation_with_the_default_settings() {
     let gpu = gpu();
     let gtao = Gtao::new(&gpu).unwrap();
     let (w, h) = (320u32, 180u32);
-    let floor = quad(Vec3::ZERO, Vec3::X, -Vec3::Z, 200.0);
+    let floor = vkao::scene::Mesh::quad(Vec3::ZERO, Vec3::X, -Vec3::Z, 200.0);
     let bvh = Bvh::new(&floor);
     for quality in [GtaoQuality::Medium, GtaoQuality::High, GtaoQuality::Ultra] {
         let s = GtaoSettings::preset(quality);
@@ -349,13 +277,7 @@ fn temporal(
     h: u32,
     s: &GtaoSettings,
 ) -> Vec<f32> {
-    let out = Image::new(
-        gpu,
-        "ao",
-        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
+    let out = readback_target(gpu, "ao", w, h, vk::Format::R8_UNORM);
     let mut keep = Vec::new();
     for (i, (hw, camera, motion)) in frames.iter().enumerate() {
         let depth = d32_depth(gpu, hw, w, h);
@@ -386,23 +308,13 @@ fn temporal(
             queue: QueueClass::AsyncCompute,
         };
         let o = gtao.add_temporal(&mut g, &inputs, s, m).unwrap();
-        g.export_image(
-            o,
-            ExportState {
-                access: Access::TransferSrc,
-                queue_family: Some(gpu.graphics_queue().family),
-            },
-        );
+        export_to_graphics(&mut g, o, gpu);
         ex.execute(g).unwrap();
         keep.push((depth, mv));
     }
     ex.wait_idle().unwrap();
     drop(keep);
-    out.download(Access::TransferSrc)
-        .unwrap()
-        .iter()
-        .map(|&b| b as f32 / 255.0)
-        .collect()
+    unorm8_values(&out)
 }
 
 #[test]
@@ -550,8 +462,13 @@ fn multi_bounce_brightens_as_the_fit_says_and_bent_normals_lean_away_from_occlud
     proj.y_axis.y = -proj.y_axis.y;
     let big = 200.0;
     let mut m = vkao::scene::Mesh::new();
-    m.append(&quad(Vec3::ZERO, Vec3::X, -Vec3::Z, big));
-    m.append(&quad(Vec3::new(0.0, big, 0.0), Vec3::Z, Vec3::Y, big)); // wall x = 0
+    m.append(&vkao::scene::Mesh::quad(Vec3::ZERO, Vec3::X, -Vec3::Z, big));
+    m.append(&vkao::scene::Mesh::quad(
+        Vec3::new(0.0, big, 0.0),
+        Vec3::Z,
+        Vec3::Y,
+        big,
+    )); // wall x = 0
     let bvh = Bvh::new(&m);
     let camera = Camera::from_projection(proj)
         .unwrap()
@@ -570,20 +487,8 @@ fn multi_bounce_brightens_as_the_fit_says_and_bent_normals_lean_away_from_occlud
     let plain = run(&gpu, &gtao, &hw, camera, w, h, &s, LaneMode::Single).out;
 
     let depth = d32_depth(&gpu, &hw, w, h);
-    let out = Image::new(
-        &gpu,
-        "ao",
-        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
-    let bent = Image::new(
-        &gpu,
-        "bent",
-        ImageDesc::new_2d(w, h, vk::Format::R8G8B8A8_UNORM),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
+    let out = readback_target(&gpu, "ao", w, h, vk::Format::R8_UNORM);
+    let bent = readback_target(&gpu, "bent", w, h, vk::Format::R8G8B8A8_UNORM);
     let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
     let mut g = FrameGraph::new();
     let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
@@ -601,12 +506,7 @@ fn multi_bounce_brightens_as_the_fit_says_and_bent_normals_lean_away_from_occlud
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
     drop(ex);
-    let bounced: Vec<f32> = out
-        .download(Access::TransferSrc)
-        .unwrap()
-        .iter()
-        .map(|&v| v as f32 / 255.0)
-        .collect();
+    let bounced: Vec<f32> = unorm8_values(&out);
     let fit = |v: f32, rho: f32| {
         ((v * (2.0404 * rho - 0.3324) + (-4.7951 * rho + 0.6417)) * v + (2.7552 * rho + 0.6903)) * v
     };
@@ -682,13 +582,7 @@ fn the_adaptive_preset_runs_clean_and_lands_between_low_and_ultra() {
     )
     .out;
     let depth = d32_depth(&gpu, &hw, w, h);
-    let out = Image::new(
-        &gpu,
-        "ao",
-        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
+    let out = readback_target(&gpu, "ao", w, h, vk::Format::R8_UNORM);
     let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
     let mut g = FrameGraph::new();
     let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
@@ -699,12 +593,7 @@ fn the_adaptive_preset_runs_clean_and_lands_between_low_and_ultra() {
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
     drop(ex);
-    let adaptive: Vec<f32> = out
-        .download(Access::TransferSrc)
-        .unwrap()
-        .iter()
-        .map(|&b| b as f32 / 255.0)
-        .collect();
+    let adaptive: Vec<f32> = unorm8_values(&out);
     let (e_adaptive, e_low) = (
         mae(adaptive.iter().copied(), ultra.iter().copied()),
         mae(low.iter().copied(), ultra.iter().copied()),

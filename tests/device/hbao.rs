@@ -4,13 +4,11 @@
 
 use crate::common::*;
 use ash::vk;
-use glam::Vec3;
 use vkao::ao::*;
 use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::reference::normals::DepthView;
-use vkao::reference::raytrace::Bvh;
 
 #[allow(clippy::too_many_arguments)] // a test helper; each case varies a different one
 fn run(
@@ -24,13 +22,7 @@ fn run(
     mode: LaneMode,
 ) -> (Vec<f32>, Vec<f32>) {
     let depth = d32_depth(gpu, hw, w, h);
-    let out = Image::new(
-        gpu,
-        "ao",
-        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
+    let out = readback_target(gpu, "ao", w, h, vk::Format::R8_UNORM);
     let raw_rb = Image::new(
         gpu,
         "raw",
@@ -45,18 +37,9 @@ fn run(
     let raw = hbao.add_main(&mut g, &inputs, s, raw).unwrap();
     copy_out(&mut g, raw, &raw_rb);
     ex.execute(g).unwrap();
-    let mut g = FrameGraph::new();
-    let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
-    let o = hbao.add(&mut g, &inputs, s).unwrap();
-    g.export_image(
-        o,
-        ExportState {
-            access: Access::TransferSrc,
-            queue_family: Some(gpu.graphics_queue().family),
-        },
-    );
-    ex.execute(g).unwrap();
-    ex.wait_idle().unwrap();
+    execute_chain(&mut ex, gpu, (&depth, &out), camera, |g, inputs| {
+        hbao.add(g, inputs, s)
+    });
     drop(ex);
     // Occlusion is the first of each texel's two 16-bit floats.
     let raw = raw_rb
@@ -65,12 +48,7 @@ fn run(
         .chunks_exact(4)
         .map(|c| f16_to_f32(u16::from_le_bytes([c[0], c[1]])))
         .collect();
-    let out = out
-        .download(Access::TransferSrc)
-        .unwrap()
-        .iter()
-        .map(|&b| b as f32 / 255.0)
-        .collect();
+    let out = unorm8_values(&out);
     (raw, out)
 }
 
@@ -139,31 +117,7 @@ fn both_direction_counts_match_the_reference_in_both_lane_modes() {
 fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
     let gpu = gpu();
     let hbao = Hbao::new(&gpu).unwrap();
-    let (w, h) = (160u32, 120u32);
-    let mut proj = glam::Mat4::perspective_rh(1.2, w as f32 / h as f32, 100.0, 0.05);
-    proj.y_axis.y = -proj.y_axis.y;
-    let big = 200.0;
-    let floor = quad(Vec3::ZERO, Vec3::X, -Vec3::Z, big);
-    let wall_x = quad(Vec3::new(0.0, big, 0.0), Vec3::Z, Vec3::Y, big);
-    let wall_z = quad(Vec3::new(0.0, big, 0.0), Vec3::X, Vec3::Y, big);
-    // No bias and a large radius: the plain horizon integral.
-    let s = {
-        let mut s = HbaoSettings::preset(HbaoQuality::EightDirections);
-        s.radius = 3.0;
-        s.angle_bias = 0.0;
-        s.steps = 12;
-        s
-    };
-    let mut m = vkao::scene::Mesh::new();
-    m.append(&floor);
-    let cam = Camera::from_projection(proj)
-        .unwrap()
-        .with_view(glam::Mat4::look_at_rh(
-            Vec3::new(0.0, 3.0, 4.0),
-            Vec3::ZERO,
-            Vec3::Y,
-        ))
-        .unwrap();
+    let (w, h) = PROBE_SIZE;
     // The default angle bias absorbs the plane's depth-quantisation noise.
     let plane_settings = {
         let mut s = HbaoSettings::preset(HbaoQuality::EightDirections);
@@ -171,60 +125,37 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
         s.steps = 12;
         s
     };
+    // No bias and a large radius at the probes: the plain horizon integral.
+    let s = {
+        let mut s = plane_settings;
+        s.angle_bias = 0.0;
+        s
+    };
+    let (plane, cases) = probe_scenes();
     let (_, out) = run(
         &gpu,
         &hbao,
-        &raster_by_tracing(&Bvh::new(&m), &cam, w, h),
-        cam,
+        &plane.depth,
+        plane.camera,
         w,
         h,
         &plane_settings,
         LaneMode::Split,
     );
-    let mean = out.iter().sum::<f32>() / out.len() as f32;
-    assert!(mean > 0.98, "a plane: mean visibility {mean}");
-    let cases: [(&str, Vec<&vkao::scene::Mesh>, Vec3, Vec3); 2] = [
-        (
-            "groove",
-            vec![&floor, &wall_x],
-            Vec3::new(3.0, 2.5, 0.0),
-            Vec3::new(0.15, 0.0, 0.0),
-        ),
-        (
-            "box corner",
-            vec![&floor, &wall_x, &wall_z],
-            Vec3::new(3.0, 2.5, 3.0),
-            Vec3::new(0.15, 0.0, 0.15),
-        ),
-    ];
-    for (name, parts, eye, probe) in cases {
-        let mut m = vkao::scene::Mesh::new();
-        for p in parts {
-            m.append(p);
-        }
-        let bvh = Bvh::new(&m);
-        let camera = Camera::from_projection(proj)
-            .unwrap()
-            .with_view(glam::Mat4::look_at_rh(eye, Vec3::ZERO, Vec3::Y))
-            .unwrap();
+    assert!(mean(&out) > 0.98, "a plane: mean visibility {}", mean(&out));
+    for case in cases {
         let (_, out) = run(
             &gpu,
             &hbao,
-            &raster_by_tracing(&bvh, &camera, w, h),
-            camera,
+            &case.depth,
+            case.camera,
             w,
             h,
             &s,
             LaneMode::Single,
         );
-        let got = value_seeing(&out, &camera, probe, w, h);
-        let truth = traced_probe(&bvh, probe, s.radius);
-        eprintln!("{name}: HBAO 8 directions {got:.3}, ray traced {truth:.3}");
         // Measured: 0.561 vs 0.562 at the wall's foot, 0.318 vs 0.317 in the corner.
-        assert!(
-            (got - truth).abs() < 0.03,
-            "{name}: HBAO {got} vs ray-traced {truth}"
-        );
+        case.assert_matches(&out, s.radius, "HBAO 8 directions", 0.03);
     }
     assert_clean(&gpu);
 }
@@ -243,13 +174,7 @@ fn the_cache_aware_deinterleaved_variant_agrees_with_the_plain_one() {
     };
     let (_, plain) = run(&gpu, &hbao, &hw, camera, w, h, &s, LaneMode::Single);
     let depth = d32_depth(&gpu, &hw, w, h);
-    let out = Image::new(
-        &gpu,
-        "ao",
-        ImageDesc::new_2d(w, h, vk::Format::R8_UNORM),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
+    let out = readback_target(&gpu, "ao", w, h, vk::Format::R8_UNORM);
     for mode in [LaneMode::Single, LaneMode::Split] {
         let mut ex = GraphExecutor::new(&gpu, mode).unwrap();
         let mut g = FrameGraph::new();
@@ -263,12 +188,7 @@ fn the_cache_aware_deinterleaved_variant_agrees_with_the_plain_one() {
         );
         ex.execute(g).unwrap();
         ex.wait_idle().unwrap();
-        let layered: Vec<f32> = out
-            .download(Access::TransferSrc)
-            .unwrap()
-            .iter()
-            .map(|&b| b as f32 / 255.0)
-            .collect();
+        let layered: Vec<f32> = unorm8_values(&out);
         let e = mae(&layered, &plain);
         eprintln!(
             "{mode:?}: de-interleaved vs plain mean abs difference {:.2}/255",

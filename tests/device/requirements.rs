@@ -5,8 +5,8 @@
 
 use crate::common::*;
 use crate::embed::{
-    destroy, engine_with, run_every_technique_clean, wrap, wrap_with_debug_utils, Engine,
-    EngineSpec,
+    destroy, engine_with, run_every_technique_clean, warnings_and_errors, wrap,
+    wrap_with_debug_utils, Engine, EngineSpec,
 };
 use ash::vk;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -48,15 +48,7 @@ impl Messages {
     fn on(e: &Engine) -> Self {
         let count = Box::new(AtomicU32::new(0));
         let debug = ash::ext::debug_utils::Instance::new(&e.entry, &e.instance);
-        let info = vk::DebugUtilsMessengerCreateInfoEXT::default()
-            .message_severity(
-                vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
-                    | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
-            )
-            .message_type(
-                vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
-                    | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
-            )
+        let info = warnings_and_errors(vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE)
             .pfn_user_callback(Some(count_errors))
             .user_data(&*count as *const AtomicU32 as *mut std::ffi::c_void);
         let messenger = unsafe { debug.create_debug_utils_messenger(&info, None) }.unwrap();

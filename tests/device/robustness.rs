@@ -387,42 +387,6 @@ fn bad_images_are_refused_before_anything_is_recorded() {
     assert_clean(&gpu);
 }
 
-/// The camera conventions an engine may hand vkao, all y-flipped for Vulkan.
-fn conventions(aspect: f32) -> Vec<(&'static str, glam::Mat4)> {
-    use glam::Mat4;
-    let flip = |mut p: Mat4| {
-        p.y_axis.y = -p.y_axis.y;
-        p
-    };
-    let (hw, hh) = (3.0, 3.0 / aspect);
-    vec![
-        (
-            "standard",
-            flip(Mat4::perspective_rh(1.0, aspect, 0.1, 60.0)),
-        ),
-        (
-            "reversed-z",
-            flip(Mat4::perspective_rh(1.0, aspect, 60.0, 0.1)),
-        ),
-        (
-            "infinite far",
-            flip(Mat4::perspective_infinite_rh(1.0, aspect, 0.1)),
-        ),
-        (
-            "reversed infinite",
-            flip(Mat4::perspective_infinite_reverse_rh(1.0, aspect, 0.1)),
-        ),
-        (
-            "orthographic",
-            flip(Mat4::orthographic_rh(-hw, hw, -hh, hh, 0.1, 60.0)),
-        ),
-        (
-            "reversed orthographic",
-            flip(Mat4::orthographic_rh(-hw, hw, -hh, hh, 60.0, 0.1)),
-        ),
-    ]
-}
-
 #[test]
 fn every_technique_preset_blur_lane_mode_and_camera_runs_clean_and_lanes_agree() {
     let gpu = gpu();
@@ -432,7 +396,7 @@ fn every_technique_preset_blur_lane_mode_and_camera_runs_clean_and_lanes_agree()
     let configs = every_configuration(&t);
     let scene = TestScene::new(5);
     let mut runs = 0;
-    for (cam_name, proj) in conventions(w as f32 / h as f32) {
+    for (cam_name, proj) in camera_conventions(w as f32 / h as f32) {
         let camera = Camera::from_projection(proj)
             .unwrap()
             .with_view(view)

@@ -86,13 +86,7 @@ fn run_case(
     let camera = test_camera(W, H);
     let (hw, world_normals) = scene.render(&camera, W, H);
     let depth = d32_depth(gpu, &hw, W, H);
-    let out = Image::new(
-        gpu,
-        "ao",
-        ImageDesc::new_2d(W, H, vk::Format::R8_UNORM),
-        vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC,
-    )
-    .unwrap();
+    let out = readback_target(gpu, "ao", W, H, vk::Format::R8_UNORM);
     let settings = {
         let mut s = SsaoSettings::preset(SsaoQuality::Medium);
         s.blur = blur;
@@ -156,12 +150,7 @@ fn run_case(
     export_for_readback(&mut g, o);
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();
-    let got: Vec<f32> = out
-        .download(Access::TransferSrc)
-        .unwrap()
-        .iter()
-        .map(|&b| b as f32 / 255.0)
-        .collect();
+    let got: Vec<f32> = unorm8_values(&out);
 
     let view = DepthView {
         camera: &camera,
@@ -179,7 +168,7 @@ fn run_case(
         view,
         normals: nb,
         noise: &noise_tex,
-        noise_offset: Ssao::noise_offset(frame),
+        noise_offset: vkao::ao::noise_offset(frame),
     };
     let packed = quantize_rgba8(&vkao::reference::ssao::ssao(&inputs, &settings));
     let want = vkao::reference::blur::blur_chain(

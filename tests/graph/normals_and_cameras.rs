@@ -107,29 +107,11 @@ fn rebuilt_normals_track_analytic_ones_and_quality_helps_at_edges() {
     );
 }
 
+/// The perspective conventions (the orthographic ones are a group of their own here).
 fn conventions(aspect: f32) -> Vec<(&'static str, Mat4)> {
-    let flip = |mut p: Mat4| {
-        p.y_axis.y = -p.y_axis.y;
-        p
-    };
-    vec![
-        (
-            "standard",
-            flip(Mat4::perspective_rh(1.0, aspect, 0.1, 60.0)),
-        ),
-        (
-            "reversed-z",
-            flip(Mat4::perspective_rh(1.0, aspect, 60.0, 0.1)),
-        ),
-        (
-            "infinite far",
-            flip(Mat4::perspective_infinite_rh(1.0, aspect, 0.1)),
-        ),
-        (
-            "reversed infinite",
-            flip(Mat4::perspective_infinite_reverse_rh(1.0, aspect, 0.1)),
-        ),
-    ]
+    let mut all = vkao::conformance::support::camera_conventions(aspect);
+    all.retain(|(name, _)| !name.contains("orthographic"));
+    all
 }
 
 #[test]

@@ -7,22 +7,6 @@ use glam::{Mat4, Vec3};
 use vkao::reference::raytrace::{trace_image, visibility, Bvh, Falloff, TraceSettings};
 use vkao::scene::Mesh;
 
-/// A square of side 2·half centred at `c` spanned by unit axes `u`, `v`.
-fn quad(c: Vec3, u: Vec3, v: Vec3, half: f32) -> Mesh {
-    let n = u.cross(v).normalize();
-    let p = [
-        c - u * half - v * half,
-        c + u * half - v * half,
-        c + u * half + v * half,
-        c - u * half + v * half,
-    ];
-    Mesh {
-        positions: p.iter().map(|x| x.to_array()).collect(),
-        normals: vec![n.to_array(); 4],
-        indices: vec![0, 1, 2, 0, 2, 3],
-    }
-}
-
 fn scene(parts: &[Mesh]) -> Bvh {
     let mut m = Mesh::new();
     for p in parts {
@@ -50,7 +34,7 @@ const BIG: f32 = 1.0e4;
 
 #[test]
 fn an_infinite_plane_is_unoccluded() {
-    let bvh = scene(&[quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG)]);
+    let bvh = scene(&[Mesh::quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG)]);
     assert_eq!(
         visibility(&bvh, Vec3::ZERO, Vec3::Y, &settings(4000), 1),
         1.0
@@ -60,9 +44,9 @@ fn an_infinite_plane_is_unoccluded() {
 #[test]
 fn the_foot_of_a_wall_sees_half_and_a_box_corner_a_quarter() {
     let n = 40_000;
-    let floor = quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG);
-    let wall_x = quad(Vec3::new(0.0, BIG, 0.0), Vec3::Z, Vec3::Y, BIG); // the plane x = 0
-    let wall_z = quad(Vec3::new(0.0, BIG, 0.0), Vec3::X, Vec3::Y, BIG); // the plane z = 0
+    let floor = Mesh::quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG);
+    let wall_x = Mesh::quad(Vec3::new(0.0, BIG, 0.0), Vec3::Z, Vec3::Y, BIG); // the plane x = 0
+    let wall_z = Mesh::quad(Vec3::new(0.0, BIG, 0.0), Vec3::X, Vec3::Y, BIG); // the plane z = 0
     let p = Vec3::new(-1e-3, 0.0, -1e-3);
     let v = visibility(
         &scene(&[floor.clone(), wall_x.clone()]),
@@ -91,7 +75,7 @@ fn the_bottom_of_a_groove_sees_the_sine_of_its_half_angle() {
         // `beta` from the vertical, opening upwards.
         let side = |s: f32| {
             let dir = Vec3::new(s * beta.sin(), beta.cos(), 0.0);
-            quad(dir * BIG, dir, Vec3::Z, BIG)
+            Mesh::quad(dir * BIG, dir, Vec3::Z, BIG)
         };
         let bvh = scene(&[side(1.0), side(-1.0)]);
         let v = visibility(&bvh, Vec3::new(0.0, 1e-3, 0.0), Vec3::Y, &settings(n), 11);
@@ -105,8 +89,8 @@ fn the_bottom_of_a_groove_sees_the_sine_of_its_half_angle() {
 
 #[test]
 fn occluders_beyond_the_radius_do_not_count_and_near_ones_fade() {
-    let floor = quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG);
-    let wall = quad(Vec3::new(5.0, BIG, 0.0), Vec3::Z, Vec3::Y, BIG); // x = 5
+    let floor = Mesh::quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG);
+    let wall = Mesh::quad(Vec3::new(5.0, BIG, 0.0), Vec3::Z, Vec3::Y, BIG); // x = 5
     let bvh = scene(&[floor, wall]);
     let s = TraceSettings {
         radius: 2.0,
@@ -160,8 +144,8 @@ fn images_are_deterministic_for_a_seed_across_thread_counts() {
 /// is the radius-free 1/2 for every hit lies within R.
 #[test]
 fn the_hard_cutoff_counts_every_hit_within_the_radius() {
-    let floor = quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG);
-    let wall = quad(Vec3::new(5.0, BIG, 0.0), Vec3::Z, Vec3::Y, BIG); // x = 5
+    let floor = Mesh::quad(Vec3::ZERO, Vec3::X, -Vec3::Z, BIG);
+    let wall = Mesh::quad(Vec3::new(5.0, BIG, 0.0), Vec3::Z, Vec3::Y, BIG); // x = 5
     let bvh = scene(&[floor, wall]);
     let quadratic = TraceSettings {
         radius: 2.0,

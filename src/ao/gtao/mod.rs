@@ -113,12 +113,6 @@ impl Gtao {
         self.noise.texture()
     }
 
-    /// Pixel offset into the noise for `frame`.
-    #[cfg_attr(feature = "harness", visibility::make(pub))]
-    pub(crate) fn noise_offset(frame: u32) -> (u32, u32) {
-        super::noise_texture::noise_offset(frame)
-    }
-
     /// The whole chain; returns the output's new version.
     pub fn add(
         &self,
@@ -287,7 +281,7 @@ pub(crate) fn main_push(
     slice_index: u32,
     cycle: u32,
 ) -> iface::gtao::Push {
-    let (ox, oy) = Gtao::noise_offset(inputs.frame);
+    let (ox, oy) = crate::ao::noise_offset(inputs.frame);
     camera_push!(iface::gtao::Push, &inputs.camera, {
         radius: s.effective_radius(),
         falloff_range: s.falloff_range,

@@ -43,13 +43,6 @@ impl Ssao {
         self.noise.texture()
     }
 
-    /// Pixel offset into the noise for `frame` (R2 sequence, so successive
-    /// frames see well-spread rotations).
-    #[cfg_attr(feature = "harness", visibility::make(pub))]
-    pub(crate) fn noise_offset(frame: u32) -> (u32, u32) {
-        super::noise_texture::noise_offset(frame)
-    }
-
     /// Adds SSAO and its blur; returns the output's new version.
     pub fn add(
         &self,
@@ -81,7 +74,7 @@ impl Ssao {
             .bool(iface::ssao::spec::ORTHOGRAPHIC, cam.is_orthographic());
         let pipe = self.pipelines.get(module, &spec)?;
 
-        let (ox, oy) = Self::noise_offset(inputs.frame);
+        let (ox, oy) = crate::ao::noise_offset(inputs.frame);
         let push = camera_push!(iface::ssao::Push, cam, {
             inv_width: 1.0 / w as f32,
             inv_height: 1.0 / h as f32,

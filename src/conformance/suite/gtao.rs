@@ -40,7 +40,7 @@ pub(super) fn gtao_reference_with(
             pyramid: &pyramid,
             normals: normals.map(|n| n.buffer()),
             noise: &noise,
-            noise_offset: Gtao::noise_offset(frame),
+            noise_offset: crate::ao::noise_offset(frame),
         },
         s,
     );

@@ -216,11 +216,7 @@ pub(super) fn gbuffer(gpu: &Gpu) -> Vec<Comparison> {
     let buffers = pass.upload(&scene.mesh).unwrap();
     let mut proj = glam::Mat4::perspective_rh(1.0, w as f32 / h as f32, 0.1, 100.0);
     proj.y_axis.y = -proj.y_axis.y;
-    let view = glam::Mat4::look_at_rh(scene.camera.eye, scene.camera.target, Vec3::Y);
-    let camera = Camera::from_projection(proj)
-        .unwrap()
-        .with_view(view)
-        .unwrap();
+    let camera = scene.camera.with_projection(proj).unwrap();
     let depth = Image::new(
         gpu,
         "depth",

@@ -35,7 +35,7 @@ pub(super) fn ssao(gpu: &Gpu) -> Vec<Comparison> {
                 view: inp.view(),
                 normals: normals.as_ref().map(|n| n.buffer()),
                 noise: &noise,
-                noise_offset: Ssao::noise_offset(frame),
+                noise_offset: crate::ao::noise_offset(frame),
             };
             let packed = crate::reference::ssao::quantize_rgba8(&crate::reference::ssao::ssao(
                 &reference, &settings,
