@@ -6,6 +6,7 @@
 use clap::error::ErrorKind;
 use std::io::Write;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Parses the process's command line into `T`. `Err` carries the exit
 /// status to end with: 0 after printing help or the version to stdout, 2
@@ -53,6 +54,35 @@ fn first_line(rendered: &str) -> String {
 pub fn usage_error(tool: &str, problem: impl std::fmt::Display) -> ExitCode {
     let _ = writeln!(std::io::stderr(), "{tool}: {problem}; see --help");
     ExitCode::from(2)
+}
+
+/// Set when a write to stdout found the reader gone; later lines have no
+/// one to go to.
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+
+/// One line to stdout. `println!` panics when stdout is full or closed;
+/// this returns the error, so the run can stop and say so. A reader that
+/// has gone is the exception: the reader chose to stop reading, so the
+/// line is dropped and the run goes on to write its files and make its
+/// checks (Rust ignores SIGPIPE, so the closed pipe is an EPIPE error).
+pub fn line(text: std::fmt::Arguments) -> crate::Result<()> {
+    if STDOUT_CLOSED.load(Ordering::Relaxed) {
+        return Ok(());
+    }
+    let mut out = std::io::stdout().lock();
+    // Flushing each line puts a full disk's error on the line that hit it,
+    // not on the exit-time flush, whose error Rust drops.
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+            STDOUT_CLOSED.store(true, Ordering::Relaxed);
+            Ok(())
+        }
+        result => result.map_err(|source| crate::Error::Io {
+            what: "writing",
+            path: "standard output".into(),
+            source,
+        }),
+    }
 }
 
 #[cfg(test)]

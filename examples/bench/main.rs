@@ -21,7 +21,7 @@ use ash::vk;
 use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::process::ExitCode;
-use vkao::ao::{AoInputs, NormalInput, NormalSpace, Preset, Techniques};
+use vkao::ao::{AoInputs, NormalInput, Preset, Techniques};
 use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
@@ -223,10 +223,7 @@ impl Target {
         let o = g.import_image("ao", self.out.import(Access::Nothing));
         AoInputs {
             depth: d,
-            normals: Some(NormalInput {
-                image: n,
-                space: NormalSpace::View,
-            }),
+            normals: Some(NormalInput::view(n)),
             camera: self.camera,
             output: o,
             frame: 0,

@@ -232,6 +232,17 @@ pub struct SceneArgs {
 }
 
 impl SceneArgs {
+    /// The scene these flags name.
+    pub fn load(&self) -> vkao::Result<vkao::scene::Scene> {
+        vkao::scene::load(
+            &self.scene,
+            vkao::scene::ObjOptions {
+                as_is: self.mesh_as_is,
+                ..Default::default()
+            },
+        )
+    }
+
     /// Refuses `--mesh-as-is` with a built-in scene, which has no mesh to
     /// keep as it is (`vkao::scene::load` reads a name ending in .obj as a
     /// file; any other is a built-in scene).

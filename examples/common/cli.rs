@@ -17,34 +17,8 @@
 use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Set when a write to stdout found the reader gone; later lines have no
-/// one to go to.
-static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
-
-/// One line to stdout. `println!` panics when stdout is full or closed;
-/// this returns the error, so the run can stop and say so. A reader that
-/// has gone is the exception: see the top of this file.
-pub fn line(text: std::fmt::Arguments) -> vkao::Result<()> {
-    if STDOUT_CLOSED.load(Ordering::Relaxed) {
-        return Ok(());
-    }
-    let mut out = std::io::stdout().lock();
-    // Flushing each line puts a full disk's error on the line that hit it,
-    // not on the exit-time flush, whose error Rust drops.
-    match writeln!(out, "{text}").and_then(|()| out.flush()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
-            STDOUT_CLOSED.store(true, Ordering::Relaxed);
-            Ok(())
-        }
-        result => result.map_err(|source| vkao::Error::Io {
-            what: "writing",
-            path: "standard output".into(),
-            source,
-        }),
-    }
-}
+pub use vkao::cli::line;
 
 /// `println!` that returns `vkao::Result<()>` instead of panicking.
 macro_rules! outln {

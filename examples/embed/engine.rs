@@ -387,17 +387,7 @@ pub(crate) fn gbuffer_pipeline(e: &Engine) -> Res<GBufferPipeline> {
     let spec = vk::SpecializationInfo::default()
         .map_entries(&entries)
         .data(&spec_data);
-    let stages = [
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::VERTEX)
-            .module(vs)
-            .name(c"main"),
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::FRAGMENT)
-            .module(fs)
-            .name(c"main")
-            .specialization_info(&spec),
-    ];
+    let stages = vkao::scene::gbuffer::shader_stages(vs, fs, &spec);
     let bindings = [
         vk::VertexInputBindingDescription {
             binding: 0,

@@ -27,7 +27,7 @@ use vkao::exec::*;
 use vkao::gpu::Image;
 use vkao::graph::*;
 use vkao::scene::gbuffer::GBufferPass;
-use vkao::scene::{ObjOptions, Scene};
+use vkao::scene::Scene;
 
 /// Renders a scene's G-buffer on the graphics lane, runs the selected AO
 /// presets on the async-compute lane, writes each AO image and a labelled
@@ -335,13 +335,7 @@ fn run(args: Args) -> vkao::Result<()> {
     // Everything the command line decides is checked before the first
     // file is written: the settings, the scene and the camera.
     let jobs = jobs(&args)?;
-    let scene = vkao::scene::load(
-        &args.scene.scene,
-        ObjOptions {
-            as_is: args.scene.mesh_as_is,
-            ..Default::default()
-        },
-    )?;
+    let scene = args.scene.load()?;
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
     cli::warn_about_cache("headless", &gpu);
     let (w, h) = args.size.pair();
@@ -412,10 +406,7 @@ fn run(args: Args) -> vkao::Result<()> {
             let o = g.import_image("ambient occlusion", ao.import(Access::Nothing));
             let inputs = AoInputs {
                 depth: d,
-                normals: Some(vkao::ao::NormalInput {
-                    image: n,
-                    space: NormalSpace::View,
-                }),
+                normals: Some(vkao::ao::NormalInput::view(n)),
                 camera,
                 output: o,
                 frame,

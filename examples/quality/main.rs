@@ -39,7 +39,6 @@ use vkao::reference::metrics::{score, Scores};
 use vkao::reference::raytrace::{
     trace_image_with_progress, Bvh, Falloff, TraceSettings, TracedPixel,
 };
-use vkao::scene::ObjOptions;
 
 /// Ray-traced ground-truth AO for a scene (cached on disk), and every
 /// technique at every preset on the same G-buffer with the same radius,
@@ -349,13 +348,7 @@ struct Result1 {
 }
 
 fn run(args: Args) -> vkao::Result<()> {
-    let scene = vkao::scene::load(
-        &args.scene.scene,
-        ObjOptions {
-            as_is: args.scene.mesh_as_is,
-            ..Default::default()
-        },
-    )?;
+    let scene = args.scene.load()?;
     let gpu = vkao::Gpu::new(&vkao::GpuConfig::default())?;
     cli::warn_about_cache("quality", &gpu);
     let (w, h) = args.size.pair();
@@ -507,10 +500,7 @@ fn run(args: Args) -> vkao::Result<()> {
             let o = g.import_image("ao", out.import(Access::Nothing));
             let inputs = AoInputs {
                 depth: d,
-                normals: Some(NormalInput {
-                    image: n,
-                    space: NormalSpace::View,
-                }),
+                normals: Some(NormalInput::view(n)),
                 camera,
                 output: o,
                 frame: if settings.is_temporal() { frame } else { 0 },

@@ -594,10 +594,7 @@ impl Viewer {
             .map_err(err)?;
         let inputs = AoInputs {
             depth: d,
-            normals: Some(NormalInput {
-                image: n,
-                space: NormalSpace::View,
-            }),
+            normals: Some(NormalInput::view(n)),
             camera,
             output: g.import("ao", &targets.ao, Access::Nothing),
             frame: self.frame as u32,

@@ -29,6 +29,24 @@ pub struct NormalInput {
     pub space: NormalSpace,
 }
 
+impl NormalInput {
+    /// View-space normals in `image`.
+    pub fn view(image: ImageHandle) -> Self {
+        Self {
+            image,
+            space: NormalSpace::View,
+        }
+    }
+
+    /// World-space normals in `image`; the camera needs `Camera::with_view`.
+    pub fn world(image: ImageHandle) -> Self {
+        Self {
+            image,
+            space: NormalSpace::World,
+        }
+    }
+}
+
 /// Formats accepted for normal input, and how each encodes normals.
 pub fn normal_encoding(format: vk::Format) -> Option<NormalEncoding> {
     Some(match format {

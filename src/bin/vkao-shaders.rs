@@ -13,11 +13,6 @@ use vkao::cli as args;
 
 use std::io::Write;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
-
-/// Set when a write to stdout found the reader gone; later lines have no
-/// one to go to.
-static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
 
 /// Regenerates spirv/ from glsl/ (the modules glsl/modules.txt lists): writes
 /// every module whole or not at all, removes .spv files no longer listed,
@@ -48,20 +43,9 @@ impl<E: std::fmt::Display> From<E> for Failure {
     }
 }
 
-/// One line to stdout; `println!` would panic on a full or closed stdout.
-/// A closed one is not an error (see the top of this file).
+/// One line to stdout, or the reason it could not be written.
 fn say(text: std::fmt::Arguments) -> Result<(), Failure> {
-    if STDOUT_CLOSED.load(Ordering::Relaxed) {
-        return Ok(());
-    }
-    let mut out = std::io::stdout().lock();
-    match writeln!(out, "{text}").and_then(|()| out.flush()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
-            STDOUT_CLOSED.store(true, Ordering::Relaxed);
-            Ok(())
-        }
-        result => result.map_err(|e| Failure(format!("writing standard output: {e}"))),
-    }
+    vkao::cli::line(text).map_err(|e| Failure(e.to_string()))
 }
 
 fn run() -> Result<(), Failure> {

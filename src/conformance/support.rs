@@ -277,30 +277,40 @@ pub fn device_slug(gpu: &Gpu) -> String {
 /// Vulkan: standard, reversed-Z and both with an infinite far plane, then
 /// orthographic and reversed orthographic (a 6-wide view at unit aspect).
 pub fn camera_conventions(aspect: f32) -> Vec<(&'static str, glam::Mat4)> {
+    camera_conventions_with(1.0, aspect, (0.1, 60.0), (3.0, 3.0 / aspect))
+}
+
+/// [`camera_conventions`] with field of view `fov_y`, depth range
+/// `(near, far)` and orthographic half extents `(half_w, half_h)`.
+pub fn camera_conventions_with(
+    fov_y: f32,
+    aspect: f32,
+    (near, far): (f32, f32),
+    (hw, hh): (f32, f32),
+) -> Vec<(&'static str, glam::Mat4)> {
     use glam::Mat4;
     let flip = |mut p: Mat4| {
         p.y_axis.y = -p.y_axis.y;
         p
     };
-    let (hw, hh) = (3.0, 3.0 / aspect);
     vec![
-        ("standard", Mat4::perspective_rh(1.0, aspect, 0.1, 60.0)),
-        ("reversed-z", Mat4::perspective_rh(1.0, aspect, 60.0, 0.1)),
+        ("standard", Mat4::perspective_rh(fov_y, aspect, near, far)),
+        ("reversed-z", Mat4::perspective_rh(fov_y, aspect, far, near)),
         (
             "infinite far",
-            Mat4::perspective_infinite_rh(1.0, aspect, 0.1),
+            Mat4::perspective_infinite_rh(fov_y, aspect, near),
         ),
         (
             "reversed infinite",
-            Mat4::perspective_infinite_reverse_rh(1.0, aspect, 0.1),
+            Mat4::perspective_infinite_reverse_rh(fov_y, aspect, near),
         ),
         (
             "orthographic",
-            Mat4::orthographic_rh(-hw, hw, -hh, hh, 0.1, 60.0),
+            Mat4::orthographic_rh(-hw, hw, -hh, hh, near, far),
         ),
         (
             "reversed orthographic",
-            Mat4::orthographic_rh(-hw, hw, -hh, hh, 60.0, 0.1),
+            Mat4::orthographic_rh(-hw, hw, -hh, hh, far, near),
         ),
     ]
     .into_iter()

@@ -405,6 +405,18 @@ impl<'a> PassBuilder<'_, 'a> {
         ImageHandle { version, ..image }
     }
 
+    /// A buffer is one subresource.
+    fn declare_buffer(&mut self, buffer: BufferHandle, access: Access) -> u32 {
+        self.declare(
+            buffer.graph,
+            buffer.index,
+            buffer.version,
+            access,
+            Subresources::ALL,
+            false,
+        )
+    }
+
     /// Declares a read of a buffer.
     pub fn read_buffer(&mut self, buffer: BufferHandle, access: Access) -> &mut Self {
         if access.writes() {
@@ -415,14 +427,7 @@ impl<'a> PassBuilder<'_, 'a> {
             );
             return self;
         }
-        self.declare(
-            buffer.graph,
-            buffer.index,
-            buffer.version,
-            access,
-            Subresources::ALL,
-            false,
-        );
+        self.declare_buffer(buffer, access);
         self
     }
 
@@ -437,14 +442,7 @@ impl<'a> PassBuilder<'_, 'a> {
             );
             return buffer;
         }
-        let version = self.declare(
-            buffer.graph,
-            buffer.index,
-            buffer.version,
-            access,
-            Subresources::ALL,
-            false,
-        );
+        let version = self.declare_buffer(buffer, access);
         BufferHandle { version, ..buffer }
     }
 

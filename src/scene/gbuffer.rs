@@ -244,17 +244,7 @@ impl GBufferPass {
         let spec = vk::SpecializationInfo::default()
             .map_entries(&entries)
             .data(&spec_data);
-        let stages = [
-            vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::VERTEX)
-                .module(vert)
-                .name(c"main"),
-            vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::FRAGMENT)
-                .module(frag)
-                .name(c"main")
-                .specialization_info(&spec),
-        ];
+        let stages = shader_stages(vert, frag, &spec);
         let bindings = [vk::VertexInputBindingDescription {
             binding: 0,
             stride: 24,
@@ -490,4 +480,26 @@ impl Drop for GBufferPass {
         let d = self.gpu.device();
         unsafe { d.destroy_pipeline_layout(self.layout, None) };
     }
+}
+
+/// The pipeline stages of gbuffer_vert and gbuffer_frag (entry points
+/// `main`), the fragment stage specialised by `fragment_spec` (the ids of
+/// `shader::interface::gbuffer_frag::spec`): what an engine drawing its
+/// own G-buffer with these shaders hands `vkCreateGraphicsPipelines`.
+pub fn shader_stages<'a>(
+    vert: vk::ShaderModule,
+    frag: vk::ShaderModule,
+    fragment_spec: &'a vk::SpecializationInfo<'a>,
+) -> [vk::PipelineShaderStageCreateInfo<'a>; 2] {
+    [
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(vert)
+            .name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(frag)
+            .name(c"main")
+            .specialization_info(fragment_spec),
+    ]
 }

@@ -322,6 +322,28 @@ fn layer_ao(bytes: &[u8], lw: u32, lh: u32) -> cacao_twin::LayerAo {
     })
 }
 
+/// The CPU twin of a depth-only chain: its prepared and mipped depth
+/// layers (`stride` 2 for half resolution) and its context.
+fn twin<'a>(
+    camera: &'a Camera,
+    hw: &'a [f32],
+    (w, h): (u32, u32),
+    settings: &'a CacaoSettings,
+    stride: u32,
+) -> (cacao_twin::Layers, cacao_twin::Context<'a>) {
+    let shape = settings.quality.shape();
+    let mut layers = cacao_twin::prepare(camera, hw, w, h, shape.layer_step, stride);
+    cacao_twin::mips(&mut layers, shape.mips, shape.layer_step);
+    let context = cacao_twin::Context {
+        camera,
+        depth: hw,
+        size: (w, h),
+        normals: None,
+        settings,
+    };
+    (layers, context)
+}
+
 fn mae(a: &[f32], b: &[f32]) -> f32 {
     a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f32>() / a.len() as f32
 }
@@ -350,15 +372,7 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
         );
         // The CPU twin, node by node; where a node's GPU output is available,
         // the next node is fed the GPU's own data, so each comparison isolates one node.
-        let mut layers = cacao_twin::prepare(&camera, &hw, w, h, shape.layer_step, 1);
-        cacao_twin::mips(&mut layers, shape.mips, shape.layer_step);
-        let ctx = cacao_twin::Context {
-            camera: &camera,
-            depth: &hw,
-            size: (w, h),
-            normals: None,
-            settings: &settings,
-        };
+        let (layers, ctx) = twin(&camera, &hw, (w, h), &settings, 1);
         let ref_base = ctx.ssao(&layers, shape);
         let gpu_base = layer_ao(gpu_out.base.as_ref().unwrap(), lw, lh);
         let computed = cacao_twin::computed_layers(shape.layer_step);
@@ -720,15 +734,7 @@ fn half_resolution_mode_matches_the_reference_upsample() {
         .visibility;
         let (aw, ah) = (w.div_ceil(2), h.div_ceil(2));
         let (lw, lh) = (aw.div_ceil(2), ah.div_ceil(2));
-        let mut layers = cacao_twin::prepare(&camera, &hw, w, h, shape.layer_step, 2);
-        cacao_twin::mips(&mut layers, shape.mips, shape.layer_step);
-        let ctx = cacao_twin::Context {
-            camera: &camera,
-            depth: &hw,
-            size: (w, h),
-            normals: None,
-            settings: &settings,
-        };
+        let (layers, ctx) = twin(&camera, &hw, (w, h), &settings, 2);
         let mut ao = ctx.ssao(&layers, shape);
         for _ in 0..settings.blur_pass_count {
             ao = cacao_twin::blur(&ao, lw, lh, settings.sharpness, shape.layer_step);

@@ -162,7 +162,9 @@ pub(crate) fn engine_with(spec: EngineSpec) -> Engine {
             physical_device: physical,
             debug_settings: Default::default(),
             buffer_device_address: false,
-            allocation_sizes: Default::default(),
+            // The engine's own block sizes, smaller than the default:
+            // vkao allocates from whatever blocks the engine chose.
+            allocation_sizes: gpu_allocator::AllocationSizes::new(16 << 20, 4 << 20),
         })
         .unwrap();
     Engine {
@@ -179,30 +181,13 @@ pub(crate) fn engine_with(spec: EngineSpec) -> Engine {
 #[test]
 fn vkao_runs_on_an_engines_device_and_owns_none_of_it() {
     let e = engine();
-    let queue = unsafe { e.device.get_device_queue(e.family, 0) };
     let debug = ash::ext::debug_utils::Instance::new(&e.entry, &e.instance);
     let info = warnings_and_errors(vk::DebugUtilsMessageTypeFlagsEXT::GENERAL)
         .pfn_user_callback(Some(engine_callback));
     let messenger = unsafe { debug.create_debug_utils_messenger(&info, None) }.unwrap();
     let log;
     {
-        let gpu = vkao::Gpu::from_external(ExternalDevice {
-            entry: e.entry.clone(),
-            instance: e.instance.clone(),
-            physical_device: e.physical,
-            device: e.device.clone(),
-            graphics: Queue {
-                family: e.family,
-                index: 0,
-                queue,
-            },
-            compute: None,
-            allocator: e.allocator.clone(),
-            enabled: e.enabled.clone(),
-            debug_utils: true,
-            queue_lock: None,
-        })
-        .unwrap();
+        let gpu = wrap(&e).unwrap();
         log = gpu.validation_log();
         let (w, h) = (40, 24);
         let a = r32f_input(&gpu, "a", w, h, &random_f32(1, (w * h) as usize, -1.0, 1.0));
@@ -339,10 +324,7 @@ fn record_goes_into_the_callers_command_buffer() {
     let gpu = gpu();
     let log = gpu.validation_log();
     let (w, h) = (37u32, 23u32);
-    let combine = ComputePipeline::new(&gpu, "test_combine", &SpecConstants::new()).unwrap();
-    let a = r32f_input(&gpu, "a", w, h, &random_f32(1, (w * h) as usize, -1.0, 1.0));
-    let b = r32f_input(&gpu, "b", w, h, &random_f32(2, (w * h) as usize, -1.0, 1.0));
-    let out = r32f_output(&gpu, "recorded out", w, h);
+    let Combine { combine, a, b, out } = Combine::new(&gpu, (w, h), 1, "recorded out");
     let frame = |g: &mut FrameGraph<'_>| {
         let ia = g.import_image("a", a.import(Access::ComputeSampledRead));
         let ib = g.import_image("b", b.import(Access::ComputeSampledRead));
@@ -358,11 +340,8 @@ fn record_goes_into_the_callers_command_buffer() {
                 Binding::sampled(1, ib),
                 Binding::storage(2, o),
             ];
-            let push: Vec<u8> = [2.0f32, -1.0]
-                .iter()
-                .flat_map(|f| f.to_le_bytes())
-                .collect();
-            ctx.dispatch(&pipe, &bind, &push, pipe.groups_for(w, h, 1))
+            let push = COMBINE_PUSH.as_bytes();
+            ctx.dispatch(&pipe, &bind, push, pipe.groups_for(w, h, 1))
         });
         export_to_graphics(g, o, &gpu);
     };
@@ -407,6 +386,31 @@ fn record_goes_into_the_callers_command_buffer() {
 
 /// A caller's own command pool and `n` primary command buffers, on vkao's
 /// graphics queue family (each may be begun again).
+/// test_combine's weights: out = 2a - b.
+const COMBINE_PUSH: vkao::shader::interface::test_combine::Push =
+    vkao::shader::interface::test_combine::Push { wa: 2.0, wb: -1.0 };
+
+/// test_combine and its two random R32F inputs (seeds `seed` and
+/// `seed + 1`) and output.
+struct Combine {
+    combine: std::sync::Arc<ComputePipeline>,
+    a: vkao::gpu::Image,
+    b: vkao::gpu::Image,
+    out: vkao::gpu::Image,
+}
+
+impl Combine {
+    fn new(gpu: &vkao::Gpu, (w, h): (u32, u32), seed: u64, out: &str) -> Self {
+        let n = (w * h) as usize;
+        Self {
+            combine: ComputePipeline::new(gpu, "test_combine", &SpecConstants::new()).unwrap(),
+            a: r32f_input(gpu, "a", w, h, &random_f32(seed, n, -1.0, 1.0)),
+            b: r32f_input(gpu, "b", w, h, &random_f32(seed + 1, n, -1.0, 1.0)),
+            out: r32f_output(gpu, out, w, h),
+        }
+    }
+}
+
 /// What one executed frame built by `frame` leaves in `out`: the answer
 /// the recorded frames are held to.
 fn executed_once(
@@ -570,14 +574,8 @@ fn recorded_frames_chain_through_transients_and_mix_with_execute() {
     let gpu = gpu();
     let log = gpu.validation_log();
     let (w, h) = (29u32, 17u32);
-    let combine = ComputePipeline::new(&gpu, "test_combine", &SpecConstants::new()).unwrap();
-    let a = r32f_input(&gpu, "a", w, h, &random_f32(3, (w * h) as usize, -1.0, 1.0));
-    let b = r32f_input(&gpu, "b", w, h, &random_f32(4, (w * h) as usize, -1.0, 1.0));
-    let out = r32f_output(&gpu, "chained out", w, h);
-    let push: Vec<u8> = [2.0f32, -1.0]
-        .iter()
-        .flat_map(|f| f.to_le_bytes())
-        .collect();
+    let Combine { combine, a, b, out } = Combine::new(&gpu, (w, h), 3, "chained out");
+    let push = COMBINE_PUSH.as_bytes().to_vec();
     let frame = |g: &mut FrameGraph<'_>| {
         let ia = g.import_image("a", a.import(Access::ComputeSampledRead));
         let ib = g.import_image("b", b.import(Access::ComputeSampledRead));

@@ -13,29 +13,13 @@ use vkao::graph::*;
 const W: u32 = 67; // odd sizes: partial workgroups at the edges
 const H: u32 = 45;
 
+/// The shared conventions (y-flipped for Vulkan) at this test's own field
+/// of view and depth range, plus a left-handed projection.
 fn conventions() -> Vec<(&'static str, Mat4)> {
     let aspect = W as f32 / H as f32;
-    vec![
-        ("standard", Mat4::perspective_rh(1.1, aspect, 0.25, 60.0)),
-        ("reversed-z", Mat4::perspective_rh(1.1, aspect, 60.0, 0.25)),
-        (
-            "infinite far",
-            Mat4::perspective_infinite_rh(1.1, aspect, 0.25),
-        ),
-        (
-            "reversed infinite",
-            Mat4::perspective_infinite_reverse_rh(1.1, aspect, 0.25),
-        ),
-        (
-            "orthographic",
-            Mat4::orthographic_rh(-8.0, 8.0, -5.0, 5.0, 0.25, 60.0),
-        ),
-        (
-            "reversed orthographic",
-            Mat4::orthographic_rh(-8.0, 8.0, -5.0, 5.0, 60.0, 0.25),
-        ),
-        ("left-handed", Mat4::perspective_lh(1.1, aspect, 0.25, 60.0)),
-    ]
+    let mut all = camera_conventions_with(1.1, aspect, (0.25, 60.0), (8.0, 5.0));
+    all.push(("left-handed", Mat4::perspective_lh(1.1, aspect, 0.25, 60.0)));
+    all
 }
 
 /// Encodes hardware depth for `format` and returns (bytes, depth as the GPU reads it).

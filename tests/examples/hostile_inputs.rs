@@ -12,6 +12,16 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
+/// The cheapest run of a tool: one 16x16 frame of SSAO low.
+const ONE_SMALL_FRAME: [&str; 6] = [
+    "--size",
+    "16x16",
+    "--frames",
+    "1",
+    "--technique",
+    "ssao:low",
+];
+
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("vkao-hostile-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -71,16 +81,7 @@ fn links_in_the_output_folder_are_refused_and_left_alone() {
         let path = out.join(link);
         std::os::unix::fs::symlink(target, &path).unwrap();
         let mut cmd = Command::new(&headless);
-        cmd.args([
-            "--size",
-            "16x16",
-            "--frames",
-            "1",
-            "--technique",
-            "ssao:low",
-            "--out",
-        ])
-        .arg(&out);
+        cmd.args(ONE_SMALL_FRAME).arg("--out").arg(&out);
         let o = within(&mut cmd, Duration::from_secs(120));
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(1), "{e}");
@@ -305,42 +306,24 @@ fn bench_compare_refuses_what_is_not_a_bench_report() {
             r#"{{"technique":"ssao","quality":"low","median_ms":1.0,"ratio_to_floor":{ratio}}}"#
         )
     };
+    // A report measured at 64x36 with a floor of `floor` ms and these rows.
+    let report = |floor: &str, rows: &[String]| {
+        format!(
+            r#"{{"floor_ms":{floor},"size":[64,36],"results":[{}]}}"#,
+            rows.join(",")
+        )
+    };
     let cases = [
-        (
-            r#"{"floor_ms":1,"size":[64,36],"results":[]}"#.to_owned(),
-            "results",
-        ),
+        (report("1", &[]), "results"),
         (
             format!(r#"{{"floor_ms":1,"results":[{}]}}"#, row("2")),
             "size",
         ),
+        (report("1", &[row("0")]), "results[0].ratio_to_floor"),
+        (report("1", &[row("-1")]), "results[0].ratio_to_floor"),
+        (report("1e-300", &[row("2")]), "floor_ms"),
         (
-            format!(
-                r#"{{"floor_ms":1,"size":[64,36],"results":[{}]}}"#,
-                row("0")
-            ),
-            "results[0].ratio_to_floor",
-        ),
-        (
-            format!(
-                r#"{{"floor_ms":1,"size":[64,36],"results":[{}]}}"#,
-                row("-1")
-            ),
-            "results[0].ratio_to_floor",
-        ),
-        (
-            format!(
-                r#"{{"floor_ms":1e-300,"size":[64,36],"results":[{}]}}"#,
-                row("2")
-            ),
-            "floor_ms",
-        ),
-        (
-            format!(
-                r#"{{"floor_ms":1,"size":[64,36],"results":[{},{}]}}"#,
-                row("2"),
-                row("3")
-            ),
+            report("1", &[row("2"), row("3")]),
             "results[1] repeats ssao low",
         ),
     ];
@@ -348,16 +331,7 @@ fn bench_compare_refuses_what_is_not_a_bench_report() {
         let path = dir.join(format!("report{i}.json"));
         std::fs::write(&path, text).unwrap();
         let mut cmd = Command::new(&bench);
-        cmd.args([
-            "--size",
-            "16x16",
-            "--frames",
-            "1",
-            "--technique",
-            "ssao:low",
-            "--compare",
-        ])
-        .arg(&path);
+        cmd.args(ONE_SMALL_FRAME).arg("--compare").arg(&path);
         let o = within(&mut cmd, Duration::from_secs(60));
         let e = stderr(&o);
         assert!(!o.status.success() && e.contains(says), "{text}: {e}");

@@ -26,19 +26,23 @@ fn number(json: &str, key: &str) -> Vec<f64> {
         .collect()
 }
 
+/// The quality tool's JSON at 64x40 with 16 samples, its files under `out`;
+/// fails the test if the tool fails.
+fn quality_json(out: &std::path::Path, extra: &[&str]) -> String {
+    let o = Command::new(example("quality"))
+        .args(["--size", "64x40", "--spp", "16", "--json", "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
 #[test]
 fn quality_scores_every_technique_against_ground_truth_and_scores_outside_images() {
     let out = std::env::temp_dir().join(format!("vkao-quality-{}", std::process::id()));
-    let run = |extra: &[&str]| {
-        let o = Command::new(example("quality"))
-            .args(["--size", "64x40", "--spp", "16", "--json", "--out"])
-            .arg(&out)
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        String::from_utf8_lossy(&o.stdout).into_owned()
-    };
+    let run = |extra: &[&str]| quality_json(&out, extra);
     let json = run(&[]);
     for key in ["\"scene\": \"room\"", "\"spp\": 16", "\"masked_pixels\""] {
         assert!(json.contains(key), "{key} missing in {json}");
@@ -131,16 +135,7 @@ fn quality_scores_every_technique_against_ground_truth_and_scores_outside_images
 fn quality_offers_both_falloffs_and_saves_every_configurations_ao() {
     let out = std::env::temp_dir().join(format!("vkao-quality-falloff-{}", std::process::id()));
     let saved = out.join("ao");
-    let run = |extra: &[&str]| {
-        let o = Command::new(example("quality"))
-            .args(["--size", "64x40", "--spp", "16", "--json", "--out"])
-            .arg(&out)
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        String::from_utf8_lossy(&o.stdout).into_owned()
-    };
+    let run = |extra: &[&str]| quality_json(&out, extra);
     let quadratic = run(&["--falloff", "quadratic"]);
     let hard = run(&["--save-ao", saved.to_str().unwrap()]);
     assert!(
@@ -415,41 +410,29 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-fn quality_json(scene: &std::path::Path, out: &std::path::Path) -> String {
-    let o = Command::new(example("quality"))
-        .args(["--size", "48x32", "--spp", "8", "--json", "--scene"])
-        .arg(scene)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
 #[test]
 fn quality_traces_again_when_the_mesh_changes_inside_the_same_bounds() {
     let dir = scratch("stale");
     let obj = dir.join("pyramid.obj");
     let out = dir.join("out");
     pyramid_obj(&obj, [0.0, 1.0, 0.0]);
-    let first = quality_json(&obj, &out);
+    let first = quality_json(&out, &["--scene", obj.to_str().unwrap()]);
     assert!(first.contains("\"traced\": true"), "{first}");
-    let again = quality_json(&obj, &out);
+    let again = quality_json(&out, &["--scene", obj.to_str().unwrap()]);
     assert!(
         again.contains("\"traced\": false"),
         "the same mesh reuses its ground truth: {again}"
     );
     // The file edited in place: same path, triangle count and bounds.
     pyramid_obj(&obj, [0.6, 1.0, 0.5]);
-    let edited = quality_json(&obj, &out);
+    let edited = quality_json(&out, &["--scene", obj.to_str().unwrap()]);
     assert!(
         edited.contains("\"traced\": true"),
         "an edited mesh must be traced again: {edited}"
     );
     // And the ground truth it scored against is the edited mesh's own.
     let fresh = dir.join("fresh");
-    quality_json(&obj, &fresh);
+    quality_json(&fresh, &["--scene", obj.to_str().unwrap()]);
     let gt = |d: &std::path::Path| image::open(d.join("ground_truth.png")).unwrap().to_luma8();
     assert!(
         gt(&out) == gt(&fresh),

@@ -47,33 +47,47 @@ impl Blur {
     }
 }
 
-/// Adds one blur pass reading `src` (bilinear) and writing `dst`.
-#[allow(clippy::too_many_arguments)]
-fn pass(
-    graph: &mut FrameGraph<'_>,
-    pipelines: &PipelineSet,
-    name: &str,
-    module: Module,
-    kind: u32,
-    axis: u32,
-    src: ImageHandle,
-    dst: ImageHandle,
+/// Where a blur's passes go: the graph, the pipelines, the lane and the
+/// size of every pass.
+struct Passes<'a, 'g> {
+    graph: &'a mut FrameGraph<'g>,
+    pipelines: &'a PipelineSet,
     queue: QueueClass,
     size: (u32, u32),
-) -> Result<ImageHandle> {
-    // Every output variant of blur.comp has blur_packed's ids and slots.
-    let pipe = pipelines.get(
-        module,
-        &SpecConstants::new()
-            .i32(iface::blur::spec::KIND, kind as i32)
-            .i32(iface::blur::spec::AXIS, axis as i32)
-            .i32(iface::blur::spec::ITERATION, 0),
-    )?;
-    let mut p = graph.add_pass(name, queue);
-    p.sampled_linear(iface::blur::binding::SRC, src);
-    let dst = p.storage(iface::blur::binding::DST, dst);
-    p.dispatch(&pipe, &[], pipe.groups_for(size.0, size.1, 1));
-    Ok(dst)
+}
+
+impl Passes<'_, '_> {
+    /// One pass of blur.comp's `kind` along `axis`, reading `src`
+    /// (bilinear) and writing `dst`.
+    fn add(
+        &mut self,
+        name: &str,
+        module: Module,
+        (kind, axis): (i32, i32),
+        src: ImageHandle,
+        dst: ImageHandle,
+    ) -> Result<ImageHandle> {
+        // Every output variant of blur.comp has blur_packed's ids and slots.
+        let pipe = self.pipelines.get(
+            module,
+            &SpecConstants::new()
+                .i32(iface::blur::spec::KIND, kind)
+                .i32(iface::blur::spec::AXIS, axis)
+                .i32(iface::blur::spec::ITERATION, 0),
+        )?;
+        let mut p = self.graph.add_pass(name, self.queue);
+        p.sampled_linear(iface::blur::binding::SRC, src);
+        let dst = p.storage(iface::blur::binding::DST, dst);
+        p.dispatch(&pipe, &[], pipe.groups_for(self.size.0, self.size.1, 1));
+        Ok(dst)
+    }
+
+    /// An intermediate image of the blur's size.
+    fn temp(&mut self, name: &str, format: vk::Format) -> ImageHandle {
+        let (w, h) = self.size;
+        self.graph
+            .create_image(name, ImageDesc::new_2d(w, h, format))
+    }
 }
 
 /// Adds the passes of `blur` from the packed AO image `raw` (RGBA8, a
@@ -91,110 +105,29 @@ pub(crate) fn add_blur(
     queue: QueueClass,
 ) -> Result<ImageHandle> {
     let d = graph.input_desc(raw, "AO image")?;
-    let size = (d.extent.width, d.extent.height);
     let output_module = crate::ao::output_variant(Module::BlurPacked, output_format)?;
-    let temp = |g: &mut FrameGraph<'_>, name: &str| {
-        g.create_image(
-            name,
-            ImageDesc::new_2d(size.0, size.1, vk::Format::R8G8B8A8_UNORM),
-        )
+    let mut passes = Passes {
+        graph,
+        pipelines,
+        queue,
+        size: (d.extent.width, d.extent.height),
     };
     match blur {
-        Blur::None => pass(
-            graph,
-            pipelines,
-            "ao resolve",
-            output_module,
-            0,
-            0,
-            raw,
-            output,
-            queue,
-            size,
-        ),
-        Blur::Kawase => pass(
-            graph,
-            pipelines,
-            "blur kawase",
-            output_module,
-            4,
-            0,
-            raw,
-            output,
-            queue,
-            size,
-        ),
+        Blur::None => passes.add("ao resolve", output_module, (0, 0), raw, output),
+        Blur::Kawase => passes.add("blur kawase", output_module, (4, 0), raw, output),
         Blur::Gaussian => {
             // The second axis reads only occlusion, so the first writes
             // R8: 5 bytes per pixel instead of 8 (which row padding pushed
             // over the budget at sizes such as 1366x768).
-            let t = graph.create_image(
-                "blur gaussian x",
-                ImageDesc::new_2d(size.0, size.1, vk::Format::R8_UNORM),
-            );
-            let t = pass(
-                graph,
-                pipelines,
-                "blur gaussian x",
-                Module::BlurOcclusion,
-                3,
-                0,
-                raw,
-                t,
-                queue,
-                size,
-            )?;
-            pass(
-                graph,
-                pipelines,
-                "blur gaussian y",
-                output_module,
-                3,
-                1,
-                t,
-                output,
-                queue,
-                size,
-            )
+            let t = passes.temp("blur gaussian x", vk::Format::R8_UNORM);
+            let t = passes.add("blur gaussian x", Module::BlurOcclusion, (3, 0), raw, t)?;
+            passes.add("blur gaussian y", output_module, (3, 1), t, output)
         }
         Blur::Bilateral => {
-            let t = temp(graph, "blur bilateral x");
-            let t = pass(
-                graph,
-                pipelines,
-                "blur bilateral x",
-                Module::BlurPacked,
-                1,
-                0,
-                raw,
-                t,
-                queue,
-                size,
-            )?;
-            let raw = pass(
-                graph,
-                pipelines,
-                "blur bilateral y",
-                Module::BlurPacked,
-                1,
-                1,
-                t,
-                raw,
-                queue,
-                size,
-            )?;
-            pass(
-                graph,
-                pipelines,
-                "blur bilateral final",
-                output_module,
-                2,
-                0,
-                raw,
-                output,
-                queue,
-                size,
-            )
+            let t = passes.temp("blur bilateral x", vk::Format::R8G8B8A8_UNORM);
+            let t = passes.add("blur bilateral x", Module::BlurPacked, (1, 0), raw, t)?;
+            let raw = passes.add("blur bilateral y", Module::BlurPacked, (1, 1), t, raw)?;
+            passes.add("blur bilateral final", output_module, (2, 0), raw, output)
         }
     }
 }

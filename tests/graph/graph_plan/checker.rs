@@ -74,10 +74,7 @@ fn the_checker_notices_a_missing_barrier() {
 
     // A barrier that discards an import's contents.
     let mut g = FrameGraph::new();
-    let i = g.import_image(
-        "i",
-        imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
-    );
+    let i = sampled_import(&mut g, 0);
     let _ = write_pass(&mut g, "w", GFX, i, Access::ComputeStorageWrite);
     let mut plan = compile(&g, ONE_FAMILY, LaneMode::Single);
     let w = pass_index(&plan, "w");
@@ -95,19 +92,7 @@ fn the_checker_notices_a_missing_barrier() {
 
 #[test]
 fn the_checker_notices_a_transition_on_the_wrong_family() {
-    let mut g = FrameGraph::new();
-    let i = g.import_image(
-        "i",
-        imported(desc(1), every_usage(), Access::ComputeSampledRead, 1),
-    );
-    let i = write_pass(&mut g, "write", ASYNC, i, Access::ComputeStorageWrite);
-    g.export_image(
-        i,
-        ExportState {
-            access: Access::ComputeSampledRead,
-            queue_family: None,
-        },
-    );
+    let (g, i) = written_on_async_and_exported(Access::ComputeSampledRead, None);
     let mut plan = compile(&g, TWO_FAMILIES, LaneMode::Auto);
     // Move the final transition onto the exit (family 0).
     let (si, b) = barriers_in_order(&plan)

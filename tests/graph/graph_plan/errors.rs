@@ -2,10 +2,9 @@
 
 use super::*;
 
-#[test]
-fn reading_a_never_written_transient_is_an_error() {
-    let mut g = FrameGraph::new();
-    let t = g.create_image("t", desc(1));
+/// A pass "reader" reading `t` (named "t") is refused as a read before
+/// any write.
+fn assert_reader_reads_before_any_write(mut g: FrameGraph<'_>, t: ImageHandle) {
     read_pass(&mut g, "reader", GFX, t, Access::ComputeSampledRead);
     assert_eq!(
         graph_error(&g),
@@ -17,20 +16,20 @@ fn reading_a_never_written_transient_is_an_error() {
 }
 
 #[test]
+fn reading_a_never_written_transient_is_an_error() {
+    let mut g = FrameGraph::new();
+    let t = g.create_image("t", desc(1));
+    assert_reader_reads_before_any_write(g, t);
+}
+
+#[test]
 fn reading_a_never_written_mip_is_an_error() {
     let mut g = FrameGraph::new();
     let t = g.create_image("t", desc(3));
     let t =
         g.add_pass("mip0", GFX)
             .write_range(t, Access::ComputeStorageWrite, Subresources::mip(0));
-    read_pass(&mut g, "reader", GFX, t, Access::ComputeSampledRead);
-    assert_eq!(
-        graph_error(&g),
-        GraphError::ReadBeforeWrite {
-            pass: "reader".into(),
-            resource: "t".into()
-        }
-    );
+    assert_reader_reads_before_any_write(g, t);
 }
 
 #[test]
@@ -429,28 +428,19 @@ fn an_import_claiming_a_state_it_was_not_created_for_is_refused() {
 
 #[test]
 fn misdeclared_accesses_are_errors() {
-    // A write access passed to read().
-    let mut g = FrameGraph::new();
-    let i = g.import_image(
-        "i",
-        imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
-    );
-    read_pass(&mut g, "r", GFX, i, Access::ComputeStorageWrite);
-    assert!(matches!(graph_error(&g), GraphError::BadAccess { .. }));
-    // Nothing as a pass access.
-    let mut g = FrameGraph::new();
-    let i = g.import_image(
-        "i",
-        imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
-    );
-    read_pass(&mut g, "r", GFX, i, Access::Nothing);
-    assert!(matches!(graph_error(&g), GraphError::BadAccess { .. }));
+    // A write access passed to read(), and Nothing as a pass access.
+    for access in [Access::ComputeStorageWrite, Access::Nothing] {
+        let mut g = FrameGraph::new();
+        let i = sampled_import(&mut g, 0);
+        read_pass(&mut g, "r", GFX, i, access);
+        assert!(
+            matches!(graph_error(&g), GraphError::BadAccess { .. }),
+            "{access:?}"
+        );
+    }
     // A graphics-pipeline access on the async lane.
     let mut g = FrameGraph::new();
-    let i = g.import_image(
-        "i",
-        imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
-    );
+    let i = sampled_import(&mut g, 0);
     read_pass(&mut g, "r", ASYNC, i, Access::FragmentSampledRead);
     assert!(matches!(
         g.compile(&ONE_FAMILY, LaneMode::Split),
@@ -573,10 +563,7 @@ fn a_graphics_access_claimed_on_the_compute_family_is_an_error() {
 #[test]
 fn an_import_on_an_unknown_family_is_an_error() {
     let mut g = FrameGraph::new();
-    let i = g.import_image(
-        "i",
-        imported(desc(1), every_usage(), Access::ComputeSampledRead, 5),
-    );
+    let i = sampled_import(&mut g, 5);
     read_pass(&mut g, "r", GFX, i, Access::ComputeSampledRead);
     assert!(matches!(
         graph_error(&g),

@@ -81,6 +81,33 @@ fn imported(desc: ImageDesc, usage: U, current: Access, queue_family: u32) -> Im
 }
 
 /// A pass that writes (all of) one image; returns the new version.
+/// A one-mip image "i" with every usage, imported sampled on `family`.
+fn sampled_import(g: &mut FrameGraph<'_>, family: u32) -> ImageHandle {
+    g.import_image(
+        "i",
+        imported(desc(1), every_usage(), Access::ComputeSampledRead, family),
+    )
+}
+
+/// An image imported sampled on family 1, written by pass "write" on the
+/// async lane and exported in `access` to `family`.
+fn written_on_async_and_exported(
+    access: Access,
+    family: Option<u32>,
+) -> (FrameGraph<'static>, ImageHandle) {
+    let mut g = FrameGraph::new();
+    let i = sampled_import(&mut g, 1);
+    let i = write_pass(&mut g, "write", ASYNC, i, Access::ComputeStorageWrite);
+    g.export_image(
+        i,
+        ExportState {
+            access,
+            queue_family: family,
+        },
+    );
+    (g, i)
+}
+
 fn write_pass(
     g: &mut FrameGraph<'_>,
     name: &str,

@@ -41,10 +41,7 @@ fn read_after_read_needs_no_barrier() {
 fn reads_of_an_import_already_in_layout_need_no_barrier() {
     for mode in MODES {
         let mut g = FrameGraph::new();
-        let i = g.import_image(
-            "i",
-            imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
-        );
+        let i = sampled_import(&mut g, 0);
         read_pass(&mut g, "read1", GFX, i, Access::ComputeSampledRead);
         read_pass(&mut g, "read2", GFX, i, Access::ComputeSampledRead);
         let plan = compile(&g, ONE_FAMILY, mode);

@@ -226,10 +226,7 @@ fn release_waits_for_reads_on_the_owning_lane() {
     // caller's own use stays its last "write"), then written on the compute
     // family: the release must come after the graphics read, not before.
     let mut g = FrameGraph::new();
-    let i = g.import_image(
-        "i",
-        imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
-    );
+    let i = sampled_import(&mut g, 0);
     read_pass(&mut g, "read", GFX, i, Access::ComputeSampledRead);
     let _ = write_pass(&mut g, "write", ASYNC, i, Access::ComputeStorageWrite);
     let plan = compile(&g, TWO_FAMILIES, LaneMode::Auto);
@@ -249,19 +246,7 @@ fn exports_are_recorded_on_the_owning_family() {
     // Written on the compute family and exported without naming a family:
     // the final transition must run on a compute-family submission.
     for family in [None, Some(1)] {
-        let mut g = FrameGraph::new();
-        let i = g.import_image(
-            "i",
-            imported(desc(1), every_usage(), Access::ComputeSampledRead, 1),
-        );
-        let i = write_pass(&mut g, "write", ASYNC, i, Access::ComputeStorageWrite);
-        g.export_image(
-            i,
-            ExportState {
-                access: Access::ComputeSampledRead,
-                queue_family: family,
-            },
-        );
+        let (g, i) = written_on_async_and_exported(Access::ComputeSampledRead, family);
         let plan = compile(&g, TWO_FAMILIES, LaneMode::Auto);
         let last = barriers_in_order(&plan)
             .into_iter()
@@ -275,19 +260,7 @@ fn exports_are_recorded_on_the_owning_family() {
         );
     }
     // Exported to the graphics family: release on 1, acquire on 0.
-    let mut g = FrameGraph::new();
-    let i = g.import_image(
-        "i",
-        imported(desc(1), every_usage(), Access::ComputeSampledRead, 1),
-    );
-    let i = write_pass(&mut g, "write", ASYNC, i, Access::ComputeStorageWrite);
-    g.export_image(
-        i,
-        ExportState {
-            access: Access::FragmentSampledRead,
-            queue_family: Some(0),
-        },
-    );
+    let (g, _) = written_on_async_and_exported(Access::FragmentSampledRead, Some(0));
     let plan = compile(&g, TWO_FAMILIES, LaneMode::Auto);
     let (rel, acq) = transfers(&plan);
     assert_eq!((rel.len(), acq.len()), (1, 1), "{plan}");
@@ -355,10 +328,7 @@ fn concurrent_imports_never_transfer_ownership() {
 
     // An export naming QUEUE_FAMILY_IGNORED hands nothing over either.
     let mut g = FrameGraph::new();
-    let i = g.import_image(
-        "i",
-        imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
-    );
+    let i = sampled_import(&mut g, 0);
     let i = write_pass(&mut g, "write", GFX, i, Access::ComputeStorageWrite);
     g.export_image(
         i,
