@@ -388,32 +388,19 @@ pub(crate) fn gbuffer_pipeline(e: &Engine) -> Res<GBufferPipeline> {
         .map_entries(&entries)
         .data(&spec_data);
     let stages = vkao::scene::gbuffer::shader_stages(vs, fs, &spec);
-    let bindings = [
-        vk::VertexInputBindingDescription {
-            binding: 0,
-            stride: 12,
-            input_rate: vk::VertexInputRate::VERTEX,
-        },
-        vk::VertexInputBindingDescription {
-            binding: 1,
-            stride: 12,
-            input_rate: vk::VertexInputRate::VERTEX,
-        },
-    ];
-    let attributes = [
-        vk::VertexInputAttributeDescription {
-            location: 0,
-            binding: 0,
-            format: vk::Format::R32G32B32_SFLOAT,
-            offset: 0,
-        },
-        vk::VertexInputAttributeDescription {
-            location: 1,
-            binding: 1,
-            format: vk::Format::R32G32B32_SFLOAT,
-            offset: 0,
-        },
-    ];
+    // Positions and normals in streams of their own (bindings 0 and 1),
+    // each vertex shader location fed by the binding of its number.
+    let bindings = [0, 1].map(|binding| vk::VertexInputBindingDescription {
+        binding,
+        stride: 12,
+        input_rate: vk::VertexInputRate::VERTEX,
+    });
+    let attributes = [0, 1].map(|stream| vk::VertexInputAttributeDescription {
+        location: stream,
+        binding: stream,
+        format: vk::Format::R32G32B32_SFLOAT,
+        offset: 0,
+    });
     let vertex = vk::PipelineVertexInputStateCreateInfo::default()
         .vertex_binding_descriptions(&bindings)
         .vertex_attribute_descriptions(&attributes);

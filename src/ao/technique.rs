@@ -488,21 +488,8 @@ impl Techniques {
     ) -> Result<ImageHandle> {
         match settings {
             AoSettings::Ssao(s) => self.ssao()?.add(graph, inputs, s),
-            AoSettings::Hbao(s) if s.deinterleaved => {
-                self.hbao()?.add_deinterleaved(graph, inputs, s)
-            }
             AoSettings::Hbao(s) => self.hbao()?.add(graph, inputs, s),
-            AoSettings::Gtao(s) => match s.mode {
-                GtaoMode::Spatial => self.gtao()?.add(graph, inputs, s),
-                GtaoMode::Adaptive => {
-                    let depth_only = AoInputs {
-                        normals: None,
-                        ..*inputs
-                    };
-                    self.gtao()?.add_adaptive(graph, &depth_only, s)
-                }
-                GtaoMode::Temporal => self.gtao()?.add_temporal(graph, inputs, s, None),
-            },
+            AoSettings::Gtao(s) => self.gtao()?.add(graph, inputs, s),
             AoSettings::Cacao(s) => self.cacao()?.add(graph, inputs, s),
         }
     }

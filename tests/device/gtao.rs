@@ -586,9 +586,12 @@ fn the_adaptive_preset_runs_clean_and_lands_between_low_and_ultra() {
     let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
     let mut g = FrameGraph::new();
     let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
-    let o = gtao
-        .add_adaptive(&mut g, &inputs, &GtaoSettings::preset(GtaoQuality::Ultra))
-        .unwrap();
+    let adaptive_ultra = {
+        let mut s = GtaoSettings::preset(GtaoQuality::Ultra);
+        s.mode = GtaoMode::Adaptive;
+        s
+    };
+    let o = gtao.add(&mut g, &inputs, &adaptive_ultra).unwrap();
     export_for_readback(&mut g, o);
     ex.execute(g).unwrap();
     ex.wait_idle().unwrap();

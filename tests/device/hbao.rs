@@ -179,7 +179,12 @@ fn the_cache_aware_deinterleaved_variant_agrees_with_the_plain_one() {
         let mut ex = GraphExecutor::new(&gpu, mode).unwrap();
         let mut g = FrameGraph::new();
         let inputs = depth_only_inputs(&mut g, &depth, &out, camera, 0);
-        let o = hbao.add_deinterleaved(&mut g, &inputs, &s).unwrap();
+        let layered = {
+            let mut s = s;
+            s.deinterleaved = true;
+            s
+        };
+        let o = hbao.add(&mut g, &inputs, &layered).unwrap();
         export_for_readback(&mut g, o);
         let plan = ex.compile(&g).unwrap();
         assert!(

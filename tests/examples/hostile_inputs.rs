@@ -368,16 +368,9 @@ fn wrong_command_lines_are_one_line_usage_errors_before_any_work() {
 fn failures_name_what_the_user_gave() {
     let headless = common::example_binary("headless");
     let run = |cmd: &mut Command| within(cmd, Duration::from_secs(120));
-    let o = run(Command::new(&headless).args([
-        "--size",
-        "16x16",
-        "--frames",
-        "1",
-        "--technique",
-        "ssao:low",
-        "--eye",
-        "1e38,1e38,1e38",
-    ]));
+    let o = run(Command::new(&headless)
+        .args(ONE_SMALL_FRAME)
+        .args(["--eye", "1e38,1e38,1e38"]));
     assert!(
         !o.status.success() && stderr(&o).contains("--eye"),
         "{}",

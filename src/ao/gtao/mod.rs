@@ -107,13 +107,11 @@ impl Gtao {
         no_denoise_pass()
     }
 
-    /// The noise as the shader reads it.
-    #[cfg(feature = "harness")]
-    pub fn noise_texture(&self) -> crate::ao::NoiseTexture {
-        self.noise.texture()
-    }
-
-    /// The whole chain; returns the output's new version.
+    /// The whole chain in `settings.mode`; returns the output's new
+    /// version. The adaptive mode rebuilds normals from depth (its module
+    /// has no normal-buffer variant), so it ignores `inputs.normals`; the
+    /// temporal mode assumes a still camera (use [`Gtao::add_temporal`]
+    /// with motion vectors otherwise).
     pub fn add(
         &self,
         graph: &mut FrameGraph<'_>,
@@ -121,6 +119,17 @@ impl Gtao {
         settings: &GtaoSettings,
     ) -> Result<ImageHandle> {
         settings.validate()?;
+        match settings.mode {
+            GtaoMode::Spatial => {}
+            GtaoMode::Adaptive => {
+                let depth_only = AoInputs {
+                    normals: None,
+                    ..*inputs
+                };
+                return self.add_adaptive(graph, &depth_only, settings);
+            }
+            GtaoMode::Temporal => return self.add_temporal(graph, inputs, settings, None),
+        }
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
         let mips = pyramid(graph, w, h);
@@ -294,4 +303,13 @@ pub(crate) fn main_push(
         slice_index: slice_index,
         adaptive_limit: GTAO_ADAPTIVE_LIMIT,
     })
+}
+
+/// What the CPU twins need to reproduce this node's output.
+#[cfg(feature = "harness")]
+impl Gtao {
+    /// The noise as the shader reads it.
+    pub fn noise_texture(&self) -> crate::ao::NoiseTexture {
+        self.noise.texture()
+    }
 }

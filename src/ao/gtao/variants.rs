@@ -16,13 +16,13 @@ impl Gtao {
     /// base pass, CACAO's importance map over 4×4 blocks of it with its load
     /// counter, then a pass spending 1 to `settings.quality`'s slice count
     /// per pixel by importance (steps as in the preset), then the denoiser.
-    pub fn add_adaptive(
+    /// Settings are validated by [`Gtao::add`], the one way in.
+    pub(super) fn add_adaptive(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
         settings: &GtaoSettings,
     ) -> Result<ImageHandle> {
-        settings.validate()?;
         // Before any pass is added: a refused call leaves the graph as it was.
         if inputs.normals.is_some() {
             return Err(Error::InvalidInput {

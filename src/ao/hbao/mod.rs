@@ -50,7 +50,8 @@ impl Hbao {
         })
     }
 
-    /// HBAO and its blur; returns the output's new version.
+    /// HBAO and its blur, de-interleaved when `s.deinterleaved` asks;
+    /// returns the output's new version.
     pub fn add(
         &self,
         graph: &mut FrameGraph<'_>,
@@ -59,6 +60,9 @@ impl Hbao {
     ) -> Result<ImageHandle> {
         s.validate()?;
         let checked = inputs.check(graph)?;
+        if s.deinterleaved {
+            return self.add_deinterleaved(graph, inputs, s, checked);
+        }
         let (w, h) = (checked.width, checked.height);
         let raw = graph.create_image("hbao ao", ImageDesc::new_2d(w, h, HBAO_RAW_FORMAT));
         let raw = self.add_main(graph, inputs, s, raw)?;
@@ -75,14 +79,13 @@ impl Hbao {
     /// The cache-aware variant (what `deinterleaved` selects): the shared
     /// de-interleave node, HBAO inside each half-resolution layer, the
     /// re-interleave, then the same blur.
-    pub fn add_deinterleaved(
+    fn add_deinterleaved(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
         s: &HbaoSettings,
+        checked: CheckedInputs,
     ) -> Result<ImageHandle> {
-        s.validate()?;
-        let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
         let (lw, lh) = (w.div_ceil(2), h.div_ceil(2));
         let layers = graph.create_image(

@@ -37,12 +37,6 @@ impl Ssao {
         })
     }
 
-    /// The noise texture as the shader reads it (for the CPU reference).
-    #[cfg(feature = "harness")]
-    pub fn noise_texture(&self) -> crate::ao::NoiseTexture {
-        self.noise.texture()
-    }
-
     /// Adds SSAO and its blur; returns the output's new version.
     pub fn add(
         &self,
@@ -112,5 +106,14 @@ impl Ssao {
             checked.output_format,
             inputs.queue,
         )
+    }
+}
+
+/// What the CPU twins need to reproduce this node's output.
+#[cfg(feature = "harness")]
+impl Ssao {
+    /// The noise as the shader reads it.
+    pub fn noise_texture(&self) -> crate::ao::NoiseTexture {
+        self.noise.texture()
     }
 }

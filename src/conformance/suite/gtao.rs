@@ -284,10 +284,13 @@ pub(super) fn gtao_adaptive(gpu: &Gpu) -> Vec<Comparison> {
     let gtao = Gtao::new(gpu).unwrap();
     let inp = input(gpu, 49);
     let out = output_image(gpu, W, H, vk::Format::R8_UNORM);
-    let s = GtaoSettings::preset(GtaoQuality::Ultra);
+    let s = GtaoSettings {
+        mode: GtaoMode::Adaptive,
+        ..GtaoSettings::preset(GtaoQuality::Ultra)
+    };
     let mut g = FrameGraph::new();
     let inputs = ao_inputs(&mut g, &inp, None, &out, 0);
-    let o = gtao.add_adaptive(&mut g, &inputs, &s).unwrap();
+    let o = gtao.add(&mut g, &inputs, &s).unwrap();
     export_for_readback(&mut g, o);
     execute(gpu, g);
     let (_, raw) = gtao_reference(&gtao, &inp, None, &s, 0);

@@ -127,10 +127,13 @@ pub(super) fn hbao_deinterleaved(gpu: &Gpu) -> Vec<Comparison> {
             let inp = input(gpu, 35 + i as u64);
             let normals = given.then(|| Normals::new(gpu, &inp));
             let out = output_image(gpu, W, H, format);
-            let s = HbaoSettings::preset(HbaoQuality::FourDirections);
+            let s = HbaoSettings {
+                deinterleaved: true,
+                ..HbaoSettings::preset(HbaoQuality::FourDirections)
+            };
             let mut g = FrameGraph::new();
             let inputs = ao_inputs(&mut g, &inp, normals.as_ref(), &out, 0);
-            let o = hbao.add_deinterleaved(&mut g, &inputs, &s).unwrap();
+            let o = hbao.add(&mut g, &inputs, &s).unwrap();
             export_for_readback(&mut g, o);
             execute(gpu, g);
             let raw = hbao_raw(&inp, normals.as_ref(), &s);
