@@ -63,10 +63,16 @@ fn assert_visibility(got: &[f32], what: &str) {
     }
 }
 
+/// A validated device and the technique table on it.
+fn validated_techniques() -> (vkao::Gpu, Techniques) {
+    let gpu = gpu();
+    let techniques = Techniques::new(&gpu);
+    (gpu, techniques)
+}
+
 #[test]
 fn hostile_depth_gives_finite_visibility_for_every_technique() {
-    let gpu = gpu();
-    let t = Techniques::new(&gpu);
+    let (gpu, t) = validated_techniques();
     let (w, h) = (48, 32);
     let n = (w * h) as usize;
     let camera = test_camera(w, h);
@@ -116,8 +122,7 @@ fn hostile_depth_gives_finite_visibility_for_every_technique() {
 
 #[test]
 fn ragged_sizes_run_clean_for_every_technique() {
-    let gpu = gpu();
-    let t = Techniques::new(&gpu);
+    let (gpu, t) = validated_techniques();
     for (w, h) in [(1, 1), (2, 2), (3, 5), (17, 9), (1919, 1079)] {
         let camera = test_camera(w, h);
         let hw = TestScene::new(11).render(&camera, w, h).0;
@@ -142,83 +147,59 @@ fn message<T: std::fmt::Debug>(r: vkao::Result<T>) -> String {
     r.expect_err("bad input must be refused").to_string()
 }
 
+/// The message `validate` gives default settings changed by `change`.
+fn refused<S: Default>(
+    change: impl FnOnce(&mut S),
+    validate: fn(&S) -> vkao::Result<()>,
+) -> String {
+    let mut settings = S::default();
+    change(&mut settings);
+    message(validate(&settings))
+}
+
 #[test]
 fn bad_parameters_are_refused_with_their_name_and_the_accepted_range() {
     let cases: Vec<(String, &[&str])> = vec![
         (
-            message(
-                {
-                    let mut s = SsaoSettings::default();
-                    s.radius = -1.0;
-                    s
-                }
-                .validate(),
+            refused(
+                |s: &mut SsaoSettings| s.radius = -1.0,
+                SsaoSettings::validate,
             ),
             &["SSAO radius", "-1", "above zero"],
         ),
         (
-            message(
-                {
-                    let mut s = SsaoSettings::default();
-                    s.radius = f32::NAN;
-                    s
-                }
-                .validate(),
+            refused(
+                |s: &mut SsaoSettings| s.radius = f32::NAN,
+                SsaoSettings::validate,
             ),
             &["SSAO radius", "NaN"],
         ),
         (
-            message(
-                {
-                    let mut s = SsaoSettings::default();
-                    s.samples = 0;
-                    s
-                }
-                .validate(),
-            ),
+            refused(|s: &mut SsaoSettings| s.samples = 0, SsaoSettings::validate),
             &["SSAO samples", "1..=32"],
         ),
         (
-            message(
-                {
-                    let mut s = HbaoSettings::default();
-                    s.radius = f32::NAN;
-                    s
-                }
-                .validate(),
+            refused(
+                |s: &mut HbaoSettings| s.radius = f32::NAN,
+                HbaoSettings::validate,
             ),
             &["HBAO radius"],
         ),
         (
-            message(
-                {
-                    let mut s = HbaoSettings::default();
-                    s.steps = 0;
-                    s
-                }
-                .validate(),
-            ),
+            refused(|s: &mut HbaoSettings| s.steps = 0, HbaoSettings::validate),
             &["HBAO steps"],
         ),
         (
-            message(
-                {
-                    let mut s = GtaoSettings::default();
-                    s.radius = -0.5;
-                    s
-                }
-                .validate(),
+            refused(
+                |s: &mut GtaoSettings| s.radius = -0.5,
+                GtaoSettings::validate,
             ),
             &["GTAO", "radius"],
         ),
         (
-            message(
-                {
-                    let mut s = CacaoSettings::default();
-                    s.radius = f32::INFINITY;
-                    s
-                }
-                .validate(),
+            refused(
+                |s: &mut CacaoSettings| s.radius = f32::INFINITY,
+                CacaoSettings::validate,
             ),
             &["CACAO", "radius"],
         ),
@@ -255,8 +236,7 @@ fn bad_parameters_are_refused_with_their_name_and_the_accepted_range() {
 
 #[test]
 fn bad_images_are_refused_before_anything_is_recorded() {
-    let gpu = gpu();
-    let t = Techniques::new(&gpu);
+    let (gpu, t) = validated_techniques();
     let (w, h) = (16, 8);
     let camera = test_camera(w, h);
     let depth = d32_depth(&gpu, &vec![0.5; (w * h) as usize], w, h);
@@ -389,8 +369,7 @@ fn bad_images_are_refused_before_anything_is_recorded() {
 
 #[test]
 fn every_technique_preset_blur_lane_mode_and_camera_runs_clean_and_lanes_agree() {
-    let gpu = gpu();
-    let t = Techniques::new(&gpu);
+    let (gpu, t) = validated_techniques();
     let (w, h) = (48, 32);
     let view = test_camera(w, h).view();
     let configs = every_configuration(&t);
@@ -431,8 +410,7 @@ fn every_technique_preset_blur_lane_mode_and_camera_runs_clean_and_lanes_agree()
 /// keeps that sentence true: the layer must name the layout mismatch.
 #[test]
 fn a_wrong_import_layout_is_reported_by_the_validation_layer() {
-    let gpu = gpu();
-    let t = Techniques::new(&gpu);
+    let (gpu, t) = validated_techniques();
     let (w, h) = (16, 8);
     // Uploaded and left in SHADER_READ_ONLY_OPTIMAL ...
     let depth = d32_depth(&gpu, &vec![0.5; (w * h) as usize], w, h);

@@ -378,14 +378,7 @@ fn failures_name_what_the_user_gave() {
     );
     for value in ["y", "2", "enable"] {
         let o = run(Command::new(&headless)
-            .args([
-                "--size",
-                "16x16",
-                "--frames",
-                "1",
-                "--technique",
-                "ssao:low",
-            ])
+            .args(ONE_SMALL_FRAME)
             .env("VKAO_VALIDATION", value));
         let e = stderr(&o);
         assert!(

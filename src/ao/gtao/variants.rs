@@ -1,11 +1,9 @@
 //! GTAO beyond the spatial presets: the adaptive experiment (slices where
 //! the importance map asks) and bent normals.
 
-use super::{main_push, pyramid, Gtao, GtaoQuality, GtaoSettings};
+use super::{main_push, main_spec, pyramid, Gtao, GtaoQuality, GtaoSettings};
 use crate::ao::inputs::AoInputs;
-use crate::ao::NoiseKind;
 use crate::error::{Error, Result};
-use crate::exec::SpecConstants;
 use crate::graph::{Access, FrameGraph, ImageDesc, ImageHandle};
 use crate::shader::interface as iface;
 use crate::shader::Module;
@@ -50,18 +48,9 @@ impl Gtao {
 
         let (slices, steps) = settings.quality.slices_steps();
         let normal_mode = checked.normal_mode(settings.normal_quality);
-        let spec = SpecConstants::new()
-            .i32(iface::gtao::spec::SLICES, slices as i32)
-            .i32(iface::gtao::spec::STEPS, steps as i32)
-            .i32(iface::gtao::spec::NORMAL_MODE, normal_mode)
-            .bool(
-                iface::gtao::spec::ORTHOGRAPHIC,
-                inputs.camera.is_orthographic(),
-            )
-            .bool(
-                iface::gtao::spec::BLUE_NOISE,
-                settings.noise == NoiseKind::Blue,
-            );
+        // The source's constants; WORLD_NORMALS, which this variant lacks,
+        // is false for depth-only inputs and ignored.
+        let spec = main_spec(inputs, settings, slices as i32, steps, normal_mode);
         let pipe = self.pipelines.get(Module::GtaoAdaptive, &spec)?;
         // gtao's layout, which gtao_adaptive shares.
         let push = main_push(inputs, settings, 0, 1);
