@@ -27,10 +27,16 @@ fn f16s(b: &[u8]) -> Vec<f32> {
         .collect()
 }
 
-#[test]
-fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
+/// A validated device and CACAO on it.
+fn validated_cacao() -> (vkao::Gpu, Cacao) {
     let gpu = gpu();
     let cacao = Cacao::new(&gpu).unwrap();
+    (gpu, cacao)
+}
+
+#[test]
+fn deinterleave_and_reinterleave_are_exact_inverses_and_lowest_touches_half() {
+    let (gpu, cacao) = validated_cacao();
     let linearize = Linearize::new(&gpu).unwrap();
     for (w, h) in [(64u32, 48u32), (67, 45), (1, 1), (3, 5), (17, 9)] {
         let camera = test_camera(w, h);
@@ -266,15 +272,7 @@ fn run_chain(
         }
         for i in 0..settings.blur_pass_count {
             let blurred = cacao
-                .add_blur(
-                    &mut g,
-                    ao,
-                    spare,
-                    settings.sharpness,
-                    shape.layer_step,
-                    QueueClass::AsyncCompute,
-                    i,
-                )
+                .add_blur(&mut g, settings, (ao, spare), QueueClass::AsyncCompute, i)
                 .unwrap();
             spare = ao;
             ao = blurred;
@@ -282,11 +280,9 @@ fn run_chain(
         cacao
             .add_apply(
                 &mut g,
-                ao,
-                inputs.output,
+                (ao, inputs.output),
                 vkao::shader::Module::CacaoApplyR8,
                 shape.layer_step,
-                (w, h),
                 QueueClass::AsyncCompute,
             )
             .unwrap()
@@ -350,8 +346,7 @@ fn mae(a: &[f32], b: &[f32]) -> f32 {
 
 #[test]
 fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_modes() {
-    let gpu = gpu();
-    let cacao = Cacao::new(&gpu).unwrap();
+    let (gpu, cacao) = validated_cacao();
     let (w, h) = (83u32, 61u32); // odd: ragged 2×2 and 8×8 blocks
     let (lw, lh) = (w.div_ceil(2), h.div_ceil(2));
     let mut rows = Vec::new();
@@ -471,8 +466,7 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
 
 #[test]
 fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against_32_taps() {
-    let gpu = gpu();
-    let cacao = Cacao::new(&gpu).unwrap();
+    let (gpu, cacao) = validated_cacao();
     let (w, h) = (128u32, 96u32);
     let (lw, lh) = (w.div_ceil(2), h.div_ceil(2));
     let camera = test_camera(w, h);
@@ -607,8 +601,7 @@ fn the_adaptive_pass_spends_taps_where_importance_is_high_and_beats_high_against
 
 #[test]
 fn on_two_families_the_async_chain_transfers_ownership_and_waits_on_semaphores() {
-    let gpu = gpu();
-    let cacao = Cacao::new(&gpu).unwrap();
+    let (gpu, cacao) = validated_cacao();
     let (w, h) = (32u32, 24u32);
     let depth = Image::new(
         &gpu,
@@ -712,8 +705,7 @@ fn on_two_families_the_async_chain_transfers_ownership_and_waits_on_semaphores()
 
 #[test]
 fn half_resolution_mode_matches_the_reference_upsample() {
-    let gpu = gpu();
-    let cacao = Cacao::new(&gpu).unwrap();
+    let (gpu, cacao) = validated_cacao();
     let (w, h) = (101u32, 67u32);
     let camera = test_camera(w, h);
     let (hw, _) = TestScene::new(77).render(&camera, w, h);

@@ -147,6 +147,21 @@ fn message<T: std::fmt::Debug>(r: vkao::Result<T>) -> String {
     r.expect_err("bad input must be refused").to_string()
 }
 
+/// Why `name` with its defaults refuses `inputs` in `g`, or `None` if it
+/// runs: some problems show at declaration, the usage flags at compile.
+fn refusal(
+    t: &Techniques,
+    ex: &mut GraphExecutor,
+    mut g: FrameGraph<'_>,
+    inputs: &AoInputs,
+    name: vkao::ao::Technique,
+) -> Option<String> {
+    match t.add(&mut g, inputs, &name.default_settings()) {
+        Err(e) => Some(e.to_string()),
+        Ok(_) => ex.execute(g).err().map(|e| e.to_string()),
+    }
+}
+
 /// The message `validate` gives default settings changed by `change`.
 fn refused<S: Default>(
     change: impl FnOnce(&mut S),
@@ -319,15 +334,8 @@ fn bad_images_are_refused_before_anything_is_recorded() {
                 frame: 0,
                 queue: QueueClass::AsyncCompute,
             };
-            // Some problems show at declaration, the usage flags at compile.
-            let msg = match t.add(&mut g, &inputs, &name.default_settings()) {
-                Err(e) => e.to_string(),
-                Ok(_) => ex
-                    .execute(g)
-                    .map(|_| panic!("{name}: accepted a case that needs {words:?}"))
-                    .unwrap_err()
-                    .to_string(),
-            };
+            let msg = refusal(&t, &mut ex, g, &inputs, name)
+                .unwrap_or_else(|| panic!("{name}: accepted a case that needs {words:?}"));
             for word in *words {
                 assert!(
                     msg.contains(word),
@@ -350,14 +358,8 @@ fn bad_images_are_refused_before_anything_is_recorded() {
             frame: 0,
             queue: QueueClass::AsyncCompute,
         };
-        let msg = match t.add(&mut g, &inputs, &name.default_settings()) {
-            Err(e) => e.to_string(),
-            Ok(_) => ex
-                .execute(g)
-                .map(|_| panic!("{name}: accepted a depth handle from another graph"))
-                .unwrap_err()
-                .to_string(),
-        };
+        let msg = refusal(&t, &mut ex, g, &inputs, name)
+            .unwrap_or_else(|| panic!("{name}: accepted a depth handle from another graph"));
         assert!(
             msg.contains("another frame graph")
                 || msg.contains("does not name an image of this frame graph"),

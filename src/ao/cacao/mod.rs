@@ -137,26 +137,16 @@ impl Cacao {
             ao = adaptive;
         }
         for i in 0..settings.blur_pass_count {
-            let blurred = self.add_blur(
-                graph,
-                ao,
-                spare,
-                settings.sharpness,
-                shape.layer_step,
-                queue,
-                i,
-            )?;
+            let blurred = self.add_blur(graph, settings, (ao, spare), queue, i)?;
             spare = ao;
             ao = blurred;
         }
         let out = if stride == 1 {
             self.add_apply(
                 graph,
-                ao,
-                inputs.output,
+                (ao, inputs.output),
                 apply_module,
                 shape.layer_step,
-                (w, h),
                 queue,
             )?
         } else {
@@ -166,15 +156,13 @@ impl Cacao {
             );
             let half_vis = self.add_apply(
                 graph,
-                ao,
-                half_vis,
+                (ao, half_vis),
                 Module::CacaoApplyR8,
                 shape.layer_step,
-                (aw, ah),
                 queue,
             )?;
             let module = crate::ao::output_variant(Module::CacaoUpsampleR8, checked.output_format)?;
-            self.add_upsample(graph, inputs, half_vis, layers, module, (w, h), queue)?
+            self.add_upsample(graph, inputs, (half_vis, layers), module)?
         };
         Ok((
             out,
@@ -355,20 +343,19 @@ impl Cacao {
         Ok((out, taps))
     }
 
-    /// One edge-aware blur pass over every computed layer.
-    #[allow(clippy::too_many_arguments)]
+    /// One edge-aware blur pass (number `index`) over every layer
+    /// `settings`' preset computes.
     #[cfg_attr(feature = "harness", visibility::make(pub))]
     pub(crate) fn add_blur(
         &self,
         graph: &mut FrameGraph<'_>,
-        src: ImageHandle,
-        dst: ImageHandle,
-        sharpness: f32,
-        layer_step: u32,
+        settings: &CacaoSettings,
+        (src, dst): (ImageHandle, ImageHandle),
         queue: QueueClass,
         index: u32,
     ) -> Result<ImageHandle> {
         let d = graph.input_desc(src, "AO layers")?;
+        let (sharpness, layer_step) = (settings.sharpness, settings.quality.shape().layer_step);
         let pipe = self.pipelines.get(
             Module::CacaoBlur,
             &SpecConstants::new().i32(iface::cacao_blur::spec::LAYER_STEP, layer_step as i32),
@@ -384,19 +371,18 @@ impl Cacao {
         Ok(dst)
     }
 
-    /// Apply node: re-interleave into the caller's output.
-    #[allow(clippy::too_many_arguments)]
+    /// Apply node: re-interleave the layers every `layer_step`-th of which
+    /// is computed into `output`, whose size it takes.
     #[cfg_attr(feature = "harness", visibility::make(pub))]
     pub(crate) fn add_apply(
         &self,
         graph: &mut FrameGraph<'_>,
-        ao: ImageHandle,
-        output: ImageHandle,
+        (ao, output): (ImageHandle, ImageHandle),
         module: Module,
         layer_step: u32,
-        full: (u32, u32),
         queue: QueueClass,
     ) -> Result<ImageHandle> {
+        let full = graph.input_desc(output, "output")?.extent;
         // Every output variant of cacao_apply.comp has cacao_apply_r8's
         // interface.
         let pipe = self.pipelines.get(
@@ -407,23 +393,20 @@ impl Cacao {
         let mut p = graph.add_pass("cacao apply", queue);
         p.sampled(iface::cacao_apply::binding::AO, ao);
         let out = p.storage(iface::cacao_apply::binding::DST, output);
-        p.dispatch(&pipe, &[], pipe.groups_for(full.0, full.1, 1));
+        p.dispatch(&pipe, &[], pipe.groups_for(full.width, full.height, 1));
         Ok(out)
     }
 
     /// Upsample node of the half-resolution mode: bilateral 5×5 from the
     /// half-resolution visibility to the full-resolution output.
-    #[allow(clippy::too_many_arguments)]
     pub(crate) fn add_upsample(
         &self,
         graph: &mut FrameGraph<'_>,
         inputs: &AoInputs,
-        half_vis: ImageHandle,
-        layers: ImageHandle,
+        (half_vis, layers): (ImageHandle, ImageHandle),
         module: Module,
-        full: (u32, u32),
-        queue: QueueClass,
     ) -> Result<ImageHandle> {
+        let full = graph.input_desc(inputs.output, "output")?.extent;
         let pipe = self.pipelines.get(module, &SpecConstants::new())?;
         let cam = inputs.camera;
         // Every output variant of cacao_upsample.comp has
@@ -433,7 +416,7 @@ impl Cacao {
             sky_depth: cam.sky_depth(),
             forward: cam.forward_sign(),
         };
-        let mut p = graph.add_pass("cacao upsample", queue);
+        let mut p = graph.add_pass("cacao upsample", inputs.queue);
         p.sampled(iface::cacao_upsample::binding::HALF_VIS, half_vis)
             .sampled_range(
                 iface::cacao_upsample::binding::LAYERS,
@@ -442,7 +425,7 @@ impl Cacao {
             )
             .sampled(iface::cacao_upsample::binding::DEPTH_TEX, inputs.depth);
         let out = p.storage(iface::cacao_upsample::binding::DST, inputs.output);
-        p.dispatch(&pipe, &push, pipe.groups_for(full.0, full.1, 1));
+        p.dispatch(&pipe, &push, pipe.groups_for(full.width, full.height, 1));
         Ok(out)
     }
 }
