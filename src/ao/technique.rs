@@ -1,9 +1,14 @@
 //! The one table of techniques and presets, and the object that owns every
 //! technique's pipelines. Tools and tests read this table; nothing outside
 //! `ao` names a technique in code.
+//!
+//! A technique is one row of [`technique_table!`] (below): its variant,
+//! name, default preset, settings and node types, the [`Techniques`] field
+//! that holds its node, and its presets. Everything a technique does beyond
+//! that row lives in its own folder, through [`TechniqueSettings`].
 
 use super::{
-    AoInputs, Blur, Cacao, CacaoQuality, CacaoSettings, Falloff, Gtao, GtaoMode, GtaoQuality,
+    AoInputs, Cacao, CacaoQuality, CacaoSettings, Falloff, Gtao, GtaoMode, GtaoQuality,
     GtaoSettings, Hbao, HbaoQuality, HbaoSettings, Ssao, SsaoQuality, SsaoSettings,
 };
 use crate::error::{Error, Result};
@@ -11,39 +16,221 @@ use crate::gpu::Gpu;
 use crate::graph::{FrameGraph, ImageHandle};
 use std::sync::OnceLock;
 
-/// One of the four techniques.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[non_exhaustive]
-pub enum Technique {
+/// What the table asks of each technique's settings, implemented in the
+/// technique's own folder, so the table needs no arm per setting.
+pub(crate) trait TechniqueSettings {
+    /// Checks every value, naming the first bad one.
+    fn validate(&self) -> Result<()>;
+    /// The world-space radius every technique has.
+    fn radius_mut(&mut self) -> &mut f32;
+    /// The names [`TechniqueSettings::set`] takes, `radius` first.
+    fn parameters(&self) -> &'static [&'static str];
+    /// Sets parameter `name` from its text; `Ok(false)` when the technique
+    /// has no parameter of that name.
+    fn set(&mut self, name: &str, value: &str) -> Result<bool>;
+    /// See [`AoSettings::calibrate_for`]: most techniques have one tuning.
+    fn calibrate_for(&mut self, _falloff: Falloff) {}
+    /// See [`AoSettings::is_temporal`].
+    fn is_temporal(&self) -> bool {
+        false
+    }
+}
+
+/// Parses one setting's value, naming the setting when it does not parse.
+pub(crate) fn parse_value<T: std::str::FromStr>(name: &str, value: &str) -> Result<T> {
+    value.parse().map_err(|_| Error::InvalidInput {
+        what: "setting value",
+        problem: format!("'{value}' is not a valid value for {name}"),
+    })
+}
+
+/// The technique table. Each row makes a [`Technique`] variant, an
+/// [`AoSettings`] variant, a [`Techniques`] accessor and the row's presets
+/// in [`Preset::ALL`] (lowest cost first); every `match` over techniques is
+/// generated from the rows, so a new technique is a new row.
+macro_rules! technique_table {
+    ($(
+        $(#[$doc:meta])*
+        $variant:ident {
+            name: $name:literal,
+            default_preset: $default:literal,
+            settings: $settings:ty,
+            node: $node:ty,
+            field: $field:ident,
+            presets: [$($preset:literal => $make:expr),+ $(,)?] $(,)?
+        }
+    )+) => {
+        /// One of the techniques.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        #[non_exhaustive]
+        pub enum Technique {
+            $($(#[$doc])* $variant,)+
+        }
+
+        impl Technique {
+            /// Every technique, in the order tools list them.
+            pub const ALL: [Technique; [$($name),+].len()] = [$(Technique::$variant),+];
+
+            /// Lower-case name, as in a `technique:preset` spec.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Technique::$variant => $name,)+
+                }
+            }
+
+            /// The preset a spec without `:preset` means, and the one
+            /// tools show when they show one per technique.
+            pub fn default_preset(self) -> Preset {
+                let name = match self {
+                    $(Technique::$variant => $default,)+
+                };
+                self.presets()
+                    .find(|p| p.name == name)
+                    .unwrap_or(Preset::ALL[0])
+            }
+        }
+
+        impl Preset {
+            /// Every preset of every technique: the table tools and tests iterate.
+            pub const ALL: &'static [Preset] = &[$($(
+                preset(Technique::$variant, $preset, || AoSettings::$variant($make)),
+            )+)+];
+        }
+
+        /// The settings of one AO evaluation: one technique's settings.
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        #[non_exhaustive]
+        pub enum AoSettings {
+            $($(#[$doc])* $variant($settings),)+
+        }
+
+        impl AoSettings {
+            /// Which technique these settings run.
+            pub fn technique(&self) -> Technique {
+                match self {
+                    $(AoSettings::$variant(_) => Technique::$variant,)+
+                }
+            }
+
+            fn row(&self) -> &dyn TechniqueSettings {
+                match self {
+                    $(AoSettings::$variant(s) => s,)+
+                }
+            }
+
+            fn row_mut(&mut self) -> &mut dyn TechniqueSettings {
+                match self {
+                    $(AoSettings::$variant(s) => s,)+
+                }
+            }
+        }
+
+        /// Every technique's pipelines, created on first use, behind one
+        /// `add`. Cheap to create; share one per device.
+        #[derive(Debug)]
+        pub struct Techniques {
+            gpu: Gpu,
+            $($field: OnceLock<$node>,)+
+        }
+
+        impl Techniques {
+            /// Nothing is created until a technique is first added.
+            pub fn new(gpu: &Gpu) -> Self {
+                Self {
+                    gpu: gpu.clone(),
+                    $($field: OnceLock::new(),)+
+                }
+            }
+
+            $(
+                #[doc = concat!("The ", $name, " node, built on first use, for what only it offers.")]
+                pub fn $field(&self) -> Result<&$node> {
+                    first_use(&self.$field, || <$node>::new(&self.gpu))
+                }
+            )+
+
+            /// Adds the technique `settings` choose, reading `inputs` and
+            /// writing `inputs.output`; returns the output's new version.
+            /// Each technique's own `add` follows its settings' variant
+            /// (GTAO's documents what its adaptive and temporal modes
+            /// assume).
+            pub fn add(
+                &self,
+                graph: &mut FrameGraph<'_>,
+                inputs: &AoInputs,
+                settings: &AoSettings,
+            ) -> Result<ImageHandle> {
+                match settings {
+                    $(AoSettings::$variant(s) => self.$field()?.add(graph, inputs, s),)+
+                }
+            }
+        }
+    };
+}
+
+technique_table! {
     /// Unity URP-style SSAO.
-    Ssao,
+    Ssao {
+        name: "ssao",
+        default_preset: "medium",
+        settings: SsaoSettings,
+        node: Ssao,
+        field: ssao,
+        presets: [
+            "low" => SsaoSettings::preset(SsaoQuality::Low),
+            "medium" => SsaoSettings::preset(SsaoQuality::Medium),
+            "high" => SsaoSettings::preset(SsaoQuality::High),
+        ],
+    }
     /// Horizon-based AO (Bavoil and Sainz).
-    Hbao,
+    Hbao {
+        name: "hbao",
+        default_preset: "8dir",
+        settings: HbaoSettings,
+        node: Hbao,
+        field: hbao,
+        presets: [
+            "4dir" => HbaoSettings::preset(HbaoQuality::FourDirections),
+            "8dir" => HbaoSettings::preset(HbaoQuality::EightDirections),
+            "4dir-deinterleaved" => HbaoSettings::deinterleaved(HbaoQuality::FourDirections),
+            "8dir-deinterleaved" => HbaoSettings::deinterleaved(HbaoQuality::EightDirections),
+        ],
+    }
     /// Ground-truth AO (Jimenez et al., XeGTAO's form).
-    Gtao,
+    Gtao {
+        name: "gtao",
+        default_preset: "high",
+        settings: GtaoSettings,
+        node: Gtao,
+        field: gtao,
+        presets: [
+            "low" => GtaoSettings::preset(GtaoQuality::Low),
+            "medium" => GtaoSettings::preset(GtaoQuality::Medium),
+            "high" => GtaoSettings::preset(GtaoQuality::High),
+            "ultra" => GtaoSettings::preset(GtaoQuality::Ultra),
+            // Up to ultra's slices where CACAO's importance map asks for them.
+            "adaptive" => GtaoSettings::in_mode(GtaoQuality::Ultra, GtaoMode::Adaptive),
+            "temporal" => GtaoSettings::in_mode(GtaoQuality::High, GtaoMode::Temporal),
+        ],
+    }
     /// AMD FidelityFX CACAO.
-    Cacao,
+    Cacao {
+        name: "cacao",
+        default_preset: "high",
+        settings: CacaoSettings,
+        node: Cacao,
+        field: cacao,
+        presets: [
+            "lowest" => CacaoSettings::preset(CacaoQuality::Lowest),
+            "low" => CacaoSettings::preset(CacaoQuality::Low),
+            "medium" => CacaoSettings::preset(CacaoQuality::Medium),
+            "high" => CacaoSettings::preset(CacaoQuality::High),
+            "highest" => CacaoSettings::preset(CacaoQuality::Highest),
+        ],
+    }
 }
 
 impl Technique {
-    /// Every technique, in the order tools list them.
-    pub const ALL: [Technique; 4] = [
-        Technique::Ssao,
-        Technique::Hbao,
-        Technique::Gtao,
-        Technique::Cacao,
-    ];
-
-    /// Lower-case name, as in a `technique:preset` spec.
-    pub fn name(self) -> &'static str {
-        match self {
-            Technique::Ssao => "ssao",
-            Technique::Hbao => "hbao",
-            Technique::Gtao => "gtao",
-            Technique::Cacao => "cacao",
-        }
-    }
-
     /// The technique's presets, lowest cost first.
     pub fn presets(self) -> impl Iterator<Item = Preset> {
         Preset::ALL
@@ -55,19 +242,6 @@ impl Technique {
     /// The settings of its default preset.
     pub fn default_settings(self) -> AoSettings {
         self.default_preset().settings()
-    }
-
-    /// The preset a spec without `:preset` means, and the one tools show
-    /// when they show one per technique.
-    pub fn default_preset(self) -> Preset {
-        let name = match self {
-            Technique::Ssao => "medium",
-            Technique::Hbao => "8dir",
-            Technique::Gtao | Technique::Cacao => "high",
-        };
-        self.presets()
-            .find(|p| p.name == name)
-            .unwrap_or(Preset::ALL[0])
     }
 }
 
@@ -120,78 +294,7 @@ const fn preset(technique: Technique, name: &'static str, make: fn() -> AoSettin
     }
 }
 
-fn gtao_mode(quality: GtaoQuality, mode: GtaoMode) -> AoSettings {
-    let mut s = GtaoSettings::preset(quality);
-    s.mode = mode;
-    AoSettings::Gtao(s)
-}
-
-fn hbao_layered(quality: HbaoQuality) -> AoSettings {
-    let mut s = HbaoSettings::preset(quality);
-    s.deinterleaved = true;
-    AoSettings::Hbao(s)
-}
-
 impl Preset {
-    /// Every preset of every technique: the table tools and tests iterate.
-    pub const ALL: &'static [Preset] = &[
-        preset(Technique::Ssao, "low", || {
-            AoSettings::Ssao(SsaoSettings::preset(SsaoQuality::Low))
-        }),
-        preset(Technique::Ssao, "medium", || {
-            AoSettings::Ssao(SsaoSettings::preset(SsaoQuality::Medium))
-        }),
-        preset(Technique::Ssao, "high", || {
-            AoSettings::Ssao(SsaoSettings::preset(SsaoQuality::High))
-        }),
-        preset(Technique::Hbao, "4dir", || {
-            AoSettings::Hbao(HbaoSettings::preset(HbaoQuality::FourDirections))
-        }),
-        preset(Technique::Hbao, "8dir", || {
-            AoSettings::Hbao(HbaoSettings::preset(HbaoQuality::EightDirections))
-        }),
-        preset(Technique::Hbao, "4dir-deinterleaved", || {
-            hbao_layered(HbaoQuality::FourDirections)
-        }),
-        preset(Technique::Hbao, "8dir-deinterleaved", || {
-            hbao_layered(HbaoQuality::EightDirections)
-        }),
-        preset(Technique::Gtao, "low", || {
-            gtao_mode(GtaoQuality::Low, GtaoMode::Spatial)
-        }),
-        preset(Technique::Gtao, "medium", || {
-            gtao_mode(GtaoQuality::Medium, GtaoMode::Spatial)
-        }),
-        preset(Technique::Gtao, "high", || {
-            gtao_mode(GtaoQuality::High, GtaoMode::Spatial)
-        }),
-        preset(Technique::Gtao, "ultra", || {
-            gtao_mode(GtaoQuality::Ultra, GtaoMode::Spatial)
-        }),
-        // Up to ultra's slices where CACAO's importance map asks for them.
-        preset(Technique::Gtao, "adaptive", || {
-            gtao_mode(GtaoQuality::Ultra, GtaoMode::Adaptive)
-        }),
-        preset(Technique::Gtao, "temporal", || {
-            gtao_mode(GtaoQuality::High, GtaoMode::Temporal)
-        }),
-        preset(Technique::Cacao, "lowest", || {
-            AoSettings::Cacao(CacaoSettings::preset(CacaoQuality::Lowest))
-        }),
-        preset(Technique::Cacao, "low", || {
-            AoSettings::Cacao(CacaoSettings::preset(CacaoQuality::Low))
-        }),
-        preset(Technique::Cacao, "medium", || {
-            AoSettings::Cacao(CacaoSettings::preset(CacaoQuality::Medium))
-        }),
-        preset(Technique::Cacao, "high", || {
-            AoSettings::Cacao(CacaoSettings::preset(CacaoQuality::High))
-        }),
-        preset(Technique::Cacao, "highest", || {
-            AoSettings::Cacao(CacaoSettings::preset(CacaoQuality::Highest))
-        }),
-    ];
-
     /// The technique.
     pub fn technique(self) -> Technique {
         self.technique
@@ -236,20 +339,6 @@ impl std::str::FromStr for Preset {
     }
 }
 
-/// The settings of one AO evaluation: one technique's settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[non_exhaustive]
-pub enum AoSettings {
-    /// SSAO.
-    Ssao(SsaoSettings),
-    /// HBAO.
-    Hbao(HbaoSettings),
-    /// GTAO.
-    Gtao(GtaoSettings),
-    /// CACAO.
-    Cacao(CacaoSettings),
-}
-
 impl std::str::FromStr for AoSettings {
     type Err = Error;
     /// A preset's settings, from `technique:preset`.
@@ -258,59 +347,36 @@ impl std::str::FromStr for AoSettings {
     }
 }
 
-fn parse_value<T: std::str::FromStr>(name: &str, value: &str) -> Result<T> {
-    value.parse().map_err(|_| Error::InvalidInput {
-        what: "setting value",
-        problem: format!("'{value}' is not a valid value for {name}"),
-    })
-}
-
 impl AoSettings {
-    /// Which technique these settings run.
-    pub fn technique(&self) -> Technique {
-        match self {
-            AoSettings::Ssao(_) => Technique::Ssao,
-            AoSettings::Hbao(_) => Technique::Hbao,
-            AoSettings::Gtao(_) => Technique::Gtao,
-            AoSettings::Cacao(_) => Technique::Cacao,
-        }
-    }
-
     /// Checks every value, naming the first bad one.
     pub fn validate(&self) -> Result<()> {
-        match self {
-            AoSettings::Ssao(s) => s.validate(),
-            AoSettings::Hbao(s) => s.validate(),
-            AoSettings::Gtao(s) => s.validate(),
-            AoSettings::Cacao(s) => s.validate(),
-        }
+        self.row().validate()
     }
 
     /// The world-space radius every technique has.
     pub fn radius(&self) -> f32 {
-        match self {
-            AoSettings::Ssao(s) => s.radius,
-            AoSettings::Hbao(s) => s.radius,
-            AoSettings::Gtao(s) => s.radius,
-            AoSettings::Cacao(s) => s.radius,
-        }
+        // Settings are small and `Copy`; one accessor serves both ways.
+        let mut settings = *self;
+        *settings.row_mut().radius_mut()
+    }
+
+    /// Changes the world-space radius every technique has.
+    pub fn set_radius(&mut self, radius: f32) {
+        *self.row_mut().radius_mut() = radius;
     }
 
     /// Calibrates the final contrast to `falloff`'s definition of AO where
-    /// the technique has a calibration for it: GTAO's final power
-    /// ([`GtaoSettings::calibrate_for`]); GTAO's presets as built are
-    /// calibrated to [`Falloff::Hard`]. The other techniques have one
-    /// tuning each, which this leaves as it is.
+    /// the technique has a calibration for it (GTAO's final power; its
+    /// presets as built are calibrated to [`Falloff::Hard`]). The other
+    /// techniques have one tuning each, which this leaves as it is.
     pub fn calibrate_for(&mut self, falloff: Falloff) {
-        if let AoSettings::Gtao(s) = self {
-            s.calibrate_for(falloff);
-        }
+        self.row_mut().calibrate_for(falloff);
     }
 
     /// Whether the result builds up over frames (temporal GTAO), so one
     /// frame shows only part of it.
     pub fn is_temporal(&self) -> bool {
-        matches!(self, AoSettings::Gtao(s) if s.mode == GtaoMode::Temporal)
+        self.row().is_temporal()
     }
 
     /// Whether [`AoSettings::set`] takes `name` for this technique.
@@ -318,119 +384,27 @@ impl AoSettings {
         self.parameters().contains(&name)
     }
 
-    /// Changes the world-space radius every technique has.
-    pub fn set_radius(&mut self, radius: f32) {
-        match self {
-            AoSettings::Ssao(s) => s.radius = radius,
-            AoSettings::Hbao(s) => s.radius = radius,
-            AoSettings::Gtao(s) => s.radius = radius,
-            AoSettings::Cacao(s) => s.radius = radius,
-        }
-    }
-
     /// The names [`AoSettings::set`] takes for this technique.
     pub fn parameters(&self) -> &'static [&'static str] {
-        match self {
-            AoSettings::Ssao(_) => &["radius", "samples", "intensity", "contrast", "blur"],
-            AoSettings::Hbao(_) => &["radius", "steps", "strength", "deinterleaved"],
-            AoSettings::Gtao(_) => &[
-                "radius",
-                "radius_multiplier",
-                "falloff_range",
-                "sample_distribution_power",
-                "thin_occluder_compensation",
-                "depth_mip_sampling_offset",
-                "final_value_power",
-                "denoise_passes",
-                "mode",
-            ],
-            AoSettings::Cacao(_) => &[
-                "radius",
-                "shadow_multiplier",
-                "shadow_power",
-                "half_resolution",
-            ],
-        }
+        self.row().parameters()
     }
 
     /// Sets one parameter by name (see [`AoSettings::parameters`]) from its
     /// text, as command lines and config files give it. A name the
     /// technique does not have is an error naming the ones it has.
     pub fn set(&mut self, name: &str, value: &str) -> Result<()> {
-        let technique = self.technique();
-        let parameters = self.parameters();
-        match (self, name) {
-            (AoSettings::Ssao(s), "radius") => s.radius = parse_value(name, value)?,
-            (AoSettings::Hbao(s), "radius") => s.radius = parse_value(name, value)?,
-            (AoSettings::Gtao(s), "radius") => s.radius = parse_value(name, value)?,
-            (AoSettings::Cacao(s), "radius") => s.radius = parse_value(name, value)?,
-            (AoSettings::Ssao(s), "samples") => s.samples = parse_value(name, value)?,
-            (AoSettings::Ssao(s), "intensity") => s.intensity = parse_value(name, value)?,
-            (AoSettings::Ssao(s), "contrast") => s.contrast = parse_value(name, value)?,
-            (AoSettings::Ssao(s), "blur") => s.blur = value.parse::<Blur>()?,
-            (AoSettings::Hbao(s), "steps") => s.steps = parse_value(name, value)?,
-            (AoSettings::Hbao(s), "strength") => s.strength = parse_value(name, value)?,
-            (AoSettings::Hbao(s), "deinterleaved") => s.deinterleaved = parse_value(name, value)?,
-            (AoSettings::Gtao(s), "final_value_power") => {
-                s.final_value_power = parse_value(name, value)?
-            }
-            (AoSettings::Gtao(s), "radius_multiplier") => {
-                s.radius_multiplier = parse_value(name, value)?
-            }
-            (AoSettings::Gtao(s), "falloff_range") => s.falloff_range = parse_value(name, value)?,
-            (AoSettings::Gtao(s), "sample_distribution_power") => {
-                s.sample_distribution_power = parse_value(name, value)?
-            }
-            (AoSettings::Gtao(s), "thin_occluder_compensation") => {
-                s.thin_occluder_compensation = parse_value(name, value)?
-            }
-            (AoSettings::Gtao(s), "depth_mip_sampling_offset") => {
-                s.depth_mip_sampling_offset = parse_value(name, value)?
-            }
-            (AoSettings::Gtao(s), "mode") => {
-                s.mode = match value {
-                    "spatial" => GtaoMode::Spatial,
-                    "adaptive" => GtaoMode::Adaptive,
-                    "temporal" => GtaoMode::Temporal,
-                    _ => {
-                        return Err(Error::InvalidInput {
-                            what: "GTAO mode",
-                            problem: format!("'{value}' is not one of spatial, adaptive, temporal"),
-                        })
-                    }
-                }
-            }
-            (AoSettings::Gtao(s), "denoise_passes") => s.denoise_passes = parse_value(name, value)?,
-            (AoSettings::Cacao(s), "shadow_multiplier") => {
-                s.shadow_multiplier = parse_value(name, value)?
-            }
-            (AoSettings::Cacao(s), "shadow_power") => s.shadow_power = parse_value(name, value)?,
-            (AoSettings::Cacao(s), "half_resolution") => {
-                s.half_resolution = parse_value(name, value)?
-            }
-            _ => {
-                return Err(Error::InvalidInput {
-                    what: "setting",
-                    problem: format!(
-                        "{technique} has no setting '{name}'; it has {}",
-                        parameters.join(", ")
-                    ),
-                })
-            }
+        if self.row_mut().set(name, value)? {
+            return Ok(());
         }
-        Ok(())
+        Err(Error::InvalidInput {
+            what: "setting",
+            problem: format!(
+                "{} has no setting '{name}'; it has {}",
+                self.technique(),
+                self.parameters().join(", ")
+            ),
+        })
     }
-}
-
-/// Every technique's pipelines, created on first use, behind one `add`.
-/// Cheap to create; share one per device.
-#[derive(Debug)]
-pub struct Techniques {
-    gpu: Gpu,
-    ssao: OnceLock<Ssao>,
-    hbao: OnceLock<Hbao>,
-    gtao: OnceLock<Gtao>,
-    cacao: OnceLock<Cacao>,
 }
 
 fn first_use<T>(cell: &OnceLock<T>, make: impl FnOnce() -> Result<T>) -> Result<&T> {
@@ -441,56 +415,4 @@ fn first_use<T>(cell: &OnceLock<T>, make: impl FnOnce() -> Result<T>) -> Result<
     // is dropped, which costs time once and is never wrong.
     let made = make()?;
     Ok(cell.get_or_init(|| made))
-}
-
-impl Techniques {
-    /// Nothing is created until a technique is first added.
-    pub fn new(gpu: &Gpu) -> Self {
-        Self {
-            gpu: gpu.clone(),
-            ssao: OnceLock::new(),
-            hbao: OnceLock::new(),
-            gtao: OnceLock::new(),
-            cacao: OnceLock::new(),
-        }
-    }
-
-    /// The SSAO node, for what only it offers (its noise texture).
-    pub fn ssao(&self) -> Result<&Ssao> {
-        first_use(&self.ssao, || Ssao::new(&self.gpu))
-    }
-    /// The HBAO node.
-    pub fn hbao(&self) -> Result<&Hbao> {
-        first_use(&self.hbao, || Hbao::new(&self.gpu))
-    }
-    /// The GTAO node, for what only it offers (temporal with motion
-    /// vectors, bent normals).
-    pub fn gtao(&self) -> Result<&Gtao> {
-        first_use(&self.gtao, || Gtao::new(&self.gpu))
-    }
-    /// The CACAO node, for what only it offers (its debug images).
-    pub fn cacao(&self) -> Result<&Cacao> {
-        first_use(&self.cacao, || Cacao::new(&self.gpu))
-    }
-
-    /// Adds the technique `settings` choose, reading `inputs` and writing
-    /// `inputs.output`; returns the output's new version.
-    ///
-    /// GTAO's adaptive mode rebuilds normals from depth (its module has no
-    /// normal-buffer variant), so it ignores `inputs.normals`; its temporal
-    /// mode assumes a still camera (use [`Gtao::add_temporal`] with motion
-    /// vectors otherwise).
-    pub fn add(
-        &self,
-        graph: &mut FrameGraph<'_>,
-        inputs: &AoInputs,
-        settings: &AoSettings,
-    ) -> Result<ImageHandle> {
-        match settings {
-            AoSettings::Ssao(s) => self.ssao()?.add(graph, inputs, s),
-            AoSettings::Hbao(s) => self.hbao()?.add(graph, inputs, s),
-            AoSettings::Gtao(s) => self.gtao()?.add(graph, inputs, s),
-            AoSettings::Cacao(s) => self.cacao()?.add(graph, inputs, s),
-        }
-    }
 }

@@ -18,3 +18,4 @@ mod raytrace;
 mod scene;
 mod shader_interface;
 mod spirv;
+mod technique_files;

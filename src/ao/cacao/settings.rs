@@ -1,5 +1,6 @@
 //! CACAO's presets and settings, FidelityFX's defaults.
 
+use crate::ao::technique::parse_value;
 use crate::ao::NormalQuality;
 use crate::error::{Error, Result};
 
@@ -228,5 +229,32 @@ impl CacaoSettings {
             );
         }
         Ok(())
+    }
+}
+
+impl crate::ao::technique::TechniqueSettings for CacaoSettings {
+    fn parameters(&self) -> &'static [&'static str] {
+        &[
+            "radius",
+            "shadow_multiplier",
+            "shadow_power",
+            "half_resolution",
+        ]
+    }
+    fn set(&mut self, name: &str, value: &str) -> Result<bool> {
+        match name {
+            "radius" => self.radius = parse_value(name, value)?,
+            "shadow_multiplier" => self.shadow_multiplier = parse_value(name, value)?,
+            "shadow_power" => self.shadow_power = parse_value(name, value)?,
+            "half_resolution" => self.half_resolution = parse_value(name, value)?,
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+    fn radius_mut(&mut self) -> &mut f32 {
+        &mut self.radius
+    }
+    fn validate(&self) -> Result<()> {
+        CacaoSettings::validate(self)
     }
 }

@@ -1,5 +1,6 @@
 //! GTAO's presets and settings; XeGTAO's defaults unless noted.
 
+use crate::ao::technique::parse_value;
 use crate::ao::{Falloff, NoiseKind, NormalQuality};
 use crate::error::{Error, Result};
 
@@ -108,6 +109,14 @@ pub struct GtaoSettings {
 }
 
 impl GtaoSettings {
+    /// `quality`'s preset in `mode`.
+    pub fn in_mode(quality: GtaoQuality, mode: GtaoMode) -> Self {
+        Self {
+            mode,
+            ..Self::preset(quality)
+        }
+    }
+
     /// The radius the horizons are searched over: `radius` scaled by
     /// `radius_multiplier`.
     pub fn effective_radius(&self) -> f32 {
@@ -213,5 +222,69 @@ impl GtaoSettings {
 impl Default for GtaoSettings {
     fn default() -> Self {
         Self::preset(GtaoQuality::High)
+    }
+}
+
+impl crate::ao::technique::TechniqueSettings for GtaoSettings {
+    fn parameters(&self) -> &'static [&'static str] {
+        &[
+            "radius",
+            "radius_multiplier",
+            "falloff_range",
+            "sample_distribution_power",
+            "thin_occluder_compensation",
+            "depth_mip_sampling_offset",
+            "final_value_power",
+            "denoise_passes",
+            "mode",
+        ]
+    }
+    fn calibrate_for(&mut self, falloff: crate::ao::Falloff) {
+        GtaoSettings::calibrate_for(self, falloff)
+    }
+    fn is_temporal(&self) -> bool {
+        self.mode == GtaoMode::Temporal
+    }
+    fn set(&mut self, name: &str, value: &str) -> Result<bool> {
+        match name {
+            "radius" => self.radius = parse_value(name, value)?,
+            "final_value_power" => self.final_value_power = parse_value(name, value)?,
+            "radius_multiplier" => self.radius_multiplier = parse_value(name, value)?,
+            "falloff_range" => self.falloff_range = parse_value(name, value)?,
+            "sample_distribution_power" => {
+                self.sample_distribution_power = parse_value(name, value)?
+            }
+            "thin_occluder_compensation" => {
+                self.thin_occluder_compensation = parse_value(name, value)?
+            }
+            "depth_mip_sampling_offset" => {
+                self.depth_mip_sampling_offset = parse_value(name, value)?
+            }
+            "mode" => self.mode = value.parse::<GtaoMode>()?,
+            "denoise_passes" => self.denoise_passes = parse_value(name, value)?,
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+    fn radius_mut(&mut self) -> &mut f32 {
+        &mut self.radius
+    }
+    fn validate(&self) -> Result<()> {
+        GtaoSettings::validate(self)
+    }
+}
+
+impl std::str::FromStr for GtaoMode {
+    type Err = Error;
+    fn from_str(value: &str) -> Result<Self> {
+        match value {
+            "spatial" => Ok(GtaoMode::Spatial),
+            "adaptive" => Ok(GtaoMode::Adaptive),
+            "temporal" => Ok(GtaoMode::Temporal),
+            _ => Err(Error::InvalidInput {
+                what: "GTAO mode",
+                problem: format!("'{value}' is not one of spatial, adaptive, temporal"),
+            }),
+        }
     }
 }

@@ -1,5 +1,6 @@
 //! HBAO's presets and settings.
 
+use crate::ao::technique::parse_value;
 use crate::ao::NormalQuality;
 use crate::error::{Error, Result};
 
@@ -71,6 +72,14 @@ impl Default for HbaoSettings {
 }
 
 impl HbaoSettings {
+    /// `quality`'s preset in the cache-aware de-interleaved variant.
+    pub fn deinterleaved(quality: HbaoQuality) -> Self {
+        Self {
+            deinterleaved: true,
+            ..Self::preset(quality)
+        }
+    }
+
     /// The 4- or 8-direction preset.
     pub fn preset(quality: HbaoQuality) -> Self {
         Self {
@@ -118,5 +127,27 @@ impl HbaoSettings {
             );
         }
         Ok(())
+    }
+}
+
+impl crate::ao::technique::TechniqueSettings for HbaoSettings {
+    fn parameters(&self) -> &'static [&'static str] {
+        &["radius", "steps", "strength", "deinterleaved"]
+    }
+    fn set(&mut self, name: &str, value: &str) -> Result<bool> {
+        match name {
+            "radius" => self.radius = parse_value(name, value)?,
+            "steps" => self.steps = parse_value(name, value)?,
+            "strength" => self.strength = parse_value(name, value)?,
+            "deinterleaved" => self.deinterleaved = parse_value(name, value)?,
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+    fn radius_mut(&mut self) -> &mut f32 {
+        &mut self.radius
+    }
+    fn validate(&self) -> Result<()> {
+        HbaoSettings::validate(self)
     }
 }

@@ -1,5 +1,6 @@
 //! URP's SSAO presets and settings.
 
+use crate::ao::technique::parse_value;
 use crate::ao::{Blur, NoiseKind, NormalQuality};
 use crate::error::{Error, Result};
 
@@ -118,5 +119,28 @@ impl SsaoSettings {
             );
         }
         Ok(())
+    }
+}
+
+impl crate::ao::technique::TechniqueSettings for SsaoSettings {
+    fn parameters(&self) -> &'static [&'static str] {
+        &["radius", "samples", "intensity", "contrast", "blur"]
+    }
+    fn set(&mut self, name: &str, value: &str) -> Result<bool> {
+        match name {
+            "radius" => self.radius = parse_value(name, value)?,
+            "samples" => self.samples = parse_value(name, value)?,
+            "intensity" => self.intensity = parse_value(name, value)?,
+            "contrast" => self.contrast = parse_value(name, value)?,
+            "blur" => self.blur = value.parse::<crate::ao::Blur>()?,
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+    fn radius_mut(&mut self) -> &mut f32 {
+        &mut self.radius
+    }
+    fn validate(&self) -> Result<()> {
+        SsaoSettings::validate(self)
     }
 }

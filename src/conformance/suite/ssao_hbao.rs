@@ -157,3 +157,32 @@ pub(super) fn hbao_deinterleaved(gpu: &Gpu) -> Vec<Comparison> {
         })
         .collect()
 }
+
+/// HBAO's CPU horizon pass as the GPU stores it (16-bit float occlusion).
+pub(super) fn hbao_raw(inp: &Input, normals: Option<&Normals>, s: &HbaoSettings) -> Vec<f32> {
+    let nb = normals.map(|n| n.buffer());
+    crate::reference::hbao::hbao(&inp.view(), nb.as_ref(), s)
+        .iter()
+        .map(|&v| f16_round(v))
+        .collect()
+}
+
+/// HBAO's CPU blur (x into R8, then y) of `raw`, visibility as `format`
+/// stores it. The GPU's blur reads 16-bit view distances; the reference's
+/// are exact, which the bounds absorb.
+pub(super) fn hbao_blurred(
+    inp: &Input,
+    raw: &[f32],
+    s: &HbaoSettings,
+    format: vk::Format,
+) -> Vec<f32> {
+    let view = inp.view();
+    let bx: Vec<f32> = crate::reference::hbao::blur(&view, raw, 0, s.blur_sharpness)
+        .iter()
+        .map(|&v| unorm8(v))
+        .collect();
+    crate::reference::hbao::blur(&view, &bx, 1, s.blur_sharpness)
+        .iter()
+        .map(|&v| stored(format, 1.0 - v))
+        .collect()
+}

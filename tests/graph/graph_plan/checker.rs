@@ -114,15 +114,10 @@ fn the_checker_notices_a_transition_on_the_wrong_family() {
 }
 
 /// Imported images may start in these states.
-pub(super) const IMPORT_STATES: [Access; 7] = [
-    Access::Nothing,
-    Access::ComputeSampledRead,
-    Access::ComputeStorageRead,
-    Access::ComputeStorageWrite,
-    Access::ComputeStorageReadWrite,
-    Access::FragmentSampledRead,
-    Access::General,
-];
+pub(super) const IMPORT_STATES: [Access; 7] = {
+    let a = super::text::ANY_ACCESS;
+    [a[0], a[1], a[2], a[3], a[4], a[5], Access::General]
+};
 pub(super) const EXPORT_STATES: [Access; 4] = [
     Access::ComputeSampledRead,
     Access::FragmentSampledRead,
@@ -130,16 +125,11 @@ pub(super) const EXPORT_STATES: [Access; 4] = [
     Access::General,
 ];
 /// Accesses of random passes; async-compute passes use the first four.
-pub(super) const PASS_ACCESSES: [Access; 8] = [
-    Access::ComputeSampledRead,
-    Access::ComputeStorageRead,
-    Access::ComputeStorageWrite,
-    Access::ComputeStorageReadWrite,
-    Access::FragmentSampledRead,
-    Access::ColorAttachmentWrite,
-    Access::TransferSrc,
-    Access::TransferDst,
-];
+/// (The compute, fragment, attachment and transfer ones of `ANY_ACCESS`.)
+pub(super) const PASS_ACCESSES: [Access; 8] = {
+    let a = super::text::ANY_ACCESS;
+    [a[1], a[2], a[3], a[4], a[5], a[6], a[8], a[9]]
+};
 
 #[derive(Debug, Clone)]
 pub(super) struct ImportSpec {

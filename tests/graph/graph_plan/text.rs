@@ -54,6 +54,24 @@ fn plans_print_every_pass_under_its_lane() {
     }
 }
 
+/// Every access a pass can declare, the attachment and host ones included,
+/// so declarations that do not fit the resource are exercised too; the
+/// property draws its tame accesses from the first five.
+pub(super) const ANY_ACCESS: [Access; 12] = [
+    Access::Nothing,
+    Access::ComputeSampledRead,
+    Access::ComputeStorageRead,
+    Access::ComputeStorageWrite,
+    Access::ComputeStorageReadWrite,
+    Access::FragmentSampledRead,
+    Access::ColorAttachmentWrite,
+    Access::DepthAttachmentWrite,
+    Access::TransferSrc,
+    Access::TransferDst,
+    Access::General,
+    Access::Present,
+];
+
 /// One use in a pass: handle pick, access index, write, (base mip, mip
 /// count, base layer, layer count).
 type HostileUse = (usize, usize, bool, (u32, u32, u32, u32));
@@ -109,7 +127,7 @@ pub(super) fn hostile_ops() -> impl Strategy<Value = Vec<HostileOp>> {
         });
     let import = (
         prop_oneof![3 => Just(u32::MAX), 1 => any::<u32>()],
-        prop_oneof![3 => 0usize..3, 1 => 0..Access::ALL.len()],
+        prop_oneof![3 => 0usize..3, 1 => 0..ANY_ACCESS.len()],
         family,
     )
         .prop_map(|(usage, current, family)| HostileOp::Import {
@@ -117,7 +135,7 @@ pub(super) fn hostile_ops() -> impl Strategy<Value = Vec<HostileOp>> {
             current,
             family,
         });
-    let access = prop_oneof![6 => 1usize..5, 1 => 0..Access::ALL.len()];
+    let access = prop_oneof![6 => 1usize..5, 1 => 0..ANY_ACCESS.len()];
     let pass = (
         any::<bool>(),
         proptest::collection::vec((0usize..64, access, any::<bool>(), range), 0..5),
@@ -130,7 +148,7 @@ pub(super) fn hostile_ops() -> impl Strategy<Value = Vec<HostileOp>> {
         });
     let export = (
         0usize..64,
-        0..Access::ALL.len(),
+        0..ANY_ACCESS.len(),
         proptest::option::of(prop_oneof![Just(0u32), Just(1), Just(IGNORED)]),
     )
         .prop_map(|(pick, access, family)| HostileOp::Export {
@@ -218,9 +236,9 @@ pub(super) fn hostile_graph(hostile: bool, ops: &[HostileOp]) -> FrameGraph<'sta
             } => {
                 let d = ImageDesc::new_2d(8, 8, COLOR).with_mips(2);
                 let i = if hostile {
-                    imported(d, U::from_raw(*usage), Access::ALL[*current], *family)
+                    imported(d, U::from_raw(*usage), ANY_ACCESS[*current], *family)
                 } else {
-                    imported(d, every_usage(), Access::ALL[*current % 3], 0)
+                    imported(d, every_usage(), ANY_ACCESS[*current % 3], 0)
                 };
                 let h = g.import_image(&format!("i{n}"), i);
                 defined.insert(h.index());
@@ -277,14 +295,14 @@ pub(super) fn hostile_graph(hostile: bool, ops: &[HostileOp]) -> FrameGraph<'sta
                         Subresources::ALL
                     };
                     if write {
-                        let v = p.write_range(h, Access::ALL[access], range);
+                        let v = p.write_range(h, ANY_ACCESS[access], range);
                         defined.insert(v.index());
                         pool.push(v);
                         if let Some(slot) = newest.iter_mut().find(|o| o.index() == v.index()) {
                             *slot = v;
                         }
                     } else {
-                        p.read_range(h, Access::ALL[access], range);
+                        p.read_range(h, ANY_ACCESS[access], range);
                     }
                 }
             }
@@ -297,7 +315,7 @@ pub(super) fn hostile_graph(hostile: bool, ops: &[HostileOp]) -> FrameGraph<'sta
                 let imported = imports.contains(&h.index());
                 if hostile {
                     let state = ExportState {
-                        access: Access::ALL[*access],
+                        access: ANY_ACCESS[*access],
                         queue_family: *family,
                     };
                     g.export_image(h, state);
