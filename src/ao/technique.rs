@@ -208,7 +208,7 @@ technique_table! {
             "medium" => GtaoSettings::preset(GtaoQuality::Medium),
             "high" => GtaoSettings::preset(GtaoQuality::High),
             "ultra" => GtaoSettings::preset(GtaoQuality::Ultra),
-            // Up to ultra's slices where CACAO's importance map asks for them.
+            // Up to nine slices where CACAO's importance map asks for them.
             "adaptive" => GtaoSettings::in_mode(GtaoQuality::Ultra, GtaoMode::Adaptive),
             "temporal" => GtaoSettings::in_mode(GtaoQuality::High, GtaoMode::Temporal),
         ],

@@ -118,7 +118,7 @@ pub fn gtao(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
 pub fn gtao_unstored(inp: &GtaoInputs<'_>, s: &GtaoSettings) -> Vec<[f32; 2]> {
     let cam = inp.camera;
     let (w, h) = (inp.pyramid.width, inp.pyramid.height);
-    let (slices, steps) = s.quality.slices_steps();
+    let (slices, steps) = s.slices_steps();
     let [px, py, pzw] = cam.shader_coefficients();
     let view = DepthView {
         camera: cam,

@@ -191,8 +191,9 @@ fn a_plane_is_unoccluded_and_a_groove_and_a_box_corner_match_the_ray_tracer() {
             LaneMode::Single,
         );
         // With the paper's estimator and XeGTAO's radius multiplier,
-        // measured 0.592 against 0.562 at the groove and 0.322 against 0.317
-        // in the box corner (before: 0.15 to 0.19 too light).
+        // measured 0.592 against 0.562 at the groove and 0.318 against 0.317
+        // in the box corner with ultra's 5 × 3 (0.322 at 9 × 3; before the
+        // estimator change: 0.15 to 0.19 too light).
         case.assert_matches(&r.out, s.radius, "GTAO ultra", 0.05);
     }
     assert_clean(&gpu);

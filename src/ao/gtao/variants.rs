@@ -12,7 +12,7 @@ use ash::vk;
 impl Gtao {
     /// The adaptive preset (an experiment beyond the anchors): a one-slice
     /// base pass, CACAO's importance map over 4×4 blocks of it with its load
-    /// counter, then a pass spending 1 to `settings.quality`'s slice count
+    /// counter, then a pass spending 1 to `GtaoSettings::slices_steps` slices
     /// per pixel by importance (steps as in the preset), then the denoiser.
     /// Settings are validated by [`Gtao::add`], the one way in.
     pub(super) fn add_adaptive(
@@ -46,7 +46,7 @@ impl Gtao {
             inputs.queue,
         )?;
 
-        let (slices, steps) = settings.quality.slices_steps();
+        let (slices, steps) = settings.slices_steps();
         let normal_mode = checked.normal_mode(settings.normal_quality);
         // The source's constants; WORLD_NORMALS, which this variant lacks,
         // is false for depth-only inputs and ignored.
