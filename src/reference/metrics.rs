@@ -130,6 +130,29 @@ mod tests {
 
     /// NaN or infinity in the image cannot earn a perfect score: each such
     /// pixel is an error of 1, and its windows count as dissimilar.
+    /// A masked pixel moves no score: every kept pixel is 0.1 off, so the
+    /// MSE is 0.01 and the PSNR exactly 20 dB whatever the masked pixel
+    /// holds; keeping it lowers both.
+    #[test]
+    fn masked_pixels_count_in_no_score() {
+        let (w, h) = (16u32, 16u32);
+        let reference = vec![0.5f32; (w * h) as usize];
+        let mut image = vec![0.6f32; (w * h) as usize];
+        image[0] = 10.0;
+        let mut keep = vec![true; (w * h) as usize];
+        keep[0] = false;
+        let masked = score(&image, &reference, &keep, w, h);
+        assert_eq!(masked.pixels, (w * h) as usize - 1);
+        assert!((masked.mae - 0.1).abs() < 1e-6, "{masked:?}");
+        assert!((masked.psnr_db - 20.0).abs() < 1e-4, "{masked:?}");
+        image[0] = 0.6;
+        let same = score(&image, &reference, &keep, w, h);
+        assert_eq!(masked, same, "the masked pixel's value moved a score");
+        image[0] = 10.0;
+        let kept = score(&image, &reference, &vec![true; (w * h) as usize], w, h);
+        assert!(kept.psnr_db < 19.0 && kept.mae > 0.1, "{kept:?}");
+    }
+
     #[test]
     fn non_finite_pixels_score_as_the_worst_error() {
         let (w, h) = (16u32, 16u32);

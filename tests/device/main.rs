@@ -21,6 +21,7 @@ mod hbao;
 // Recompiles GLSL at run time, which only the `shaderc` feature can do.
 #[cfg(feature = "shaderc")]
 mod hot_reload;
+mod limits;
 mod linearize;
 mod long_run;
 mod requirements;

@@ -13,6 +13,7 @@ mod common;
 
 mod bindings;
 mod graph_plan;
+mod image_limits;
 mod normals_and_cameras;
 mod raytrace;
 mod scene;
