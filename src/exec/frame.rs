@@ -5,7 +5,7 @@
 
 use super::context::ExecContext;
 use super::pool::Physical;
-use super::stats::{ExternalSignal, ExternalWait, FrameStats, PassTiming};
+use super::stats::{ExternalSignal, ExternalWait, FrameStats, PassTiming, SubmissionSync};
 use super::{vkr, GraphExecutor};
 use crate::error::{Error, Result};
 use crate::graph::{FrameGraph, Origin, PassContext, Plan, ResourceKind, Submission};
@@ -215,26 +215,32 @@ impl GraphExecutor {
             self.values[sub.lane] += 1;
             let value = self.values[sub.lane];
             assigned.push((sub.lane, value));
-            let mut wait_infos: Vec<vk::SemaphoreSubmitInfo> = sub
+            // The timelines it waits for: the submissions of this frame it
+            // depends on and, for the first, the frame before's last. The
+            // frame's statistics record exactly this list.
+            let mut timeline_waits: Vec<(usize, u64, vk::PipelineStageFlags2)> = sub
                 .waits
                 .iter()
                 .map(|w| {
                     let (lane, v) = assigned[w.submission];
-                    vk::SemaphoreSubmitInfo::default()
-                        .semaphore(self.timelines[lane])
-                        .value(v)
-                        .stage_mask(w.stage)
+                    (lane, v, w.stage)
                 })
                 .collect();
             if i == 0 {
                 if let Some((lane, v)) = self.previous_exit {
-                    wait_infos.push(
-                        vk::SemaphoreSubmitInfo::default()
-                            .semaphore(self.timelines[lane])
-                            .value(v)
-                            .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS),
-                    );
+                    timeline_waits.push((lane, v, vk::PipelineStageFlags2::ALL_COMMANDS));
                 }
+            }
+            let mut wait_infos: Vec<vk::SemaphoreSubmitInfo> = timeline_waits
+                .iter()
+                .map(|&(lane, v, stage)| {
+                    vk::SemaphoreSubmitInfo::default()
+                        .semaphore(self.timelines[lane])
+                        .value(v)
+                        .stage_mask(stage)
+                })
+                .collect();
+            if i == 0 {
                 wait_infos.extend(waits.iter().map(|w| {
                     vk::SemaphoreSubmitInfo::default()
                         .semaphore(w.semaphore)
@@ -242,11 +248,19 @@ impl GraphExecutor {
                         .stage_mask(w.stage)
                 }));
             }
+            let last = i + 1 == plan.submissions.len();
+            frame.stats.submitted.push(SubmissionSync {
+                lane: sub.lane,
+                waits: timeline_waits.iter().map(|&(l, v, _)| (l, v)).collect(),
+                signal: value,
+                external_waits: if i == 0 { waits.len() } else { 0 },
+                external_signals: if last { signals.len() } else { 0 },
+            });
             let mut signal_infos = vec![vk::SemaphoreSubmitInfo::default()
                 .semaphore(self.timelines[sub.lane])
                 .value(value)
                 .stage_mask(vk::PipelineStageFlags2::ALL_COMMANDS)];
-            if i + 1 == plan.submissions.len() {
+            if last {
                 signal_infos.extend(signals.iter().map(|s| {
                     vk::SemaphoreSubmitInfo::default()
                         .semaphore(s.semaphore)
@@ -336,6 +350,7 @@ impl GraphExecutor {
             passes: Vec::new(),
             transient_bytes,
             submissions: plan.submissions.len(),
+            submitted: Vec::with_capacity(plan.submissions.len()),
         };
         let mut timestamps_valid = Vec::new();
         for p in &plan.passes {

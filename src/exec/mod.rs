@@ -20,7 +20,7 @@ mod stats;
 
 pub use frame::RecordedFrame;
 pub use pipeline::{ComputePipeline, PipelineSet, SpecConstants};
-pub use stats::{ExternalSignal, ExternalWait, FrameStats, PassTiming};
+pub use stats::{ExternalSignal, ExternalWait, FrameStats, PassTiming, SubmissionSync};
 
 use crate::error::{Error, Result};
 use crate::gpu::Gpu;

@@ -50,6 +50,27 @@ pub struct FrameStats {
     pub transient_bytes: u64,
     /// Number of queue submissions.
     pub submissions: usize,
+    /// What each submission waited on and signalled, in submission order.
+    pub submitted: Vec<SubmissionSync>,
+}
+
+/// The timeline semaphores of one queue submission, as it was submitted:
+/// each lane has one timeline, and a submission signals its lane's next
+/// value. What a single queue happens to serialise anyway shows here too.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct SubmissionSync {
+    /// Lane it ran on.
+    pub lane: usize,
+    /// (lane, value) of every timeline it waited for: the submissions of
+    /// this frame it depends on and, for a frame's first, the last
+    /// submission of the frame before.
+    pub waits: Vec<(usize, u64)>,
+    /// The value of its lane's timeline it signalled.
+    pub signal: u64,
+    /// How many of the caller's semaphores it waited on (the frame's first).
+    pub external_waits: usize,
+    /// How many of the caller's semaphores it signalled (the frame's last).
+    pub external_signals: usize,
 }
 
 impl FrameStats {

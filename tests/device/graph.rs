@@ -572,3 +572,60 @@ fn trim_gives_back_what_the_last_frame_did_not_use() {
     drop(keep);
     assert_clean(&gpu);
 }
+
+/// What is submitted, not what one queue happens to serialise: each frame's
+/// first submission waits for the frame before's last, and every submission
+/// waits for the submissions the plan says it depends on. (A frame that
+/// skipped the first wait ran clean on lavapipe's single queue.)
+#[test]
+fn every_frame_waits_for_the_one_before_and_each_submission_for_its_inputs() {
+    let gpu = gpu();
+    let t = vkao::ao::Techniques::new(&gpu);
+    let (w, h) = (64u32, 48u32);
+    let camera = test_camera(w, h);
+    let (hw, _) = TestScene::new(3).render(&camera, w, h);
+    let depth = d32_depth(&gpu, &hw, w, h);
+    let out = readback_target(&gpu, "ao", w, h, vk::Format::R8_UNORM);
+    let settings: vkao::ao::AoSettings = "cacao:high".parse().unwrap();
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Split).unwrap();
+    let mut frames = Vec::new();
+    let mut plan = None;
+    for frame in 0..3 {
+        let mut g = FrameGraph::new();
+        let inputs = depth_only_inputs(&mut g, &depth, &out, camera, frame);
+        let o = t.add(&mut g, &inputs, &settings).unwrap();
+        export_to_graphics(&mut g, o, &gpu);
+        plan = Some(ex.compile(&g).unwrap());
+        ex.execute(g).unwrap();
+        frames.push(ex.wait_idle().unwrap().expect("stats of the frame"));
+    }
+    let plan = plan.unwrap();
+    assert!(plan.submissions.len() >= 2, "a chain on two lanes:\n{plan}");
+    for (n, stats) in frames.iter().enumerate() {
+        assert_eq!(stats.submitted.len(), plan.submissions.len());
+        for (i, (sub, done)) in plan.submissions.iter().zip(&stats.submitted).enumerate() {
+            assert_eq!(done.lane, sub.lane, "frame {n} submission {i}");
+            for w in &sub.waits {
+                let dep = &stats.submitted[w.submission];
+                assert!(
+                    done.waits.contains(&(dep.lane, dep.signal)),
+                    "frame {n}: submission {i} does not wait for submission {}: {done:?}",
+                    w.submission
+                );
+            }
+        }
+    }
+    for pair in frames.windows(2) {
+        let exit = pair[0].submitted.last().unwrap();
+        assert!(
+            pair[1].submitted[0]
+                .waits
+                .contains(&(exit.lane, exit.signal)),
+            "frame {} does not wait for frame {}'s last submission: {:?}",
+            pair[1].frame,
+            pair[0].frame,
+            pair[1].submitted[0]
+        );
+    }
+    assert_clean(&gpu);
+}
