@@ -58,6 +58,41 @@ pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> crate::error::Result<()> {
+    write_with_steps(path, write, &mut OnDisk)
+}
+
+/// The steps that make an atomic write durable, behind one seam so a test
+/// can see their order (a missing sync is invisible in the file itself).
+trait DurableSteps {
+    fn sync_file(&mut self, file: &std::fs::File) -> std::io::Result<()>;
+    fn rename(&mut self, from: &Path, to: &Path) -> std::io::Result<()>;
+    fn sync_folder(&mut self, folder: &Path);
+}
+
+struct OnDisk;
+
+impl DurableSteps for OnDisk {
+    fn sync_file(&mut self, file: &std::fs::File) -> std::io::Result<()> {
+        file.sync_all()
+    }
+    fn rename(&mut self, from: &Path, to: &Path) -> std::io::Result<()> {
+        std::fs::rename(from, to)
+    }
+    fn sync_folder(&mut self, folder: &Path) {
+        // The rename is durable only once the folder's entry is on disk;
+        // not every filesystem can sync a folder, and the data itself is
+        // already safe, so a failure here is not an error.
+        if let Ok(dir) = std::fs::File::open(folder) {
+            let _ = dir.sync_all();
+        }
+    }
+}
+
+fn write_with_steps(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    steps: &mut dyn DurableSteps,
+) -> crate::error::Result<()> {
     let error = |source| crate::error::Error::Io {
         what: "writing",
         path: path.to_owned(),
@@ -85,19 +120,14 @@ pub fn write_atomically(
                 file.set_permissions(old.permissions())?;
             }
         }
-        file.sync_all()?;
+        steps.sync_file(&file)?;
         drop(file);
-        std::fs::rename(&temp.path, &target)?;
+        steps.rename(&temp.path, &target)?;
         temp.renamed = true;
         Ok(())
     })()
     .map_err(error)?;
-    // The rename is durable only once the folder's entry is on disk; not
-    // every filesystem can sync a folder, and the data itself is already
-    // safe, so a failure here is not an error.
-    if let Ok(dir) = std::fs::File::open(folder(&target)) {
-        let _ = dir.sync_all();
-    }
+    steps.sync_folder(folder(&target));
     Ok(())
 }
 

@@ -321,3 +321,37 @@ fn a_name_near_the_length_limit_writes() {
     assert_eq!(entries(&dir), want);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Records the durable steps in order and performs them.
+struct Recording(Vec<&'static str>);
+
+impl DurableSteps for Recording {
+    fn sync_file(&mut self, file: &std::fs::File) -> std::io::Result<()> {
+        self.0.push("sync file");
+        file.sync_all()
+    }
+    fn rename(&mut self, from: &Path, to: &Path) -> std::io::Result<()> {
+        self.0.push("rename");
+        std::fs::rename(from, to)
+    }
+    fn sync_folder(&mut self, _folder: &Path) {
+        self.0.push("sync folder");
+    }
+}
+
+#[test]
+fn the_file_reaches_the_disk_before_it_replaces_the_target() {
+    let dir = scratch("durable");
+    let target = dir.join("report.json");
+    std::fs::write(&target, b"old").unwrap();
+    let mut steps = Recording(Vec::new());
+    write_with_steps(&target, |w| w.write_all(b"new"), &mut steps).unwrap();
+    assert_eq!(steps.0, ["sync file", "rename", "sync folder"]);
+    assert_eq!(std::fs::read(&target).unwrap(), b"new");
+    // A failed write reaches neither step and leaves the old file.
+    let mut steps = Recording(Vec::new());
+    assert!(write_with_steps(&target, fails_part_way, &mut steps).is_err());
+    assert!(steps.0.is_empty(), "{:?}", steps.0);
+    assert_eq!(std::fs::read(&target).unwrap(), b"new");
+    std::fs::remove_dir_all(&dir).ok();
+}
