@@ -142,12 +142,13 @@ struct ChainOutputs {
     visibility: Vec<f32>,
     base: Option<Vec<u8>>,
     adaptive_importance: Option<Vec<u8>>,
+    /// The adaptive node's own output (before the blurs).
+    adaptive: Option<Vec<u8>>,
     taps: Option<Vec<u8>>,
 }
 
 /// Runs the whole chain; with `inspect`, also reads back the base AO layers
 /// (before the adaptive pass and the blurs), the importance map and the taps.
-#[allow(clippy::too_many_arguments)] // a test helper; each case varies a different one
 /// The device, the technique and the input of one chain run.
 struct Chain<'a> {
     gpu: &'a vkao::Gpu,
@@ -205,6 +206,11 @@ fn run_chain(
         gpu,
         "taps",
         ImageDesc::new_2d(lw, lh, vk::Format::R8_UNORM).with_layers(4),
+    );
+    let adaptive_rb = readback(
+        gpu,
+        "adaptive",
+        ImageDesc::new_2d(lw, lh, vk::Format::R8G8_UNORM).with_layers(4),
     );
     let mut ex = GraphExecutor::new(gpu, mode).unwrap();
     let mut g = FrameGraph::new();
@@ -267,6 +273,7 @@ fn run_chain(
                 .add_adaptive(&mut g, &inputs, settings, layers, base, imp, b, Some(t))
                 .unwrap();
             copy_out(&mut g, t.unwrap(), &taps_rb);
+            copy_out(&mut g, adaptive, &adaptive_rb);
             spare = base;
             ao = adaptive;
         }
@@ -303,6 +310,8 @@ fn run_chain(
         base: got_base.then(|| base_rb.download(Access::TransferSrc).unwrap()),
         adaptive_importance: (inspect && shape.adaptive)
             .then(|| imp_rb.download(Access::TransferSrc).unwrap()),
+        adaptive: (inspect && shape.adaptive)
+            .then(|| adaptive_rb.download(Access::TransferSrc).unwrap()),
         taps: (inspect && shape.adaptive).then(|| taps_rb.download(Access::TransferSrc).unwrap()),
     }
 }
@@ -423,7 +432,24 @@ fn every_node_matches_the_reference_and_every_preset_runs_clean_in_both_lane_mod
                 taps_differ * 100 <= taps.len(),
                 "{quality:?}: taps spent differ in {taps_differ} texels"
             );
-            after = ref_adaptive;
+            // The adaptive node's own output, against the twin fed the
+            // GPU's base and importance; the blurs then get the GPU's own.
+            let gpu_adaptive = layer_ao(gpu_out.adaptive.as_ref().unwrap(), lw, lh);
+            let adaptive_mae = mae(&occ(&ref_adaptive), &occ(&gpu_adaptive));
+            let moved = mae(&occ(&gpu_base), &occ(&gpu_adaptive));
+            rows.push(format!(
+                "{quality:?}: adaptive {:.3}/255 (it moved the base by {:.3}/255)",
+                adaptive_mae * 255.0,
+                moved * 255.0
+            ));
+            // Measured 0.033/255; the pass moves the base by 2.1/255, so a
+            // pass that returned its base unchanged fails this by 8×.
+            assert!(
+                adaptive_mae < 0.25 / 255.0,
+                "{quality:?}: adaptive AO mean abs error {} /255",
+                adaptive_mae * 255.0
+            );
+            after = gpu_adaptive;
         }
         let mut blurred = after;
         for _ in 0..settings.blur_pass_count {
