@@ -228,9 +228,19 @@ fn ssao_matches_reference_for_every_normal_source_and_blur() {
                 mae * 255.0,
                 max * 255.0
             ));
+            // Raw SSAO equals its twin bit for bit; each blur's bilinear taps
+            // round a little differently on the GPU: measured at most
+            // 0.061/255 mean (Kawase) and 2/255 at one texel. The bounds sit
+            // at 2.5× the worst mean and one unorm step more than the worst
+            // texel, so one changed filter weight does not fit under them.
+            let (mean_bound, max_bound) = if blur == Blur::None {
+                (0.0, 0.0)
+            } else {
+                (0.15 / 255.0, 3.0 / 255.0)
+            };
             assert!(
-                mae < 1.0 / 255.0,
-                "{source:?} {blur:?}: mean abs error {} /255 (max {} /255)",
+                mae <= mean_bound && max <= max_bound,
+                "{source:?} {blur:?}: mean abs error {} /255, max {} /255",
                 mae * 255.0,
                 max * 255.0
             );
