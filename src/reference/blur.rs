@@ -155,3 +155,54 @@ pub fn blur_chain(src: &Packed, blur: Blur) -> Vec<f32> {
     };
     last.into_iter().map(|(o, _)| 1.0 - o).collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row of flat, equally oriented texels with one fully occluded in
+    /// the middle: a pass's response to it is its kernel.
+    fn impulse(width: u32) -> Packed {
+        let flat = [0.0, 0.5, 0.5, 1.0];
+        let mut texels = vec![flat; width as usize];
+        texels[(width / 2) as usize][0] = 1.0;
+        Packed {
+            width,
+            height: 1,
+            texels,
+        }
+    }
+
+    fn response(kind: u32) -> Vec<f32> {
+        let src = impulse(21);
+        let out = blur_pass(&src, kind, 0, 0);
+        (0..5).map(|d| out[10 + d].0).collect()
+    }
+
+    fn assert_kernel(kind: u32, kernel: &[f32]) {
+        let got = response(kind);
+        for (d, (g, k)) in got.iter().zip(kernel).enumerate() {
+            assert!(
+                (g - k).abs() < 1e-6,
+                "kind {kind}: offset {d} gives {g}, the kernel {k} ({got:?})"
+            );
+        }
+    }
+
+    /// The bilateral blur's five bilinear taps are the 9-tap Gaussian of
+    /// the 12th binomial row with its two outer pairs dropped (924 792 495
+    /// 220 66 over 4070): swapping or changing a weight, in the shader and
+    /// its twin alike, changes this response.
+    #[test]
+    fn the_bilateral_pass_is_the_nine_tap_gaussian() {
+        let k = |c: f32| c / 4070.0;
+        assert_kernel(1, &[k(924.0), k(792.0), k(495.0), k(220.0), k(66.0)]);
+    }
+
+    /// The Gaussian blur's three bilinear taps per side are the 7-tap
+    /// binomial kernel 1 6 15 20 15 6 1 over 64.
+    #[test]
+    fn the_gaussian_pass_is_the_seven_tap_binomial() {
+        assert_kernel(3, &[20.0 / 64.0, 15.0 / 64.0, 6.0 / 64.0, 1.0 / 64.0, 0.0]);
+    }
+}
