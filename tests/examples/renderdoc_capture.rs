@@ -64,6 +64,40 @@ fn capture(technique: &str, dir: &Path) -> (std::path::PathBuf, std::path::PathB
     (rdc, passes, stdout)
 }
 
+/// Replays `rdc` with the checker against `passes`. The checker always says
+/// why it fails; a replay that ends without a word (seen in 2 of 20 full
+/// runs: RenderDoc's replay of a lavapipe capture dying in the Python
+/// module) is run again, up to three times, each retry logged, so a CI run
+/// fails on a capture that does not read like the plan and not on that.
+fn replay(rdc: &Path, passes: &Path) -> std::process::Output {
+    let run = || {
+        Command::new(PYTHON)
+            .arg(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/tests/examples/renderdoc_actions.py"
+            ))
+            .arg(rdc)
+            .arg(passes)
+            .output()
+            .unwrap()
+    };
+    let mut o = run();
+    for attempt in 2..=3 {
+        if o.status.success() || !o.stdout.is_empty() || !o.stderr.is_empty() {
+            break;
+        }
+        eprintln!(
+            "renderdoc replay of {} ended with {:?} and no output; replaying again (attempt {attempt} of 3)",
+            rdc.display(),
+            o.status
+        );
+        // Time for a capture file still being written, should that be it.
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        o = run();
+    }
+    o
+}
+
 #[test]
 fn every_pass_is_a_label_region_in_plan_order_for_every_technique() {
     require_renderdoc();
@@ -77,15 +111,7 @@ fn every_pass_is_a_label_region_in_plan_order_for_every_technique() {
             listed.lines().count() >= 2,
             "{technique}: implausible pass list:\n{listed}"
         );
-        let o = Command::new(PYTHON)
-            .arg(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/tests/examples/renderdoc_actions.py"
-            ))
-            .arg(&rdc)
-            .arg(&passes)
-            .output()
-            .unwrap();
+        let o = replay(&rdc, &passes);
         assert!(
             o.status.success(),
             "{technique}: the capture does not read like the plan:\n{}{}",
@@ -104,18 +130,14 @@ fn every_pass_is_a_label_region_in_plan_order_for_every_technique() {
     ] {
         let bad = dir.join("negative").join("bad.passes.txt");
         std::fs::write(&bad, list).unwrap();
-        let o = Command::new(PYTHON)
-            .arg(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/tests/examples/renderdoc_actions.py"
-            ))
-            .arg(&rdc)
-            .arg(&bad)
-            .output()
-            .unwrap();
+        let o = replay(&rdc, &bad);
+        // Refused by the checker itself, which says why; not a crash.
         assert!(
-            !o.status.success(),
-            "the checker accepted a {what} pass list"
+            !o.status.success()
+                && String::from_utf8_lossy(&o.stderr).contains("renderdoc_actions:"),
+            "the checker accepted a {what} pass list: {:?}\n{}",
+            o.status,
+            String::from_utf8_lossy(&o.stderr)
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
