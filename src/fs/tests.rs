@@ -355,3 +355,34 @@ fn the_file_reaches_the_disk_before_it_replaces_the_target() {
     assert_eq!(std::fs::read(&target).unwrap(), b"new");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The temporary file's copy of the name stops at a character boundary at
+/// or before `NAME_IN_TEMP` bytes, never after it.
+#[test]
+fn the_temporary_name_is_cut_before_the_limit_at_a_character_boundary() {
+    let dir = scratch("cut");
+    // A 2-byte character straddles byte NAME_IN_TEMP.
+    let name = format!("x{}x.png", "é".repeat(122));
+    assert!(!name.is_char_boundary(NAME_IN_TEMP));
+    let target = dir.join(&name);
+    write_atomically(&target, |w| {
+        let temps: Vec<String> = entries(&dir)
+            .into_iter()
+            .filter(|e| e.ends_with(".tmp"))
+            .collect();
+        assert_eq!(temps.len(), 1, "{temps:?}");
+        let cut = temps[0]
+            .strip_prefix('.')
+            .and_then(|t| t.rsplitn(4, '.').nth(3))
+            .expect("a temporary name .NAME.PID.N.tmp");
+        assert!(
+            cut.len() <= NAME_IN_TEMP && cut.len() >= NAME_IN_TEMP - 1 && name.starts_with(cut),
+            "{} bytes: {cut}",
+            cut.len()
+        );
+        w.write_all(b"png")
+    })
+    .unwrap();
+    assert_eq!(std::fs::read(&target).unwrap(), b"png");
+    std::fs::remove_dir_all(&dir).ok();
+}
