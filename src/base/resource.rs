@@ -80,6 +80,22 @@ impl ImageDesc {
         format_aspect(self.format)
     }
 
+    /// Bytes of every mip and layer, where the format's texel size is
+    /// known; the driver's own figure adds alignment, so this is a lower
+    /// bound.
+    pub fn texel_bytes(&self) -> Option<u64> {
+        let texel = format_texel_size(self.format)? as u64;
+        let texels: u64 = (0..self.mip_levels)
+            .map(|l| {
+                let e = self.mip_extent(l);
+                e.width as u64 * e.height as u64 * e.depth as u64
+            })
+            .sum();
+        texels
+            .checked_mul(texel)?
+            .checked_mul(self.array_layers as u64)
+    }
+
     /// Mips in the full chain of this extent (a 1x1 image has one).
     pub fn full_mip_chain(&self) -> u32 {
         let e = self.extent;

@@ -8,7 +8,7 @@ use super::pool::Physical;
 use super::stats::{ExternalSignal, ExternalWait, FrameStats, PassTiming, SubmissionSync};
 use super::{vkr, GraphExecutor};
 use crate::error::{Error, Result};
-use crate::graph::{FrameGraph, Origin, PassContext, Plan, ResourceKind, Submission};
+use crate::graph::{FrameGraph, Origin, PassContext, Plan, ResourceKind, Submission, Transient};
 use ash::vk;
 
 /// What one frame has bound and measures while it records.
@@ -319,14 +319,21 @@ impl GraphExecutor {
         let mut physical: Vec<Option<Physical>> = vec![None; graph.resources.len()];
         let mut transient_bytes = 0;
         let mut claimed = vec![false; self.pool.len()];
+        if let Some(entry) = self.claim_images(plan, &mut claimed)? {
+            transient_bytes += self.pool[entry].bytes();
+            let images = plan
+                .transients
+                .iter()
+                .filter(|t| matches!(t, Transient::Image { .. }));
+            for (t, p) in images.zip(&self.pool[entry].physical) {
+                physical[t.resource() as usize] = Some(*p);
+            }
+        }
         for t in &plan.transients {
-            let (entry, p) = self.claim(t, &mut claimed)?;
-            transient_bytes += self.pool[entry]
-                .allocation
-                .as_ref()
-                .map(|a| a.size())
-                .unwrap_or(0);
-            physical[t.resource() as usize] = Some(p);
+            if let Some((entry, p)) = self.claim_buffer(t, &mut claimed)? {
+                transient_bytes += self.pool[entry].bytes();
+                physical[t.resource() as usize] = Some(p);
+            }
         }
         for (i, r) in graph.resources.iter().enumerate() {
             match (&r.origin, &r.kind) {

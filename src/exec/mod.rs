@@ -236,11 +236,7 @@ impl GraphExecutor {
 
     /// Bytes of device memory the transient pool holds right now.
     pub fn pooled_bytes(&self) -> u64 {
-        self.pool
-            .iter()
-            .filter_map(|e| e.allocation.as_ref())
-            .map(|a| a.size())
-            .sum()
+        self.pool.iter().map(|e| e.bytes()).sum()
     }
 }
 

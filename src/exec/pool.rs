@@ -1,11 +1,13 @@
-//! The transient pool: images and buffers kept across frames and handed to
-//! every plan transient of the same shape, freed after a few unused frames
-//! or at once by [`GraphExecutor::trim`].
+//! The transient pool: a plan's transient images, bound to memory as its
+//! placement says (images whose lifetimes do not overlap at the same
+//! bytes), and its buffers, kept across frames for every plan of the same
+//! shape and freed after a few unused frames or at once by
+//! [`GraphExecutor::trim`].
 
 use super::{GraphExecutor, RETIRE_AFTER_FRAMES};
 use crate::base::ImageDesc;
 use crate::error::Result;
-use crate::graph::Transient;
+use crate::graph::{Plan, Transient};
 use ash::vk;
 use gpu_allocator::vulkan::Allocation;
 
@@ -15,102 +17,182 @@ pub(super) enum Physical {
     Buffer { buffer: vk::Buffer },
 }
 
+/// One transient image of a plan's placement: its shape and its region.
+#[derive(Clone, PartialEq, Eq, Hash)]
+pub(super) struct PlacedKey {
+    desc: ImageDesc,
+    usage: vk::ImageUsageFlags,
+    families: Vec<u32>,
+    region: usize,
+}
+
+/// What a pool entry can stand in for: a plan's transient images placed
+/// in their regions (reused only by a plan with the same placement), or
+/// one buffer.
 #[derive(Clone, PartialEq, Eq, Hash)]
 pub(super) enum PoolKey {
-    Image(ImageDesc, vk::ImageUsageFlags, Vec<u32>),
+    Images(Vec<PlacedKey>),
     Buffer(u64, vk::BufferUsageFlags, Vec<u32>),
 }
 
 pub(super) struct PoolEntry {
     pub(super) key: PoolKey,
-    pub(super) physical: Physical,
-    pub(super) allocation: Option<Allocation>,
+    /// One per image of the key, or the buffer.
+    pub(super) physical: Vec<Physical>,
+    pub(super) allocations: Vec<Allocation>,
     pub(super) last_used: u64,
 }
 
+impl PoolEntry {
+    pub(super) fn bytes(&self) -> u64 {
+        self.allocations.iter().map(Allocation::size).sum()
+    }
+}
+
 impl GraphExecutor {
-    pub(super) fn claim(
-        &mut self,
-        t: &Transient,
-        claimed: &mut Vec<bool>,
-    ) -> Result<(usize, Physical)> {
-        let key = match t {
-            Transient::Image {
-                desc,
-                usage,
-                concurrent_families,
-                ..
-            } => PoolKey::Image(*desc, *usage, concurrent_families.clone()),
-            Transient::Buffer {
-                size,
-                usage,
-                concurrent_families,
-                ..
-            } => PoolKey::Buffer(*size, *usage, concurrent_families.clone()),
-        };
-        if let Some(i) = self
+    /// An unclaimed entry for `key`, marked claimed and used this frame.
+    fn reuse(&mut self, key: &PoolKey, claimed: &mut [bool]) -> Option<usize> {
+        let i = self
             .pool
             .iter()
             .enumerate()
-            .position(|(i, e)| e.key == key && !claimed.get(i).copied().unwrap_or(false))
-        {
-            claimed[i] = true;
-            self.pool[i].last_used = self.frame;
-            return Ok((i, self.pool[i].physical));
-        }
-        let (physical, allocation) = match t {
-            Transient::Image {
-                name,
-                desc,
-                usage,
-                concurrent_families,
-                ..
-            } => {
-                let (image, a) = crate::gpu::create_image_raw(
-                    &self.gpu,
-                    &format!("vkao transient '{name}'"),
-                    desc,
-                    *usage,
-                    concurrent_families,
-                )?;
-                (Physical::Image { image, desc: *desc }, a)
-            }
-            Transient::Buffer {
-                name,
-                size,
-                usage,
-                concurrent_families,
-                ..
-            } => {
-                let (buffer, a) = crate::gpu::create_buffer_raw(
-                    &self.gpu,
-                    &format!("vkao transient '{name}'"),
-                    *size,
-                    *usage,
-                    gpu_allocator::MemoryLocation::GpuOnly,
-                    concurrent_families,
-                )?;
-                (Physical::Buffer { buffer }, a)
-            }
-        };
-        self.pool.push(PoolEntry {
-            key,
-            physical,
-            allocation: Some(allocation),
-            last_used: self.frame,
-        });
-        claimed.push(true);
-        Ok((self.pool.len() - 1, physical))
+            .position(|(i, e)| &e.key == key && !claimed.get(i).copied().unwrap_or(false))?;
+        claimed[i] = true;
+        self.pool[i].last_used = self.frame;
+        Some(i)
     }
 
-    pub(super) fn destroy_entry(&self, mut e: PoolEntry) {
-        let d = self.gpu.device();
-        match e.physical {
-            Physical::Image { image, .. } => unsafe { d.destroy_image(image, None) },
-            Physical::Buffer { buffer, .. } => unsafe { d.destroy_buffer(buffer, None) },
+    fn keep(&mut self, entry: PoolEntry, claimed: &mut Vec<bool>) -> usize {
+        self.pool.push(entry);
+        claimed.push(true);
+        self.pool.len() - 1
+    }
+
+    /// The plan's transient images, in `plan.transients` order, bound to
+    /// the memory its placement gives them; `None` when it has none.
+    pub(super) fn claim_images(
+        &mut self,
+        plan: &Plan,
+        claimed: &mut Vec<bool>,
+    ) -> Result<Option<usize>> {
+        let images: Vec<(&str, PlacedKey)> = plan
+            .transients
+            .iter()
+            .filter_map(|t| match t {
+                Transient::Image {
+                    resource,
+                    name,
+                    desc,
+                    usage,
+                    concurrent_families,
+                } => Some((
+                    name.as_str(),
+                    PlacedKey {
+                        desc: *desc,
+                        usage: *usage,
+                        families: concurrent_families.clone(),
+                        // An image the plan left unplaced gets a region of its own.
+                        region: plan
+                            .region_of(*resource)
+                            .unwrap_or(plan.memory.len() + *resource as usize),
+                    },
+                )),
+                Transient::Buffer { .. } => None,
+            })
+            .collect();
+        if images.is_empty() {
+            return Ok(None);
         }
-        if let (Some(a), Ok(mut alloc)) = (e.allocation.take(), self.gpu.lock_allocator()) {
-            let _ = alloc.free(a);
+        let key = PoolKey::Images(images.iter().map(|(_, k)| k.clone()).collect());
+        if let Some(i) = self.reuse(&key, claimed) {
+            return Ok(Some(i));
+        }
+        let names: Vec<String> = images
+            .iter()
+            .map(|(n, _)| format!("vkao transient '{n}'"))
+            .collect();
+        // Regions renumbered densely: the allocation lays them end to end.
+        let mut dense: Vec<usize> = images.iter().map(|(_, k)| k.region).collect();
+        dense.sort_unstable();
+        dense.dedup();
+        let placed: Vec<crate::gpu::PlacedImage<'_>> = images
+            .iter()
+            .zip(&names)
+            .map(|((_, k), name)| crate::gpu::PlacedImage {
+                name,
+                desc: k.desc,
+                usage: k.usage,
+                concurrent_families: &k.families,
+                region: dense.binary_search(&k.region).unwrap_or(0),
+            })
+            .collect();
+        let (made, allocations) = crate::gpu::create_placed_images(&self.gpu, &placed)?;
+        let physical = made
+            .into_iter()
+            .zip(&images)
+            .map(|(image, (_, k))| Physical::Image {
+                image,
+                desc: k.desc,
+            })
+            .collect();
+        let entry = PoolEntry {
+            key,
+            physical,
+            allocations,
+            last_used: self.frame,
+        };
+        Ok(Some(self.keep(entry, claimed)))
+    }
+
+    pub(super) fn claim_buffer(
+        &mut self,
+        t: &Transient,
+        claimed: &mut Vec<bool>,
+    ) -> Result<Option<(usize, Physical)>> {
+        let Transient::Buffer {
+            name,
+            size,
+            usage,
+            concurrent_families,
+            ..
+        } = t
+        else {
+            return Ok(None);
+        };
+        let key = PoolKey::Buffer(*size, *usage, concurrent_families.clone());
+        if let Some(i) = self.reuse(&key, claimed) {
+            return Ok(Some((i, self.pool[i].physical[0])));
+        }
+        let (buffer, allocation) = crate::gpu::create_buffer_raw(
+            &self.gpu,
+            &format!("vkao transient '{name}'"),
+            *size,
+            *usage,
+            gpu_allocator::MemoryLocation::GpuOnly,
+            concurrent_families,
+        )?;
+        let physical = Physical::Buffer { buffer };
+        let entry = PoolEntry {
+            key,
+            physical: vec![physical],
+            allocations: vec![allocation],
+            last_used: self.frame,
+        };
+        Ok(Some((self.keep(entry, claimed), physical)))
+    }
+
+    pub(super) fn destroy_entry(&self, e: PoolEntry) {
+        let d = self.gpu.device();
+        for p in &e.physical {
+            match *p {
+                Physical::Image { image, .. } => unsafe { d.destroy_image(image, None) },
+                Physical::Buffer { buffer, .. } => unsafe { d.destroy_buffer(buffer, None) },
+            }
+        }
+        if let Ok(mut alloc) = self.gpu.lock_allocator() {
+            for a in e.allocations {
+                let _ = alloc.free(a);
+            }
         }
     }
 
@@ -142,7 +224,7 @@ impl GraphExecutor {
         self.pool = keep;
         let mut freed = 0;
         for e in unused {
-            freed += e.allocation.as_ref().map_or(0, |a| a.size());
+            freed += e.bytes();
             self.destroy_entry(e);
         }
         Ok(freed)

@@ -269,7 +269,7 @@ impl Gpu {
                 "use fewer layers",
             ));
         }
-        if let Some(bytes) = estimated_bytes(desc) {
+        if let Some(bytes) = desc.texel_bytes() {
             if bytes > props.max_resource_size {
                 return Some(ImageProblem::new(
                     "extent",
@@ -287,19 +287,4 @@ impl Gpu {
         }
         None
     }
-}
-
-/// Bytes of every mip and layer, where the format's texel size is known; the
-/// driver's own figure adds alignment, so this is a lower bound.
-fn estimated_bytes(desc: &ImageDesc) -> Option<u64> {
-    let texel = crate::base::format_texel_size(desc.format)? as u64;
-    let texels: u64 = (0..desc.mip_levels)
-        .map(|l| {
-            let e = desc.mip_extent(l);
-            e.width as u64 * e.height as u64 * e.depth as u64
-        })
-        .sum();
-    texels
-        .checked_mul(texel)?
-        .checked_mul(desc.array_layers as u64)
 }

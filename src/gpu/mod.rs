@@ -6,7 +6,7 @@ mod memory;
 mod select;
 mod validation;
 
-pub(crate) use memory::{create_buffer as create_buffer_raw, create_image as create_image_raw};
+pub(crate) use memory::{create_buffer as create_buffer_raw, create_placed_images, PlacedImage};
 mod create;
 use create::report_cache_problem;
 mod image_check;

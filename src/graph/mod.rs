@@ -21,7 +21,10 @@ pub(crate) use builder::AccessDecl;
 pub use builder::{FrameGraph, PassBuilder, PassId};
 pub use check::{check_plan, Finding, FindingKind};
 pub use compile::LaneMode;
-pub use plan::{Barrier, BarrierTarget, Lane, Plan, PlannedPass, Submission, Transient, Wait};
+pub use plan::{
+    Barrier, BarrierTarget, Lane, MemoryRegion, Occupant, Plan, PlannedPass, Submission, Transient,
+    Wait,
+};
 pub use record::{Binding, ComputeShader, PassContext, RecordBackend};
 pub use resource::{BufferHandle, ImageHandle};
 pub(crate) use resource::{Origin, ResourceKind};

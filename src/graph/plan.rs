@@ -140,6 +140,28 @@ impl Transient {
     }
 }
 
+/// Transient images that take turns in one stretch of device memory: each
+/// holds it from its first pass to its last, the next one starts after,
+/// and the stretch is as large as its largest occupant.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MemoryRegion {
+    /// The transients that hold it, in the order they do.
+    pub occupants: Vec<Occupant>,
+    /// The largest occupant's texel bytes (the device adds its alignment).
+    pub texel_bytes: u64,
+}
+
+/// One transient's turn in a [`MemoryRegion`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Occupant {
+    /// Resource index.
+    pub resource: u32,
+    /// The first plan pass (index into `Plan::passes`) that touches it.
+    pub first_pass: usize,
+    /// The last plan pass that touches it.
+    pub last_pass: usize,
+}
+
 /// The result of `FrameGraph::compile`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Plan {
@@ -151,6 +173,9 @@ pub struct Plan {
     pub submissions: Vec<Submission>,
     /// Graph-owned resources.
     pub transients: Vec<Transient>,
+    /// Where the transient images live: every one is an occupant of exactly
+    /// one region, and those whose lifetimes do not overlap share one.
+    pub memory: Vec<MemoryRegion>,
     /// Resource names, indexed like the graph (for printing).
     pub resource_names: Vec<String>,
     pub(crate) graph_id: u64,
@@ -168,6 +193,20 @@ impl Plan {
     /// The planned pass with this name, if any.
     pub fn pass(&self, name: &str) -> Option<&PlannedPass> {
         self.passes.iter().find(|p| p.name == name)
+    }
+
+    /// The memory region transient `resource` lies in, if it is an image
+    /// the plan creates.
+    pub fn region_of(&self, resource: u32) -> Option<usize> {
+        self.memory
+            .iter()
+            .position(|r| r.occupants.iter().any(|o| o.resource == resource))
+    }
+
+    /// Texel bytes of every region together: what the transient images
+    /// cost, before the device's alignment.
+    pub fn placed_texel_bytes(&self) -> u64 {
+        self.memory.iter().map(|r| r.texel_bytes).sum()
     }
 
     /// Index of the submission that records plan pass `pass`.
@@ -288,6 +327,26 @@ impl fmt::Display for Plan {
                     }
                 )?,
             }
+        }
+        for (ri, region) in self.memory.iter().enumerate() {
+            let turns: Vec<String> = region
+                .occupants
+                .iter()
+                .map(|o| {
+                    let name = self
+                        .resource_names
+                        .get(o.resource as usize)
+                        .map(String::as_str)
+                        .unwrap_or("?");
+                    format!("'{name}' passes {}-{}", o.first_pass, o.last_pass)
+                })
+                .collect();
+            writeln!(
+                f,
+                "  memory region {ri}, {} texel bytes: {}",
+                region.texel_bytes,
+                turns.join(", then ")
+            )?;
         }
         for (si, s) in self.submissions.iter().enumerate() {
             write!(f, "  submission {si} on lane {}", s.lane)?;

@@ -203,6 +203,81 @@ fn multi_lane_graph_matches_reference_in_single_and_split_mode() {
     }
 }
 
+/// Four transients in a chain, two at a time alive: lin (passes 0-1) and b
+/// (2-4) take turns in one region, a (1-2) and c (3-4) in the other. The
+/// result depends on every one of them, so a region handed over too early
+/// (or two images bound to bytes both still use) shows in the values, and
+/// synchronization validation watches every barrier.
+#[test]
+fn transients_that_take_turns_in_memory_keep_their_values() {
+    let gpu = gpu();
+    let k = Kernels::new(&gpu);
+    let camera = Camera::from_projection(glam::Mat4::perspective_rh(1.0, 1.5, 0.5, 40.0)).unwrap();
+    let mut ex = GraphExecutor::new(&gpu, LaneMode::Single).unwrap();
+    let out = r32f_output(&gpu, "result", W, H);
+    let image_bytes = (W * H * 4) as u64;
+    for frame in 0..3u64 {
+        let values = scene_depth(&camera, 40 + frame);
+        let depth = r32f_input(&gpu, "depth", W, H, &values);
+        let mut g = FrameGraph::new();
+        let d = g.import_image("depth", depth.import(Access::ComputeSampledRead));
+        let lin = k
+            .linearize
+            .add(
+                &mut g,
+                &camera,
+                d,
+                vk::Format::R32_SFLOAT,
+                QueueClass::Graphics,
+            )
+            .unwrap();
+        let a = affine(&mut g, &k, "a", QueueClass::Graphics, lin, 2.0, 1.0);
+        let b = affine(&mut g, &k, "b", QueueClass::Graphics, a, 1.0, 3.0);
+        let c = affine(&mut g, &k, "c", QueueClass::Graphics, b, 0.5, 0.0);
+        let o = g.import_image("result", out.import(Access::Nothing));
+        let pipe = k.combine.clone();
+        let mut p = g.add_pass("combine", QueueClass::Graphics);
+        p.read(c, Access::ComputeSampledRead)
+            .read(b, Access::ComputeSampledRead);
+        let o = p.write(o, Access::ComputeStorageWrite);
+        p.record(move |ctx| {
+            ctx.dispatch(
+                &pipe,
+                &[
+                    Binding::sampled(0, c),
+                    Binding::sampled(1, b),
+                    Binding::storage(2, o),
+                ],
+                &push2(1.0, -1.0),
+                pipe.groups_for(W, H, 1),
+            )
+        });
+        export_for_readback(&mut g, o);
+        let plan = ex.compile(&g).unwrap();
+        assert!(check_plan(&g, &plan).is_empty());
+        let turns: Vec<usize> = plan.memory.iter().map(|r| r.occupants.len()).collect();
+        assert_eq!(turns, [2, 2], "{plan}");
+        ex.execute_plan_unchecked(g, &plan, &[], &[]).unwrap();
+        let stats = ex.wait_idle().unwrap().expect("stats");
+        assert!(
+            stats.transient_bytes >= 2 * image_bytes && stats.transient_bytes < 3 * image_bytes,
+            "four images in two regions: {} bytes",
+            stats.transient_bytes
+        );
+        // c - b = b/2 - b = -(2 lin + 4)/2.
+        let got = bytes_f32(&out.download(Access::TransferSrc).unwrap());
+        let lin = vkao::reference::linearize_depth(&camera, &values, W, H);
+        for (i, (g, l)) in got.iter().zip(&lin).enumerate() {
+            let want = -(l + 2.0);
+            assert!(
+                (g - want).abs() <= 1e-4 * want.abs().max(1.0),
+                "frame {frame} texel {i}: got {g}, want {want}"
+            );
+        }
+    }
+    assert_clean(&gpu);
+}
+
 #[test]
 fn dropping_a_barrier_is_caught_by_synchronization_validation() {
     let gpu = gpu();

@@ -23,6 +23,9 @@ pub enum FindingKind {
     UnsupportedStage,
     /// A barrier names a missing resource, subresource or the wrong kind.
     Barrier,
+    /// Two transients that share memory are alive at once, or one takes
+    /// the memory over before the other's uses are done.
+    Aliasing,
 }
 
 /// One violation [`check_plan`](super::check_plan) found.

@@ -56,6 +56,7 @@ const ALL_STAGES: S = S::from_raw(!0);
 /// BOTTOM_OF_PIPE mean every stage there, TOP_OF_PIPE means none.
 mod barrier;
 mod findings;
+mod memory;
 
 pub use findings::{Finding, FindingKind};
 
@@ -216,6 +217,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<Finding> {
     };
     let graphics_family = plan.lanes.first().map(|l| l.family);
 
+    let mut memory = memory::SharedMemory::new(graph, plan, &mut problems);
     let mut seen_pass = vec![false; graph.passes.len()];
     for (si, sub) in plan.submissions.iter().enumerate() {
         let lane = sub.lane;
@@ -279,7 +281,9 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<Finding> {
                 ));
             }
             for b in &pp.barriers {
+                memory.before_barrier(graph, &mut state, b, &cx, &mut problems);
                 cx.barrier(graph, &mut state, b, &mut problems);
+                memory.after_barrier(b, lane);
             }
             let Some(decl) = graph.passes.get(pp.decl) else {
                 problems.push(Finding::new(
@@ -295,6 +299,13 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<Finding> {
             for a in &decl.accesses {
                 let ri = a.resource as usize;
                 let r = &graph.resources[ri];
+                memory.check_use(
+                    ri,
+                    &format!("pass '{}' {:?} of '{}'", pp.name, a.access, r.name),
+                    |e| ordered(e, si, lane, a.access.info().stage, A::NONE, &cx.reach),
+                    graph,
+                    &mut problems,
+                );
                 let layers = r.image_desc().map(|d| d.array_layers).unwrap_or(1);
                 let (m0, m1, l0, l1) = r
                     .image_desc()
@@ -375,6 +386,25 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<Finding> {
                     }
                 }
             }
+            let mut used: BTreeMap<usize, (S, A)> = BTreeMap::new();
+            for (&(ri, _), &(stage, access, ..)) in &effects {
+                let u = used.entry(ri).or_insert((S::NONE, A::NONE));
+                u.0 |= stage;
+                u.1 |= access;
+            }
+            for (ri, (stage, access)) in used {
+                memory.record_use(
+                    ri,
+                    Event {
+                        submission: Some(si),
+                        lane,
+                        stage,
+                        access,
+                        chain: S::NONE,
+                        visible: A::NONE,
+                    },
+                );
+            }
             for ((ri, idx), (stage, access, writes, reads)) in effects {
                 let st = &mut state[ri][idx];
                 if reads && !writes && !st.defined {
@@ -411,7 +441,9 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<Finding> {
             }
         }
         for b in &sub.end_barriers {
+            memory.before_barrier(graph, &mut state, b, &cx, &mut problems);
             cx.barrier(graph, &mut state, b, &mut problems);
+            memory.after_barrier(b, lane);
         }
         reach.push(cx.reach);
         // The signal (ALL_COMMANDS) follows every command of the lane so

@@ -195,6 +195,7 @@ enum ReleaseAt {
     Submission(usize),
 }
 
+mod memory;
 mod schedule;
 mod state;
 

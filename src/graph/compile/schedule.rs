@@ -300,6 +300,8 @@ impl Compiler<'_, '_> {
             }
         }
 
+        let transients = self.transients(&concurrent_users);
+        let memory = self.place_memory(&mut passes, &transients);
         let graphics_family = self.lanes[0].family;
         for sub in subs.iter_mut() {
             if self.lanes[sub.lane].family == graphics_family {
@@ -310,12 +312,12 @@ impl Compiler<'_, '_> {
             }
             sub.end_barriers.iter_mut().for_each(fit_compute_queue);
         }
-        let transients = self.transients(&concurrent_users);
         Ok(Plan {
             lanes: self.lanes.clone(),
             passes,
             submissions: subs,
             transients,
+            memory,
             resource_names: self
                 .graph
                 .resources

@@ -7,6 +7,7 @@
 mod access_table;
 mod checker;
 mod errors;
+mod memory;
 mod one_family;
 mod text;
 mod two_families;
