@@ -180,6 +180,13 @@ technique_table! {
             "low" => SsaoSettings::preset(SsaoQuality::Low),
             "medium" => SsaoSettings::preset(SsaoQuality::Medium),
             "high" => SsaoSettings::preset(SsaoQuality::High),
+            // Each technique's half-resolution preset: the AO of a quarter
+            // of the pixels, upsampled by depth (HDRP's default, URP's
+            // "Downsample").
+            "medium-half" => SsaoSettings {
+                half_resolution: true,
+                ..SsaoSettings::preset(SsaoQuality::Medium)
+            },
         ],
     }
     /// Horizon-based AO (Bavoil and Sainz).
@@ -194,6 +201,10 @@ technique_table! {
             "8dir" => HbaoSettings::preset(HbaoQuality::EightDirections),
             "4dir-deinterleaved" => HbaoSettings::deinterleaved(HbaoQuality::FourDirections),
             "8dir-deinterleaved" => HbaoSettings::deinterleaved(HbaoQuality::EightDirections),
+            "4dir-half" => HbaoSettings {
+                half_resolution: true,
+                ..HbaoSettings::preset(HbaoQuality::FourDirections)
+            },
         ],
     }
     /// Ground-truth AO (Jimenez et al., XeGTAO's form).
@@ -211,6 +222,10 @@ technique_table! {
             // Up to nine slices where CACAO's importance map asks for them.
             "adaptive" => GtaoSettings::in_mode(GtaoQuality::Ultra, GtaoMode::Adaptive),
             "temporal" => GtaoSettings::in_mode(GtaoQuality::High, GtaoMode::Temporal),
+            "high-half" => GtaoSettings {
+                half_resolution: true,
+                ..GtaoSettings::preset(GtaoQuality::High)
+            },
         ],
     }
     /// AMD FidelityFX CACAO.

@@ -329,6 +329,11 @@ pub struct ProbeScene {
 }
 
 impl ProbeScene {
+    /// The point whose visibility the scene is about.
+    pub fn probe(&self) -> glam::Vec3 {
+        self.probe
+    }
+
     /// Fails unless `out` (the technique's visibility, [`PROBE_SIZE`]) at
     /// the probe is within `tolerance` of the tracer with `radius`.
     pub fn assert_matches(&self, out: &[f32], radius: f32, technique: &str, tolerance: f32) {

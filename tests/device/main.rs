@@ -17,6 +17,7 @@ mod embed;
 mod gbuffer;
 mod graph;
 mod gtao;
+mod half_resolution;
 mod hbao;
 // Recompiles GLSL at run time, which only the `shaderc` feature can do.
 #[cfg(feature = "shaderc")]

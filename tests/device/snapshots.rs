@@ -49,6 +49,10 @@ fn configurations(t: &Techniques) -> Vec<(String, Box<AddTechnique<'_>>)> {
         "cacao High half resolution".into(),
         Box::new(move |g, i| t.add(g, i, &AoSettings::Cacao(half))),
     ));
+    for preset in ["ssao:medium-half", "hbao:4dir-half", "gtao:high-half"] {
+        let settings = preset.parse::<Preset>().unwrap().settings();
+        configs.push((preset.into(), Box::new(move |g, i| t.add(g, i, &settings))));
+    }
     configs
 }
 

@@ -10,7 +10,7 @@ pub use settings::{GtaoMode, GtaoQuality, GtaoSettings};
 
 use crate::ao::camera::{camera_push, linearize_push};
 use crate::ao::inputs::{AoInputs, NormalSpace};
-use crate::ao::shared::ImportanceMap;
+use crate::ao::shared::{HalfResolution, ImportanceMap};
 use crate::ao::NoiseKind;
 use crate::error::{Error, Result};
 use crate::exec::{PipelineSet, SpecConstants};
@@ -34,6 +34,7 @@ pub struct Gtao {
     noise: super::noise_texture::BlueNoiseImage,
     history: std::sync::Mutex<Option<History>>,
     importance: ImportanceMap,
+    half: HalfResolution,
 }
 
 /// The temporal mode's two history images, written in turn, kept across
@@ -61,6 +62,7 @@ impl Gtao {
             noise,
             history: std::sync::Mutex::new(None),
             importance: ImportanceMap::new(gpu)?,
+            half: HalfResolution::new(gpu),
         })
     }
 
@@ -119,6 +121,13 @@ impl Gtao {
         settings: &GtaoSettings,
     ) -> Result<ImageHandle> {
         settings.validate()?;
+        if settings.half_resolution {
+            let full = GtaoSettings {
+                half_resolution: false,
+                ..*settings
+            };
+            return self.half.add(graph, inputs, |g, i| self.add(g, i, &full));
+        }
         match settings.mode {
             GtaoMode::Spatial => {}
             GtaoMode::Adaptive => {

@@ -117,6 +117,10 @@ pub struct GtaoSettings {
     /// Albedo for the multi-bounce approximation (Jimenez et al. 2016),
     /// applied on the output; `None` (default) leaves single-bounce AO.
     pub multi_bounce_albedo: Option<f32>,
+    /// Compute the AO at half the width and height, then upsample it to the
+    /// output guided by depth (normals are rebuilt from the half-resolution
+    /// depth). Default false.
+    pub half_resolution: bool,
 }
 
 impl GtaoSettings {
@@ -179,6 +183,7 @@ impl GtaoSettings {
             noise: NoiseKind::InterleavedGradient,
             normal_quality: NormalQuality::High,
             multi_bounce_albedo: None,
+            half_resolution: false,
         }
     }
 
@@ -257,6 +262,7 @@ impl crate::ao::technique::TechniqueSettings for GtaoSettings {
             "final_value_power",
             "denoise_passes",
             "mode",
+            "half_resolution",
         ]
     }
     fn calibrate_for(&mut self, falloff: crate::ao::Falloff) {
@@ -282,6 +288,7 @@ impl crate::ao::technique::TechniqueSettings for GtaoSettings {
             }
             "mode" => self.mode = value.parse::<GtaoMode>()?,
             "denoise_passes" => self.denoise_passes = parse_value(name, value)?,
+            "half_resolution" => self.half_resolution = parse_value(name, value)?,
             _ => return Ok(false),
         }
         Ok(true)

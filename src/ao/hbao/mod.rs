@@ -6,7 +6,7 @@ pub use settings::{HbaoQuality, HbaoSettings};
 
 use crate::ao::camera::camera_push;
 use crate::ao::inputs::{AoInputs, CheckedInputs, NormalSpace};
-use crate::ao::shared::Deinterleave;
+use crate::ao::shared::{Deinterleave, HalfResolution};
 use crate::error::Result;
 use crate::exec::{ComputePipeline, PipelineSet, SpecConstants};
 use crate::gpu::Gpu;
@@ -22,6 +22,7 @@ use std::sync::Arc;
 pub struct Hbao {
     pipelines: PipelineSet,
     deinterleave: Deinterleave,
+    half: HalfResolution,
 }
 
 /// What the horizon pass writes: occlusion and the pixel's view distance,
@@ -47,6 +48,7 @@ impl Hbao {
         Ok(Self {
             pipelines: PipelineSet::new(gpu),
             deinterleave: Deinterleave::new(gpu)?,
+            half: HalfResolution::new(gpu),
         })
     }
 
@@ -59,6 +61,13 @@ impl Hbao {
         s: &HbaoSettings,
     ) -> Result<ImageHandle> {
         s.validate()?;
+        if s.half_resolution {
+            let full = HbaoSettings {
+                half_resolution: false,
+                ..*s
+            };
+            return self.half.add(graph, inputs, |g, i| self.add(g, i, &full));
+        }
         let checked = inputs.check(graph)?;
         if s.deinterleaved {
             return self.add_deinterleaved(graph, inputs, s, checked);

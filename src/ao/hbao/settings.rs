@@ -63,6 +63,10 @@ pub struct HbaoSettings {
     /// Run inside four de-interleaved half-resolution layers (cache-aware,
     /// CACAO's layout) instead of at full resolution. Default off.
     pub deinterleaved: bool,
+    /// Compute the AO at half the width and height, then upsample it to the
+    /// output guided by depth (normals are rebuilt from the half-resolution
+    /// depth). Default false.
+    pub half_resolution: bool,
 }
 
 impl Default for HbaoSettings {
@@ -91,6 +95,7 @@ impl HbaoSettings {
             blur_sharpness: 8.0,
             normal_quality: NormalQuality::High,
             deinterleaved: false,
+            half_resolution: false,
         }
     }
 
@@ -132,7 +137,13 @@ impl HbaoSettings {
 
 impl crate::ao::technique::TechniqueSettings for HbaoSettings {
     fn parameters(&self) -> &'static [&'static str] {
-        &["radius", "steps", "strength", "deinterleaved"]
+        &[
+            "radius",
+            "steps",
+            "strength",
+            "deinterleaved",
+            "half_resolution",
+        ]
     }
     fn set(&mut self, name: &str, value: &str) -> Result<bool> {
         match name {
@@ -140,6 +151,7 @@ impl crate::ao::technique::TechniqueSettings for HbaoSettings {
             "steps" => self.steps = parse_value(name, value)?,
             "strength" => self.strength = parse_value(name, value)?,
             "deinterleaved" => self.deinterleaved = parse_value(name, value)?,
+            "half_resolution" => self.half_resolution = parse_value(name, value)?,
             _ => return Ok(false),
         }
         Ok(true)

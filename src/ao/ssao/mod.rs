@@ -8,7 +8,7 @@ pub use settings::{SsaoQuality, SsaoSettings};
 
 use crate::ao::camera::camera_push;
 use crate::ao::inputs::{AoInputs, NormalSpace};
-use crate::ao::shared::add_blur;
+use crate::ao::shared::{add_blur, HalfResolution};
 use crate::ao::NoiseKind;
 use crate::error::Result;
 use crate::exec::{PipelineSet, SpecConstants};
@@ -24,6 +24,7 @@ pub struct Ssao {
     gpu: Gpu,
     pipelines: PipelineSet,
     noise: super::noise_texture::BlueNoiseImage,
+    half: HalfResolution,
 }
 
 impl Ssao {
@@ -34,6 +35,7 @@ impl Ssao {
             gpu: gpu.clone(),
             pipelines: PipelineSet::new(gpu),
             noise,
+            half: HalfResolution::new(gpu),
         })
     }
 
@@ -45,6 +47,13 @@ impl Ssao {
         settings: &SsaoSettings,
     ) -> Result<ImageHandle> {
         settings.validate()?;
+        if settings.half_resolution {
+            let full = SsaoSettings {
+                half_resolution: false,
+                ..*settings
+            };
+            return self.half.add(graph, inputs, |g, i| self.add(g, i, &full));
+        }
         let checked = inputs.check(graph)?;
         let (w, h) = (checked.width, checked.height);
         let cam = &inputs.camera;

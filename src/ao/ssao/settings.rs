@@ -62,6 +62,10 @@ pub struct SsaoSettings {
     pub normal_quality: NormalQuality,
     /// Blur after the AO pass. Default by preset.
     pub blur: Blur,
+    /// Compute the AO at half the width and height, then upsample it to the
+    /// output guided by depth (normals are rebuilt from the half-resolution
+    /// depth). Default false.
+    pub half_resolution: bool,
 }
 
 impl Default for SsaoSettings {
@@ -88,6 +92,7 @@ impl SsaoSettings {
             noise: NoiseKind::Blue,
             normal_quality,
             blur,
+            half_resolution: false,
         }
     }
 
@@ -124,7 +129,14 @@ impl SsaoSettings {
 
 impl crate::ao::technique::TechniqueSettings for SsaoSettings {
     fn parameters(&self) -> &'static [&'static str] {
-        &["radius", "samples", "intensity", "contrast", "blur"]
+        &[
+            "radius",
+            "samples",
+            "intensity",
+            "contrast",
+            "blur",
+            "half_resolution",
+        ]
     }
     fn set(&mut self, name: &str, value: &str) -> Result<bool> {
         match name {
@@ -133,6 +145,7 @@ impl crate::ao::technique::TechniqueSettings for SsaoSettings {
             "intensity" => self.intensity = parse_value(name, value)?,
             "contrast" => self.contrast = parse_value(name, value)?,
             "blur" => self.blur = value.parse::<crate::ao::Blur>()?,
+            "half_resolution" => self.half_resolution = parse_value(name, value)?,
             _ => return Ok(false),
         }
         Ok(true)

@@ -114,6 +114,14 @@ pub enum Module {
     GtaoBentNormals,
     /// `gtao_adaptive`: glsl/gtao.comp, `ADAPTIVE=1`.
     GtaoAdaptive,
+    /// `half_depth`: glsl/half_depth.comp, no defines.
+    HalfDepth,
+    /// `upsample_r8`: glsl/upsample.comp, `OUT_R8=1`.
+    UpsampleR8,
+    /// `upsample_r16f`: glsl/upsample.comp, `OUT_R16F=1`.
+    UpsampleR16f,
+    /// `upsample_alpha`: glsl/upsample.comp, `OUT_ALPHA=1`.
+    UpsampleAlpha,
     /// `gbuffer_vert`: glsl/gbuffer.vert, no defines.
     #[cfg(feature = "harness")]
     GbufferVert,
@@ -203,6 +211,10 @@ impl Module {
         Module::GtaoBent,
         Module::GtaoBentNormals,
         Module::GtaoAdaptive,
+        Module::HalfDepth,
+        Module::UpsampleR8,
+        Module::UpsampleR16f,
+        Module::UpsampleAlpha,
         #[cfg(feature = "harness")] Module::GbufferVert,
         #[cfg(feature = "harness")] Module::GbufferFrag,
         #[cfg(feature = "harness")] Module::TestAffine,
@@ -273,6 +285,10 @@ impl Module {
             Module::GtaoBent => "gtao_bent",
             Module::GtaoBentNormals => "gtao_bent_normals",
             Module::GtaoAdaptive => "gtao_adaptive",
+            Module::HalfDepth => "half_depth",
+            Module::UpsampleR8 => "upsample_r8",
+            Module::UpsampleR16f => "upsample_r16f",
+            Module::UpsampleAlpha => "upsample_alpha",
             #[cfg(feature = "harness")] Module::GbufferVert => "gbuffer_vert",
             #[cfg(feature = "harness")] Module::GbufferFrag => "gbuffer_frag",
             #[cfg(feature = "harness")] Module::TestAffine => "test_affine",
@@ -339,6 +355,10 @@ impl Module {
             Module::GtaoBent => include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/spirv/gtao_bent.spv")),
             Module::GtaoBentNormals => include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/spirv/gtao_bent_normals.spv")),
             Module::GtaoAdaptive => include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/spirv/gtao_adaptive.spv")),
+            Module::HalfDepth => include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/spirv/half_depth.spv")),
+            Module::UpsampleR8 => include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/spirv/upsample_r8.spv")),
+            Module::UpsampleR16f => include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/spirv/upsample_r16f.spv")),
+            Module::UpsampleAlpha => include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/spirv/upsample_alpha.spv")),
             #[cfg(feature = "harness")] Module::GbufferVert => include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/spirv/gbuffer_vert.spv")),
             #[cfg(feature = "harness")] Module::GbufferFrag => include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/spirv/gbuffer_frag.spv")),
             #[cfg(feature = "harness")] Module::TestAffine => include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/spirv/test_affine.spv")),
@@ -405,6 +425,10 @@ impl Module {
             Module::GtaoBent => "gtao.comp",
             Module::GtaoBentNormals => "gtao.comp",
             Module::GtaoAdaptive => "gtao.comp",
+            Module::HalfDepth => "half_depth.comp",
+            Module::UpsampleR8 => "upsample.comp",
+            Module::UpsampleR16f => "upsample.comp",
+            Module::UpsampleAlpha => "upsample.comp",
             #[cfg(feature = "harness")] Module::GbufferVert => "gbuffer.vert",
             #[cfg(feature = "harness")] Module::GbufferFrag => "gbuffer.frag",
             #[cfg(feature = "harness")] Module::TestAffine => "test/affine.comp",
@@ -471,6 +495,10 @@ impl Module {
             Module::GtaoBent => &[("BENT_NORMALS", "1")],
             Module::GtaoBentNormals => &[("BENT_NORMALS", "1"), ("NORMALS_FROM_INPUT", "1")],
             Module::GtaoAdaptive => &[("ADAPTIVE", "1")],
+            Module::HalfDepth => &[],
+            Module::UpsampleR8 => &[("OUT_R8", "1")],
+            Module::UpsampleR16f => &[("OUT_R16F", "1")],
+            Module::UpsampleAlpha => &[("OUT_ALPHA", "1")],
             #[cfg(feature = "harness")] Module::GbufferVert => &[],
             #[cfg(feature = "harness")] Module::GbufferFrag => &[],
             #[cfg(feature = "harness")] Module::TestAffine => &[],
@@ -548,6 +576,15 @@ impl Module {
             (Module::HbaoBlurLayersAlpha, OutputFormat::R8) => Some(Module::HbaoBlurLayersR8),
             (Module::HbaoBlurLayersAlpha, OutputFormat::R16f) => Some(Module::HbaoBlurLayersR16f),
             (Module::HbaoBlurLayersAlpha, OutputFormat::Alpha) => Some(Module::HbaoBlurLayersAlpha),
+            (Module::UpsampleR8, OutputFormat::R8) => Some(Module::UpsampleR8),
+            (Module::UpsampleR8, OutputFormat::R16f) => Some(Module::UpsampleR16f),
+            (Module::UpsampleR8, OutputFormat::Alpha) => Some(Module::UpsampleAlpha),
+            (Module::UpsampleR16f, OutputFormat::R8) => Some(Module::UpsampleR8),
+            (Module::UpsampleR16f, OutputFormat::R16f) => Some(Module::UpsampleR16f),
+            (Module::UpsampleR16f, OutputFormat::Alpha) => Some(Module::UpsampleAlpha),
+            (Module::UpsampleAlpha, OutputFormat::R8) => Some(Module::UpsampleR8),
+            (Module::UpsampleAlpha, OutputFormat::R16f) => Some(Module::UpsampleR16f),
+            (Module::UpsampleAlpha, OutputFormat::Alpha) => Some(Module::UpsampleAlpha),
             _ => None,
         }
     }
@@ -611,6 +648,10 @@ impl Module {
             Module::GtaoBent => &[("depth_mips", 0), ("depth_tex", 1), ("ao_out", 3), ("noise_tex", 4), ("bent_out", 6)],
             Module::GtaoBentNormals => &[("depth_mips", 0), ("depth_tex", 1), ("normal_tex", 2), ("ao_out", 3), ("noise_tex", 4), ("bent_out", 6)],
             Module::GtaoAdaptive => &[("depth_mips", 0), ("depth_tex", 1), ("ao_out", 3), ("noise_tex", 4), ("importance_tex", 7), ("LoadCounter", 8)],
+            Module::HalfDepth => &[("depth_tex", 0), ("dst", 1)],
+            Module::UpsampleR8 => &[("half_vis", 0), ("half_depth", 1), ("depth_tex", 2), ("dst", 3)],
+            Module::UpsampleR16f => &[("half_vis", 0), ("half_depth", 1), ("depth_tex", 2), ("dst", 3)],
+            Module::UpsampleAlpha => &[("half_vis", 0), ("half_depth", 1), ("depth_tex", 2), ("dst", 3)],
             #[cfg(feature = "harness")] Module::GbufferVert => &[],
             #[cfg(feature = "harness")] Module::GbufferFrag => &[],
             #[cfg(feature = "harness")] Module::TestAffine => &[("src", 0), ("dst", 1)],
@@ -679,6 +720,10 @@ impl Module {
             Module::GtaoBent => &[("SLICES", 0), ("STEPS", 1), ("NORMAL_MODE", 2), ("ORTHOGRAPHIC", 4), ("BLUE_NOISE", 5)],
             Module::GtaoBentNormals => &[("SLICES", 0), ("STEPS", 1), ("NORMAL_MODE", 2), ("WORLD_NORMALS", 3), ("ORTHOGRAPHIC", 4), ("BLUE_NOISE", 5)],
             Module::GtaoAdaptive => &[("SLICES", 0), ("STEPS", 1), ("NORMAL_MODE", 2), ("ORTHOGRAPHIC", 4), ("BLUE_NOISE", 5)],
+            Module::HalfDepth => &[],
+            Module::UpsampleR8 => &[],
+            Module::UpsampleR16f => &[],
+            Module::UpsampleAlpha => &[],
             #[cfg(feature = "harness")] Module::GbufferVert => &[],
             #[cfg(feature = "harness")] Module::GbufferFrag => &[("ENCODING", 0), ("WORLD_SPACE", 1), ("ORTHOGRAPHIC", 2), ("FORWARD", 3)],
             #[cfg(feature = "harness")] Module::TestAffine => &[],
@@ -745,6 +790,10 @@ impl Module {
             Module::GtaoBent => 128,
             Module::GtaoBentNormals => 128,
             Module::GtaoAdaptive => 128,
+            Module::HalfDepth => 0,
+            Module::UpsampleR8 => 24,
+            Module::UpsampleR16f => 24,
+            Module::UpsampleAlpha => 24,
             #[cfg(feature = "harness")] Module::GbufferVert => 128,
             #[cfg(feature = "harness")] Module::GbufferFrag => 128,
             #[cfg(feature = "harness")] Module::TestAffine => 8,
@@ -812,6 +861,10 @@ impl Module {
             Module::GtaoBent => gtao::PUSH_FIELDS,
             Module::GtaoBentNormals => gtao::PUSH_FIELDS,
             Module::GtaoAdaptive => gtao::PUSH_FIELDS,
+            Module::HalfDepth => &[],
+            Module::UpsampleR8 => upsample::PUSH_FIELDS,
+            Module::UpsampleR16f => upsample::PUSH_FIELDS,
+            Module::UpsampleAlpha => upsample::PUSH_FIELDS,
             #[cfg(feature = "harness")] Module::GbufferVert => gbuffer_vert::PUSH_FIELDS,
             #[cfg(feature = "harness")] Module::GbufferFrag => gbuffer_frag::PUSH_FIELDS,
             #[cfg(feature = "harness")] Module::TestAffine => test_affine::PUSH_FIELDS,
@@ -879,6 +932,10 @@ impl Module {
             Module::GtaoBent => gtao::MODULES,
             Module::GtaoBentNormals => gtao::MODULES,
             Module::GtaoAdaptive => gtao::MODULES,
+            Module::HalfDepth => half_depth::MODULES,
+            Module::UpsampleR8 => upsample::MODULES,
+            Module::UpsampleR16f => upsample::MODULES,
+            Module::UpsampleAlpha => upsample::MODULES,
             #[cfg(feature = "harness")] Module::GbufferVert => gbuffer_vert::MODULES,
             #[cfg(feature = "harness")] Module::GbufferFrag => gbuffer_frag::MODULES,
             #[cfg(feature = "harness")] Module::TestAffine => test_affine::MODULES,
@@ -2274,6 +2331,102 @@ pub mod gtao_accumulate {
         assert!(core::mem::offset_of!(Push, tolerance) == 4);
         assert!(core::mem::offset_of!(Push, reset) == 8);
         assert!(core::mem::size_of::<Push>() == 12);
+    };
+}
+
+/// Interface of glsl/half_depth.comp, shared by its variants `half_depth`.
+pub mod half_depth {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::HalfDepth];
+
+    /// Descriptor bindings the source declares, named from the GLSL.
+    pub mod binding {
+        /// Binding of `depth_tex` (combined image sampler): full-resolution hardware depth.
+        pub const DEPTH_TEX: u32 = 0;
+        /// Binding of `dst` (storage image): half-resolution hardware depth.
+        pub const DST: u32 = 1;
+    }
+
+    /// Specialization constant ids the source declares, named from the GLSL.
+    pub mod spec {
+    }
+}
+
+/// Interface of glsl/upsample.comp, shared by its variants `upsample_r8`, `upsample_r16f`, `upsample_alpha`.
+pub mod upsample {
+    /// The modules compiled from this source.
+    pub const MODULES: &[super::Module] = &[super::Module::UpsampleR8, super::Module::UpsampleR16f, super::Module::UpsampleAlpha];
+
+    /// Descriptor bindings the source declares, named from the GLSL.
+    pub mod binding {
+        /// Binding of `half_vis` (combined image sampler): half-resolution visibility.
+        pub const HALF_VIS: u32 = 0;
+        /// Binding of `half_depth` (combined image sampler): hardware depth of the half-resolution texels.
+        pub const HALF_DEPTH: u32 = 1;
+        /// Binding of `depth_tex` (combined image sampler): full-resolution hardware depth.
+        pub const DEPTH_TEX: u32 = 2;
+        /// Binding of `dst` (storage image).
+        pub const DST: u32 = 3;
+    }
+
+    /// Specialization constant ids the source declares, named from the GLSL.
+    pub mod spec {
+    }
+
+    /// Push constants of upsample.comp as std430 lays them out.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, Default, PartialEq)]
+    pub struct Push {
+        /// `vec4 camera_zw` at byte 0: P22, P23, P32, P33 (vkao::ao::Camera::shader_coefficients).
+        pub camera_zw: [f32; 4],
+        /// `float sky_depth` at byte 16.
+        pub sky_depth: f32,
+        /// `float forward` at byte 20.
+        pub forward: f32,
+    }
+
+    impl Push {
+        /// Bytes of the push-constant range, as reflected.
+        pub const SIZE: usize = 24;
+
+        /// The GLSL source this block is declared in.
+        pub const SOURCE: &'static str = "upsample.comp";
+
+        /// The bytes to hand `vkCmdPushConstants`.
+        pub fn as_bytes(&self) -> &[u8] {
+            // SAFETY: `Push` is `repr(C)` and holds only f32, i32 and u32
+            // (alone or in arrays), all 4-byte aligned; the gaps std430
+            // leaves are explicit `_pad` fields, so no byte of its SIZE
+            // (checked below) is padding and all are initialised.
+            unsafe {
+                core::slice::from_raw_parts(core::ptr::from_ref(self).cast::<u8>(), Self::SIZE)
+            }
+        }
+    }
+
+    impl super::PushConstants for Push {
+        fn push_bytes(&self) -> &[u8] {
+            self.as_bytes()
+        }
+        fn source(&self) -> Option<&'static str> {
+            Some(Self::SOURCE)
+        }
+    }
+
+    /// `Push`'s fields: (name, offset, size), padding included.
+    pub const PUSH_FIELDS: &[(&str, usize, usize)] = &[
+        ("camera_zw", core::mem::offset_of!(Push, camera_zw), core::mem::size_of::<[f32; 4]>()),
+        ("sky_depth", core::mem::offset_of!(Push, sky_depth), core::mem::size_of::<f32>()),
+        ("forward", core::mem::offset_of!(Push, forward), core::mem::size_of::<f32>()),
+    ];
+
+    // The reflected offsets and size, as literals: a Rust layout that
+    // drifts from the SPIR-V's fails to compile here.
+    const _: () = {
+        assert!(core::mem::offset_of!(Push, camera_zw) == 0);
+        assert!(core::mem::offset_of!(Push, sky_depth) == 16);
+        assert!(core::mem::offset_of!(Push, forward) == 20);
+        assert!(core::mem::size_of::<Push>() == 24);
     };
 }
 

@@ -47,6 +47,7 @@ pub static MODULES: &[(&str, &[u8])] = &[
     ("gtao_prefilter", interface::Module::GtaoPrefilter.spirv()),
     ("gtao_temporal", interface::Module::GtaoTemporal.spirv()),
     ("gtao_temporal_normals", interface::Module::GtaoTemporalNormals.spirv()),
+    ("half_depth", interface::Module::HalfDepth.spirv()),
     ("hbao", interface::Module::Hbao.spirv()),
     ("hbao_blur", interface::Module::HbaoBlur.spirv()),
     ("hbao_blur_alpha", interface::Module::HbaoBlurAlpha.spirv()),
@@ -65,4 +66,7 @@ pub static MODULES: &[(&str, &[u8])] = &[
     ("ssao_normals", interface::Module::SsaoNormals.spirv()),
     #[cfg(feature = "harness")] ("test_affine", interface::Module::TestAffine.spirv()),
     #[cfg(feature = "harness")] ("test_combine", interface::Module::TestCombine.spirv()),
+    ("upsample_alpha", interface::Module::UpsampleAlpha.spirv()),
+    ("upsample_r16f", interface::Module::UpsampleR16f.spirv()),
+    ("upsample_r8", interface::Module::UpsampleR8.spirv()),
 ];
