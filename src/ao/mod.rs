@@ -32,7 +32,9 @@ pub use normals::{NormalEncoding, NormalQuality};
 pub use requirements::{
     requirements, ImageRequirement, Requirements, NORMAL_INPUT_FORMATS, OUTPUT_FORMATS,
 };
-pub use shared::{Blur, Deinterleave, ImportanceMap, Linearize, DEPTH_INPUT_FORMATS};
+pub use shared::{
+    Blur, Deinterleave, HalfResolution, ImportanceMap, Linearize, DEPTH_INPUT_FORMATS,
+};
 pub use ssao::{Ssao, SsaoQuality, SsaoSettings};
 pub use technique::{AoSettings, Preset, Technique, Techniques};
 

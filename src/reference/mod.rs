@@ -4,6 +4,7 @@
 pub mod blur;
 pub mod cacao;
 pub mod gtao;
+pub mod half_resolution;
 pub mod hbao;
 mod linearize;
 pub mod metrics;

@@ -41,20 +41,8 @@ impl HalfResolution {
         chain: impl FnOnce(&mut FrameGraph<'_>, &AoInputs) -> Result<ImageHandle>,
     ) -> Result<ImageHandle> {
         let checked = inputs.check(graph)?;
-        let (w, h) = (checked.width, checked.height);
-        let (hw, hh) = (w.div_ceil(2), h.div_ceil(2));
-        let pipe = self
-            .pipelines
-            .get(Module::HalfDepth, &SpecConstants::new())?;
-        let half_depth = graph.create_image(
-            "half-resolution depth",
-            ImageDesc::new_2d(hw, hh, vk::Format::R32_SFLOAT),
-        );
-        let mut p = graph.add_pass("half-resolution depth", inputs.queue);
-        p.sampled(iface::half_depth::binding::DEPTH_TEX, inputs.depth);
-        let half_depth = p.storage(iface::half_depth::binding::DST, half_depth);
-        p.dispatch(&pipe, &[], pipe.groups_for(hw, hh, 1));
-
+        let half_depth = self.add_depth(graph, inputs)?;
+        let (hw, hh) = (checked.width.div_ceil(2), checked.height.div_ceil(2));
         let half_vis = graph.create_image(
             "half-resolution ao",
             ImageDesc::new_2d(hw, hh, vk::Format::R8_UNORM),
@@ -66,7 +54,43 @@ impl HalfResolution {
             ..*inputs
         };
         let half_vis = chain(graph, &half_inputs)?;
+        self.add_upsample(graph, inputs, half_vis, half_depth)
+    }
 
+    /// The input depth point-sampled to half size (R32F hardware depth).
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_depth(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+    ) -> Result<ImageHandle> {
+        let checked = inputs.check(graph)?;
+        let (hw, hh) = (checked.width.div_ceil(2), checked.height.div_ceil(2));
+        let pipe = self
+            .pipelines
+            .get(Module::HalfDepth, &SpecConstants::new())?;
+        let half_depth = graph.create_image(
+            "half-resolution depth",
+            ImageDesc::new_2d(hw, hh, vk::Format::R32_SFLOAT),
+        );
+        let mut p = graph.add_pass("half-resolution depth", inputs.queue);
+        p.sampled(iface::half_depth::binding::DEPTH_TEX, inputs.depth);
+        let half_depth = p.storage(iface::half_depth::binding::DST, half_depth);
+        p.dispatch(&pipe, &[], pipe.groups_for(hw, hh, 1));
+        Ok(half_depth)
+    }
+
+    /// The depth-aware upsample of `half_vis` (visibility at the texels
+    /// whose depth `half_depth` holds) to `inputs.output`.
+    #[cfg_attr(feature = "harness", visibility::make(pub))]
+    pub(crate) fn add_upsample(
+        &self,
+        graph: &mut FrameGraph<'_>,
+        inputs: &AoInputs,
+        half_vis: ImageHandle,
+        half_depth: ImageHandle,
+    ) -> Result<ImageHandle> {
+        let checked = inputs.check(graph)?;
         let module = crate::ao::output_variant(Module::UpsampleR8, checked.output_format)?;
         let pipe = self.pipelines.get(module, &SpecConstants::new())?;
         let cam = inputs.camera;
@@ -81,7 +105,11 @@ impl HalfResolution {
             .sampled(iface::upsample::binding::HALF_DEPTH, half_depth)
             .sampled(iface::upsample::binding::DEPTH_TEX, inputs.depth);
         let out = p.storage(iface::upsample::binding::DST, inputs.output);
-        p.dispatch(&pipe, &push, pipe.groups_for(w, h, 1));
+        p.dispatch(
+            &pipe,
+            &push,
+            pipe.groups_for(checked.width, checked.height, 1),
+        );
         Ok(out)
     }
 }

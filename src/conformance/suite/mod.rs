@@ -5,6 +5,7 @@
 
 mod cacao;
 mod gtao;
+mod half_resolution;
 mod inputs;
 mod kernels;
 mod report;
@@ -12,6 +13,7 @@ mod ssao_hbao;
 
 use cacao::*;
 use gtao::*;
+use half_resolution::*;
 use inputs::*;
 use kernels::*;
 use report::*;
@@ -233,6 +235,10 @@ const CASES: &[Case] = &[
     Case {
         name: "cacao half resolution",
         run: cacao_half,
+    },
+    Case {
+        name: "half resolution",
+        run: half_resolution,
     },
     Case {
         name: "cacao de-interleave round trip",
