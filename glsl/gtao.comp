@@ -132,7 +132,7 @@ void main() {
     vec3 c = position_at(vec2(p) + 0.5, dist);
     vec3 v = ORTHOGRAPHIC ? vec3(0.0, 0.0, -vkao_forward) : -normalize(c);
 #ifdef NORMALS_FROM_INPUT
-    vec3 n = vkao_decode_normal(NORMAL_MODE, texelFetch(normal_tex, p, 0));
+    vec3 n = vkao_decode_normal(NORMAL_MODE, vkao_engine_normal_texel(p));
     if (WORLD_NORMALS) {
         n = normalize(vec3(dot(pc.world_to_view_x, n), dot(pc.world_to_view_y, n), dot(pc.world_to_view_z, n)));
     }

@@ -79,7 +79,7 @@ void main() {
         return;
     }
 #ifdef NORMALS_FROM_INPUT
-    vec3 n = vkao_decode_normal(NORMAL_MODE, texelFetch(normal_tex, p, 0));
+    vec3 n = vkao_decode_normal(NORMAL_MODE, vkao_engine_normal_texel(p));
     if (WORLD_NORMALS) {
         n = normalize(vec3(dot(pc.world_to_view_x, n), dot(pc.world_to_view_y, n), dot(pc.world_to_view_z, n)));
     }

@@ -74,6 +74,19 @@ vec3 vkao_reconstruct_normal(int quality, ivec2 p, vec4 c) {
     return len > 0.0 ? vkao_face_viewer(n / len, c.xyz) : vkao_to_eye(c.xyz);
 }
 
+#ifdef NORMALS_FROM_INPUT
+// The engine normal texel of pixel p. The buffer is the depth's size, or,
+// in the half-resolution evaluation, the full-resolution buffer (twice the
+// depth's size, rounded up), read at the top-left texel of p's 2×2 block:
+// the texel the half-resolution depth took. Before including, declare
+// `sampler2D normal_tex`.
+vec4 vkao_engine_normal_texel(ivec2 p) {
+    ivec2 size = textureSize(normal_tex, 0);
+    ivec2 stride = (size + 1) / vkao_size;
+    return texelFetch(normal_tex, min(p * stride, size - 1), 0);
+}
+#endif
+
 // Engine normal encodings (spec constant NORMAL_ENCODING).
 const int VKAO_NORMALS_RAW = 0;      // RGBA16F: xyz as is
 const int VKAO_NORMALS_UNORM = 1;    // RGB10A2 / RGBA8: xyz * 2 - 1

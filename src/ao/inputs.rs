@@ -140,8 +140,13 @@ impl AoInputs {
                     what: "normal image",
                     problem: format!("{:?} is not a normal format vkao reads; use R16G16B16A16_SFLOAT, A2B10G10R10_UNORM_PACK32, R8G8B8A8_UNORM or octahedral R16G16_UNORM/SNORM", nd.format),
                 })?;
-                if (nd.extent.width, nd.extent.height) != (width, height) {
-                    return Err(Error::InvalidInput { what: "normal image", problem: format!("it is {}x{} but the depth is {width}x{height}; give both at the same size", nd.extent.width, nd.extent.height) });
+                // Twice the depth's size (rounded up) is the half-resolution
+                // evaluation's full-resolution buffer, read at every other texel.
+                let (nw, nh) = (nd.extent.width, nd.extent.height);
+                if (nw, nh) != (width, height)
+                    && (nw.div_ceil(2), nh.div_ceil(2)) != (width, height)
+                {
+                    return Err(Error::InvalidInput { what: "normal image", problem: format!("it is {nw}x{nh} but the depth is {width}x{height}; give both at the same size") });
                 }
                 if n.space == NormalSpace::World && !self.camera.has_view() {
                     return Err(Error::InvalidInput { what: "normal image", problem: "its normals are in world space, but the camera has no view matrix to bring them into view space; give it with Camera::with_view(world_to_view), or declare NormalSpace::View for view-space normals".into() });

@@ -15,6 +15,22 @@ pub enum NormalQuality {
 }
 
 impl NormalQuality {
+    /// Every quality, for loops and parsing.
+    pub const ALL: [NormalQuality; 3] = [
+        NormalQuality::Low,
+        NormalQuality::Medium,
+        NormalQuality::High,
+    ];
+
+    /// The lower-case name used on command lines.
+    pub fn name(self) -> &'static str {
+        match self {
+            NormalQuality::Low => "low",
+            NormalQuality::Medium => "medium",
+            NormalQuality::High => "high",
+        }
+    }
+
     /// The value the shaders' NORMAL_MODE constant takes.
     pub fn shader_mode(self) -> i32 {
         match self {
@@ -22,6 +38,18 @@ impl NormalQuality {
             NormalQuality::Medium => 1,
             NormalQuality::High => 2,
         }
+    }
+}
+
+impl std::str::FromStr for NormalQuality {
+    type Err = crate::error::Error;
+    fn from_str(s: &str) -> crate::error::Result<Self> {
+        crate::ao::parse_named(
+            s,
+            &NormalQuality::ALL,
+            NormalQuality::name,
+            "normal quality",
+        )
     }
 }
 

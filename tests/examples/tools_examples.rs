@@ -363,7 +363,11 @@ fn bench_compares_with_an_earlier_report_and_checks_scaling() {
         .iter()
         .filter_map(|r| r["scaling_2x"].as_f64())
         .collect();
-    assert_eq!(scaling.len(), 3, "one per SSAO preset: {json}");
+    assert_eq!(
+        scaling.len(),
+        vkao::ao::Technique::Ssao.presets().count(),
+        "one per SSAO preset: {json}"
+    );
     assert!(scaling.iter().all(|x| *x > 0.0), "{json}");
     std::fs::write(&before, &json).unwrap();
     let o = run(&["--compare", before.to_str().unwrap()]);

@@ -239,6 +239,7 @@ impl crate::ao::technique::TechniqueSettings for CacaoSettings {
             "shadow_multiplier",
             "shadow_power",
             "half_resolution",
+            "normal_quality",
         ]
     }
     fn set(&mut self, name: &str, value: &str) -> Result<bool> {
@@ -247,6 +248,7 @@ impl crate::ao::technique::TechniqueSettings for CacaoSettings {
             "shadow_multiplier" => self.shadow_multiplier = parse_value(name, value)?,
             "shadow_power" => self.shadow_power = parse_value(name, value)?,
             "half_resolution" => self.half_resolution = parse_value(name, value)?,
+            "normal_quality" => self.normal_quality = value.parse::<crate::ao::NormalQuality>()?,
             _ => return Ok(false),
         }
         Ok(true)

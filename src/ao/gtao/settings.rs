@@ -118,8 +118,8 @@ pub struct GtaoSettings {
     /// applied on the output; `None` (default) leaves single-bounce AO.
     pub multi_bounce_albedo: Option<f32>,
     /// Compute the AO at half the width and height, then upsample it to the
-    /// output guided by depth (normals are rebuilt from the half-resolution
-    /// depth). Default false.
+    /// output guided by depth (an engine normal buffer is read at every
+    /// other texel). Default false.
     pub half_resolution: bool,
 }
 
@@ -263,6 +263,7 @@ impl crate::ao::technique::TechniqueSettings for GtaoSettings {
             "denoise_passes",
             "mode",
             "half_resolution",
+            "normal_quality",
         ]
     }
     fn calibrate_for(&mut self, falloff: crate::ao::Falloff) {
@@ -289,6 +290,7 @@ impl crate::ao::technique::TechniqueSettings for GtaoSettings {
             "mode" => self.mode = value.parse::<GtaoMode>()?,
             "denoise_passes" => self.denoise_passes = parse_value(name, value)?,
             "half_resolution" => self.half_resolution = parse_value(name, value)?,
+            "normal_quality" => self.normal_quality = value.parse::<crate::ao::NormalQuality>()?,
             _ => return Ok(false),
         }
         Ok(true)

@@ -64,8 +64,8 @@ pub struct HbaoSettings {
     /// CACAO's layout) instead of at full resolution. Default off.
     pub deinterleaved: bool,
     /// Compute the AO at half the width and height, then upsample it to the
-    /// output guided by depth (normals are rebuilt from the half-resolution
-    /// depth). Default false.
+    /// output guided by depth (an engine normal buffer is read at every
+    /// other texel). Default false.
     pub half_resolution: bool,
 }
 
@@ -143,6 +143,7 @@ impl crate::ao::technique::TechniqueSettings for HbaoSettings {
             "strength",
             "deinterleaved",
             "half_resolution",
+            "normal_quality",
         ]
     }
     fn set(&mut self, name: &str, value: &str) -> Result<bool> {
@@ -152,6 +153,7 @@ impl crate::ao::technique::TechniqueSettings for HbaoSettings {
             "strength" => self.strength = parse_value(name, value)?,
             "deinterleaved" => self.deinterleaved = parse_value(name, value)?,
             "half_resolution" => self.half_resolution = parse_value(name, value)?,
+            "normal_quality" => self.normal_quality = value.parse::<crate::ao::NormalQuality>()?,
             _ => return Ok(false),
         }
         Ok(true)

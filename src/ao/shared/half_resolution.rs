@@ -31,8 +31,8 @@ impl HalfResolution {
         }
     }
 
-    /// Runs `chain` on half-size inputs (half-resolution depth, normals
-    /// rebuilt, an R8 visibility image as output) and upsamples what it
+    /// Runs `chain` on half-size inputs (half-resolution depth, the same
+    /// normals, an R8 visibility image as output) and upsamples what it
     /// wrote to `inputs.output`; returns the output's new version.
     pub(crate) fn add(
         &self,
@@ -49,7 +49,6 @@ impl HalfResolution {
         );
         let half_inputs = AoInputs {
             depth: half_depth,
-            normals: None,
             output: half_vis,
             ..*inputs
         };

@@ -63,8 +63,8 @@ pub struct SsaoSettings {
     /// Blur after the AO pass. Default by preset.
     pub blur: Blur,
     /// Compute the AO at half the width and height, then upsample it to the
-    /// output guided by depth (normals are rebuilt from the half-resolution
-    /// depth). Default false.
+    /// output guided by depth (an engine normal buffer is read at every
+    /// other texel). Default false.
     pub half_resolution: bool,
 }
 
@@ -136,6 +136,7 @@ impl crate::ao::technique::TechniqueSettings for SsaoSettings {
             "contrast",
             "blur",
             "half_resolution",
+            "normal_quality",
         ]
     }
     fn set(&mut self, name: &str, value: &str) -> Result<bool> {
@@ -146,6 +147,7 @@ impl crate::ao::technique::TechniqueSettings for SsaoSettings {
             "contrast" => self.contrast = parse_value(name, value)?,
             "blur" => self.blur = value.parse::<crate::ao::Blur>()?,
             "half_resolution" => self.half_resolution = parse_value(name, value)?,
+            "normal_quality" => self.normal_quality = value.parse::<crate::ao::NormalQuality>()?,
             _ => return Ok(false),
         }
         Ok(true)
