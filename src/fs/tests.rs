@@ -386,3 +386,19 @@ fn the_temporary_name_is_cut_before_the_limit_at_a_character_boundary() {
     assert_eq!(std::fs::read(&target).unwrap(), b"png");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn an_output_folder_check_refuses_a_name_no_file_can_have() {
+    // Whatever the entry's metadata cannot be read for (here a name past
+    // the file system's 255 bytes) is refused before any work is done,
+    // not taken for a free name; only "not found" means free.
+    let dir = scratch("longname");
+    let long = "a".repeat(300);
+    let msg = prepare_output_folder(&dir, &[long.as_str()])
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains(&long), "{msg}");
+    assert!(prepare_output_folder(&dir, &["ao.png"]).is_ok());
+    assert!(entries(&dir).is_empty(), "{:?}", entries(&dir));
+    std::fs::remove_dir_all(&dir).ok();
+}
