@@ -199,3 +199,57 @@ fn images_that_cross_lanes_or_end_in_an_unread_write_keep_their_memory() {
     let plan = compile(&g, TWO_FAMILIES, LaneMode::Auto);
     assert!(plan.memory.iter().all(|r| r.occupants.len() == 1), "{plan}");
 }
+
+#[test]
+fn a_takeover_is_its_own_barrier_not_one_beside_it() {
+    // All compute: in p2, b's barrier (COMPUTE -> COMPUTE) orders a's last
+    // read before c's writes, but c's own transition from UNDEFINED is
+    // part of c's barrier, which one batch does not order after another.
+    // Without a wait of its own it may rewrite a's bytes while p1 reads.
+    let mut g = FrameGraph::new();
+    let a = g.create_image("a", desc(1));
+    let b = g.create_image("b", desc(1));
+    let c = g.create_image("c", desc(1));
+    let out = g.import_image(
+        "out",
+        imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
+    );
+    let a = write_pass(&mut g, "p0", GFX, a, Access::ComputeStorageWrite);
+    let b = {
+        let mut p = g.add_pass("p1", GFX);
+        p.read(a, Access::ComputeSampledRead);
+        p.write(b, Access::ComputeStorageWrite)
+    };
+    let c = {
+        let mut p = g.add_pass("p2", GFX);
+        p.read(b, Access::ComputeSampledRead);
+        p.write(c, Access::ComputeStorageWrite)
+    };
+    let mut p = g.add_pass("p3", GFX);
+    p.read(c, Access::ComputeSampledRead);
+    let _ = p.write(out, Access::ComputeStorageWrite);
+    let mut plan = compile(&g, ONE_FAMILY, LaneMode::Single);
+    assert_eq!(
+        plan.region_of(c.index()),
+        plan.region_of(a.index()),
+        "{plan}"
+    );
+    let p2 = pass_index(&plan, "p2");
+    assert!(
+        plan.passes[p2]
+            .barriers
+            .iter()
+            .any(|x| x.resource == b.index()),
+        "{plan}"
+    );
+    for x in &mut plan.passes[p2].barriers {
+        if x.resource == c.index() {
+            x.src_stage = S::NONE;
+        }
+    }
+    assert!(
+        kinds(&g, &plan).contains(&FindingKind::Aliasing),
+        "{:?}",
+        check_plan(&g, &plan)
+    );
+}
