@@ -1,8 +1,8 @@
 //! Checking the plan's memory placement: every transient image has one
 //! region, the lifetimes the plan states are the ones its passes give, no
 //! two occupants of a region are alive at once, and every occupant takes
-//! the region over only after each use of the ones before it (a barrier
-//! whose first scope covers them, or a wait). Taking it over destroys the
+//! the region over only after each use of the ones before it (its own
+//! barrier's first scope covers them, or a wait does). Taking it over destroys the
 //! others' contents, so a later read of them is reported as a read of
 //! contents nothing wrote.
 
@@ -190,32 +190,10 @@ impl SharedMemory {
         }
     }
 
-    /// Every use of another occupant of `resource`'s region that `ordered`
-    /// does not place before this access is a hazard.
-    pub(super) fn check_use(
-        &self,
-        resource: usize,
-        what: &str,
-        ordered: impl Fn(&Event) -> bool,
-        names: &FrameGraph<'_>,
-        problems: &mut Vec<Finding>,
-    ) {
-        let Some(Some(region)) = self.region_of.get(resource).copied() else {
-            return;
-        };
-        for (other, e) in &self.uses[region] {
-            if *other != resource && !ordered(e) {
-                problems.push(Finding::new(
-                    FindingKind::Aliasing,
-                    format!(
-                        "{what}: memory region {region} is still in use by '{}' at {:?}",
-                        names.resources[*other].name, e.stage
-                    ),
-                ));
-            }
-        }
-    }
-
+    /// Records a use for the takeovers after it. (A later use of the new
+    /// occupant needs no check of its own: the checker already orders it
+    /// after that occupant's transition from UNDEFINED, which the takeover
+    /// check orders after every use before it.)
     pub(super) fn record_use(&mut self, resource: usize, e: Event) {
         if let Some(Some(region)) = self.region_of.get(resource).copied() {
             self.uses[region].push((resource, e));

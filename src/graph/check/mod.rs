@@ -299,13 +299,6 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<Finding> {
             for a in &decl.accesses {
                 let ri = a.resource as usize;
                 let r = &graph.resources[ri];
-                memory.check_use(
-                    ri,
-                    &format!("pass '{}' {:?} of '{}'", pp.name, a.access, r.name),
-                    |e| ordered(e, si, lane, a.access.info().stage, A::NONE, &cx.reach),
-                    graph,
-                    &mut problems,
-                );
                 let layers = r.image_desc().map(|d| d.array_layers).unwrap_or(1);
                 let (m0, m1, l0, l1) = r
                     .image_desc()

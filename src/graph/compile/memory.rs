@@ -75,7 +75,7 @@ impl Compiler<'_, '_> {
                         for l in l0..l1 {
                             let idx = (m * layers + l) as usize;
                             wrote[idx] |= info.writes;
-                            read[idx] |= info.reads && !info.writes;
+                            read[idx] |= info.reads;
                         }
                     }
                 }
@@ -83,6 +83,7 @@ impl Compiler<'_, '_> {
                     life.first = life.first.min(pi);
                     life.last = pi;
                     lanes.insert(p.lane);
+                    // A pass that reads and writes a subresource leaves it written.
                     for idx in 0..last_wrote.len() {
                         if wrote[idx] {
                             last_wrote[idx] = true;

@@ -253,3 +253,74 @@ fn a_takeover_is_its_own_barrier_not_one_beside_it() {
         check_plan(&g, &plan)
     );
 }
+
+#[test]
+fn a_takeover_waits_for_every_use_not_only_the_first_barrier() {
+    // a is written by compute and read by a fragment shader: c's takeover
+    // must wait for the fragment read. A wait for compute alone covers a's
+    // first barrier (whose scope the fragment barrier extends) but not the
+    // read itself.
+    let mut g = FrameGraph::new();
+    let a = g.create_image("a", desc(1));
+    let c = g.create_image("c", desc(1));
+    let out = g.import_image(
+        "out",
+        imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
+    );
+    let a = write_pass(&mut g, "p0", GFX, a, Access::ComputeStorageWrite);
+    read_pass(&mut g, "p1", GFX, a, Access::FragmentSampledRead);
+    let c = write_pass(&mut g, "p2", GFX, c, Access::ComputeStorageWrite);
+    let mut p = g.add_pass("p3", GFX);
+    p.read(c, Access::ComputeSampledRead);
+    let _ = p.write(out, Access::ComputeStorageWrite);
+    let mut plan = compile(&g, ONE_FAMILY, LaneMode::Single);
+    assert_eq!(
+        plan.region_of(c.index()),
+        plan.region_of(a.index()),
+        "{plan}"
+    );
+    let p2 = pass_index(&plan, "p2");
+    let takeover = plan.passes[p2]
+        .barriers
+        .iter_mut()
+        .find(|x| x.resource == c.index())
+        .expect("c's first barrier");
+    assert!(takeover.src_stage.contains(S::FRAGMENT_SHADER), "{plan}");
+    takeover.src_stage = S::COMPUTE_SHADER;
+    assert!(
+        kinds(&g, &plan).contains(&FindingKind::Aliasing),
+        "{:?}",
+        check_plan(&g, &plan)
+    );
+}
+
+#[test]
+fn a_written_subresource_never_read_keeps_a_layered_image_its_memory() {
+    // w (two mips of two layers) is written whole and only mip 0 is read:
+    // mip 1's write is never made available, so c may not take w's bytes.
+    // Read whole, it may.
+    for read_all in [false, true] {
+        let mut g = FrameGraph::new();
+        let w = g.create_image("w", desc(2).with_layers(2));
+        let c = g.create_image("c", desc(1));
+        let out = g.import_image(
+            "out",
+            imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
+        );
+        let w = write_pass(&mut g, "p0", GFX, w, Access::ComputeStorageWrite);
+        let range = if read_all {
+            Subresources::ALL
+        } else {
+            Subresources::mip(0)
+        };
+        g.add_pass("p1", GFX)
+            .read_range(w, Access::ComputeSampledRead, range);
+        let c = write_pass(&mut g, "p2", GFX, c, Access::ComputeStorageWrite);
+        let mut p = g.add_pass("p3", GFX);
+        p.read(c, Access::ComputeSampledRead);
+        let _ = p.write(out, Access::ComputeStorageWrite);
+        let plan = compile(&g, ONE_FAMILY, LaneMode::Single);
+        let shared = plan.region_of(c.index()) == plan.region_of(w.index());
+        assert_eq!(shared, read_all, "{plan}");
+    }
+}
