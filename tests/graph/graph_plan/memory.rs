@@ -87,13 +87,19 @@ fn transients_whose_lifetimes_do_not_overlap_take_turns_in_one_region() {
         );
         // c's first barrier (for a colour attachment) waits for a's uses
         // in compute shaders.
-        let first = barriers_on(&plan, c)[0];
+        let on_c = barriers_on(&plan, c);
         assert!(
-            first
+            on_c[0]
                 .src_stage
                 .contains(S::COMPUTE_SHADER | S::COLOR_ATTACHMENT_OUTPUT),
-            "{first:?}"
+            "{:?}",
+            on_c[0]
         );
+        // Only the takeover waits for a; c's later barriers wait for c.
+        assert!(on_c.len() > 1, "{plan}");
+        for later in &on_c[1..] {
+            assert!(!later.src_stage.contains(S::COMPUTE_SHADER), "{later:?}");
+        }
     }
 }
 
