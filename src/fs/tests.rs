@@ -402,3 +402,32 @@ fn an_output_folder_check_refuses_a_name_no_file_can_have() {
     assert!(entries(&dir).is_empty(), "{:?}", entries(&dir));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// /proc takes no new files, for root too: the folder probe must say so
+/// before any work is done.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_folder_that_takes_no_new_file_is_refused_before_the_work() {
+    let target = Path::new("/proc/vkao-ao.png");
+    let msg = check_output_file(target).unwrap_err().to_string();
+    assert!(msg.contains("/proc/vkao-ao.png"), "{msg}");
+    let msg = prepare_output_folder(Path::new("/proc"), &["ao.png"])
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("/proc"), "{msg}");
+    assert!(!target.exists());
+}
+
+#[cfg(unix)]
+#[test]
+fn an_output_file_check_refuses_a_link_and_accepts_a_new_name() {
+    let dir = scratch("checkout");
+    assert!(check_output_file(&dir.join("ao.png")).is_ok());
+    std::os::unix::fs::symlink("/dev/null", dir.join("link.png")).unwrap();
+    let msg = check_output_file(&dir.join("link.png"))
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("symbolic link"), "{msg}");
+    assert_eq!(entries(&dir), ["link.png"]);
+    std::fs::remove_dir_all(&dir).ok();
+}

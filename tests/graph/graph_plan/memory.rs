@@ -330,3 +330,58 @@ fn a_written_subresource_never_read_keeps_a_layered_image_its_memory() {
         assert_eq!(shared, read_all, "{plan}");
     }
 }
+
+#[test]
+fn a_takeover_ordered_through_a_chain_of_barriers_is_accepted() {
+    // a is last read by a fragment shader in p1; p2's write-after-read
+    // barrier on x (fragment -> compute) orders that read before p2's
+    // compute work, and c's takeover in p3 waits for compute: ordered
+    // through the chain, with no wait for fragment of its own.
+    let mut g = FrameGraph::new();
+    let a = g.create_image("a", desc(1));
+    let c = g.create_image("c", desc(1));
+    let x = g.import_image(
+        "x",
+        imported(desc(1), every_usage(), Access::FragmentSampledRead, 0),
+    );
+    let out = g.import_image(
+        "out",
+        imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
+    );
+    let a = write_pass(&mut g, "p0", GFX, a, Access::ComputeStorageWrite);
+    g.add_pass("p1", GFX)
+        .read(a, Access::FragmentSampledRead)
+        .read(x, Access::FragmentSampledRead);
+    let _ = write_pass(&mut g, "p2", GFX, x, Access::ComputeStorageWrite);
+    let c = write_pass(&mut g, "p3", GFX, c, Access::ComputeStorageWrite);
+    let mut p = g.add_pass("p4", GFX);
+    p.read(c, Access::ComputeSampledRead);
+    let _ = p.write(out, Access::ComputeStorageWrite);
+    let mut plan = compile(&g, ONE_FAMILY, LaneMode::Single);
+    assert_eq!(
+        plan.region_of(c.index()),
+        plan.region_of(a.index()),
+        "{plan}"
+    );
+    let p2 = pass_index(&plan, "p2");
+    assert!(
+        plan.passes[p2]
+            .barriers
+            .iter()
+            .any(|b| b.resource == x.index()
+                && b.src_stage.contains(S::FRAGMENT_SHADER)
+                && b.dst_stage.contains(S::COMPUTE_SHADER)),
+        "{plan}"
+    );
+    let p3 = pass_index(&plan, "p3");
+    for b in &mut plan.passes[p3].barriers {
+        if b.resource == c.index() {
+            b.src_stage = S::COMPUTE_SHADER;
+        }
+    }
+    assert!(
+        check_plan(&g, &plan).is_empty(),
+        "{:?}",
+        check_plan(&g, &plan)
+    );
+}
