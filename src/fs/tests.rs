@@ -431,3 +431,24 @@ fn an_output_file_check_refuses_a_link_and_accepts_a_new_name() {
     assert_eq!(entries(&dir), ["link.png"]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_temporary_name_already_taken_is_skipped_not_an_error() {
+    // Names this process's next writes would take, made first (as a
+    // crashed process with the same id would have left them): the write
+    // moves on to a free name and leaves them as they are.
+    let dir = scratch("taken");
+    let next = COUNTER.load(Ordering::Relaxed);
+    let taken: Vec<PathBuf> = (next..next + 64)
+        .map(|n| dir.join(format!(".ao.png.{}.{n}.tmp", std::process::id())))
+        .collect();
+    for t in &taken {
+        std::fs::write(t, b"theirs").unwrap();
+    }
+    write_bytes_atomically(&dir.join("ao.png"), b"png").unwrap();
+    assert_eq!(std::fs::read(dir.join("ao.png")).unwrap(), b"png");
+    for t in &taken {
+        assert_eq!(std::fs::read(t).unwrap(), b"theirs", "{}", t.display());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
