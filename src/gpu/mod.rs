@@ -3,10 +3,12 @@
 //! wrapped around an engine's own objects, which vkao then never destroys.
 
 mod memory;
+mod placed;
 mod select;
 mod validation;
 
-pub(crate) use memory::{create_buffer as create_buffer_raw, create_placed_images, PlacedImage};
+pub(crate) use memory::create_buffer as create_buffer_raw;
+pub(crate) use placed::{create_placed_images, PlacedImage};
 mod create;
 use create::report_cache_problem;
 mod image_check;
