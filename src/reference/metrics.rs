@@ -128,8 +128,6 @@ mod tests {
         assert_eq!(score(&bad, &r, &keep2, w, h).psnr_db, 99.0);
     }
 
-    /// NaN or infinity in the image cannot earn a perfect score: each such
-    /// pixel is an error of 1, and its windows count as dissimilar.
     /// A masked pixel moves no score: every kept pixel is 0.1 off, so the
     /// MSE is 0.01 and the PSNR exactly 20 dB whatever the masked pixel
     /// holds; keeping it lowers both.
@@ -153,6 +151,8 @@ mod tests {
         assert!(kept.psnr_db < 19.0 && kept.mae > 0.1, "{kept:?}");
     }
 
+    /// NaN or infinity in the image cannot earn a perfect score: each such
+    /// pixel is an error of 1, and its windows count as dissimilar.
     #[test]
     fn non_finite_pixels_score_as_the_worst_error() {
         let (w, h) = (16u32, 16u32);
