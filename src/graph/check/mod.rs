@@ -379,25 +379,6 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<Finding> {
                     }
                 }
             }
-            let mut used: BTreeMap<usize, (S, A)> = BTreeMap::new();
-            for (&(ri, _), &(stage, access, ..)) in &effects {
-                let u = used.entry(ri).or_insert((S::NONE, A::NONE));
-                u.0 |= stage;
-                u.1 |= access;
-            }
-            for (ri, (stage, access)) in used {
-                memory.record_use(
-                    ri,
-                    Event {
-                        submission: Some(si),
-                        lane,
-                        stage,
-                        access,
-                        chain: S::NONE,
-                        visible: A::NONE,
-                    },
-                );
-            }
             for ((ri, idx), (stage, access, writes, reads)) in effects {
                 let st = &mut state[ri][idx];
                 if reads && !writes && !st.defined {
@@ -421,6 +402,7 @@ pub fn check_plan(graph: &FrameGraph<'_>, plan: &Plan) -> Vec<Finding> {
                     chain: S::NONE,
                     visible: A::NONE,
                 };
+                memory.record_use(ri, ev);
                 if writes {
                     st.write = Some(ev);
                     st.reads.clear();
