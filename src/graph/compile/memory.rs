@@ -115,24 +115,19 @@ impl Compiler<'_, '_> {
         passes: &mut [PlannedPass],
         transients: &[Transient],
     ) -> Vec<MemoryRegion> {
-        struct Open {
-            lane: Option<usize>,
-            free_after: usize,
-            hands_over: bool,
-            stages: vk::PipelineStageFlags2,
-        }
         let mut regions: Vec<MemoryRegion> = Vec::new();
-        let mut open: Vec<Open> = Vec::new();
+        // Each region's latest occupant, whose uses the next one waits for.
+        let mut tenants: Vec<Lifetime> = Vec::new();
         let mut waits: Vec<(u32, vk::PipelineStageFlags2)> = Vec::new();
         for life in self.lifetimes(passes, transients) {
             // The region whose size grows least, then the smallest one.
             let chosen = (0..regions.len())
                 .filter(|&i| {
-                    let o = &open[i];
+                    let t = &tenants[i];
                     life.lane.is_some()
-                        && o.lane == life.lane
-                        && o.hands_over
-                        && o.free_after < life.first
+                        && t.lane == life.lane
+                        && t.hands_over
+                        && t.last < life.first
                 })
                 .min_by_key(|&i| {
                     let size = regions[i].texel_bytes;
@@ -143,26 +138,20 @@ impl Compiler<'_, '_> {
                 first_pass: life.first,
                 last_pass: life.last,
             };
-            let state = Open {
-                lane: life.lane,
-                free_after: life.last,
-                hands_over: life.hands_over,
-                stages: life.stages,
-            };
             match chosen {
                 Some(i) => {
-                    waits.push((life.resource, open[i].stages));
+                    waits.push((life.resource, tenants[i].stages));
                     let region = &mut regions[i];
                     region.occupants.push(occupant);
                     region.texel_bytes = region.texel_bytes.max(life.bytes);
-                    open[i] = state;
+                    tenants[i] = life;
                 }
                 None => {
                     regions.push(MemoryRegion {
                         occupants: vec![occupant],
                         texel_bytes: life.bytes,
                     });
-                    open.push(state);
+                    tenants.push(life);
                 }
             }
         }
