@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use ash::vk;
 use gpu_allocator::vulkan::Allocation;
 use gpu_allocator::MemoryLocation;
+use std::collections::BTreeMap;
 
 /// One image of [`create_placed_images`].
 pub(crate) struct PlacedImage<'a> {
@@ -48,93 +49,84 @@ pub(crate) fn create_placed_images(
         .iter()
         .map(|&i| unsafe { device.get_image_memory_requirements(i) })
         .collect();
+    // One allocation for every region where the images share a memory
+    // type; otherwise one for each image.
     let common = requirements
         .iter()
         .fold(!0u32, |bits, r| bits & r.memory_type_bits);
-    if common == 0 {
-        let mut allocations = Vec::with_capacity(images.len());
-        for (k, im) in images.iter().enumerate() {
-            let image = created[k];
-            let bound = allocate_bound(
-                gpu,
-                im.name,
-                requirements[k],
-                MemoryLocation::GpuOnly,
-                false,
-                |a| {
-                    unsafe { device.bind_image_memory(image, a.memory(), a.offset()) }.map_err(
-                        |result| Error::Vulkan {
-                            call: "vkBindImageMemory",
-                            result,
-                        },
-                    )
-                },
-            );
-            match bound {
-                Ok(a) => allocations.push(a),
-                Err(e) => {
-                    if let Ok(mut alloc) = gpu.lock_allocator() {
-                        for a in allocations {
-                            let _ = alloc.free(a);
-                        }
+    let groups: Vec<Vec<usize>> = if common != 0 {
+        vec![(0..images.len()).collect()]
+    } else {
+        (0..images.len()).map(|k| vec![k]).collect()
+    };
+    let mut allocations = Vec::with_capacity(groups.len());
+    for group in &groups {
+        match allocate_group(gpu, images, &created, &requirements, group) {
+            Ok(a) => allocations.push(a),
+            Err(e) => {
+                if let Ok(mut alloc) = gpu.lock_allocator() {
+                    for a in allocations {
+                        let _ = alloc.free(a);
                     }
-                    destroy(&created);
-                    return Err(e);
                 }
+                destroy(&created);
+                return Err(e);
             }
         }
-        for (im, &image) in images.iter().zip(&created) {
-            gpu.set_name(image, im.name);
-        }
-        return Ok((created, allocations));
     }
-    let regions = images.iter().map(|i| i.region + 1).max().unwrap_or(0);
-    let mut size = vec![0u64; regions];
-    let mut align = vec![1u64; regions];
-    for (im, r) in images.iter().zip(&requirements) {
-        size[im.region] = size[im.region].max(r.size);
-        align[im.region] = align[im.region].max(r.alignment.max(1));
+    for (im, &image) in images.iter().zip(&created) {
+        gpu.set_name(image, im.name);
     }
-    let mut offsets = vec![0u64; regions];
+    Ok((created, allocations))
+}
+
+/// One allocation for the images `group` indexes: their regions back to
+/// back, each as large and as aligned as its largest occupant, and each
+/// image bound at its region's offset.
+fn allocate_group(
+    gpu: &Gpu,
+    images: &[PlacedImage<'_>],
+    created: &[vk::Image],
+    requirements: &[vk::MemoryRequirements],
+    group: &[usize],
+) -> Result<Allocation> {
+    // region -> (size, alignment), then region -> offset, in region order.
+    let mut regions: BTreeMap<usize, (u64, u64)> = BTreeMap::new();
+    for &k in group {
+        let r = &requirements[k];
+        let e = regions.entry(images[k].region).or_insert((0, 1));
+        e.0 = e.0.max(r.size);
+        e.1 = e.1.max(r.alignment.max(1));
+    }
+    let mut offsets: BTreeMap<usize, u64> = BTreeMap::new();
     let mut end = 0u64;
-    for k in 0..regions {
-        offsets[k] = end.div_ceil(align[k]) * align[k];
-        end = offsets[k] + size[k];
+    for (&region, &(size, align)) in &regions {
+        let offset = end.div_ceil(align) * align;
+        offsets.insert(region, offset);
+        end = offset + size;
     }
     let whole = vk::MemoryRequirements {
         size: end.max(1),
-        alignment: align.iter().copied().max().unwrap_or(1),
-        memory_type_bits: common,
+        alignment: regions.values().map(|&(_, a)| a).max().unwrap_or(1),
+        memory_type_bits: group
+            .iter()
+            .fold(!0u32, |bits, &k| bits & requirements[k].memory_type_bits),
     };
-    let bound = allocate_bound(
-        gpu,
-        "vkao transient images",
-        whole,
-        MemoryLocation::GpuOnly,
-        false,
-        |a| {
-            for (im, &image) in images.iter().zip(&created) {
-                unsafe {
-                    device.bind_image_memory(image, a.memory(), a.offset() + offsets[im.region])
-                }
-                .map_err(|result| Error::Vulkan {
+    let name = match group {
+        [k] => images[*k].name,
+        _ => "vkao transient images",
+    };
+    let device = gpu.device();
+    allocate_bound(gpu, name, whole, MemoryLocation::GpuOnly, false, |a| {
+        for &k in group {
+            let offset = a.offset() + offsets[&images[k].region];
+            unsafe { device.bind_image_memory(created[k], a.memory(), offset) }.map_err(
+                |result| Error::Vulkan {
                     call: "vkBindImageMemory",
                     result,
-                })?;
-            }
-            Ok(())
-        },
-    );
-    match bound {
-        Ok(a) => {
-            for (im, &image) in images.iter().zip(&created) {
-                gpu.set_name(image, im.name);
-            }
-            Ok((created, vec![a]))
+                },
+            )?;
         }
-        Err(e) => {
-            destroy(&created);
-            Err(e)
-        }
-    }
+        Ok(())
+    })
 }
