@@ -111,10 +111,6 @@ impl GraphExecutor {
             .iter()
             .map(|(n, _)| format!("vkao transient '{n}'"))
             .collect();
-        // Regions renumbered densely: the allocation lays them end to end.
-        let mut dense: Vec<usize> = images.iter().map(|(_, k)| k.region).collect();
-        dense.sort_unstable();
-        dense.dedup();
         let placed: Vec<crate::gpu::PlacedImage<'_>> = images
             .iter()
             .zip(&names)
@@ -123,7 +119,7 @@ impl GraphExecutor {
                 desc: k.desc,
                 usage: k.usage,
                 concurrent_families: &k.families,
-                region: dense.binary_search(&k.region).unwrap_or(0),
+                region: k.region,
             })
             .collect();
         let (made, allocations) = crate::gpu::create_placed_images(&self.gpu, &placed)?;
