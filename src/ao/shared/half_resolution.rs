@@ -40,12 +40,14 @@ impl HalfResolution {
         inputs: &AoInputs,
         chain: impl FnOnce(&mut FrameGraph<'_>, &AoInputs) -> Result<ImageHandle>,
     ) -> Result<ImageHandle> {
-        let checked = inputs.check(graph)?;
+        // add_depth checks the inputs; the chain's output takes its size.
         let half_depth = self.add_depth(graph, inputs)?;
-        let (hw, hh) = (checked.width.div_ceil(2), checked.height.div_ceil(2));
+        let half = graph
+            .input_desc(half_depth, "half-resolution depth")?
+            .extent;
         let half_vis = graph.create_image(
             "half-resolution ao",
-            ImageDesc::new_2d(hw, hh, vk::Format::R8_UNORM),
+            ImageDesc::new_2d(half.width, half.height, vk::Format::R8_UNORM),
         );
         let half_inputs = AoInputs {
             depth: half_depth,
