@@ -53,8 +53,7 @@ void main() {
     vec2 uv = (base + 1.0) / vec2(textureSize(half_vis, 0));
     vec4 vis = textureGather(half_vis, uv, 0);
     vec4 hd = textureGather(half_depth, uv, 0);
-    // vkao_view_z of all four at once.
-    vec4 hz = pc.forward * (pc.camera_zw.w * hd - pc.camera_zw.y) / (pc.camera_zw.x - pc.camera_zw.z * hd);
+    vec4 hz = pc.forward * vkao_view_z(cam, hd);
     vec4 dz = abs(hz - z) / max(z, 1e-6);
     for (int i = 0; i < 4; ++i) {
         bool half_sky = vkao_depth_is_sky(hd[i], pc.sky_depth);

@@ -15,6 +15,11 @@ float vkao_view_z(VkaoCamera c, float d) {
     return (c.pzw.w * d - c.pzw.y) / (c.pzw.x - c.pzw.z * d);
 }
 
+// Four depths at once (a gather's).
+vec4 vkao_view_z(VkaoCamera c, vec4 d) {
+    return (c.pzw.w * d - c.pzw.y) / (c.pzw.x - c.pzw.z * d);
+}
+
 vec3 vkao_view_from_ndc(VkaoCamera c, vec2 ndc, float z) {
     float w = c.pzw.z * z + c.pzw.w;
     return vec3((ndc.x * w - c.px.y * z - c.px.z) / c.px.x, (ndc.y * w - c.py.y * z - c.py.z) / c.py.x, z);
