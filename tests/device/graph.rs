@@ -99,9 +99,32 @@ fn build<'a>(
         1.0,
         3.0,
     );
+    let o = combine(
+        g,
+        k,
+        "combine on async",
+        QueueClass::AsyncCompute,
+        a,
+        b,
+        out,
+    );
+    export_for_readback(g, o);
+    o
+}
+
+/// A pass writing `a − b` into the caller's image `out`.
+fn combine(
+    g: &mut FrameGraph<'_>,
+    k: &Kernels,
+    name: &str,
+    queue: QueueClass,
+    a: ImageHandle,
+    b: ImageHandle,
+    out: &Image,
+) -> ImageHandle {
     let o = g.import_image("result", out.import(Access::Nothing));
     let pipe = k.combine.clone();
-    let mut p = g.add_pass("combine on async", QueueClass::AsyncCompute);
+    let mut p = g.add_pass(name, queue);
     p.read(a, Access::ComputeSampledRead)
         .read(b, Access::ComputeSampledRead);
     let o = p.write(o, Access::ComputeStorageWrite);
@@ -117,7 +140,6 @@ fn build<'a>(
             pipe.groups_for(W, H, 1),
         )
     });
-    export_for_readback(g, o);
     o
 }
 
@@ -234,24 +256,7 @@ fn transients_that_take_turns_in_memory_keep_their_values() {
         let a = affine(&mut g, &k, "a", QueueClass::Graphics, lin, 2.0, 1.0);
         let b = affine(&mut g, &k, "b", QueueClass::Graphics, a, 1.0, 3.0);
         let c = affine(&mut g, &k, "c", QueueClass::Graphics, b, 0.5, 0.0);
-        let o = g.import_image("result", out.import(Access::Nothing));
-        let pipe = k.combine.clone();
-        let mut p = g.add_pass("combine", QueueClass::Graphics);
-        p.read(c, Access::ComputeSampledRead)
-            .read(b, Access::ComputeSampledRead);
-        let o = p.write(o, Access::ComputeStorageWrite);
-        p.record(move |ctx| {
-            ctx.dispatch(
-                &pipe,
-                &[
-                    Binding::sampled(0, c),
-                    Binding::sampled(1, b),
-                    Binding::storage(2, o),
-                ],
-                &push2(1.0, -1.0),
-                pipe.groups_for(W, H, 1),
-            )
-        });
+        let o = combine(&mut g, &k, "combine", QueueClass::Graphics, c, b, &out);
         export_for_readback(&mut g, o);
         let plan = ex.compile(&g).unwrap();
         assert!(check_plan(&g, &plan).is_empty());

@@ -13,6 +13,14 @@ fn chain(queue_of_c: QueueClass) -> (FrameGraph<'static>, [ImageHandle; 3]) {
         QueueClass::Graphics => Access::ColorAttachmentWrite,
         QueueClass::AsyncCompute => Access::ComputeStorageWrite,
     };
+    chain_writing_c(queue_of_c, write_c)
+}
+
+/// [`chain`] with p2 writing c by `write_c`.
+fn chain_writing_c(
+    queue_of_c: QueueClass,
+    write_c: Access,
+) -> (FrameGraph<'static>, [ImageHandle; 3]) {
     let mut g = FrameGraph::new();
     let a = g.create_image("a", desc(1));
     let b = g.create_image("b", ImageDesc::new_2d(64, 64, vk::Format::R8_UNORM));
@@ -212,28 +220,7 @@ fn a_takeover_is_its_own_barrier_not_one_beside_it() {
     // read before c's writes, but c's own transition from UNDEFINED is
     // part of c's barrier, which one batch does not order after another.
     // Without a wait of its own it may rewrite a's bytes while p1 reads.
-    let mut g = FrameGraph::new();
-    let a = g.create_image("a", desc(1));
-    let b = g.create_image("b", desc(1));
-    let c = g.create_image("c", desc(1));
-    let out = g.import_image(
-        "out",
-        imported(desc(1), every_usage(), Access::ComputeSampledRead, 0),
-    );
-    let a = write_pass(&mut g, "p0", GFX, a, Access::ComputeStorageWrite);
-    let b = {
-        let mut p = g.add_pass("p1", GFX);
-        p.read(a, Access::ComputeSampledRead);
-        p.write(b, Access::ComputeStorageWrite)
-    };
-    let c = {
-        let mut p = g.add_pass("p2", GFX);
-        p.read(b, Access::ComputeSampledRead);
-        p.write(c, Access::ComputeStorageWrite)
-    };
-    let mut p = g.add_pass("p3", GFX);
-    p.read(c, Access::ComputeSampledRead);
-    let _ = p.write(out, Access::ComputeStorageWrite);
+    let (g, [a, b, c]) = chain_writing_c(GFX, Access::ComputeStorageWrite);
     let mut plan = compile(&g, ONE_FAMILY, LaneMode::Single);
     assert_eq!(
         plan.region_of(c.index()),
